@@ -1,0 +1,94 @@
+"""The four per-AUV maps and their update and fusion rules (Eqs. 8-21).
+
+Each function takes every AUV's map at once (leading axis ``A``) and the neighbour
+adjacency, so the env step is a handful of array operations with no loop over cells.
+Log-odds follow Eq. 9, ``Q = ln(1/TPM - 1)``: ``Q = 0`` is TPM 0.5, negative ``Q`` means
+a target is likely.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import numpy as np
+
+
+@functools.cache
+def _eye(n: int) -> np.ndarray:
+    eye = np.eye(n, dtype=bool)
+    eye.flags.writeable = False
+    return eye
+
+
+def measurement_deltas(p_detect: float, p_false: float) -> tuple[float, float]:
+    """Eq. 11's log-odds increments for ``D = 1`` and ``D = 0``."""
+    return math.log(p_false / p_detect), math.log((1.0 - p_false) / (1.0 - p_detect))
+
+
+def local_update(
+    q_prev: np.ndarray,
+    footprint: np.ndarray,
+    prev_footprint: np.ndarray,
+    returns: np.ndarray,
+    eta: float,
+    delta_hit: float,
+    delta_miss: float,
+) -> np.ndarray:
+    """Eqs. 10-11: ``H = eta * Q_{t-1} + Delta``.
+
+    ``eta`` is 1 for cells sensed on both this and the previous step and ``eta`` elsewhere,
+    so beliefs about cells out of view decay towards TPM 0.5 as targets move.
+    """
+    decay = np.where(footprint & prev_footprint, 1.0, eta)
+    delta = np.where(returns, delta_hit, delta_miss) * footprint
+    return decay * q_prev + delta
+
+
+def neighbours(positions: np.ndarray, comm_radius: float) -> np.ndarray:
+    """``(A, A)`` bool: ``|a_j - a_k| <= R_c`` and ``k != j``."""
+    d2 = ((positions[:, None, :] - positions[None, :, :]) ** 2).sum(-1)
+    adj = d2 <= comm_radius**2
+    np.fill_diagonal(adj, False)
+    return adj
+
+
+def fuse_log_odds(h: np.ndarray, adjacency: np.ndarray, weight: float, q_clip: float) -> np.ndarray:
+    """Eqs. 12-13: ``Q_j = (1 - sum_k w) H_j + sum_k w H_k`` over neighbours, ``w = 1/N_A``.
+
+    The result is clipped to ``[-q_clip, q_clip]``.
+    """
+    a = adjacency * weight
+    q = a @ h
+    q += (1.0 - np.add.reduce(a, axis=1))[:, None] * h
+    np.minimum(q, q_clip, out=q)
+    return np.maximum(q, -q_clip, out=q)
+
+
+def uncertainty(q: np.ndarray) -> np.ndarray:
+    """Eqs. 14-15: ``U = exp(-|Q|)``, 1 at TPM 0.5 and 0 at TPM 0 or 1."""
+    return np.exp(-np.abs(q))
+
+
+def target_probability(q: np.ndarray) -> np.ndarray:
+    """Eq. 9 inverted: ``TPM = 1 / (1 + e^Q)``."""
+    return 1.0 / (1.0 + np.exp(q))
+
+
+def update_search_map(e: np.ndarray, footprint: np.ndarray, t: int, adjacency: np.ndarray) -> np.ndarray:
+    """Eqs. 16-18: ``E_j = t`` on the footprint, then the element-wise max with neighbours."""
+    local = np.where(footprint, float(t), e)
+    with_self = adjacency | _eye(len(e))
+    return np.where(with_self[:, :, None], local[None, :, :], 0.0).max(axis=1)
+
+
+def position_map(cells: np.ndarray, adjacency: np.ndarray, n_cells: int) -> np.ndarray:
+    """Eqs. 19-21: own and neighbours' cells (Eq. 20), then OR with neighbours' maps (Eq. 21).
+
+    The two rounds make this the cells of every AUV within two communication hops.
+    """
+    reach = (adjacency | _eye(len(cells))).astype(np.float64)
+    two_hop = reach @ reach
+    occupancy = np.zeros((len(cells), n_cells))
+    occupancy[np.arange(len(cells)), cells] = 1.0
+    return (two_hop @ occupancy) > 0

@@ -1,0 +1,94 @@
+"""The scenario: every quantity of the model, validated once at construction.
+
+Defaults are the paper's values (MODEL.md section 1 and 5); fields marked ``source="ours"``
+are choices the paper leaves open (documented in ``docs/model.md``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Mapping
+
+import fieldspec
+from fieldspec import spec
+
+SENSOR_MODELS = ("exponential", "constant")
+TARGET_POLICIES = ("evasive", "random")
+START_LAYOUTS = ("bottom_edge", "random")
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """One scenario of the multi-AUV search task. Lengths in metres, speeds in m/s."""
+
+    n_agents: int = spec(6, "fleet size N_A", minimum=1)
+    n_targets: int = spec(6, "number of moving targets N_T", minimum=1)
+    area_width: float = spec(1000.0, "mission area extent along x (m)", exclusive_minimum=0)
+    area_height: float = spec(1000.0, "mission area extent along y (m)", exclusive_minimum=0)
+    grid_x: int = spec(10, "grid cells along x", minimum=1)
+    grid_y: int = spec(10, "grid cells along y", minimum=1)
+    auv_speed: float = spec(2.0, "constant AUV speed v (m/s)", exclusive_minimum=0)
+    target_speed: float = spec(2.0, "constant target speed (m/s)", minimum=0)
+    sonar_radius: float = spec(200.0, "sonar detection radius R_s (m)", exclusive_minimum=0)
+    comm_radius: float = spec(500.0, "communication radius R_c (m)", exclusive_minimum=0)
+    safe_distance: float = spec(100.0, "safety distance d_safe (m)", exclusive_minimum=0)
+    p_detect: float = spec(0.7, "filter detection probability P_D", exclusive_minimum=0, exclusive_maximum=1)
+    p_false: float = spec(0.3, "filter false-alarm probability P_F", exclusive_minimum=0, exclusive_maximum=1)
+    sensor_model: str = spec(
+        "exponential", "true sonar model: P_D(d)=exp(-d/R_s) or the constant P_D", source="ours", enum=SENSOR_MODELS
+    )
+    max_turn: float = spec(math.pi / 6, "largest heading change per step (rad)", exclusive_minimum=0, maximum=math.pi)
+    dt: float = spec(1.0, "time step (s)", source="ours", exclusive_minimum=0)
+    max_cycles: int = spec(500, "episode length in steps (N2)", minimum=1)
+    start_layout: str = spec(
+        "bottom_edge", "AUV start: evenly spaced on the bottom edge heading north, or random", source="ours",
+        enum=START_LAYOUTS,
+    )
+    target_policy: str = spec("evasive", "target motion policy", source="ours", enum=TARGET_POLICIES)
+    target_wander: float = spec(0.2, "std of a target's random heading change per step (rad)", source="ours", minimum=0)
+    target_turn_rate: float = spec(
+        math.pi / 12, "largest heading change of an evading target per step (rad)", source="ours", minimum=0
+    )
+    target_separation: float = spec(100.0, "distance targets keep from each other (m)", source="ours", minimum=0)
+    eta: float = spec(0.98, "log-odds decay for cells not sensed on consecutive steps", source="ours",
+                      exclusive_minimum=0, maximum=1)
+    xi: float = spec(0.9, "TPM threshold for a detection", source="ours", exclusive_minimum=0.5, exclusive_maximum=1)
+    q_clip: float = spec(20.0, "bound on |log-odds| so nothing overflows", source="ours", exclusive_minimum=0)
+    obs_size: int = spec(7, "side L_o of the local observation crop (cells, odd)", source="ours", minimum=1)
+    w_uncertainty: float = spec(1.0, "reward weight w1 (uncertainty reduction)", source="ours")
+    w_exploration: float = spec(10.0, "reward weight w2 (exploration-rate gain)", source="ours")
+    w_detection: float = spec(10.0, "reward weight w3 (first detections)", source="ours")
+    w_collision: float = spec(5.0, "reward weight w4 (safety-distance violation)", source="ours")
+    w_boundary: float = spec(5.0, "reward weight w5 (boundary hit)", source="ours")
+
+    def __post_init__(self) -> None:
+        fieldspec.validate(self)
+        if self.p_detect <= self.p_false:
+            raise ValueError(
+                f"EnvConfig.p_detect: must exceed p_false ({self.p_false}) or a detection carries no "
+                f"information, got {self.p_detect}"
+            )
+        if self.obs_size % 2 == 0:
+            raise ValueError(f"EnvConfig.obs_size: must be odd so the crop centres on the AUV, got {self.obs_size}")
+
+    @classmethod
+    def from_mapping(cls, values: Mapping[str, Any] | None = None, **overrides: Any) -> "EnvConfig":
+        return fieldspec.from_mapping(cls, values, **overrides)
+
+    @property
+    def cell_width(self) -> float:
+        return self.area_width / self.grid_x
+
+    @property
+    def cell_height(self) -> float:
+        return self.area_height / self.grid_y
+
+    @property
+    def n_cells(self) -> int:
+        return self.grid_x * self.grid_y
+
+    @property
+    def q_threshold(self) -> float:
+        """Log-odds at which TPM equals ``xi`` (TPM >= xi  <=>  Q <= this)."""
+        return math.log(1.0 / self.xi - 1.0)

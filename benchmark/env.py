@@ -1,0 +1,317 @@
+"""The multi-AUV cooperative search task as a PettingZoo ``ParallelEnv``.
+
+One step is a fixed sequence of array operations over all AUVs and cells at once:
+kinematics (Eq. 7), target motion, sonar returns (Eqs. 3-6), the log-odds update and
+fusion (Eqs. 10-13), uncertainty, search and position maps (Eqs. 14-21), rewards
+(Eqs. 32-37), metrics (Eqs. 22-24) and observations (section 4.3).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from pettingzoo import ParallelEnv
+
+from benchmark import belief, sensing
+from benchmark.config import EnvConfig
+from benchmark.geometry import distances, wrap_angle
+from benchmark.grid import build_grid
+from benchmark.metrics import EpisodeMetrics, fleet_maps
+from benchmark.targets import make_target_policy, move_targets
+
+MAP_CHANNELS = ("tpm", "uncertainty", "search", "position")
+# Observation padding outside the area, per channel (section 4.3): no target, no
+# uncertainty, "just searched", no AUV.
+OBS_PADDING = (0.0, 0.0, 1.0, 0.0)
+REWARD_TERMS = ("uncertainty", "exploration", "detection", "collision", "boundary")
+# Actions exactly at the bound arrive rounded through float32; accept that much.
+_ACTION_TOLERANCE = 1e-6
+
+
+class AUVSearchEnv(ParallelEnv):
+    """Cooperative search for moving targets by a fleet of AUVs (PER-CMADDPG paper model).
+
+    Agents are ``auv_0 .. auv_{N_A-1}``. Each observes a ``4 x L_o x L_o`` crop of its own
+    maps (TPM, U, E/t, P) and turns by ``dpsi in [-max_turn, max_turn]`` per step.
+    ``state()`` is the ``4 x grid_y x grid_x`` global state for centralised critics.
+    Figures of section 4 are in ``infos[agent]["metrics"]``, :meth:`metrics` and
+    :meth:`metric_history`; each AUV's maps in :meth:`agent_maps`.
+    """
+
+    metadata = {"name": "auv_search_v0", "render_modes": ["rgb_array", "human"], "render_fps": 10}
+
+    def __init__(self, config: EnvConfig | None = None, render_mode: str | None = None, **kwargs: Any):
+        if config is not None and kwargs:
+            raise ValueError(f"pass either config or keyword parameters, not both (got {sorted(kwargs)})")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode: must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
+        self.cfg = config if config is not None else EnvConfig.from_mapping(kwargs)
+        self.render_mode = render_mode
+        cfg = self.cfg
+        self.grid = build_grid(cfg)
+        self.max_cycles = cfg.max_cycles
+        self.possible_agents = [f"auv_{i}" for i in range(cfg.n_agents)]
+        self.agents: list[str] = []
+        n_a, n_c, lo = cfg.n_agents, cfg.n_cells, cfg.obs_size
+        self._obs_space = spaces.Box(0.0, 1.0, shape=(4, lo, lo), dtype=np.float32)
+        self._act_space = spaces.Box(-cfg.max_turn, cfg.max_turn, shape=(1,), dtype=np.float32)
+        self.state_space = spaces.Box(0.0, 1.0, shape=(4, cfg.grid_y, cfg.grid_x), dtype=np.float32)
+        self.observation_spaces = {a: self._obs_space for a in self.possible_agents}
+        self.action_spaces = {a: self._act_space for a in self.possible_agents}
+
+        self._delta_hit, self._delta_miss = belief.measurement_deltas(cfg.p_detect, cfg.p_false)
+        self._weights = np.array(
+            [cfg.w_uncertainty, cfg.w_exploration, cfg.w_detection, cfg.w_collision, cfg.w_boundary]
+        )
+        self._target_policy = make_target_policy(cfg)
+        self._bounds = np.array([cfg.area_width, cfg.area_height])
+        self._step_len = cfg.auv_speed * cfg.dt
+        # Stacked maps with one padding slot per channel, so a crop is one fancy index.
+        self._obs_maps = np.zeros((n_a, 4, n_c + 1), dtype=np.float32)
+        self._obs_maps[:, :, n_c] = OBS_PADDING
+        self._row_offsets = (np.arange(n_a * 4) * (n_c + 1)).reshape(n_a, 4, 1)
+        self._rng: np.random.Generator | None = None
+        self._not_self = ~np.eye(n_a, dtype=bool)
+        self.last_reward_terms = np.zeros((n_a, len(REWARD_TERMS)))
+        self._renderer = None
+
+    # -- PettingZoo API ------------------------------------------------------------
+
+    def observation_space(self, agent: str) -> spaces.Box:
+        return self.observation_spaces[agent]
+
+    def action_space(self, agent: str) -> spaces.Box:
+        return self.action_spaces[agent]
+
+    def reset(self, seed: int | None = None, options: dict | None = None):
+        if seed is not None or self._rng is None:
+            self._rng = np.random.default_rng(seed)
+        cfg, rng = self.cfg, self._rng
+        n_a, n_t, n_c = cfg.n_agents, cfg.n_targets, cfg.n_cells
+        self.agents = list(self.possible_agents)
+        self.t = 0
+        if cfg.start_layout == "bottom_edge":
+            xs = (np.arange(n_a) + 0.5) * cfg.area_width / n_a
+            self._pos = np.stack([xs, np.zeros(n_a)], axis=1)
+            self._heading = np.full(n_a, np.pi / 2)
+        else:
+            self._pos = rng.random((n_a, 2)) * self._bounds
+            self._heading = rng.uniform(-np.pi, np.pi, n_a)
+        self._target_pos = rng.random((n_t, 2)) * self._bounds
+        self._target_heading = rng.uniform(-np.pi, np.pi, n_t)
+        self._q = np.zeros((n_a, n_c))
+        self._u = np.ones((n_a, n_c))
+        self._e = np.zeros((n_a, n_c))
+        self._footprint = np.zeros((n_a, n_c), dtype=bool)
+        self._beta = np.zeros(n_a)
+        self._cells = self.grid.cell_of(self._pos)
+        self._adjacency = belief.neighbours(self._pos, cfg.comm_radius)
+        self._p = belief.position_map(self._cells, self._adjacency, n_c)
+        self._metrics = EpisodeMetrics(n_t, n_c, self.max_cycles, cfg.q_threshold)
+        self._metrics.record(0, self._e, self._q, self.grid.cell_of(self._target_pos), None, 0, 0)
+        self.last_reward_terms[:] = 0.0
+        obs = self._observe()
+        info = {"metrics": self._metrics.current()}
+        return {a: obs[i] for i, a in enumerate(self.agents)}, {a: info for a in self.agents}
+
+    def step(self, actions: dict[str, Any]):
+        if not self.agents:
+            raise RuntimeError("step() called on a finished episode; call reset() first")
+        dpsi = self._parse_actions(actions)
+        cfg, grid = self.cfg, self.grid
+        self.t += 1
+        t = self.t
+
+        # Eq. 7: turn, then move at constant speed; the area is a hard boundary (r5).
+        self._heading = wrap_angle(self._heading + dpsi)
+        moved = self._pos + self._step_len * np.exp(1j * self._heading).view(np.float64).reshape(-1, 2)
+        self._pos = np.minimum(np.maximum(moved, 0.0), self._bounds)
+        out_of_bounds = np.logical_or.reduce(self._pos != moved, axis=1)
+
+        new_heading = self._target_policy(self._rng, self._target_pos, self._target_heading, self._pos)
+        self._target_pos, self._target_heading = move_targets(
+            self._target_pos, new_heading, cfg.target_speed, cfg.dt, self._bounds
+        )
+
+        # Sensing (Eqs. 3-6) and the belief update (Eqs. 10-15).
+        self._cells = grid.cell_of(self._pos)
+        target_cells = grid.cell_of(self._target_pos)
+        footprint = grid.footprints[self._cells]
+        p_one = sensing.detection_probability(
+            distances(self._pos, self._target_pos), target_cells, grid.n_cells,
+            cfg.sonar_radius, cfg.p_detect, cfg.p_false, cfg.sensor_model,
+        )
+        returns = sensing.sonar_returns(self._rng, p_one, footprint)
+        h = belief.local_update(
+            self._q, footprint, self._footprint, returns, cfg.eta, self._delta_hit, self._delta_miss
+        )
+        dist = distances(self._pos, self._pos)
+        self._adjacency = adjacency = (dist <= cfg.comm_radius) & self._not_self
+        q_prev = self._q
+        self._q = belief.fuse_log_odds(h, adjacency, 1.0 / cfg.n_agents, cfg.q_clip)
+        u_prev, self._u = self._u, belief.uncertainty(self._q)
+        self._e = belief.update_search_map(self._e, footprint, t, adjacency)
+        self._p = belief.position_map(self._cells, adjacency, grid.n_cells)
+        self._footprint = footprint
+
+        # Rewards (Eqs. 32-37), one column per term.
+        terms = self.last_reward_terms
+        terms[:, 0] = np.add.reduce(u_prev - self._u, axis=1)
+        beta = np.add.reduce(self._e, axis=1) * (1.0 / (t * grid.n_cells))
+        terms[:, 1] = beta - self._beta
+        self._beta = beta
+        was_hit = q_prev <= cfg.q_threshold
+        first = (self._q <= cfg.q_threshold) & ~was_hit & ~np.logical_or.reduce(was_hit, axis=0)
+        terms[:, 2] = np.add.reduce(first, axis=1)
+        too_close = (dist <= cfg.safe_distance) & self._not_self
+        crowded = np.logical_or.reduce(too_close, axis=1)
+        terms[:, 3] = crowded
+        terms[:, 3] *= -1.0
+        terms[:, 4] = out_of_bounds
+        terms[:, 4] *= -1.0
+        reward = (terms @ self._weights).tolist()
+
+        self._metrics.record(
+            t, self._e, self._q, target_cells, footprint,
+            int(np.count_nonzero(too_close)) // 2, int(np.count_nonzero(out_of_bounds)),
+        )
+        obs = self._observe()
+        done = t >= self.max_cycles
+        agents = self.agents
+        info = {"metrics": self._metrics.current()}
+        observations = dict(zip(agents, obs))
+        rewards = dict(zip(agents, reward))
+        terminations = dict.fromkeys(agents, False)
+        truncations = dict.fromkeys(agents, done)
+        infos = dict.fromkeys(agents, info)
+        if done:
+            self.agents = []
+        if self.render_mode == "human":
+            self.render()
+        return observations, rewards, terminations, truncations, infos
+
+    def state(self) -> np.ndarray:
+        """Section 4.2: fleet TPM, fleet U, fleet E/t and the true AUV position map."""
+        e_fleet, q_fleet = fleet_maps(self._e, self._q)
+        truth = np.zeros(self.grid.n_cells)
+        truth[self._cells] = 1.0
+        scale = 1.0 / self.t if self.t > 0 else 0.0
+        s = np.stack([belief.target_probability(q_fleet), belief.uncertainty(q_fleet), e_fleet * scale, truth])
+        return s.reshape(self.state_space.shape).astype(np.float32)
+
+    def render(self):
+        if self.render_mode is None:
+            return None
+        from benchmark.render import Renderer
+
+        if self._renderer is None:
+            self._renderer = Renderer(self)
+        frame = self._renderer.draw()
+        if self.render_mode == "human":
+            self._renderer.show(frame)
+            return None
+        return frame
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    # -- analysis accessors ----------------------------------------------------------
+
+    def metrics(self) -> dict[str, float | None]:
+        """Every section-4 figure after the latest step (``None`` where undefined yet)."""
+        return self._metrics.current()
+
+    def metric_history(self) -> dict[str, np.ndarray]:
+        """Every section-4 figure for steps ``0..t`` (NaN where undefined)."""
+        return self._metrics.history()
+
+    def agent_maps(self, agent: str | None = None) -> dict[str, np.ndarray]:
+        """Each AUV's four maps, ``(A, grid_y, grid_x)`` (or one AUV's, ``(grid_y, grid_x)``).
+
+        Keys: ``tpm``, ``uncertainty``, ``search`` (last detection time E, in steps),
+        ``position``; plus ``log_odds`` (Q).
+        """
+        shape = (self.cfg.n_agents, self.cfg.grid_y, self.cfg.grid_x)
+        maps = {
+            "tpm": belief.target_probability(self._q).reshape(shape),
+            "uncertainty": self._u.reshape(shape).copy(),
+            "search": self._e.reshape(shape).copy(),
+            "position": self._p.reshape(shape).astype(np.float64),
+            "log_odds": self._q.reshape(shape).copy(),
+        }
+        if agent is None:
+            return maps
+        i = self.possible_agents.index(agent)
+        return {k: v[i] for k, v in maps.items()}
+
+    def auv_poses(self) -> tuple[np.ndarray, np.ndarray]:
+        """True AUV positions ``(A, 2)`` (m) and headings ``(A,)`` (rad), copies."""
+        return self._pos.copy(), self._heading.copy()
+
+    def target_positions(self) -> np.ndarray:
+        """True target positions ``(T, 2)`` (m); ground truth, not known to the fleet."""
+        return self._target_pos.copy()
+
+    def neighbour_matrix(self) -> np.ndarray:
+        """``(A, A)`` bool adjacency of the communication graph (no self-loops)."""
+        return self._adjacency.copy()
+
+    def footprints(self) -> np.ndarray:
+        """``(A, grid_y, grid_x)`` bool detection areas of the latest step."""
+        return self._footprint.reshape(self.cfg.n_agents, self.cfg.grid_y, self.cfg.grid_x).copy()
+
+    # -- internals -----------------------------------------------------------------------
+
+    def _parse_actions(self, actions: dict[str, Any]) -> np.ndarray:
+        """Turn the action dict into ``(A,)`` turn rates, refusing bad input before any change."""
+        if not isinstance(actions, dict):
+            raise ValueError(f"actions must be a dict keyed by agent, got {type(actions).__name__}")
+        if len(actions) != len(self.agents) or any(a not in actions for a in self.agents):
+            missing = [a for a in self.agents if a not in actions]
+            if missing:
+                raise ValueError(f"missing action for agent {missing[0]}")
+            raise ValueError(f"actions for unknown or finished agent(s) {sorted(set(actions) - set(self.agents))}")
+        try:  # fast path: the common case of one (1,)-array per agent
+            dpsi = np.concatenate([actions[a] for a in self.agents]).astype(np.float64, copy=False)
+            if dpsi.shape != (len(self.agents),):
+                raise ValueError
+        except (TypeError, ValueError):
+            dpsi = self._parse_actions_one_by_one(actions)
+        bad = ~np.isfinite(dpsi) | (np.abs(dpsi) > self.cfg.max_turn * (1 + _ACTION_TOLERANCE))
+        if bad.any():
+            i = int(np.argmax(bad))
+            raise ValueError(
+                f"action of agent {self.agents[i]} must be a finite turn rate in "
+                f"[-{self.cfg.max_turn:.6f}, {self.cfg.max_turn:.6f}] rad, got {dpsi[i]!r}"
+            )
+        return np.minimum(np.maximum(dpsi, -self.cfg.max_turn), self.cfg.max_turn)
+
+    def _parse_actions_one_by_one(self, actions: dict[str, Any]) -> np.ndarray:
+        """The slow path, which names the agent whose action is malformed."""
+        dpsi = np.empty(len(self.agents))
+        for i, agent in enumerate(self.agents):
+            try:
+                value = np.asarray(actions[agent], dtype=np.float64)
+            except (TypeError, ValueError) as err:
+                raise ValueError(f"action of agent {agent} is not numeric: {actions[agent]!r}") from err
+            if value.size != 1:
+                raise ValueError(f"action of agent {agent} must hold one turn rate, got shape {value.shape}")
+            dpsi[i] = value.reshape(())
+        return dpsi
+
+    def _observe(self) -> np.ndarray:
+        """Section 4.3: each AUV's four maps cropped around its cell, ``(A, 4, L_o, L_o)``."""
+        n_c = self.grid.n_cells
+        maps = self._obs_maps
+        maps[:, 0, :n_c] = 1.0 / (1.0 + np.exp(self._q))
+        maps[:, 1, :n_c] = self._u
+        np.multiply(self._e, 1.0 / self.t if self.t > 0 else 0.0, out=maps[:, 2, :n_c])
+        maps[:, 3, :n_c] = self._p
+        # one flat gather: offset of (agent, channel) rows plus each AUV's crop indices
+        index = self._row_offsets + self.grid.crop_index[self._cells][:, None, :]
+        lo = self.cfg.obs_size
+        return maps.ravel().take(index).reshape(len(self._cells), 4, lo, lo)

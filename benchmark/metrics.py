@@ -1,0 +1,124 @@
+"""The paper's objectives (Eqs. 22-24) and the ground-truth figures a fair benchmark needs.
+
+Objectives are computed on the fleet map (MODEL.md section 4): ``E_fleet = max_j E_j`` and
+``Q_fleet = mean_j Q_j``. :class:`EpisodeMetrics` keeps every figure as a time series in
+arrays allocated once per episode.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from benchmark.belief import uncertainty
+
+PAPER_METRICS = ("exploration_rate", "uncertainty", "detected_cells")
+GROUND_TRUTH_METRICS = (
+    "targets_detected",
+    "detection_recall",
+    "false_positive_cells",
+    "first_detection_step",
+    "mean_detection_step",
+    "true_coverage",
+    "collisions",
+    "boundary_hits",
+)
+METRIC_NAMES = PAPER_METRICS + GROUND_TRUTH_METRICS
+
+
+def fleet_maps(e: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The fleet's search map (max over AUVs) and log-odds map (mean over AUVs)."""
+    return np.maximum.reduce(e, axis=0), np.add.reduce(q, axis=0) * (1.0 / len(q))
+
+
+def exploration_rate(e_fleet: np.ndarray, t: int) -> float:
+    """Eq. 22: ``f1 = sum E / (t M N)``; 0 before the first step."""
+    return float(np.add.reduce(e_fleet) / (t * e_fleet.size)) if t > 0 else 0.0
+
+
+def total_uncertainty(q_fleet: np.ndarray) -> float:
+    """Eq. 23: ``f2 = sum U`` over the cells of the fleet map."""
+    return float(np.add.reduce(uncertainty(q_fleet)))
+
+
+def detected_cells(q_fleet: np.ndarray, q_threshold: float) -> int:
+    """Eq. 24: cells whose fleet TPM reaches ``xi`` (``Q <= ln(1/xi - 1)``)."""
+    return int((q_fleet <= q_threshold).sum())
+
+
+class EpisodeMetrics:
+    """Running episode figures, one row of ``METRIC_NAMES`` per step in a table allocated once.
+
+    This runs every env step, so it keeps counters rather than recomputing from history.
+    """
+
+    def __init__(self, n_targets: int, n_cells: int, max_cycles: int, q_threshold: float):
+        self.q_threshold = q_threshold
+        self.table = np.full((max_cycles + 1, len(METRIC_NAMES)), np.nan)
+        self._n_targets = n_targets
+        self._detected = np.zeros(n_targets, dtype=bool)
+        self._covered = np.zeros(n_cells, dtype=bool)
+        self._first_step = math.nan
+        self._detection_step_sum = 0
+        self._collisions = 0
+        self._boundary_hits = 0
+        self.t = 0
+
+    def record(
+        self,
+        t: int,
+        e: np.ndarray,
+        q: np.ndarray,
+        target_cells: np.ndarray,
+        footprint: np.ndarray | None,
+        close_pairs: int,
+        boundary_hits: int,
+    ) -> None:
+        """Fold in the state after step ``t`` (``footprint`` is None at reset)."""
+        self.t = t
+        e_fleet, q_fleet = fleet_maps(e, q)
+        # a target counts once its current cell reaches xi in any AUV's map
+        seen_now = np.logical_or.reduce(q[:, target_cells] <= self.q_threshold, axis=0)
+        new = seen_now & ~self._detected
+        n_new = int(np.count_nonzero(new))
+        if n_new:
+            self._detected |= new
+            self._detection_step_sum += n_new * t
+            if math.isnan(self._first_step):
+                self._first_step = t
+        if footprint is not None:
+            self._covered |= np.logical_or.reduce(footprint, axis=0)
+        self._collisions += close_pairs
+        self._boundary_hits += boundary_hits
+
+        fleet_hit = q_fleet <= self.q_threshold
+        n_hit = int(np.count_nonzero(fleet_hit))
+        occupied = np.zeros(len(fleet_hit), dtype=bool)
+        occupied[target_cells] = True
+        n_false = int(np.count_nonzero(fleet_hit & ~occupied))
+        n_detected = int(np.count_nonzero(self._detected))
+        self.table[t] = (
+            exploration_rate(e_fleet, t),
+            total_uncertainty(q_fleet),
+            n_hit,
+            n_detected,
+            n_detected / self._n_targets,
+            n_false,
+            self._first_step,
+            self._detection_step_sum / n_detected if n_detected else math.nan,
+            np.count_nonzero(self._covered) / len(self._covered),
+            self._collisions,
+            self._boundary_hits,
+        )
+
+    def current(self) -> dict[str, float | None]:
+        """Every figure after the latest step; ``None`` where undefined (no detection yet).
+
+        ``None`` rather than NaN keeps infos comparable with ``==`` (PettingZoo's seed test).
+        """
+        return {name: (None if v != v else v) for name, v in zip(METRIC_NAMES, self.table[self.t].tolist())}
+
+    def history(self) -> dict[str, np.ndarray]:
+        """Every figure for steps ``0..t`` (copies; NaN where undefined)."""
+        return {name: self.table[: self.t + 1, i].copy() for i, name in enumerate(METRIC_NAMES)}

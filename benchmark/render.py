@@ -1,0 +1,109 @@
+"""Pictures of what the fleet believes: fleet TPM and uncertainty maps with the AUVs,
+their sonar footprints, communication links and the (true) targets drawn on top.
+
+Matplotlib renders off-screen (Agg) so this works on headless machines; ``save_gif``
+turns an episode into an animated GIF.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+
+class Renderer:
+    """Draws frames of one env; holds a single figure for the env's lifetime."""
+
+    def __init__(self, env) -> None:
+        import matplotlib
+
+        matplotlib.use("Agg", force=False)
+        import matplotlib.pyplot as plt
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+        self.env = env
+        self._plt = plt
+        self.fig, self.axes = plt.subplots(1, 2, figsize=(9.6, 4.8), dpi=80)
+        self.canvas = FigureCanvasAgg(self.fig)
+        self._window = None
+
+    def draw(self) -> np.ndarray:
+        env, cfg = self.env, self.env.cfg
+        maps = env.agent_maps()
+        q_fleet = maps["log_odds"].mean(axis=0)
+        tpm = 1.0 / (1.0 + np.exp(q_fleet))
+        unc = np.exp(-np.abs(q_fleet))
+        pos, heading = env.auv_poses()
+        targets = env.target_positions()
+        adj = env.neighbour_matrix()
+        extent = (0, cfg.area_width, 0, cfg.area_height)
+        for ax, image, title, cmap in (
+            (self.axes[0], tpm, "fleet target probability", "magma"),
+            (self.axes[1], unc, "fleet uncertainty", "viridis"),
+        ):
+            ax.clear()
+            ax.imshow(image, origin="lower", extent=extent, vmin=0, vmax=1, cmap=cmap, interpolation="nearest")
+            for j, k in zip(*np.nonzero(np.triu(adj))):
+                ax.plot(pos[[j, k], 0], pos[[j, k], 1], color="white", lw=0.6, alpha=0.6)
+            for p in pos:
+                ax.add_patch(self._plt.Circle(p, cfg.sonar_radius, fill=False, color="cyan", lw=0.8, alpha=0.8))
+            ax.quiver(pos[:, 0], pos[:, 1], np.cos(heading), np.sin(heading), color="cyan", scale=25, width=0.006)
+            ax.scatter(targets[:, 0], targets[:, 1], marker="x", color="red", s=40, label="targets (truth)")
+            ax.set_xlim(0, cfg.area_width)
+            ax.set_ylim(0, cfg.area_height)
+            ax.set_title(title, fontsize=10)
+            ax.set_xticks([])
+            ax.set_yticks([])
+        m = env.metrics()
+        self.fig.suptitle(
+            f"t = {env.t}   exploration {m['exploration_rate']:.3f}   uncertainty {m['uncertainty']:.1f}   "
+            f"targets detected {int(m['targets_detected'])}/{cfg.n_targets}",
+            fontsize=10,
+        )
+        self.canvas.draw()
+        return np.asarray(self.canvas.buffer_rgba())[..., :3].copy()
+
+    def show(self, frame: np.ndarray) -> None:
+        """``human`` mode: an interactive window when a display exists."""
+        if self._window is None:
+            self._window = self._plt.figure("auv_search_v0")
+        self._window.clf()
+        self._window.figimage(frame)
+        self._plt.pause(0.001)
+
+    def close(self) -> None:
+        self._plt.close(self.fig)
+        if self._window is not None:
+            self._plt.close(self._window)
+
+
+def save_gif(
+    env,
+    policy: Callable[[dict], dict],
+    path: str | Path,
+    *,
+    seed: int = 0,
+    every: int = 5,
+    fps: int = 10,
+) -> Path:
+    """Run one episode of ``policy`` (observations -> actions) and write every ``every``-th
+    frame to an animated GIF at ``path`` (written to a temp file, then renamed)."""
+    from PIL import Image
+
+    if env.render_mode != "rgb_array":
+        raise ValueError("save_gif needs an env made with render_mode='rgb_array'")
+    path = Path(path)
+    obs, _ = env.reset(seed=seed)
+    frames = [env.render()]
+    while env.agents:
+        obs, *_ = env.step(policy(obs))
+        if env.t % every == 0 or not env.agents:
+            frames.append(env.render())
+    images = [Image.fromarray(f) for f in frames]
+    tmp = path.with_suffix(".tmp.gif")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    images[0].save(tmp, save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0)
+    tmp.replace(path)
+    return path

@@ -1,0 +1,81 @@
+"""Moving targets (section 3.1, assumption 3): constant speed, wandering heading, evasive.
+
+A policy maps the current target and AUV positions to new target headings. Both built-in
+policies share the same integrator: constant-speed motion that reflects off the boundary.
+"""
+
+from __future__ import annotations
+
+from typing import Callable, Protocol
+
+import numpy as np
+
+from benchmark.config import EnvConfig
+from benchmark.geometry import offsets, wrap_angle
+
+
+class TargetPolicy(Protocol):
+    def __call__(
+        self, rng: np.random.Generator, pos: np.ndarray, heading: np.ndarray, auv_pos: np.ndarray
+    ) -> np.ndarray: ...
+
+
+def random_policy(cfg: EnvConfig) -> TargetPolicy:
+    """A random walk of the heading; targets ignore the fleet."""
+
+    def policy(rng, pos, heading, auv_pos):
+        return heading + cfg.target_wander * rng.standard_normal(heading.shape)
+
+    return policy
+
+
+def evasive_policy(cfg: EnvConfig) -> TargetPolicy:
+    """Wander, but turn away from the nearest AUV within ``R_s`` and from targets that are
+    closer than ``target_separation``, at most ``target_turn_rate`` per step."""
+
+    idx = np.arange(cfg.n_targets)
+    turn_rate = cfg.target_turn_rate
+
+    def policy(rng, pos, heading, auv_pos):
+        wander = heading + cfg.target_wander * rng.standard_normal(heading.shape)
+        away = offsets(pos, auv_pos)  # (T, A): from each AUV to each target
+        dist = np.abs(away)
+        nearest = dist.argmin(axis=1)
+        d_nearest = dist[idx, nearest]
+        threatened = d_nearest <= cfg.sonar_radius
+        # unit vector away from the nearest AUV, plus unit vectors away from crowding targets
+        push = away[idx, nearest] * (threatened / np.maximum(d_nearest, 1e-9))
+        sep = offsets(pos, pos)
+        d_sep = np.abs(sep)
+        close = (d_sep < cfg.target_separation) & (d_sep > 0)
+        push = push + np.add.reduce(sep * (close / np.where(close, d_sep, 1.0)), axis=1)
+        steer = threatened | np.logical_or.reduce(close, axis=1)
+        turn = np.minimum(np.maximum(wrap_angle(np.angle(push) - heading), -turn_rate), turn_rate)
+        return np.where(steer, heading + turn, wander)
+
+    return policy
+
+
+TARGET_POLICIES: dict[str, Callable[[EnvConfig], TargetPolicy]] = {
+    "random": random_policy,
+    "evasive": evasive_policy,
+}
+
+
+def make_target_policy(cfg: EnvConfig) -> TargetPolicy:
+    return TARGET_POLICIES[cfg.target_policy](cfg)
+
+
+def move_targets(
+    pos: np.ndarray, heading: np.ndarray, speed: float, dt: float, bounds: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Advance at constant speed; reflect position and heading off the area's edges.
+
+    ``L - |L - |x||`` folds a position that overshot either edge back inside (one step is
+    always shorter than the area); the velocity component normal to that edge flips.
+    """
+    velocity = np.exp(1j * heading).view(np.float64).reshape(-1, 2)
+    new = pos + (speed * dt) * velocity
+    folded = bounds - np.abs(bounds - np.abs(new))
+    velocity = np.where(folded != new, -velocity, velocity)
+    return folded, np.arctan2(velocity[:, 1], velocity[:, 0])
