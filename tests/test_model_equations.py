@@ -1,0 +1,212 @@
+"""Hand-computed checks of each equation of the model (MODEL.md sections 2-5)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from benchmark import auv_search_v0, belief, sensing
+from benchmark.config import EnvConfig
+from benchmark.grid import build_grid, crop_indices, detection_area
+from benchmark.metrics import EpisodeMetrics, METRIC_NAMES
+
+PD, PF = 0.7, 0.3
+
+
+def test_log_odds_round_trip():
+    tpm = np.array([0.1, 0.5, 0.9])
+    q = np.log(1 / tpm - 1)
+    assert np.allclose(belief.target_probability(q), tpm)
+    assert q[1] == 0.0 and q[2] < 0 < q[0]
+
+
+def test_local_update_detection_miss_and_decay():
+    hit, miss = belief.measurement_deltas(PD, PF)
+    assert hit == pytest.approx(math.log(0.3 / 0.7)) and miss == pytest.approx(math.log(0.7 / 0.3))
+    q_prev = np.array([[1.0, 1.0, 1.0, 1.0]])
+    footprint = np.array([[True, True, True, False]])
+    prev_fp = np.array([[True, False, True, True]])
+    returns = np.array([[True, True, False, False]])
+    h = belief.local_update(q_prev, footprint, prev_fp, returns, 0.9, hit, miss)
+    # cell 0: sensed twice in a row, D=1 -> eta=1;  cell 1: newly sensed, D=1 -> decay 0.9
+    # cell 2: sensed twice, D=0;  cell 3: out of view -> decay only
+    expected = [1.0 + hit, 0.9 + hit, 1.0 + miss, 0.9]
+    assert np.allclose(h[0], expected)
+
+
+def test_a_detection_raises_the_target_probability():
+    hit, miss = belief.measurement_deltas(PD, PF)
+    q = belief.local_update(np.zeros((1, 1)), np.ones((1, 1), bool), np.ones((1, 1), bool),
+                            np.ones((1, 1), bool), 1.0, hit, miss)
+    assert belief.target_probability(q)[0, 0] == pytest.approx(0.7)
+
+
+def test_fusion_weights_are_one_over_fleet_size_and_stop_at_comm_radius():
+    pos = np.array([[0.0, 0.0], [400.0, 0.0], [900.0, 0.0]])  # 0-1 and 1-2 within 500 m, 0-2 not
+    adj = belief.neighbours(pos, 500.0)
+    assert adj.tolist() == [[False, True, False], [True, False, True], [False, True, False]]
+    h = np.array([[3.0], [6.0], [9.0]])
+    w = 1 / 3
+    q = belief.fuse_log_odds(h, adj, w, 20.0)
+    assert q[0, 0] == pytest.approx((1 - w) * 3 + w * 6)
+    assert q[1, 0] == pytest.approx((1 - 2 * w) * 6 + w * 3 + w * 9)
+    assert q[2, 0] == pytest.approx((1 - w) * 9 + w * 6)
+    assert np.abs(belief.fuse_log_odds(np.array([[50.0], [-50.0], [0.0]]), adj * False, w, 20.0)).max() == 20.0
+
+
+def test_uncertainty_is_exp_minus_abs_q():
+    q = np.array([-2.0, 0.0, 3.0])
+    assert np.allclose(belief.uncertainty(q), [math.exp(-2), 1.0, math.exp(-3)])
+
+
+def test_search_map_takes_t_on_footprint_then_neighbour_max():
+    e = np.array([[1.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 3.0]])
+    footprint = np.array([[True, False, False], [False, False, False], [False, False, False]])
+    adj = np.array([[False, True, False], [True, False, False], [False, False, False]])
+    out = belief.update_search_map(e, footprint, 5, adj)
+    assert out.tolist() == [[5.0, 2.0, 0.0], [5.0, 2.0, 0.0], [0.0, 0.0, 3.0]]
+
+
+def test_position_map_reaches_two_hops():
+    cells = np.array([0, 1, 2, 3])
+    # chain 0-1-2-3: AUV 0 learns of 1 directly and of 2 through 1's map, never of 3
+    adj = np.zeros((4, 4), bool)
+    for j in range(3):
+        adj[j, j + 1] = adj[j + 1, j] = True
+    p = belief.position_map(cells, adj, 5)
+    assert p[0].tolist() == [True, True, True, False, False]
+    assert p[1].tolist() == [True, True, True, True, False]
+
+
+@pytest.mark.parametrize("radius, count", [(100.0, 5), (200.0, 13), (300.0, 29)])
+def test_detection_area_cell_count(radius, count):
+    grid = build_grid(EnvConfig(sonar_radius=radius))
+    centre = 5 * 10 + 5
+    assert grid.footprints[centre].sum() == count
+    assert detection_area(grid.centres, radius)[0].sum() < count  # clipped at the corner
+
+
+def test_detection_probability_exponential_and_false_alarm():
+    dist = np.array([[100.0, 300.0]])  # one AUV, two targets
+    p = sensing.detection_probability(dist, np.array([2, 2]), 4, 200.0, PD, PF, "exponential")
+    assert p[0].tolist() == pytest.approx([PF, PF, math.exp(-0.5), PF])  # nearest target counts
+    p = sensing.detection_probability(dist, np.array([1, 3]), 4, 200.0, PD, PF, "constant")
+    assert p[0].tolist() == pytest.approx([PF, PD, PF, PD])
+
+
+def test_sonar_returns_only_inside_the_footprint():
+    rng = np.random.default_rng(0)
+    footprint = np.array([[True, False] * 50])
+    d = sensing.sonar_returns(rng, np.ones((1, 100)), footprint)
+    assert d[0, ::2].all() and not d[0, 1::2].any()
+
+
+def test_crop_is_centred_and_padded():
+    idx = crop_indices(4, 3, 3)
+    assert idx[0].reshape(3, 3).tolist() == [[12, 12, 12], [12, 0, 1], [12, 4, 5]]
+
+
+def test_observation_padding_values_outside_the_area():
+    env = auv_search_v0.parallel_env(n_agents=1, obs_size=7)
+    obs, _ = env.reset(seed=0)
+    o = obs["auv_0"]  # AUV in cell (0, 0): the 3 rows below and columns left lie outside
+    assert (o[:, :3, :] == np.array([0, 0, 1, 0], dtype=np.float32)[:, None, None]).all()
+    assert (o[1, 3:, 3:] == 1.0).all()  # unknown area inside: U = 1
+    assert o[3, 3, 3] == 1.0  # own position
+
+
+def _frozen_env(monkeypatch, **kwargs):
+    """An env whose sonar says D=1 on every footprint cell, so a step is deterministic."""
+    monkeypatch.setattr(sensing, "sonar_returns", lambda rng, p, fp: fp.copy())
+    kwargs.setdefault("target_speed", 0.0)
+    env = auv_search_v0.parallel_env(**kwargs)
+    env.reset(seed=0)
+    return env
+
+
+def test_kinematics_follow_eq7():
+    env = auv_search_v0.parallel_env(n_agents=2, auv_speed=3.0, dt=2.0)
+    env.reset(seed=0)
+    pos0, psi0 = env.auv_poses()
+    env.step({"auv_0": np.array([0.1]), "auv_1": np.array([-0.2])})
+    pos, psi = env.auv_poses()
+    assert np.allclose(psi, psi0 + [0.1, -0.2])
+    assert np.allclose(pos, pos0 + 6.0 * np.stack([np.cos(psi), np.sin(psi)], axis=1))
+
+
+def test_reward_terms_by_hand(monkeypatch):
+    env = _frozen_env(monkeypatch, n_agents=3, xi=0.6)
+    pos = np.array([[50.0, 500.0], [120.0, 500.0], [900.0, 998.5]])
+    env._pos, env._heading = pos.copy(), np.array([np.pi, 0.0, np.pi / 2])
+    before = env.agent_maps()
+    env.step({a: np.zeros(1) for a in env.agents})
+    after = env.agent_maps()
+    terms = env.last_reward_terms
+    # r1: uncertainty reduction of the AUV's own map
+    assert np.allclose(terms[:, 0], (before["uncertainty"] - after["uncertainty"]).sum(axis=(1, 2)))
+    # r2: change of the AUV's own exploration rate, beta = sum E / (t M N)
+    assert np.allclose(terms[:, 1], after["search"].sum(axis=(1, 2)) / 100 - 0.0)
+    # r3: cells crossing xi with nobody there before; all maps started at 0.5 < xi
+    crossed = (after["tpm"] >= 0.6).sum(axis=(1, 2))
+    assert crossed.min() > 0 and np.array_equal(terms[:, 2], crossed)
+    # r4: AUVs 0 and 1 are 70 m apart (< 100 m); r5: AUV 2 hits the top edge
+    assert terms[:, 3].tolist() == [-1.0, -1.0, 0.0]
+    assert terms[:, 4].tolist() == [0.0, 0.0, -1.0]
+    cfg = env.cfg
+    w = np.array([cfg.w_uncertainty, cfg.w_exploration, cfg.w_detection, cfg.w_collision, cfg.w_boundary])
+    assert env.metrics()["boundary_hits"] == 1 and env.metrics()["collisions"] == 1
+    assert np.allclose(terms @ w, (terms * w).sum(axis=1))
+
+
+def test_first_detection_reward_not_paid_twice(monkeypatch):
+    env = _frozen_env(monkeypatch, n_agents=2, xi=0.6, comm_radius=1.0)
+    env._pos = np.array([[150.0, 150.0], [850.0, 850.0]])
+    env.step({a: np.zeros(1) for a in env.agents})
+    # AUV 1 now moves where AUV 0 already holds TPM >= xi: no reward for those cells
+    q = env._q.copy()
+    q[0, :] = math.log(1 / 0.95 - 1)
+    env._q = q
+    env._pos = np.array([[150.0, 150.0], [150.0, 160.0]])
+    env._footprint[:] = False
+    env.step({a: np.zeros(1) for a in env.agents})
+    assert env.last_reward_terms[1, 2] == 0.0
+
+
+def test_objective_metrics_on_a_constructed_state():
+    m = EpisodeMetrics(n_targets=2, n_cells=4, max_cycles=10, q_threshold=math.log(1 / 0.9 - 1))
+    e = np.array([[4.0, 0.0, 2.0, 0.0], [1.0, 3.0, 0.0, 0.0]])
+    q_hit = math.log(1 / 0.95 - 1)
+    q = np.array([[q_hit, 0.0, q_hit, 0.0], [q_hit, 0.0, q_hit, 0.0]])
+    fp = np.array([[True, True, False, False], [False, False, False, False]])
+    m.record(4, e, q, target_cells=np.array([0, 3]), footprint=fp, close_pairs=2, boundary_hits=1)
+    got = m.current()
+    assert got["exploration_rate"] == pytest.approx((4 + 3 + 2 + 0) / (4 * 4))
+    assert got["uncertainty"] == pytest.approx(2 * 0.05 / 0.95 + 2 * 1.0)
+    assert got["detected_cells"] == 2
+    assert got["targets_detected"] == 1 and got["detection_recall"] == 0.5
+    assert got["false_positive_cells"] == 1  # cell 2 is at xi with no target
+    assert got["first_detection_step"] == 4 and got["mean_detection_step"] == 4
+    assert got["true_coverage"] == 0.5 and got["collisions"] == 2 and got["boundary_hits"] == 1
+    assert set(got) == set(METRIC_NAMES)
+
+
+def test_undefined_detection_times_are_none_before_any_detection():
+    m = EpisodeMetrics(n_targets=1, n_cells=2, max_cycles=3, q_threshold=-2.0)
+    m.record(0, np.zeros((1, 2)), np.zeros((1, 2)), np.array([0]), None, 0, 0)
+    assert m.current()["first_detection_step"] is None
+    assert math.isnan(m.history()["first_detection_step"][0])
+
+
+def test_state_channels():
+    env = auv_search_v0.parallel_env(n_agents=2)
+    env.reset(seed=0)
+    env.step({a: np.zeros(1) for a in env.agents})
+    s = env.state()
+    maps = env.agent_maps()
+    q_fleet = maps["log_odds"].mean(axis=0)
+    assert np.allclose(s[0], 1 / (1 + np.exp(q_fleet)), atol=1e-6)
+    assert np.allclose(s[1], np.exp(-np.abs(q_fleet)), atol=1e-6)
+    assert np.allclose(s[2], maps["search"].max(axis=0) / 1.0)
+    assert s[3].sum() == len(set(build_grid(env.cfg).cell_of(env.auv_poses()[0]).tolist()))
