@@ -1,0 +1,85 @@
+"""Learner settings: Table 2 of the paper as defaults, each a validated key.
+
+The four named methods are corners of one learner with two switches (MODEL.md section 6):
+
+=============  =======  ===========
+method         encoder  replay
+=============  =======  ===========
+maddpg         mlp      uniform
+cmaddpg        cnn      uniform
+per_cmaddpg    cnn      prioritized
+per_maddpg     mlp      prioritized   (ours: completes the 2 x 2 ablation)
+=============  =======  ===========
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any, Mapping
+
+import fieldspec
+from fieldspec import spec
+
+METHODS: dict[str, dict[str, str]] = {
+    "maddpg": {"encoder": "mlp", "replay": "uniform"},
+    "cmaddpg": {"encoder": "cnn", "replay": "uniform"},
+    "per_cmaddpg": {"encoder": "cnn", "replay": "prioritized"},
+    "per_maddpg": {"encoder": "mlp", "replay": "prioritized"},
+}
+
+
+@dataclass(frozen=True)
+class LearnerConfig:
+    """Hyperparameters of the MADDPG family (paper Table 2 unless marked ours)."""
+
+    encoder: str = spec("cnn", "network encoder: the paper's CNN or an MLP on flattened inputs", enum=("mlp", "cnn"))
+    replay: str = spec("prioritized", "experience replay: uniform or proportional prioritized",
+                       enum=("uniform", "prioritized"))
+    episodes: int = spec(1000, "training episodes N1", minimum=1)
+    warmup_episodes: int = spec(100, "initial episodes with uniformly random actions", minimum=0)
+    buffer_capacity: int = spec(500_000, "replay capacity (transitions)", minimum=1)
+    batch_size: int = spec(256, "minibatch size per agent", minimum=1)
+    gamma: float = spec(0.99, "discount factor", minimum=0, maximum=1)
+    tau: float = spec(0.01, "soft target update rate (every update)", exclusive_minimum=0, maximum=1)
+    actor_lr: float = spec(1e-3, "actor learning rate (Adam)", exclusive_minimum=0)
+    critic_lr: float = spec(1e-3, "critic learning rate (Adam)", exclusive_minimum=0)
+    hidden: int = spec(64, "units of each hidden fully connected layer", minimum=1)
+    noise_std: float = spec(0.1, "Gaussian exploration noise, as a fraction of the largest action",
+                            source="ours", minimum=0)
+    update_every: int = spec(1, "env steps between updates (Algorithm 1 updates at every step)",
+                             source="ours", minimum=1)
+    shared_minibatch: bool = spec(False, "one minibatch for all agents instead of one per agent (faster; "
+                                         "not the paper's Algorithm 1)", source="ours")
+    grad_clip: float = spec(0.0, "max gradient norm per network; 0 disables", source="ours", minimum=0)
+    per_alpha: float = spec(0.6, "prioritization exponent alpha", source="ours", minimum=0)
+    per_beta0: float = spec(0.4, "initial importance-sampling exponent beta (annealed to 1)", source="ours",
+                            minimum=0, maximum=1)
+    per_eps: float = spec(1e-6, "priority offset eps", source="ours", exclusive_minimum=0)
+    threads: int = spec(2, "torch intra-op threads (results are bit-identical only at a fixed count)", minimum=1)
+    device: str = spec("cpu", "torch device: cpu, or cuda when asked and available", enum=("cpu", "cuda"))
+    channels_last: bool = spec(True, "channels-last layout for the batched convolutions", source="ours")
+
+    def __post_init__(self) -> None:
+        fieldspec.validate(self)
+        if self.warmup_episodes > self.episodes:
+            raise ValueError(
+                f"LearnerConfig.warmup_episodes: must not exceed episodes ({self.episodes}), got {self.warmup_episodes}"
+            )
+
+    @classmethod
+    def from_mapping(cls, values: Mapping[str, Any] | None = None, **overrides: Any) -> "LearnerConfig":
+        return fieldspec.from_mapping(cls, values, **overrides)
+
+    @classmethod
+    def for_method(cls, method: str, **overrides: Any) -> "LearnerConfig":
+        """The config of a named method, with any other key overridden."""
+        if method not in METHODS:
+            raise ValueError(f"method: unknown method {method!r}; known: {sorted(METHODS)}")
+        clash = set(overrides) & {"encoder", "replay"}
+        if clash:
+            raise ValueError(f"method {method!r} fixes {sorted(clash)}; drop them from the overrides")
+        return cls.from_mapping({**METHODS[method], **overrides})
+
+    def replace(self, **changes: Any) -> "LearnerConfig":
+        return dataclasses.replace(self, **changes)

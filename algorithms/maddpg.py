@@ -1,0 +1,200 @@
+"""MADDPG with two switches, ``encoder`` (mlp | cnn) and ``replay`` (uniform | prioritized).
+
+Algorithm 1 of the paper: at every step, every agent ``i`` draws its own minibatch,
+regresses its centralised critic on ``y = r_i + gamma * Q'_i(s', mu'_1(o'_1), ..)``,
+ascends ``Q_i(s, a_1, .., mu_i(o_i), .., a_N)`` with its actor, and soft-updates its
+targets. All ``N`` agents run as one batched computation (:mod:`algorithms.networks`);
+with prioritized replay each agent's critic loss is weighted by its IS weights and its
+TD errors set its tree's priorities (Eqs. 41-43).
+
+The learner sees only arrays and shapes (:class:`AgentSpec`), never the environment.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from algorithms.config import LearnerConfig
+from algorithms.networks import BatchedActor, BatchedCritic
+from algorithms.replay import Batch, ReplayBuffer
+
+
+@dataclass(frozen=True)
+class AgentSpec:
+    """What the learner must know of a multi-agent task: its agents' spaces."""
+
+    n_agents: int
+    obs_shape: tuple[int, ...]
+    act_dim: int
+    act_high: float
+    state_shape: tuple[int, ...] | None = None  # needed by the CNN critic
+
+
+def resolve_device(name: str) -> torch.device:
+    if name == "cuda" and not torch.cuda.is_available():
+        raise ValueError("LearnerConfig.device: 'cuda' was asked for but no CUDA device is available")
+    return torch.device(name)
+
+
+class MADDPG:
+    def __init__(self, cfg: LearnerConfig, spec: AgentSpec, seed: int):
+        if cfg.encoder == "cnn" and (spec.state_shape is None or len(spec.state_shape) != 3 or len(spec.obs_shape) != 3):
+            raise ValueError("encoder 'cnn' needs image observations (C, H, W) and an image global state")
+        torch.set_num_threads(cfg.threads)
+        self.cfg, self.spec = cfg, spec
+        self.device = resolve_device(cfg.device)
+        self.rng = np.random.default_rng(seed)
+        torch.manual_seed(seed)
+        g = spec.n_agents
+        self.actor = BatchedActor(g, cfg.encoder, spec.obs_shape, spec.act_dim, cfg.hidden, spec.act_high,
+                                  cfg.channels_last).to(self.device)
+        self.critic = BatchedCritic(g, cfg.encoder, g, spec.obs_shape, spec.state_shape, spec.act_dim, cfg.hidden,
+                                    cfg.channels_last).to(self.device)
+        self.target_actor = copy.deepcopy(self.actor).requires_grad_(False)
+        self.target_critic = copy.deepcopy(self.critic).requires_grad_(False)
+        # Adam is element-wise, so one optimiser over stacked parameters equals one per agent.
+        self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=cfg.actor_lr)
+        self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=cfg.critic_lr)
+        self.buffer = ReplayBuffer(
+            cfg.buffer_capacity, g, spec.obs_shape, spec.act_dim,
+            spec.state_shape if cfg.encoder == "cnn" else None, groups=g,
+            prioritized=cfg.replay == "prioritized", alpha=cfg.per_alpha, eps=cfg.per_eps,
+        )
+        self._eye = torch.eye(g, device=self.device)
+        self.updates = 0
+
+    # -- acting ----------------------------------------------------------------------------
+
+    @torch.no_grad()
+    def act(self, obs: np.ndarray, explore: bool = True) -> np.ndarray:
+        """Joint action ``(A, act_dim)`` for the joint observation ``(A, *obs_shape)``."""
+        x = torch.as_tensor(obs, dtype=torch.float32, device=self.device)[:, None]
+        a = self.actor(x)[:, 0].cpu().numpy().astype(np.float64)
+        if explore and self.cfg.noise_std > 0:
+            high = self.spec.act_high
+            a = np.clip(a + self.rng.normal(0.0, self.cfg.noise_std * high, a.shape), -high, high)
+        return a
+
+    def random_actions(self) -> np.ndarray:
+        """Uniform actions for the warm-up episodes, from the learner's own RNG."""
+        high = self.spec.act_high
+        return self.rng.uniform(-high, high, (self.spec.n_agents, self.spec.act_dim))
+
+    # -- learning --------------------------------------------------------------------------
+
+    def ready(self) -> bool:
+        return len(self.buffer) >= self.cfg.batch_size
+
+    def update(self, progress: float) -> dict[str, float]:
+        """One update of every agent on its own minibatch; ``progress`` in [0, 1] anneals beta."""
+        cfg = self.cfg
+        beta = cfg.per_beta0 + (1.0 - cfg.per_beta0) * min(max(progress, 0.0), 1.0)
+        batch = self.buffer.sample(self.rng, cfg.batch_size, beta=beta, shared=cfg.shared_minibatch)
+        losses, td = self.update_on_batch(batch)
+        self.buffer.update_priorities(batch.slots, td)
+        return losses
+
+    def _tensor(self, x: np.ndarray | None) -> torch.Tensor | None:
+        return None if x is None else torch.as_tensor(np.ascontiguousarray(x), device=self.device)
+
+    def update_on_batch(self, batch: Batch) -> tuple[dict[str, float], np.ndarray]:
+        """Critic, actor and target updates on given minibatches; returns losses and TD errors."""
+        cfg, g = self.cfg, self.spec.n_agents
+        obs, next_obs = self._tensor(batch.obs), self._tensor(batch.next_obs)  # (G, B, A, *obs)
+        actions, rewards = self._tensor(batch.actions), self._tensor(batch.rewards)
+        not_done = 1.0 - self._tensor(batch.terminated).float()
+        weights = self._tensor(batch.weights)
+        n = obs.shape[1]
+        own = torch.arange(g, device=self.device)
+        critic_in = self._tensor(batch.state) if cfg.encoder == "cnn" else obs
+        next_critic_in = self._tensor(batch.next_state) if cfg.encoder == "cnn" else next_obs
+
+        with torch.no_grad():
+            # every target actor j on agent j's next observation of every minibatch g
+            per_actor = next_obs.transpose(0, 2)  # (A, B, G, *obs)
+            if cfg.shared_minibatch:
+                next_act = self.target_actor(per_actor[:, :, 0])[:, :, None].expand(-1, -1, g, -1)
+            else:
+                next_act = self.target_actor(per_actor.reshape(g, n * g, *per_actor.shape[3:])).reshape(g, n, g, -1)
+            next_joint = next_act.transpose(0, 2)  # (G, B, A, act)
+            q_next = self.target_critic(next_critic_in, next_joint)
+            y = rewards[own, :, own] + cfg.gamma * not_done * q_next
+
+        q = self.critic(critic_in, actions)
+        td = y - q
+        critic_loss = (weights * td.pow(2)).mean(dim=1).sum()
+        self.critic_opt.zero_grad(set_to_none=True)
+        critic_loss.backward()
+        self._clip(self.critic)
+        self.critic_opt.step()
+
+        own_obs = obs[own, :, own]  # (G, B, *obs)
+        mine = self.actor(own_obs)  # (G, B, act)
+        mask = self._eye[:, None, :, None]  # agent g's own slot in minibatch g
+        joint = actions * (1 - mask) + mine[:, :, None, :] * mask
+        self.critic.requires_grad_(False)
+        actor_loss = -self.critic(critic_in, joint).mean(dim=1).sum()
+        self.actor_opt.zero_grad(set_to_none=True)
+        actor_loss.backward()
+        self.critic.requires_grad_(True)
+        self._clip(self.actor)
+        self.actor_opt.step()
+
+        self._soft_update()
+        self.updates += 1
+        losses = {"critic_loss": critic_loss.item() / g, "actor_loss": actor_loss.item() / g}
+        return losses, td.detach().cpu().numpy()
+
+    def _clip(self, module: torch.nn.Module) -> None:
+        """Per-agent gradient-norm clipping (each agent's slice of the stacked parameters)."""
+        if self.cfg.grad_clip <= 0:
+            return
+        grads = [p.grad for p in module.parameters() if p.grad is not None]
+        g = self.spec.n_agents
+        per_agent = [gr.reshape(g, -1) for gr in grads]
+        norms = torch.sqrt(sum(pa.pow(2).sum(dim=1) for pa in per_agent))
+        scale = torch.clamp(self.cfg.grad_clip / (norms + 1e-6), max=1.0)
+        for pa in per_agent:
+            pa.mul_(scale[:, None])
+
+    @torch.no_grad()
+    def _soft_update(self) -> None:
+        tau = self.cfg.tau
+        for target, source in ((self.target_actor, self.actor), (self.target_critic, self.critic)):
+            torch._foreach_lerp_(list(target.parameters()), list(source.parameters()), tau)
+
+    # -- checkpointing ---------------------------------------------------------------------
+
+    def state_dict(self) -> dict:
+        return {
+            "actor": self.actor.state_dict(),
+            "critic": self.critic.state_dict(),
+            "target_actor": self.target_actor.state_dict(),
+            "target_critic": self.target_critic.state_dict(),
+            "actor_opt": self.actor_opt.state_dict(),
+            "critic_opt": self.critic_opt.state_dict(),
+            "buffer": self.buffer.state_dict(),
+            "rng": self.rng.bit_generator.state,
+            "torch_rng": torch.get_rng_state(),
+            "updates": self.updates,
+        }
+
+    def load_state_dict(self, d: dict) -> None:
+        self.actor.load_state_dict(d["actor"])
+        self.critic.load_state_dict(d["critic"])
+        self.target_actor.load_state_dict(d["target_actor"])
+        self.target_critic.load_state_dict(d["target_critic"])
+        self.actor_opt.load_state_dict(d["actor_opt"])
+        self.critic_opt.load_state_dict(d["critic_opt"])
+        self.buffer.load_state_dict(d["buffer"])
+        self.rng.bit_generator.state = d["rng"]
+        torch.set_rng_state(d["torch_rng"])
+        self.updates = d["updates"]
+
+    def policy_state_dict(self) -> dict:
+        """Just what acting needs (for evaluation checkpoints)."""
+        return {"actor": self.actor.state_dict()}

@@ -1,0 +1,108 @@
+"""Actors and centralised critics of the MADDPG family, per agent and batched over agents.
+
+Shapes: an observation is ``obs_shape`` (an image ``(C, H, W)`` for the CNN encoder, any
+shape for the MLP, which flattens it); the global state is ``(C, H, W)``. Batched modules
+take a leading group axis ``G`` (one group per agent) before the batch axis.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+import torch
+from torch import nn
+
+from algorithms.layers import BatchedMLP, BatchedPaperCNN, PaperCNN, cnn_features, mlp
+
+
+def _flat(shape: Sequence[int]) -> int:
+    return int(math.prod(shape))
+
+
+class Actor(nn.Module):
+    """One agent's deterministic policy: encoder, FC 64, FC 64, ``tanh`` scaled to the bound."""
+
+    def __init__(self, encoder: str, obs_shape: tuple[int, ...], act_dim: int, hidden: int, high: float):
+        super().__init__()
+        self.high = high
+        if encoder == "cnn":
+            self.encoder: nn.Module = PaperCNN(obs_shape[0])
+            feat = cnn_features(obs_shape[1], obs_shape[2])
+        else:
+            self.encoder = nn.Flatten()
+            feat = _flat(obs_shape)
+        self.head = mlp([feat, hidden, hidden, act_dim])
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        return torch.tanh(self.head(self.encoder(obs))) * self.high
+
+
+class Critic(nn.Module):
+    """One agent's centralised Q: CNN on the global state, or MLP on all observations;
+    the joint action joins after the encoder."""
+
+    def __init__(self, encoder: str, n_agents: int, obs_shape, state_shape, act_dim: int, hidden: int):
+        super().__init__()
+        self.encoder_kind = encoder
+        if encoder == "cnn":
+            self.encoder: nn.Module = PaperCNN(state_shape[0])
+            feat = cnn_features(state_shape[1], state_shape[2])
+        else:
+            self.encoder = nn.Flatten()
+            feat = n_agents * _flat(obs_shape)
+        self.head = mlp([feat + n_agents * act_dim, hidden, hidden, 1])
+
+    def forward(self, critic_input: torch.Tensor, joint_action: torch.Tensor) -> torch.Tensor:
+        x = self.encoder(critic_input)
+        return self.head(torch.cat([x, joint_action.flatten(1)], dim=1)).squeeze(-1)
+
+
+class BatchedActor(nn.Module):
+    """``G`` actors: ``(G, N, *obs_shape) -> (G, N, act_dim)``."""
+
+    def __init__(self, groups: int, encoder: str, obs_shape, act_dim: int, hidden: int, high: float,
+                 channels_last: bool = True):
+        super().__init__()
+        self.high = high
+        self.encoder_kind = encoder
+        if encoder == "cnn":
+            self.cnn = BatchedPaperCNN(groups, obs_shape[0], channels_last)
+            feat = cnn_features(obs_shape[1], obs_shape[2])
+        else:
+            self.cnn = None
+            feat = _flat(obs_shape)
+        self.head = BatchedMLP(groups, [feat, hidden, hidden, act_dim])
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        x = self.cnn(obs) if self.cnn is not None else obs.flatten(2)
+        return torch.tanh(self.head(x)) * self.high
+
+    def load_agents(self, actors: Sequence[Actor]) -> None:
+        if self.cnn is not None:
+            self.cnn.load_agents([a.encoder for a in actors])
+        self.head.load_agents([a.head for a in actors])
+
+
+class BatchedCritic(nn.Module):
+    """``G`` critics: ``(G, N, *input), (G, N, A, act_dim) -> (G, N)``."""
+
+    def __init__(self, groups: int, encoder: str, n_agents: int, obs_shape, state_shape, act_dim: int,
+                 hidden: int, channels_last: bool = True):
+        super().__init__()
+        if encoder == "cnn":
+            self.cnn = BatchedPaperCNN(groups, state_shape[0], channels_last)
+            feat = cnn_features(state_shape[1], state_shape[2])
+        else:
+            self.cnn = None
+            feat = n_agents * _flat(obs_shape)
+        self.head = BatchedMLP(groups, [feat + n_agents * act_dim, hidden, hidden, 1])
+
+    def forward(self, critic_input: torch.Tensor, joint_action: torch.Tensor) -> torch.Tensor:
+        x = self.cnn(critic_input) if self.cnn is not None else critic_input.flatten(2)
+        return self.head(torch.cat([x, joint_action.flatten(2)], dim=2)).squeeze(-1)
+
+    def load_agents(self, critics: Sequence[Critic]) -> None:
+        if self.cnn is not None:
+            self.cnn.load_agents([c.encoder for c in critics])
+        self.head.load_agents([c.head for c in critics])

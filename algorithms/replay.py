@@ -1,0 +1,196 @@
+"""Replay memory for all agents' transitions, uniform or proportionally prioritized.
+
+Each slot holds one frame: the joint observation (and global state, when the critic
+reads it) of one step, plus the joint action, rewards and termination taken from it.
+The next observation of slot ``k`` is the frame in slot ``k+1``, so no observation is
+stored twice. An episode's final observation takes a slot of its own that no transition
+starts from (``valid`` is False there).
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from algorithms.sumtree import SumTrees
+
+
+class Batch(NamedTuple):
+    """One minibatch per agent: every array has leading axes ``(G, B)``."""
+
+    slots: np.ndarray
+    obs: np.ndarray  # (G, B, A, *obs_shape)
+    state: np.ndarray | None  # (G, B, *state_shape)
+    actions: np.ndarray  # (G, B, A, act_dim)
+    rewards: np.ndarray  # (G, B, A)
+    terminated: np.ndarray  # (G, B)
+    next_obs: np.ndarray
+    next_state: np.ndarray | None
+    weights: np.ndarray  # (G, B) importance weights (ones for uniform replay)
+
+
+class ReplayBuffer:
+    """A ring of frames; ``groups`` minibatches (one per agent) are drawn per sample."""
+
+    def __init__(
+        self,
+        capacity: int,
+        n_agents: int,
+        obs_shape: tuple[int, ...],
+        act_dim: int,
+        state_shape: tuple[int, ...] | None,
+        groups: int,
+        prioritized: bool = False,
+        alpha: float = 0.6,
+        eps: float = 1e-6,
+    ):
+        # one extra slot per episode holds its final observation; +2 keeps the ring safe
+        self.capacity = capacity + 2
+        self.groups = groups
+        self.prioritized = prioritized
+        self.alpha = alpha
+        self.eps = eps
+        cap = self.capacity
+        self.obs = np.zeros((cap, n_agents, *obs_shape), dtype=np.float32)
+        self.state = np.zeros((cap, *state_shape), dtype=np.float32) if state_shape is not None else None
+        self.actions = np.zeros((cap, n_agents, act_dim), dtype=np.float32)
+        self.rewards = np.zeros((cap, n_agents), dtype=np.float32)
+        self.terminated = np.zeros(cap, dtype=bool)
+        self.valid = np.zeros(cap, dtype=bool)
+        self.cursor = 0  # the slot the next frame goes to
+        self.filled = 0
+        self.n_valid = 0
+        self.trees = SumTrees(groups, cap) if prioritized else None
+        self.max_priority = np.ones(groups)
+
+    def __len__(self) -> int:
+        """Number of transitions that can be sampled."""
+        return self.n_valid
+
+    def nbytes(self) -> int:
+        arrays = [self.obs, self.actions, self.rewards, self.terminated, self.valid]
+        if self.state is not None:
+            arrays.append(self.state)
+        total = sum(a.nbytes for a in arrays)
+        return total + (self.trees.nodes.nbytes if self.trees is not None else 0)
+
+    def _write_frame(self, obs: np.ndarray, state: np.ndarray | None) -> int:
+        k = self.cursor
+        self.obs[k] = obs
+        if self.state is not None:
+            self.state[k] = state
+        self.n_valid -= int(self.valid[k])
+        self.valid[k] = False
+        self.cursor = (k + 1) % self.capacity
+        self.filled = min(self.filled + 1, self.capacity)
+        return k
+
+    def start_episode(self, obs: np.ndarray, state: np.ndarray | None = None) -> None:
+        """Store the first observation of an episode."""
+        self._last = self._write_frame(obs, state)
+        if self.trees is not None:
+            self.trees.update(np.array([self._last]), np.zeros(1))
+
+    def add(
+        self,
+        actions: np.ndarray,
+        rewards: np.ndarray,
+        terminated: bool,
+        next_obs: np.ndarray,
+        next_state: np.ndarray | None = None,
+    ) -> None:
+        """Complete the transition from the last stored frame and store the next frame."""
+        k = self._last
+        nxt = self._write_frame(next_obs, next_state)
+        self.actions[k] = actions
+        self.rewards[k] = rewards
+        self.terminated[k] = terminated
+        self.valid[k] = True
+        self.n_valid += 1
+        if self.trees is not None:
+            # the new transition enters at the max priority so far; its next frame starts none
+            new = np.stack([self.max_priority**self.alpha, np.zeros(self.groups)], axis=1)
+            self.trees.update(np.array([k, nxt]), new)
+        self._last = nxt
+
+    def sample(self, rng: np.random.Generator, batch: int, beta: float = 1.0, shared: bool = False) -> Batch:
+        """``groups`` minibatches (or one, repeated, with ``shared=True``) of ``batch`` transitions."""
+        if len(self) == 0:
+            raise RuntimeError("the replay buffer holds no transition yet")
+        groups = 1 if shared else self.groups
+        if self.trees is not None:
+            slots = self.trees.sample(rng, batch)[:groups]
+            slots = slots.copy()
+            probs = self.trees.leaves()[np.arange(groups)[:, None], slots] / self.trees.totals[:groups, None]
+            weights = (len(self) * probs) ** (-beta)
+            weights = weights / weights.max(axis=1, keepdims=True)
+        else:
+            slots = rng.integers(0, self.filled, size=(groups, batch))
+            while True:  # redraw the few slots that hold an episode's final frame
+                bad = ~self.valid[slots]
+                if not bad.any():
+                    break
+                slots[bad] = rng.integers(0, self.filled, size=int(bad.sum()))
+            weights = np.ones((groups, batch))
+        if shared:
+            slots = np.broadcast_to(slots, (self.groups, batch))
+            weights = np.broadcast_to(weights, (self.groups, batch))
+        nxt = (slots + 1) % self.capacity
+        return Batch(
+            slots=slots,
+            obs=self.obs[slots],
+            state=self.state[slots] if self.state is not None else None,
+            actions=self.actions[slots],
+            rewards=self.rewards[slots],
+            terminated=self.terminated[slots],
+            next_obs=self.obs[nxt],
+            next_state=self.state[nxt] if self.state is not None else None,
+            weights=weights.astype(np.float32),
+        )
+
+    def update_priorities(self, slots: np.ndarray, td_errors: np.ndarray) -> None:
+        """``p = |delta| + eps`` per agent's tree; ``slots`` and ``td_errors`` are ``(G, B)``."""
+        if self.trees is None:
+            return
+        p = np.abs(td_errors) + self.eps
+        self.max_priority = np.maximum(self.max_priority, p.max(axis=1))
+        self.trees.update(slots, p**self.alpha)
+
+    # -- checkpointing -----------------------------------------------------------------
+
+    def state_dict(self) -> dict:
+        """The filled part of the buffer and its counters (priorities included)."""
+        n = self.filled
+        out = {
+            "capacity": self.capacity,
+            "cursor": self.cursor,
+            "filled": n,
+            "n_valid": self.n_valid,
+            "last": getattr(self, "_last", 0),
+            "obs": self.obs[:n].copy(),
+            "actions": self.actions[:n].copy(),
+            "rewards": self.rewards[:n].copy(),
+            "terminated": self.terminated[:n].copy(),
+            "valid": self.valid[:n].copy(),
+            "max_priority": self.max_priority.copy(),
+        }
+        if self.state is not None:
+            out["state"] = self.state[:n].copy()
+        if self.trees is not None:
+            out["priorities"] = self.trees.leaves()[:, :n].copy()
+        return out
+
+    def load_state_dict(self, d: dict) -> None:
+        if d["capacity"] != self.capacity:
+            raise ValueError(f"replay capacity mismatch: checkpoint {d['capacity'] - 2}, config {self.capacity - 2}")
+        n = d["filled"]
+        self.cursor, self.filled, self._last, self.n_valid = d["cursor"], n, d["last"], d["n_valid"]
+        self.obs[:n], self.actions[:n], self.rewards[:n] = d["obs"], d["actions"], d["rewards"]
+        self.terminated[:n], self.valid[:n] = d["terminated"], d["valid"]
+        self.max_priority = np.asarray(d["max_priority"], dtype=np.float64).copy()
+        if self.state is not None:
+            self.state[:n] = d["state"]
+        if self.trees is not None:
+            self.trees.nodes[:] = 0.0
+            self.trees.update(np.arange(n), d["priorities"])

@@ -1,0 +1,194 @@
+"""The MADDPG family: batched-vs-reference equivalence, sum trees, replay, config errors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from algorithms.config import METHODS, LearnerConfig
+from algorithms.maddpg import MADDPG, AgentSpec
+from algorithms.reference import ReferenceMADDPG
+from algorithms.replay import ReplayBuffer
+from algorithms.sumtree import SumTrees
+
+OBS, STATE = (4, 7, 7), (4, 10, 10)
+
+
+def _spec(n):
+    return AgentSpec(n_agents=n, obs_shape=OBS, act_dim=1, act_high=np.pi / 6, state_shape=STATE)
+
+
+def _filled_learner(method, n=3, steps=80, seed=0, **overrides):
+    cfg = LearnerConfig.for_method(method, batch_size=16, buffer_capacity=500, threads=1, episodes=2,
+                                   warmup_episodes=0, **overrides)
+    learner = MADDPG(cfg, _spec(n), seed)
+    rng = np.random.default_rng(seed)
+    learner.buffer.start_episode(rng.random((n, *OBS), dtype=np.float32), rng.random(STATE, dtype=np.float32))
+    for t in range(steps):
+        learner.buffer.add(rng.uniform(-0.5, 0.5, (n, 1)), rng.normal(size=n), False,
+                           rng.random((n, *OBS), dtype=np.float32), rng.random(STATE, dtype=np.float32))
+    return learner
+
+
+@pytest.mark.parametrize("encoder", ["mlp", "cnn"])
+def test_batched_learner_matches_per_agent_reference(encoder):
+    torch.set_num_threads(1)
+    n = 3
+    method = "maddpg" if encoder == "mlp" else "cmaddpg"
+    learner = _filled_learner(method, n)
+    ref = ReferenceMADDPG(learner.cfg, learner.spec, seed=1)
+    for batched, modules in ((learner.actor, ref.actors), (learner.critic, ref.critics),
+                             (learner.target_actor, ref.target_actors), (learner.target_critic, ref.target_critics)):
+        batched.load_agents(modules)
+
+    batch = learner.buffer.sample(np.random.default_rng(5), 16)
+    # forward pass: same outputs
+    obs = torch.as_tensor(batch.obs)
+    own = obs[torch.arange(n), :, torch.arange(n)]
+    out = learner.actor(own)
+    for i in range(n):
+        assert torch.allclose(out[i], ref.actors[i](own[i]), atol=1e-6)
+    # gradients of one critic loss agree
+    critic_in = torch.as_tensor(batch.state if encoder == "cnn" else batch.obs)
+    q = learner.critic(critic_in, torch.as_tensor(batch.actions))
+    q.sum().backward()
+    for i in range(n):
+        qi = ref.critics[i](critic_in[i], torch.as_tensor(batch.actions[i]))
+        assert torch.allclose(q[i], qi, atol=1e-5)
+        qi.sum().backward()
+    ref_head_grad = torch.stack([c.head[0].weight.grad.t() for c in ref.critics])
+    assert torch.allclose(learner.critic.head.layers[0].weight.grad, ref_head_grad, atol=1e-4)
+    learner.critic.zero_grad()
+    for c in ref.critics:
+        c.zero_grad()
+
+    for step in range(3):
+        batch = learner.buffer.sample(np.random.default_rng(10 + step), 16)
+        _, td = learner.update_on_batch(batch)
+        ref_td = ref.update_on_batch(batch)
+        assert np.allclose(td, torch.stack(ref_td).numpy(), atol=1e-4)
+    for i in range(n):
+        mine = torch.cat([p[i].flatten() for p in _per_agent_params(learner.actor, n)])
+        theirs = torch.cat([_ref_flat(ref.actors[i], encoder)])
+        assert torch.allclose(mine, theirs, atol=1e-5)
+
+
+def _per_agent_params(batched, n):
+    """Batched parameters split into per-agent slices, in the reference's order."""
+    out = []
+    if batched.cnn is not None:
+        for conv in (batched.cnn.conv1, batched.cnn.conv2):
+            out += [conv.weight.reshape(n, -1), conv.bias.reshape(n, -1)]
+    for layer in batched.head.layers:
+        out += [layer.weight.transpose(1, 2).reshape(n, -1), layer.bias.reshape(n, -1)]
+    return out
+
+
+def _ref_flat(actor, encoder):
+    parts = []
+    if encoder == "cnn":
+        for conv in (actor.encoder.conv1, actor.encoder.conv2):
+            parts += [conv.weight.flatten(), conv.bias.flatten()]
+    for m in actor.head:
+        if isinstance(m, torch.nn.Linear):
+            parts += [m.weight.flatten(), m.bias.flatten()]
+    return torch.cat(parts)
+
+
+@pytest.mark.parametrize("n", [3, 6, 9])
+@pytest.mark.parametrize("method", sorted(METHODS))
+def test_shapes_for_every_method_and_fleet_size(method, n):
+    learner = _filled_learner(method, n, steps=20)
+    a = learner.act(np.zeros((n, *OBS), dtype=np.float32))
+    assert a.shape == (n, 1) and (np.abs(a) <= np.pi / 6 + 1e-7).all()
+    losses = learner.update(progress=0.0)
+    assert set(losses) == {"critic_loss", "actor_loss"} and all(np.isfinite(list(losses.values())))
+
+
+def test_soft_update_moves_targets_by_tau():
+    learner = _filled_learner("maddpg", 2, steps=5, tau=0.25)
+    before = [p.clone() for p in learner.target_actor.parameters()]
+    with torch.no_grad():
+        for p in learner.actor.parameters():
+            p.add_(1.0)
+    learner._soft_update()
+    for b, t, s in zip(before, learner.target_actor.parameters(), learner.actor.parameters()):
+        assert torch.allclose(t, b + 0.25 * (s - b), atol=1e-6)
+
+
+def test_sum_tree_sampling_frequencies_follow_priorities():
+    trees = SumTrees(2, 10)
+    p = np.array([[1, 2, 3, 4, 0, 0, 5, 1, 2, 2], [0, 0, 0, 0, 0, 0, 0, 0, 1, 3]], dtype=float)
+    trees.update(np.arange(10), p)
+    assert np.allclose(trees.totals, p.sum(axis=1))
+    rng = np.random.default_rng(0)
+    counts = np.zeros((2, 10))
+    draws = 200
+    for _ in range(draws):
+        s = trees.sample(rng, 100)
+        np.add.at(counts, (np.arange(2)[:, None], s), 1)
+    freq = counts / (draws * 100)
+    expected = p / p.sum(axis=1, keepdims=True)
+    # binomial standard error of 20,000 draws is below 0.0036; allow 5 of them
+    assert np.abs(freq - expected).max() < 0.018
+    assert counts[:, 4:6].sum() == 0 and counts[1, :8].sum() == 0
+
+
+def test_sum_tree_updates_and_non_power_of_two_capacity():
+    trees = SumTrees(1, 5)
+    trees.update(np.arange(5), np.ones((1, 5)))
+    trees.update(np.array([2, 2]), np.array([[7.0, 3.0]]))  # the last write wins
+    assert trees.totals[0] == 7.0 and trees.leaves()[0, 2] == 3.0
+    assert trees.find(np.array([[2.5]]))[0, 0] == 2
+
+
+def test_replay_wraps_around_and_next_obs_is_the_following_frame():
+    buf = ReplayBuffer(5, 1, (1,), 1, None, groups=1)
+    buf.start_episode(np.array([[0.0]]))
+    for t in range(1, 12):
+        buf.add(np.zeros((1, 1)), np.array([float(t)]), False, np.array([[float(t)]]))
+        if t == 6:
+            buf.start_episode(np.array([[100.0]]))
+    batch = buf.sample(np.random.default_rng(0), 200)
+    obs, nxt, rew = batch.obs[0, :, 0, 0], batch.next_obs[0, :, 0, 0], batch.rewards[0, :, 0]
+    assert np.all(nxt == rew)  # the reward of step t came with observation t
+    assert np.all((obs == nxt - 1) | (obs == 100.0))
+    assert len(buf) <= buf.capacity and set(rew.tolist()) <= set(range(7, 12))
+
+
+def test_prioritized_weights_and_priority_updates():
+    learner = _filled_learner("per_maddpg", 2, steps=30)
+    buf = learner.buffer
+    batch = buf.sample(np.random.default_rng(0), 8, beta=0.5)
+    assert np.allclose(batch.weights.max(axis=1), 1.0) and (batch.weights > 0).all()
+    td = np.zeros((2, 8))
+    td[0, 0] = 10.0
+    buf.update_priorities(batch.slots, td)
+    slot = batch.slots[0, 0]
+    assert buf.trees.leaves()[0, slot] == pytest.approx((10.0 + buf.eps) ** buf.alpha)
+    assert buf.max_priority[0] == pytest.approx(10.0 + buf.eps)
+    # a new transition enters at the max priority
+    buf.add(np.zeros((2, 1)), np.zeros(2), False, np.zeros((2, *OBS), np.float32), None)
+    assert buf.trees.leaves()[0, buf._last - 1] == pytest.approx((10.0 + buf.eps) ** buf.alpha)
+
+
+def test_replay_stores_each_observation_once():
+    buf = ReplayBuffer(100, 6, OBS, 1, STATE, groups=6)
+    assert buf.obs.shape[0] == buf.capacity and not hasattr(buf, "next_obs")
+
+
+@pytest.mark.parametrize(
+    "kwargs, field",
+    [({"batch_size": 0}, "batch_size"), ({"gamma": 1.5}, "gamma"), ({"tau": 0.0}, "tau"),
+     ({"actor_lr": -1e-3}, "actor_lr"), ({"threads": 0}, "threads"), ({"device": "tpu"}, "device"),
+     ({"episodes": 5, "warmup_episodes": 6}, "warmup_episodes"), ({"bogus": 1}, "bogus")],
+)
+def test_invalid_hyperparameters_name_the_field(kwargs, field):
+    with pytest.raises(ValueError, match=field):
+        LearnerConfig.for_method("maddpg", **kwargs)
+
+
+def test_unknown_method_is_refused():
+    with pytest.raises(ValueError, match="method"):
+        LearnerConfig.for_method("qmix")
