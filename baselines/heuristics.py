@@ -1,0 +1,131 @@
+"""Training-free baselines: a lawnmower sweep, greedy uncertainty seeking, random turns.
+
+Each is a :class:`baselines.policy.Policy` and is vectorised over AUVs (and candidate
+turns, for greedy); none loops over cells. All read the task only through its public
+accessors.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from benchmark.geometry import wrap_angle
+
+
+def _steer(pos: np.ndarray, heading: np.ndarray, goal: np.ndarray, max_turn: float) -> np.ndarray:
+    """Turn rate towards ``goal``, within the limit."""
+    desired = np.arctan2(goal[:, 1] - pos[:, 1], goal[:, 0] - pos[:, 0])
+    return np.clip(wrap_angle(desired - heading), -max_turn, max_turn)
+
+
+def lawnmower_routes(n_agents: int, width: float, height: float, sonar_radius: float,
+                     margin: float) -> list[np.ndarray]:
+    """Boustrophedon waypoints per AUV over equal vertical strips of the area.
+
+    Lanes are ``2 R_s`` apart (a footprint reaches ``R_s`` either side), centred in the
+    strip; each route runs up the first lane, across, down the next, and so on.
+    """
+    strip = width / n_agents
+    spacing = 2.0 * sonar_radius
+    routes = []
+    for i in range(n_agents):
+        x0 = i * strip
+        n_lanes = max(1, int(np.ceil(strip / spacing)))
+        lanes = x0 + (np.arange(n_lanes) + 0.5) * (strip / n_lanes)
+        lo, hi = margin, height - margin
+        points = []
+        for k, x in enumerate(lanes):
+            ends = (lo, hi) if k % 2 == 0 else (hi, lo)
+            points += [(x, ends[0]), (x, ends[1])]
+        routes.append(np.array(points))
+    return routes
+
+
+class LawnmowerPolicy:
+    """Each AUV sweeps its own strip and then sweeps it again in reverse, forever.
+
+    The route depends only on the scenario (fleet size, area, sonar radius); the controller
+    only turns towards the current waypoint, so speed and turn limit are obeyed by design.
+    """
+
+    name = "lawnmower"
+
+    def reset(self, env, seed: int | None = None) -> None:
+        cfg = self.cfg = env.cfg
+        self.env = env
+        margin = min(cfg.cell_height / 2, cfg.area_height / 4)
+        routes = lawnmower_routes(cfg.n_agents, cfg.area_width, cfg.area_height, cfg.sonar_radius, margin)
+        # loop: forward then backward; pad to a common length so all AUVs index one array
+        loops = [np.concatenate([r, r[::-1][1:-1]]) if len(r) > 2 else r for r in routes]
+        self.lengths = np.array([len(r) for r in loops])
+        longest = self.lengths.max()
+        self.routes = np.stack([np.concatenate([r, np.repeat(r[-1:], longest - len(r), axis=0)]) for r in loops])
+        self.index = np.zeros(cfg.n_agents, dtype=np.int64)
+        self.reach = max(cfg.auv_speed * cfg.dt * 2.0, 1e-6)
+
+    def act(self, obs: dict) -> dict:
+        pos, heading = self.env.auv_poses()
+        rows = np.arange(len(pos))
+        goal = self.routes[rows, self.index]
+        arrived = np.hypot(*(goal - pos).T) <= self.reach
+        self.index = np.where(arrived, (self.index + 1) % self.lengths, self.index)
+        goal = self.routes[rows, self.index]
+        dpsi = _steer(pos, heading, goal, self.cfg.max_turn)
+        return {a: dpsi[i : i + 1] for i, a in enumerate(self.env.agents)}
+
+
+class GreedyPolicy:
+    """Each AUV takes the turn whose look-ahead footprint covers the most uncertainty in
+    its own map, penalised for leaving the area or closing within ``d_safe`` of a known
+    neighbour. Decentralised: one AUV's maps and its neighbours' reported positions."""
+
+    name = "greedy"
+
+    def __init__(self, n_candidates: int = 7, lookahead: float | None = None, penalty: float = 1e3):
+        self.n_candidates = n_candidates
+        self.lookahead = lookahead
+        self.penalty = penalty
+
+    def reset(self, env, seed: int | None = None) -> None:
+        cfg = self.cfg = env.cfg
+        self.env = env
+        self.turns = np.linspace(-cfg.max_turn, cfg.max_turn, self.n_candidates)
+        # look one cell ahead: the footprint changes cell by cell
+        self.ahead = self.lookahead if self.lookahead is not None else max(cfg.cell_width, cfg.cell_height)
+        self.footprints = env.grid.footprints.astype(np.float64)  # (C, C)
+
+    def act(self, obs: dict) -> dict:
+        cfg, env = self.cfg, self.env
+        pos, heading = env.auv_poses()
+        new_heading = heading[:, None] + self.turns[None, :]  # (A, K)
+        ahead = pos[:, None, :] + self.ahead * np.stack([np.cos(new_heading), np.sin(new_heading)], axis=-1)
+        bounds = np.array([cfg.area_width, cfg.area_height])
+        outside = ((ahead < 0) | (ahead > bounds)).any(axis=-1)
+        cells = env.grid.cell_of(np.clip(ahead, 0, bounds))  # (A, K)
+        u = env.agent_maps()["uncertainty"].reshape(cfg.n_agents, -1)  # each AUV's own map
+        # uncertainty under the footprint of each candidate cell, from the AUV's own map
+        gain = np.einsum("akc,ac->ak", self.footprints[cells], u)
+        known = env.neighbour_matrix()
+        gap = np.linalg.norm(ahead[:, :, None, :] - pos[None, None, :, :], axis=-1)  # (A, K, A)
+        crowding = ((gap < cfg.safe_distance) & known[:, None, :]).any(axis=-1)
+        score = gain - self.penalty * (outside | crowding) - 1e-6 * np.abs(self.turns)[None, :]
+        dpsi = self.turns[np.argmax(score, axis=1)]
+        return {a: dpsi[i : i + 1] for i, a in enumerate(env.agents)}
+
+
+class RandomPolicy:
+    """Uniform turn rates within the limit: the floor every method must beat."""
+
+    name = "random"
+
+    def reset(self, env, seed: int | None = None) -> None:
+        self.env = env
+        self.rng = np.random.default_rng(seed)
+        self.limit = env.cfg.max_turn
+
+    def act(self, obs: dict) -> dict:
+        dpsi = self.rng.uniform(-self.limit, self.limit, len(self.env.agents))
+        return {a: dpsi[i : i + 1] for i, a in enumerate(self.env.agents)}
+
+
+HEURISTICS = {"lawnmower": LawnmowerPolicy, "greedy": GreedyPolicy, "random": RandomPolicy}

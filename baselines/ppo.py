@@ -1,0 +1,117 @@
+"""Parameter-sharing PPO: one Stable-Baselines3 policy for every AUV, through SuperSuit.
+
+The AUVs become the sub-environments of one SB3 vector env
+(``pettingzoo_env_to_vec_env_v1`` then ``concat_vec_envs_v1``), so PPO sees every AUV's
+transition as a sample for the single shared policy. The policy's encoder is the
+paper's CNN (:class:`algorithms.layers.PaperCNN`) as an SB3 features extractor.
+
+Seeding: ``PPO(seed=...)`` calls ``env.seed``, which SuperSuit's ``ConcatVecEnv`` lacks;
+so the process is seeded with ``set_random_seed`` and the inner env reset with the seed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Mapping
+
+import gymnasium as gym
+import numpy as np
+import torch
+from torch import nn
+
+import fieldspec
+from algorithms.layers import PaperCNN
+from benchmark.config import EnvConfig
+from benchmark.env import AUVSearchEnv
+from fieldspec import spec
+
+
+def paper_cnn_extractor():
+    """The SB3 features-extractor class (built on first use, so importing this module
+    does not import SB3)."""
+    from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
+
+    class PaperCNNFeatures(BaseFeaturesExtractor):
+        """The paper's CNN, then FC 64 and FC 64 with ReLU (MODEL.md section 6)."""
+
+        def __init__(self, observation_space: gym.spaces.Box, features_dim: int = 64):
+            super().__init__(observation_space, features_dim)
+            self.cnn = PaperCNN(observation_space.shape[0])
+            with torch.no_grad():  # size the flatten by one dry pass of a sampled observation
+                flat = self.cnn(torch.as_tensor(observation_space.sample()[None]).float()).shape[1]
+            self.fc = nn.Sequential(nn.Linear(flat, features_dim), nn.ReLU(), nn.Linear(features_dim, features_dim),
+                                    nn.ReLU())
+
+        def forward(self, observations: torch.Tensor) -> torch.Tensor:
+            return self.fc(self.cnn(observations))
+
+    return PaperCNNFeatures
+
+
+@dataclass(frozen=True)
+class PPOConfig:
+    """Budget and hyperparameters of parameter-sharing PPO (all ours; SB3 defaults otherwise)."""
+
+    episodes: int = spec(200, "training episodes (each AUV-step is one PPO sample)", source="ours", minimum=1)
+    n_steps: int = spec(500, "env steps per rollout per AUV", source="ours", minimum=2)
+    batch_size: int = spec(500, "PPO minibatch (AUV-steps)", source="ours", minimum=2)
+    n_epochs: int = spec(5, "optimisation epochs per rollout", source="ours", minimum=1)
+    learning_rate: float = spec(3e-4, "Adam learning rate", source="ours", exclusive_minimum=0)
+    gamma: float = spec(0.99, "discount factor", source="ours", minimum=0, maximum=1)
+    ent_coef: float = spec(0.0, "entropy bonus", source="ours", minimum=0)
+    hidden: int = spec(64, "units of the CNN's two FC layers", source="ours", minimum=1)
+    threads: int = spec(2, "torch intra-op threads", minimum=1)
+    checkpoint_every: int = spec(20, "episodes between checkpoints", source="ours", minimum=1)
+
+    def __post_init__(self) -> None:
+        fieldspec.validate(self)
+
+    @classmethod
+    def from_mapping(cls, values: Mapping[str, Any] | None = None, **overrides: Any) -> "PPOConfig":
+        return fieldspec.from_mapping(cls, values, **overrides)
+
+
+def make_vec_env(env_cfg: EnvConfig, seed: int):
+    import supersuit as ss
+
+    par = AUVSearchEnv(env_cfg)
+    vec = ss.pettingzoo_env_to_vec_env_v1(par)
+    vec = ss.concat_vec_envs_v1(vec, 1, num_cpus=0, base_class="stable_baselines3")
+    vec.venv.reset(seed=seed)  # SB3VecEnvWrapper.reset(seed) would call the missing ConcatVecEnv.seed
+    return vec
+
+
+def build_ppo(vec, cfg: PPOConfig):
+    """SB3 PPO whose policy is the paper's CNN with linear actor and value heads."""
+    from stable_baselines3 import PPO
+
+    return PPO(
+        "MlpPolicy", vec, n_steps=cfg.n_steps, batch_size=cfg.batch_size, n_epochs=cfg.n_epochs,
+        learning_rate=cfg.learning_rate, gamma=cfg.gamma, ent_coef=cfg.ent_coef, device="cpu", verbose=0,
+        policy_kwargs={"features_extractor_class": paper_cnn_extractor(),
+                       "features_extractor_kwargs": {"features_dim": cfg.hidden}, "net_arch": []},
+    )
+
+
+class PPOPolicy:
+    """A trained shared PPO policy, acting deterministically for every AUV at once."""
+
+    name = "ps_ppo"
+
+    def __init__(self, path: str | Path, threads: int = 1):
+        from stable_baselines3 import PPO
+
+        torch.set_num_threads(threads)
+        self.model = PPO.load(path, device="cpu")
+
+    def reset(self, env, seed: int | None = None) -> None:
+        self.env = env
+        self.high = env.cfg.max_turn
+
+    def act(self, obs: dict) -> dict:
+        batch = np.stack([obs[a] for a in self.env.agents])
+        actions, _ = self.model.predict(batch, deterministic=True)
+        actions = np.clip(np.asarray(actions, dtype=np.float64).reshape(len(batch), -1), -self.high, self.high)
+        return {a: actions[i] for i, a in enumerate(self.env.agents)}
+

@@ -1,0 +1,153 @@
+"""``auv-train`` and ``auv-evaluate`` (also ``python -m runner.cli train|evaluate``).
+
+Examples::
+
+    auv-train --method per_cmaddpg --seed 0 --out runs/per_cmaddpg-s0 --learner episodes=50
+    auv-evaluate --method per_cmaddpg --policy runs/per_cmaddpg-s0/policy.pt --episodes 20 --out runs/eval
+    auv-evaluate --method greedy --env n_agents=9 --episodes 20 --out runs/greedy-n9
+
+Scenario keys (``--scenario FILE.yaml`` and/or ``--env key=value``) are those of
+:class:`benchmark.config.EnvConfig`; learner keys (``--learner key=value``) those of
+:class:`algorithms.config.LearnerConfig` or, for ``ps_ppo``, :class:`baselines.ppo.PPOConfig`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+import fieldspec
+from algorithms.config import METHODS, LearnerConfig
+from baselines.heuristics import HEURISTICS
+from benchmark.config import EnvConfig
+
+LEARNED = tuple(METHODS) + ("ps_ppo",)
+ALL_METHODS = LEARNED + tuple(HEURISTICS)
+
+
+def parse_pairs(pairs: list[str] | None, what: str) -> dict[str, Any]:
+    out = {}
+    for pair in pairs or []:
+        if "=" not in pair:
+            raise SystemExit(f"--{what}: expected key=value, got {pair!r}")
+        key, value = pair.split("=", 1)
+        out[key.strip()] = yaml.safe_load(value)
+    return out
+
+
+def load_scenario(path: str | None, pairs: list[str] | None) -> EnvConfig:
+    values: dict[str, Any] = {}
+    if path:
+        loaded = yaml.safe_load(Path(path).read_text()) or {}
+        if not isinstance(loaded, dict):
+            raise SystemExit(f"--scenario {path}: expected a mapping of EnvConfig keys")
+        values.update(loaded)
+    values.update(parse_pairs(pairs, "env"))
+    return EnvConfig.from_mapping(values)
+
+
+def _common(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--method", required=True, choices=ALL_METHODS)
+    parser.add_argument("--scenario", help="YAML file of EnvConfig keys")
+    parser.add_argument("--env", nargs="*", metavar="KEY=VALUE", help="EnvConfig overrides")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", required=True, type=Path, help="output folder")
+
+
+def train_main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(prog="auv-train", description="Train a learner or ps_ppo on one scenario.")
+    _common(parser)
+    parser.add_argument("--learner", nargs="*", metavar="KEY=VALUE", help="learner config overrides")
+    parser.add_argument("--checkpoint", type=Path, help="checkpoint file (default: OUT/checkpoint.pt|zip)")
+    parser.add_argument("--checkpoint-every", type=int, default=50, help="episodes between checkpoints")
+    args = parser.parse_args(argv)
+    try:
+        env_cfg = load_scenario(args.scenario, args.env)
+        overrides = parse_pairs(args.learner, "learner")
+        if args.method in HEURISTICS:
+            raise ValueError(f"method {args.method!r} needs no training; evaluate it directly")
+        if args.method == "ps_ppo":
+            from baselines.ppo import PPOConfig
+            from runner.train_ppo import train_ppo
+
+            cfg = PPOConfig.from_mapping(overrides)
+            train_ppo(env_cfg, cfg, args.seed, args.out, args.checkpoint)
+        else:
+            from runner.train import train_learner
+
+            cfg = LearnerConfig.for_method(args.method, **overrides)
+            if args.checkpoint_every < 1:
+                raise ValueError("--checkpoint-every: must be >= 1")
+            train_learner(args.method, env_cfg, cfg, args.seed, args.out, args.checkpoint, args.checkpoint_every)
+    except ValueError as err:
+        raise SystemExit(f"auv-train: {err}") from None
+
+
+def make_policy(method: str, policy_path: Path | None, threads: int = 1):
+    """An evaluation policy for any method of the suite."""
+    if method in HEURISTICS:
+        return HEURISTICS[method]()
+    if policy_path is None:
+        raise ValueError(f"method {method!r} is learned: pass --policy with its trained policy file")
+    if method == "ps_ppo":
+        from baselines.ppo import PPOPolicy
+
+        return PPOPolicy(policy_path, threads=threads)
+    from runner.train import LearnedPolicy
+
+    policy = LearnedPolicy(policy_path, threads=threads)
+    if policy.method != method:
+        raise ValueError(f"--policy {policy_path} holds a {policy.method!r} policy, not {method!r}")
+    return policy
+
+
+def evaluate_main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(prog="auv-evaluate", description="Evaluate a method on fixed evaluation seeds.")
+    _common(parser)
+    parser.add_argument("--policy", type=Path, help="trained policy (policy.pt or policy.zip) for learned methods")
+    parser.add_argument("--episodes", type=int, default=20)
+    parser.add_argument("--scenario-name", default="custom", help="label of the scenario in the tables")
+    parser.add_argument("--threads", type=int, default=1)
+    args = parser.parse_args(argv)
+    try:
+        import torch
+
+        torch.set_num_threads(args.threads)
+        from runner.evaluate import evaluate_policy, evaluation_seeds
+        from runner.files import write_json, write_table
+        from runner.provenance import provenance
+
+        if args.episodes < 1:
+            raise ValueError("--episodes: must be >= 1")
+        env_cfg = load_scenario(args.scenario, args.env)
+        policy = make_policy(args.method, args.policy, args.threads)
+        labels = {"method": args.method, "scenario": args.scenario_name, "seed": args.seed}
+
+        def report(k, n, row):
+            print(f"[eval {args.method} {args.scenario_name} seed {args.seed}] episode {k}/{n}  "
+                  f"targets {row['targets_detected']:.0f}  explore {row['exploration_rate']:.3f}  "
+                  f"uncertainty {row['uncertainty']:.1f}", flush=True)
+
+        episodes, series = evaluate_policy(policy, env_cfg, evaluation_seeds(args.episodes), labels, report)
+        write_table(args.out / "episodes.csv", episodes)
+        write_table(args.out / "series.csv.gz", series)
+        config = {"method": args.method, "env": fieldspec.to_dict(env_cfg),
+                  "policy": str(args.policy) if args.policy else None, "episodes": args.episodes}
+        write_json(args.out / "provenance.json", provenance(config, args.seed, args.threads))
+    except ValueError as err:
+        raise SystemExit(f"auv-evaluate: {err}") from None
+
+
+def main() -> None:
+    if len(sys.argv) < 2 or sys.argv[1] not in ("train", "evaluate"):
+        raise SystemExit("usage: python -m runner.cli {train|evaluate} ...")
+    command, argv = sys.argv[1], sys.argv[2:]
+    (train_main if command == "train" else evaluate_main)(argv)
+
+
+if __name__ == "__main__":
+    main()

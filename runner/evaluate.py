@@ -1,0 +1,58 @@
+"""The evaluation protocol every method shares: fixed evaluation seeds, one tidy row per
+episode with every section-4 metric, and the per-step metric series for plots."""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from benchmark.config import EnvConfig
+from benchmark.env import AUVSearchEnv
+from benchmark.metrics import METRIC_NAMES
+
+EVAL_SEED_BASE = 1_000_000  # evaluation seeds never coincide with training episode seeds
+
+
+def evaluation_seeds(n_episodes: int, base: int = EVAL_SEED_BASE) -> list[int]:
+    """The seeds of evaluation episodes ``0..n-1``: the same for every method."""
+    return [base + k for k in range(n_episodes)]
+
+
+def evaluate_policy(
+    policy: Any,
+    env_cfg: EnvConfig,
+    seeds: list[int],
+    labels: dict[str, Any],
+    progress=None,
+) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Run one episode per seed. Returns (episodes, series) tidy tables, each row labelled.
+
+    ``episodes``: one row per episode (final metrics, team return, wall time).
+    ``series``: one row per episode and step (every metric after that step).
+    """
+    env = AUVSearchEnv(env_cfg)
+    rows, series = [], []
+    for k, seed in enumerate(seeds):
+        obs, _ = env.reset(seed=seed)
+        policy.reset(env, seed=seed)
+        team_return = 0.0
+        start = time.perf_counter()
+        while env.agents:
+            obs, rewards, *_ = env.step(policy.act(obs))
+            team_return += sum(rewards.values())
+        final = env.metrics()
+        rows.append({**labels, "episode": k, "eval_seed": seed, "team_return": team_return,
+                     "steps": env.t, **{m: (np.nan if final[m] is None else final[m]) for m in METRIC_NAMES},
+                     "wall_s": time.perf_counter() - start})
+        hist = pd.DataFrame(env.metric_history())
+        hist.insert(0, "step", np.arange(len(hist)))
+        for col, val in reversed(list({**labels, "episode": k}.items())):
+            hist.insert(0, col, val)
+        series.append(hist)
+        if progress is not None:
+            progress(k + 1, len(seeds), rows[-1])
+    env.close()
+    return pd.DataFrame(rows), pd.concat(series, ignore_index=True)

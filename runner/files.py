@@ -1,0 +1,88 @@
+"""Atomic writes, so that nothing half-written is ever read as a result or checkpoint."""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import torch
+
+CHECKPOINT_FORMAT = "auv-search-checkpoint/1"
+
+
+class CheckpointError(RuntimeError):
+    """A checkpoint that is missing its marker, truncated, corrupt or holds non-finite numbers."""
+
+
+def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
+    """Write to a temp file in the same folder, fsync it, then rename over ``path``."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def write_json(path: str | Path, obj: Any) -> Path:
+    return atomic_write_bytes(path, (json.dumps(obj, indent=2, sort_keys=True, default=str) + "\n").encode())
+
+
+def write_table(path: str | Path, df: pd.DataFrame) -> Path:
+    """A tidy table as CSV (gzip when the name ends in .gz), written atomically."""
+    path = Path(path)
+    buf = io.BytesIO()
+    df.to_csv(buf, index=False, compression="gzip" if path.suffix == ".gz" else None)
+    return atomic_write_bytes(path, buf.getvalue())
+
+
+def save_checkpoint(path: str | Path, payload: dict) -> Path:
+    buf = io.BytesIO()
+    torch.save({"format": CHECKPOINT_FORMAT, **payload}, buf)
+    return atomic_write_bytes(path, buf.getvalue())
+
+
+def _check_finite(obj: Any, where: str) -> None:
+    if isinstance(obj, torch.Tensor):
+        if obj.is_floating_point() and not torch.isfinite(obj).all():
+            raise CheckpointError(f"non-finite values in {where}")
+    elif isinstance(obj, np.ndarray):
+        if np.issubdtype(obj.dtype, np.floating) and not np.isfinite(obj).all():
+            raise CheckpointError(f"non-finite values in {where}")
+    elif isinstance(obj, float):
+        if not math.isfinite(obj):
+            raise CheckpointError(f"non-finite value at {where}")
+    elif isinstance(obj, dict):
+        for k, v in obj.items():
+            _check_finite(v, f"{where}.{k}")
+    elif isinstance(obj, (list, tuple)):
+        for i, v in enumerate(obj):
+            _check_finite(v, f"{where}[{i}]")
+
+
+def load_checkpoint(path: str | Path) -> dict:
+    """Load and fully validate a checkpoint before anything uses it."""
+    path = Path(path)
+    try:
+        payload = torch.load(path, map_location="cpu", weights_only=False)
+    except Exception as err:  # truncated or corrupt files raise many different errors
+        raise CheckpointError(f"checkpoint {path} is unreadable (truncated or corrupt): {err}") from err
+    if not isinstance(payload, dict) or payload.get("format") != CHECKPOINT_FORMAT:
+        raise CheckpointError(f"checkpoint {path} is not a {CHECKPOINT_FORMAT} file")
+    _check_finite(payload, path.name)
+    return payload

@@ -1,0 +1,172 @@
+"""Training of the MADDPG family on the task: Algorithm 1's loop, resumable and logged.
+
+Outputs in ``out_dir``: ``curve.csv`` (one row per episode: returns per agent and team,
+losses, final metrics), ``policy.pt`` (what evaluation needs) and ``provenance.json``.
+The checkpoint (networks, optimisers, replay with priorities, RNG states, counters) goes
+to ``checkpoint_path``; a run started again with the same paths resumes from it.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import torch
+
+import fieldspec
+from algorithms.config import LearnerConfig
+from algorithms.maddpg import MADDPG, AgentSpec
+from benchmark.config import EnvConfig
+from benchmark.env import AUVSearchEnv
+from benchmark.metrics import METRIC_NAMES
+from runner.files import load_checkpoint, save_checkpoint, write_json, write_table
+from runner.provenance import provenance
+
+
+def episode_seed(seed: int, episode: int) -> int:
+    """Independent, reproducible env seeds per training episode."""
+    return int(np.random.SeedSequence([seed, episode]).generate_state(1)[0])
+
+
+def agent_spec(env: AUVSearchEnv) -> AgentSpec:
+    agent = env.possible_agents[0]
+    return AgentSpec(
+        n_agents=len(env.possible_agents),
+        obs_shape=tuple(env.observation_space(agent).shape),
+        act_dim=int(np.prod(env.action_space(agent).shape)),
+        act_high=float(env.action_space(agent).high.max()),
+        state_shape=tuple(env.state_space.shape),
+    )
+
+
+def stack_obs(env, obs: dict) -> np.ndarray:
+    return np.stack([obs[a] for a in env.possible_agents])
+
+
+class Progress:
+    """A progress bar on a terminal, plain periodic lines otherwise (logs, CI, Snakemake)."""
+
+    def __init__(self, total: int, start: int, label: str, every: int = 10):
+        self.total, self.label, self.every = total, label, every
+        self.bar = None
+        if sys.stderr.isatty():
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, initial=start, desc=label, unit="ep")
+        self.start = time.perf_counter()
+
+    def update(self, episode: int, row: dict) -> None:
+        msg = f"return {row['team_return']:.1f}  explore {row['exploration_rate']:.3f}"
+        if self.bar is not None:
+            self.bar.update(1)
+            self.bar.set_postfix_str(msg)
+        elif (episode + 1) % self.every == 0 or episode + 1 == self.total:
+            elapsed = time.perf_counter() - self.start
+            print(f"[{self.label}] episode {episode + 1}/{self.total}  {msg}  ({elapsed:.0f}s)", flush=True)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def train_learner(
+    method: str,
+    env_cfg: EnvConfig,
+    learner_cfg: LearnerConfig,
+    seed: int,
+    out_dir: str | Path,
+    checkpoint_path: str | Path | None = None,
+    checkpoint_every: int = 50,
+    stop_after: int | None = None,
+) -> pd.DataFrame:
+    """Train one learner; ``stop_after`` ends early after that many episodes (for tests)."""
+    out_dir = Path(out_dir)
+    checkpoint_path = Path(checkpoint_path) if checkpoint_path else out_dir / "checkpoint.pt"
+    torch.set_num_threads(learner_cfg.threads)
+    env = AUVSearchEnv(env_cfg)
+    spec = agent_spec(env)
+    learner = MADDPG(learner_cfg, spec, seed)
+    curve: list[dict[str, Any]] = []
+    start_episode = 0
+    if checkpoint_path.exists():
+        ckpt = load_checkpoint(checkpoint_path)
+        if ckpt["method"] != method or ckpt["seed"] != seed or ckpt["learner"] != fieldspec.to_dict(learner_cfg) \
+                or ckpt["env"] != fieldspec.to_dict(env_cfg):
+            raise ValueError(f"checkpoint {checkpoint_path} belongs to a different run; remove it to start afresh")
+        learner.load_state_dict(ckpt["learner_state"])
+        curve, start_episode = ckpt["curve"], ckpt["episode"]
+        print(f"resuming {method} seed {seed} from episode {start_episode}", flush=True)
+
+    cfg = learner_cfg
+    steps = env_cfg.max_cycles
+    learn_steps = max(1, (cfg.episodes - cfg.warmup_episodes) * steps)
+    progress = Progress(cfg.episodes, start_episode, f"{method} seed {seed}")
+    names = env.possible_agents
+    end = cfg.episodes if stop_after is None else min(cfg.episodes, start_episode + stop_after)
+    for ep in range(start_episode, end):
+        obs, _ = env.reset(seed=episode_seed(seed, ep))
+        o = stack_obs(env, obs)
+        learner.buffer.start_episode(o, env.state())
+        returns = np.zeros(len(names))
+        losses: dict[str, list[float]] = {"critic_loss": [], "actor_loss": []}
+        warm = ep < cfg.warmup_episodes
+        started = time.perf_counter()
+        while env.agents:
+            a = learner.random_actions() if warm else learner.act(o, explore=True)
+            obs, rewards, terms, _, _ = env.step({n: a[i] for i, n in enumerate(names)})
+            o = stack_obs(env, obs)
+            r = np.array([rewards[n] for n in names])
+            returns += r
+            learner.buffer.add(a, r, bool(any(terms.values())), o, env.state())
+            if not warm and env.t % cfg.update_every == 0 and learner.ready():
+                done_steps = (ep - cfg.warmup_episodes) * steps + env.t
+                for k, v in learner.update(progress=done_steps / learn_steps).items():
+                    losses[k].append(v)
+        final = env.metrics()
+        row = {"method": method, "seed": seed, "episode": ep, "warmup": warm, "team_return": float(returns.sum()),
+               **{f"return_{n}": float(returns[i]) for i, n in enumerate(names)},
+               **{k: (float(np.mean(v)) if v else np.nan) for k, v in losses.items()},
+               **{m: (np.nan if final[m] is None else final[m]) for m in METRIC_NAMES},
+               "wall_s": time.perf_counter() - started}
+        curve.append(row)
+        progress.update(ep, row)
+        if (ep + 1) % checkpoint_every == 0 or ep + 1 == cfg.episodes:
+            save_checkpoint(checkpoint_path, {
+                "method": method, "seed": seed, "episode": ep + 1, "curve": curve,
+                "learner": fieldspec.to_dict(learner_cfg), "env": fieldspec.to_dict(env_cfg),
+                "learner_state": learner.state_dict(),
+            })
+    progress.close()
+    df = pd.DataFrame(curve)
+    if len(curve) == cfg.episodes:
+        config = {"method": method, "env": fieldspec.to_dict(env_cfg), "learner": fieldspec.to_dict(learner_cfg)}
+        save_checkpoint(out_dir / "policy.pt", {"kind": "maddpg", **config, "seed": seed, "spec": spec.__dict__,
+                                               "policy": learner.policy_state_dict()})
+        write_table(out_dir / "curve.csv", df)
+        write_json(out_dir / "provenance.json", provenance(config, seed, learner_cfg.threads))
+    return df
+
+
+class LearnedPolicy:
+    """A trained actor as an evaluation policy: deterministic, no exploration noise."""
+
+    def __init__(self, path: str | Path, threads: int = 1):
+        payload = load_checkpoint(path)
+        self.method = payload["method"]
+        spec = AgentSpec(**{k: (tuple(v) if isinstance(v, list) else v) for k, v in payload["spec"].items()})
+        cfg = LearnerConfig.from_mapping({**payload["learner"], "buffer_capacity": 1, "threads": threads,
+                                          "device": "cpu"})
+        self.learner = MADDPG(cfg, spec, seed=0)
+        self.learner.actor.load_state_dict(payload["policy"]["actor"])
+        self.env_cfg = payload["env"]
+
+    def reset(self, env, seed: int | None = None) -> None:
+        self.env = env
+
+    def act(self, obs: dict) -> dict:
+        a = self.learner.act(stack_obs(self.env, obs), explore=False)
+        return {n: a[i] for i, n in enumerate(self.env.possible_agents)}
