@@ -15,6 +15,7 @@ import pandas as pd
 import torch
 
 CHECKPOINT_FORMAT = "auv-search-checkpoint/1"
+LOG_KEYS = frozenset({"curve"})  # checkpoint entries that are logs, not state
 
 
 class CheckpointError(RuntimeError):
@@ -84,5 +85,6 @@ def load_checkpoint(path: str | Path) -> dict:
         raise CheckpointError(f"checkpoint {path} is unreadable (truncated or corrupt): {err}") from err
     if not isinstance(payload, dict) or payload.get("format") != CHECKPOINT_FORMAT:
         raise CheckpointError(f"checkpoint {path} is not a {CHECKPOINT_FORMAT} file")
-    _check_finite(payload, path.name)
+    # numbers that must be finite: everything but logs, whose NaN means "not defined yet"
+    _check_finite({k: v for k, v in payload.items() if k not in LOG_KEYS}, path.name)
     return payload

@@ -154,6 +154,12 @@ def train_learner(
 class LearnedPolicy:
     """A trained actor as an evaluation policy: deterministic, no exploration noise."""
 
+    @classmethod
+    def from_learner(cls, learner: MADDPG, method: str) -> "LearnedPolicy":
+        policy = cls.__new__(cls)
+        policy.learner, policy.method = learner, method
+        return policy
+
     def __init__(self, path: str | Path, threads: int = 1):
         payload = load_checkpoint(path)
         self.method = payload["method"]

@@ -1,0 +1,90 @@
+"""Heuristic baselines and parameter-sharing PPO."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from baselines import GreedyPolicy, LawnmowerPolicy, RandomPolicy
+from baselines.heuristics import lawnmower_routes
+from baselines.ppo import PPOConfig, PPOPolicy
+from benchmark import auv_search_v0
+from benchmark.config import EnvConfig
+from runner.evaluate import evaluate_policy, evaluation_seeds
+from runner.train_ppo import train_ppo
+
+
+def _run(policy, seed=0, **env_kwargs):
+    env = auv_search_v0.parallel_env(**env_kwargs)
+    obs, _ = env.reset(seed=seed)
+    policy.reset(env, seed=seed)
+    turns, inside = [], True
+    while env.agents:
+        actions = policy.act(obs)
+        turns.append(max(abs(float(a[0])) for a in actions.values()))
+        obs, *_ = env.step(actions)
+        pos, _ = env.auv_poses()
+        inside &= bool(((pos >= 0) & (pos <= [env.cfg.area_width, env.cfg.area_height])).all())
+    return env, max(turns), inside
+
+
+@pytest.mark.parametrize("n_agents", range(1, 13))
+@pytest.mark.parametrize("sonar_radius", [100.0, 200.0, 300.0])
+def test_lawnmower_route_stays_inside_and_within_the_turn_limit(n_agents, sonar_radius):
+    routes = lawnmower_routes(n_agents, 1000.0, 1000.0, sonar_radius, margin=50.0)
+    assert len(routes) == n_agents
+    for r in routes:
+        assert ((r >= 0) & (r <= 1000.0)).all()
+    env, max_turn, inside = _run(LawnmowerPolicy(), n_agents=n_agents, sonar_radius=sonar_radius, max_cycles=150)
+    assert max_turn <= math.pi / 6 + 1e-9
+    assert inside and env.metrics()["boundary_hits"] == 0
+
+
+def test_lawnmower_covers_the_default_scenario():
+    env, _, _ = _run(LawnmowerPolicy())
+    assert env.metrics()["true_coverage"] >= 0.95
+
+
+def test_greedy_beats_random_on_the_paper_metrics():
+    cfg = EnvConfig()
+    seeds = evaluation_seeds(10)
+    greedy = evaluate_policy(GreedyPolicy(), cfg, seeds, {})[0]
+    rand = evaluate_policy(RandomPolicy(), cfg, seeds, {})[0]
+    assert greedy.exploration_rate.mean() > rand.exploration_rate.mean()
+    assert greedy.uncertainty.mean() < rand.uncertainty.mean()
+    assert greedy.targets_detected.mean() > rand.targets_detected.mean()
+
+
+@pytest.mark.parametrize("policy", [LawnmowerPolicy, GreedyPolicy, RandomPolicy])
+def test_heuristics_are_deterministic_given_the_seed(policy):
+    cfg = EnvConfig(max_cycles=80)
+    a = evaluate_policy(policy(), cfg, [5, 6], {})[0].drop(columns="wall_s")
+    b = evaluate_policy(policy(), cfg, [5, 6], {})[0].drop(columns="wall_s")
+    assert a.equals(b)
+
+
+TINY = EnvConfig(n_agents=3, max_cycles=40)
+TINY_PPO = PPOConfig(episodes=3, n_steps=40, batch_size=40, n_epochs=1, threads=1, checkpoint_every=1)
+
+
+def test_ppo_same_seed_gives_identical_weights(tmp_path):
+    train_ppo(TINY, TINY_PPO, 7, tmp_path / "a")
+    train_ppo(TINY, TINY_PPO, 7, tmp_path / "b")
+    a = PPOPolicy(tmp_path / "a/policy.zip").model.policy.state_dict()
+    b = PPOPolicy(tmp_path / "b/policy.zip").model.policy.state_dict()
+    assert all(torch.equal(a[k], b[k]) for k in a)
+
+
+def test_ppo_smoke_train_resume_and_evaluate(tmp_path):
+    ckpt = tmp_path / "ckpt/checkpoint.zip"
+    curve = train_ppo(TINY, TINY_PPO, 0, tmp_path / "run", checkpoint_path=ckpt)
+    assert len(curve) == 3 and ckpt.exists()
+    longer = PPOConfig(**{**TINY_PPO.__dict__, "episodes": 5})
+    resumed = train_ppo(TINY, longer, 0, tmp_path / "run", checkpoint_path=ckpt)  # continues from 3
+    assert len(resumed) == 5 and resumed.episode.tolist() == list(range(5))
+    rows, series = evaluate_policy(PPOPolicy(tmp_path / "run/policy.zip"), TINY, evaluation_seeds(2), {"m": 1})
+    assert len(rows) == 2 and len(series) == 2 * 41
+    assert np.isfinite(rows.team_return).all()

@@ -1,0 +1,93 @@
+"""Training runs: determinism, bit-identical resume, checkpoint refusal, improvement."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+import torch
+
+from algorithms.config import LearnerConfig
+from algorithms.maddpg import MADDPG
+from benchmark.config import EnvConfig
+from benchmark.env import AUVSearchEnv
+from runner.evaluate import evaluate_policy, evaluation_seeds
+from runner.files import CheckpointError, load_checkpoint, save_checkpoint
+from runner.train import LearnedPolicy, agent_spec, train_learner
+
+ENV = EnvConfig(n_agents=3, max_cycles=30)
+
+
+def _cfg(method="per_cmaddpg", **kw):
+    base = dict(episodes=4, warmup_episodes=1, batch_size=16, buffer_capacity=400, threads=1)
+    return LearnerConfig.for_method(method, **{**base, **kw})
+
+
+def _weights(path):
+    return load_checkpoint(path)["policy"]["actor"]
+
+
+def test_same_seed_same_curve_and_weights(tmp_path):
+    a = train_learner("per_cmaddpg", ENV, _cfg(), 3, tmp_path / "a")
+    b = train_learner("per_cmaddpg", ENV, _cfg(), 3, tmp_path / "b")
+    pd.testing.assert_frame_equal(a.drop(columns="wall_s"), b.drop(columns="wall_s"))
+    wa, wb = _weights(tmp_path / "a/policy.pt"), _weights(tmp_path / "b/policy.pt")
+    assert all(torch.equal(wa[k], wb[k]) for k in wa)
+    c = train_learner("per_cmaddpg", ENV, _cfg(), 4, tmp_path / "c")
+    assert not a.team_return.equals(c.team_return)
+
+
+@pytest.mark.parametrize("method", ["per_cmaddpg", "maddpg"])
+def test_interrupted_and_resumed_run_is_bit_identical(tmp_path, method):
+    full = train_learner(method, ENV, _cfg(method), 5, tmp_path / "full", checkpoint_every=1)
+    # "interrupt" after two episodes, then start the same command again
+    train_learner(method, ENV, _cfg(method), 5, tmp_path / "cut", checkpoint_every=1, stop_after=2)
+    assert not (tmp_path / "cut/policy.pt").exists()
+    resumed = train_learner(method, ENV, _cfg(method), 5, tmp_path / "cut", checkpoint_every=1)
+    pd.testing.assert_frame_equal(full.drop(columns="wall_s"), resumed.drop(columns="wall_s"))
+    wf, wr = _weights(tmp_path / "full/policy.pt"), _weights(tmp_path / "cut/policy.pt")
+    assert all(torch.equal(wf[k], wr[k]) for k in wf)
+
+
+def test_checkpoint_of_another_run_is_refused(tmp_path):
+    train_learner("maddpg", ENV, _cfg("maddpg"), 0, tmp_path, stop_after=1, checkpoint_every=1)
+    with pytest.raises(ValueError, match="different run"):
+        train_learner("maddpg", ENV, _cfg("maddpg"), 1, tmp_path)
+
+
+def test_truncated_corrupt_and_non_finite_checkpoints_are_refused(tmp_path):
+    good = tmp_path / "good.pt"
+    save_checkpoint(good, {"x": torch.ones(3)})
+    data = good.read_bytes()
+    (tmp_path / "trunc.pt").write_bytes(data[: len(data) // 2])
+    (tmp_path / "junk.pt").write_bytes(b"not a checkpoint")
+    save_checkpoint(tmp_path / "nan.pt", {"x": torch.tensor([1.0, float("nan")])})
+    torch.save({"x": 1}, tmp_path / "foreign.pt")
+    assert torch.equal(load_checkpoint(good)["x"], torch.ones(3))
+    for name, msg in [("trunc.pt", "unreadable"), ("junk.pt", "unreadable"), ("nan.pt", "non-finite"),
+                      ("foreign.pt", "not a")]:
+        with pytest.raises(CheckpointError, match=msg):
+            load_checkpoint(tmp_path / name)
+
+
+def test_training_resumes_from_a_checkpoint_it_refuses_to_half_load(tmp_path):
+    train_learner("maddpg", ENV, _cfg("maddpg"), 0, tmp_path, stop_after=1, checkpoint_every=1)
+    ckpt = tmp_path / "checkpoint.pt"
+    ckpt.write_bytes(ckpt.read_bytes()[:-100])
+    with pytest.raises(CheckpointError):
+        train_learner("maddpg", ENV, _cfg("maddpg"), 0, tmp_path)
+
+
+def test_short_training_improves_team_return_over_the_untrained_policy(tmp_path):
+    # fast AUVs reach the boundary within the episode: r5 punishes that, so there is
+    # something to learn in a few hundred updates
+    env = EnvConfig(n_agents=3, max_cycles=60, auv_speed=15.0)
+    cfg = LearnerConfig.for_method("maddpg", episodes=12, warmup_episodes=2, batch_size=64,
+                                   buffer_capacity=20_000, threads=1)
+    seeds = evaluation_seeds(3)
+    untrained = MADDPG(cfg, agent_spec(AUVSearchEnv(env)), seed=0)
+    before = evaluate_policy(LearnedPolicy.from_learner(untrained, "maddpg"), env, seeds, {})[0]
+    train_learner("maddpg", env, cfg, 0, tmp_path)
+    after = evaluate_policy(LearnedPolicy(tmp_path / "policy.pt"), env, seeds, {})[0]
+    assert after.team_return.mean() > before.team_return.mean() + 20.0
+    assert np.isfinite(pd.read_csv(tmp_path / "curve.csv").critic_loss.dropna()).all()
