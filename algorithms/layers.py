@@ -17,7 +17,8 @@ from torch import nn
 from torch.nn import functional as F
 
 # MODEL.md section 6: conv 16@3x3 s1 p1, ReLU, max-pool 2x2 s2, conv 32@3x3 s1 p1, ReLU,
-# max-pool 3x3 s1 p1, flatten.
+# max-pool 3x3 s1 p1, flatten. ReLU is monotone, so ReLU-then-pool equals pool-then-ReLU;
+# the code pools first, which applies ReLU to a quarter of the elements after the first pool.
 CONV_CHANNELS = (16, 32)
 
 
@@ -31,8 +32,8 @@ class PaperCNN(nn.Module):
         self.conv2 = nn.Conv2d(c1, c2, 3, stride=1, padding=1)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        x = F.max_pool2d(F.relu(self.conv1(x)), 2, stride=2)
-        x = F.max_pool2d(F.relu(self.conv2(x)), 3, stride=1, padding=1)
+        x = F.relu(F.max_pool2d(self.conv1(x), 2, stride=2))
+        x = F.relu(F.max_pool2d(self.conv2(x), 3, stride=1, padding=1))
         return x.flatten(1)
 
 
@@ -110,11 +111,12 @@ class BatchedPaperCNN(nn.Module):
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         g, n, c, h, w = x.shape
-        x = x.transpose(0, 1).reshape(n, g * c, h, w)
-        if self.channels_last:
-            x = x.contiguous(memory_format=torch.channels_last)
-        x = F.max_pool2d(F.relu(self.conv1(x)), 2, stride=2)
-        x = F.max_pool2d(F.relu(self.conv2(x)), 3, stride=1, padding=1)
+        if self.channels_last:  # one copy straight into (N, H, W, G*C) memory
+            x = x.permute(1, 3, 4, 0, 2).reshape(n, h, w, g * c).permute(0, 3, 1, 2)
+        else:
+            x = x.transpose(0, 1).reshape(n, g * c, h, w)
+        x = F.relu(F.max_pool2d(self.conv1(x), 2, stride=2), inplace=True)
+        x = F.relu(F.max_pool2d(self.conv2(x), 3, stride=1, padding=1), inplace=True)
         # (N, G*C2, h, w) -> (G, N, C2*h*w), flattened in PaperCNN's (C, h, w) order
         x = x.reshape(n, g, -1).transpose(0, 1)
         return x

@@ -1,0 +1,117 @@
+"""Milliseconds per full training step of PER-CMADDPG, batched vs a per-agent loop.
+
+A full step is: env step, action selection, storing the transition, and one update of
+every agent (critic, actor, soft targets, priorities). Usage::
+
+    python scripts/bench_learner.py [--steps 20] [--threads 2] [--agents 3 6 9]
+
+Prints, per fleet size: the batched learner with per-agent minibatches (the paper's
+Algorithm 1, the default), the same with one shared minibatch (faster, not the paper's),
+and the reference written like most public MADDPG code (a Python loop over per-agent
+modules); the speed-up; the projected hours of a paper-scale run (1000 x 500 steps); and
+the replay buffer's memory at the paper's capacity (5e5).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+import torch
+
+from algorithms.config import LearnerConfig
+from algorithms.maddpg import MADDPG
+from algorithms.reference import ReferenceMADDPG
+from algorithms.replay import ReplayBuffer
+from benchmark.config import EnvConfig
+from benchmark.env import AUVSearchEnv
+from runner.train import agent_spec, stack_obs
+
+
+def _fill(learner, env, steps: int) -> np.ndarray:
+    obs, _ = env.reset(seed=0)
+    o = stack_obs(env, obs)
+    learner.buffer.start_episode(o, env.state())
+    for _ in range(steps):
+        a = learner.random_actions()
+        obs, r, *_ = env.step({n: a[i] for i, n in enumerate(env.possible_agents)})
+        o = stack_obs(env, obs)
+        learner.buffer.add(a, np.array(list(r.values())), False, o, env.state())
+    return o
+
+
+def time_batched(env, cfg, steps: int) -> float:
+    learner = MADDPG(cfg, agent_spec(env), seed=0)
+    o = _fill(learner, env, 2 * cfg.batch_size)
+    names = env.possible_agents
+
+    def one_step():
+        nonlocal o
+        a = learner.act(o)
+        obs, r, *_ = env.step({n: a[i] for i, n in enumerate(names)})
+        o = stack_obs(env, obs)
+        learner.buffer.add(a, np.array([r[n] for n in names]), False, o, env.state())
+        learner.update(progress=0.5)
+
+    one_step()  # warm-up (allocations, oneDNN primitive caches)
+    start = time.perf_counter()
+    for _ in range(steps):
+        one_step()
+    return (time.perf_counter() - start) / steps * 1e3
+
+
+def time_reference(env, cfg, steps: int) -> float:
+    batched = MADDPG(cfg, agent_spec(env), seed=0)  # only for its replay buffer and RNG
+    ref = ReferenceMADDPG(cfg, agent_spec(env), seed=0)
+    o = _fill(batched, env, 2 * cfg.batch_size)
+    names = env.possible_agents
+    rng = np.random.default_rng(0)
+
+    def one_step():
+        nonlocal o
+        with torch.no_grad():
+            a = np.stack([ref.actors[i](torch.as_tensor(o[i : i + 1])).numpy()[0] for i in range(len(names))])
+        a = np.clip(a + rng.normal(0, cfg.noise_std * np.pi / 6, a.shape), -np.pi / 6, np.pi / 6)
+        obs, r, *_ = env.step({n: a[i] for i, n in enumerate(names)})
+        o = stack_obs(env, obs)
+        batched.buffer.add(a, np.array([r[n] for n in names]), False, o, env.state())
+        batch = batched.buffer.sample(rng, cfg.batch_size, beta=0.7)
+        td = ref.update_on_batch(batch)
+        batched.buffer.update_priorities(batch.slots, torch.stack(td).numpy())
+
+    one_step()
+    start = time.perf_counter()
+    for _ in range(steps):
+        one_step()
+    return (time.perf_counter() - start) / steps * 1e3
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--steps", type=int, default=20)
+    parser.add_argument("--threads", type=int, default=2)
+    parser.add_argument("--agents", type=int, nargs="+", default=[3, 6, 9])
+    parser.add_argument("--method", default="per_cmaddpg")
+    args = parser.parse_args()
+    torch.set_num_threads(args.threads)
+    print(f"{args.method}, batch 256, L_o 7, {args.threads} threads, torch {torch.__version__}")
+    for n in args.agents:
+        env = AUVSearchEnv(EnvConfig(n_agents=n, max_cycles=10_000))
+        cfg = LearnerConfig.for_method(args.method, buffer_capacity=5000, threads=args.threads)
+        batched = time_batched(env, cfg, args.steps)
+        shared = time_batched(env, cfg.replace(shared_minibatch=True), args.steps)
+        ref = time_reference(env, cfg, max(3, args.steps // 2))
+        hours = batched * 1000 * 500 / 3.6e6
+        print(f"N_A={n}: batched {batched:8.1f} ms/step | reference loop {ref:8.1f} ms/step | "
+              f"speed-up {ref / batched:4.2f}x | paper-scale run {hours:5.1f} h")
+        print(f"N_A={n}: shared-minibatch option (not the paper's Algorithm 1): {shared:8.1f} ms/step "
+              f"({ref / shared:4.2f}x the reference)")
+        spec = agent_spec(env)
+        buf = ReplayBuffer(500_000, n, spec.obs_shape, spec.act_dim, spec.state_shape, groups=n, prioritized=True)
+        print(f"N_A={n}: replay buffer at capacity 5e5 (obs stored once, state, priorities): "
+              f"{buf.nbytes() / 2**30:.2f} GiB")
+
+
+if __name__ == "__main__":
+    main()
