@@ -87,15 +87,21 @@ def save_gif(
     seed: int = 0,
     every: int = 5,
     fps: int = 10,
+    on_reset: Callable[[], None] | None = None,
 ) -> Path:
     """Run one episode of ``policy`` (observations -> actions) and write every ``every``-th
-    frame to an animated GIF at ``path`` (written to a temp file, then renamed)."""
+    frame to an animated GIF at ``path`` (written to a temp file, then renamed).
+
+    ``on_reset`` runs right after ``env.reset``, for policies that read the fresh episode.
+    """
     from PIL import Image
 
     if env.render_mode != "rgb_array":
         raise ValueError("save_gif needs an env made with render_mode='rgb_array'")
     path = Path(path)
     obs, _ = env.reset(seed=seed)
+    if on_reset is not None:
+        on_reset()
     frames = [env.render()]
     while env.agents:
         obs, *_ = env.step(policy(obs))

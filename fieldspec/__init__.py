@@ -86,6 +86,9 @@ def _check_value(cls_name: str, name: str, value: Any, annotation: Any, rules: M
     elif base is str:
         if not isinstance(value, str):
             raise ValueError(f"{where}: expected a string, got {value!r}")
+    elif base is dict:
+        if not isinstance(value, dict):
+            raise ValueError(f"{where}: expected a mapping, got {value!r}")
     elif base in (tuple, list):
         if isinstance(value, (str, bytes)) or not isinstance(value, (list, tuple)):
             raise ValueError(f"{where}: expected a list, got {value!r}")
@@ -143,7 +146,8 @@ def to_dict(obj: Any) -> dict[str, Any]:
     return out
 
 
-_JSON_TYPES = {float: "number", int: "integer", bool: "boolean", str: "string", tuple: "array", list: "array"}
+_JSON_TYPES = {float: "number", int: "integer", bool: "boolean", str: "string", tuple: "array", list: "array",
+               dict: "object"}
 
 
 def json_schema(cls: type, *, require_all: bool = False) -> dict[str, Any]:

@@ -1,0 +1,236 @@
+# The benchmark pipeline: train every learned method, evaluate every method on shared
+# evaluation seeds over the scenario grid, aggregate, and write the paper's tables and
+# figures to reports/<name>/.
+#
+#   snakemake --cores 2                                  # config/config.yaml
+#   snakemake --cores 2 --configfile config/tiny.yaml    # CI smoke run
+#   snakemake --profile profiles/slurm --configfile config/paper.yaml   # a SLURM cluster
+#
+# A killed run: `snakemake --unlock`, then run again with `--rerun-incomplete`; training
+# resumes from checkpoints/<name>/, which lies outside every declared output.
+
+import shlex
+import sys
+
+import pandas as pd
+import yaml
+from snakemake.utils import Paramspace, validate
+
+from runner.pipeline_config import LEARNERS, PipelineConfig
+
+configfile: "config/config.yaml"
+validate(config, "config/schema.yaml")  # JSON Schema: types, bounds, unknown keys
+PC = PipelineConfig.from_mapping(config)  # the same rules in Python, plus cross-field checks
+
+NAME = PC.name
+RES = f"results/{NAME}"
+REP = f"reports/{NAME}"
+CKPT = f"checkpoints/{NAME}"
+PY = shlex.quote(sys.executable)
+SCENARIOS = PC.all_scenarios()
+JOBS = pd.DataFrame(PC.jobs())
+EVAL = Paramspace(JOBS[["method", "scenario", "seed"]])
+TRAIN = Paramspace(JOBS[JOBS.method.isin(LEARNERS + ("ps_ppo",))][["method", "scenario", "seed"]])
+GIF_METHODS = list(PC.methods) if PC.gif else []
+LEARNED_RE = "|".join(LEARNERS)
+HEURISTIC_RE = "|".join(m for m in ("lawnmower", "greedy", "random"))
+
+wildcard_constraints:
+    scenario="[A-Za-z0-9_.=+-]+",
+    seed=r"\d+",
+
+
+def pairs(mapping, extra=None):
+    """key=value words for the CLI (values in YAML syntax)."""
+    items = {**mapping, **(extra or {})}
+    return " ".join(shlex.quote(f"{k}={yaml.safe_dump(v, default_flow_style=True).strip().removesuffix('...').strip()}")
+                    for k, v in items.items())
+
+
+rule all:
+    input:
+        f"{REP}/report.md",
+
+
+rule resolved_config:
+    output:
+        f"{RES}/pipeline_config.yaml",
+    params:
+        config=lambda w: yaml.safe_dump(dict(config), sort_keys=True),
+    localrule: True
+    run:
+        with open(output[0], "w") as f:
+            f.write(params.config)
+
+
+rule scenario_file:
+    output:
+        f"{RES}/scenarios/{{scenario}}.yaml",
+    params:
+        env=lambda w: SCENARIOS[w.scenario]["env"],
+    localrule: True
+    run:
+        with open(output[0], "w") as f:
+            yaml.safe_dump(dict(params.env), f)
+
+
+rule train_maddpg_family:
+    input:
+        scenario=f"{RES}/scenarios/{{scenario}}.yaml",
+    output:
+        policy=f"{RES}/train/method~{{method}}/scenario~{{scenario}}/seed~{{seed}}/policy.pt",
+        curve=f"{RES}/train/method~{{method}}/scenario~{{scenario}}/seed~{{seed}}/curve.csv",
+    wildcard_constraints:
+        method=LEARNED_RE,
+    log:
+        f"logs/{NAME}/train/{{method}}/{{scenario}}/seed{{seed}}.log",
+    benchmark:
+        f"{RES}/benchmarks/train/{{method}}/{{scenario}}/seed{{seed}}.tsv"
+    threads: PC.threads
+    resources:
+        runtime=720,
+        mem_mb=6000,
+        cpus_per_task=PC.threads,
+    params:
+        out=lambda w, output: str(output.policy).rsplit("/", 1)[0],
+        ckpt=lambda w: f"{CKPT}/{w.method}/{w.scenario}/seed{w.seed}/checkpoint.pt",
+        learner=pairs(PC.learner, {"threads": PC.threads}),
+        every=PC.checkpoint_every,
+    shell:
+        "{PY} -m runner.cli train --method {wildcards.method} --scenario {input.scenario} --seed {wildcards.seed}"
+        " --out {params.out} --checkpoint {params.ckpt} --checkpoint-every {params.every}"
+        " --learner {params.learner} > {log} 2>&1"
+
+
+rule train_ps_ppo:
+    input:
+        scenario=f"{RES}/scenarios/{{scenario}}.yaml",
+    output:
+        policy=f"{RES}/train/method~ps_ppo/scenario~{{scenario}}/seed~{{seed}}/policy.zip",
+        curve=f"{RES}/train/method~ps_ppo/scenario~{{scenario}}/seed~{{seed}}/curve.csv",
+    log:
+        f"logs/{NAME}/train/ps_ppo/{{scenario}}/seed{{seed}}.log",
+    benchmark:
+        f"{RES}/benchmarks/train/ps_ppo/{{scenario}}/seed{{seed}}.tsv"
+    threads: PC.threads
+    resources:
+        runtime=720,
+        mem_mb=4000,
+        cpus_per_task=PC.threads,
+    params:
+        out=lambda w, output: str(output.policy).rsplit("/", 1)[0],
+        ckpt=lambda w: f"{CKPT}/ps_ppo/{w.scenario}/seed{w.seed}/checkpoint.zip",
+        ppo=pairs(PC.ppo, {"threads": PC.threads, "checkpoint_every": PC.checkpoint_every}),
+    shell:
+        "{PY} -m runner.cli train --method ps_ppo --scenario {input.scenario} --seed {wildcards.seed}"
+        " --out {params.out} --checkpoint {params.ckpt} --learner {params.ppo} > {log} 2>&1"
+
+
+def policy_file(w):
+    ext = "zip" if w.method == "ps_ppo" else "pt"
+    return f"{RES}/train/method~{w.method}/scenario~{w.scenario}/seed~{w.seed}/policy.{ext}"
+
+
+rule evaluate_learned:
+    input:
+        scenario=f"{RES}/scenarios/{{scenario}}.yaml",
+        policy=policy_file,
+    output:
+        episodes=f"{RES}/eval/method~{{method}}/scenario~{{scenario}}/seed~{{seed}}/episodes.csv",
+        series=f"{RES}/eval/method~{{method}}/scenario~{{scenario}}/seed~{{seed}}/series.csv.gz",
+    wildcard_constraints:
+        method=LEARNED_RE + "|ps_ppo",
+    log:
+        f"logs/{NAME}/eval/{{method}}/{{scenario}}/seed{{seed}}.log",
+    benchmark:
+        f"{RES}/benchmarks/eval/{{method}}/{{scenario}}/seed{{seed}}.tsv"
+    threads: 1
+    resources:
+        runtime=60,
+        mem_mb=2000,
+        cpus_per_task=1,
+    params:
+        out=lambda w, output: str(output.episodes).rsplit("/", 1)[0],
+        episodes=PC.eval_episodes,
+    shell:
+        "{PY} -m runner.cli evaluate --method {wildcards.method} --policy {input.policy}"
+        " --scenario {input.scenario} --scenario-name {wildcards.scenario} --seed {wildcards.seed}"
+        " --episodes {params.episodes} --out {params.out} > {log} 2>&1"
+
+
+rule evaluate_heuristic:
+    input:
+        scenario=f"{RES}/scenarios/{{scenario}}.yaml",
+    output:
+        episodes=f"{RES}/eval/method~{{method}}/scenario~{{scenario}}/seed~{{seed}}/episodes.csv",
+        series=f"{RES}/eval/method~{{method}}/scenario~{{scenario}}/seed~{{seed}}/series.csv.gz",
+    wildcard_constraints:
+        method=HEURISTIC_RE,
+    log:
+        f"logs/{NAME}/eval/{{method}}/{{scenario}}/seed{{seed}}.log",
+    benchmark:
+        f"{RES}/benchmarks/eval/{{method}}/{{scenario}}/seed{{seed}}.tsv"
+    threads: 1
+    resources:
+        runtime=60,
+        mem_mb=2000,
+        cpus_per_task=1,
+    params:
+        out=lambda w, output: str(output.episodes).rsplit("/", 1)[0],
+        episodes=PC.eval_episodes,
+    shell:
+        "{PY} -m runner.cli evaluate --method {wildcards.method}"
+        " --scenario {input.scenario} --scenario-name {wildcards.scenario} --seed {wildcards.seed}"
+        " --episodes {params.episodes} --out {params.out} > {log} 2>&1"
+
+
+rule aggregate:
+    input:
+        episodes=expand(f"{RES}/eval/{EVAL.wildcard_pattern}/episodes.csv", zip, **EVAL.dataframe.to_dict("list")),
+        series=expand(f"{RES}/eval/{EVAL.wildcard_pattern}/series.csv.gz", zip, **EVAL.dataframe.to_dict("list")),
+        curves=expand(f"{RES}/train/{TRAIN.wildcard_pattern}/curve.csv", zip, **TRAIN.dataframe.to_dict("list")),
+        config=f"{RES}/pipeline_config.yaml",
+    output:
+        episodes=f"{RES}/aggregate/episodes.csv",
+        series=f"{RES}/aggregate/series_mean.csv",
+        curves=f"{RES}/aggregate/curves.csv",
+    log:
+        f"logs/{NAME}/aggregate.log",
+    benchmark:
+        f"{RES}/benchmarks/aggregate.tsv"
+    shell:
+        "{PY} -m analysis.aggregate --config {input.config} --results {RES}"
+        " --out-episodes {output.episodes} --out-series {output.series} --out-curves {output.curves} > {log} 2>&1"
+
+
+rule gif:
+    input:
+        scenario=f"{RES}/scenarios/default.yaml",
+        policy=lambda w: [] if w.method in ("lawnmower", "greedy", "random") else
+            policy_file(type("W", (), {"method": w.method, "scenario": "default", "seed": PC.train_seeds[0]})),
+    output:
+        f"{REP}/gifs/{{method}}.gif",
+    log:
+        f"logs/{NAME}/gif/{{method}}.log",
+    params:
+        policy=lambda w, input: f"--policy {input.policy}" if input.policy else "",
+    shell:
+        "{PY} -m analysis.gif --method {wildcards.method} {params.policy} --scenario {input.scenario}"
+        " --out {output} > {log} 2>&1"
+
+
+rule report:
+    input:
+        episodes=rules.aggregate.output.episodes,
+        series=rules.aggregate.output.series,
+        curves=rules.aggregate.output.curves,
+        gifs=expand(f"{REP}/gifs/{{method}}.gif", method=GIF_METHODS),
+        config=f"{RES}/pipeline_config.yaml",
+    output:
+        report=f"{REP}/report.md",
+    log:
+        f"logs/{NAME}/report.log",
+    benchmark:
+        f"{RES}/benchmarks/report.tsv"
+    shell:
+        "{PY} -m analysis.report --config {input.config} --results {RES} --reports {REP} > {log} 2>&1"

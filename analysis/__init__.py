@@ -1,0 +1,1 @@
+"""Aggregation, statistics, tables, figures and the report. Reads result files only."""

@@ -1,0 +1,124 @@
+"""Figure 5 (training curves and convergence), Figures 6-8 (metrics against each sweep),
+and the sensitivity figure, as PNG and PDF with seaborn."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+import seaborn as sns  # noqa: E402
+
+from analysis.tables import COLUMN_TITLES, sweep_rows  # noqa: E402
+from benchmark.metrics import PAPER_METRICS  # noqa: E402
+
+SWEEP_TITLES = {"n_agents": "fleet size N_A", "auv_speed": "AUV speed (m/s)", "sonar_radius": "sonar radius R_s (m)"}
+FIGURE_NAMES = {"n_agents": "fig6_fleet_size", "auv_speed": "fig7_auv_speed", "sonar_radius": "fig8_sonar_radius"}
+
+
+def _save(fig, out: Path, name: str) -> list[Path]:
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for ext in ("png", "pdf"):
+        tmp = out / f".{name}.tmp.{ext}"
+        fig.savefig(tmp, dpi=120, bbox_inches="tight")
+        tmp.replace(out / f"{name}.{ext}")
+        paths.append(out / f"{name}.{ext}")
+    plt.close(fig)
+    return paths
+
+
+def smooth(values: np.ndarray, window: int) -> np.ndarray:
+    return pd.Series(values).rolling(window, min_periods=1).mean().to_numpy()
+
+
+def convergence_episode(curve: np.ndarray, tolerance: float = 0.05) -> int:
+    """First episode after which the smoothed mean curve stays within ``tolerance`` of the
+    curve's total rise of its final level (the mean of its last 10%).
+
+    The curve is smoothed with a trailing moving average over 10% of the episodes.
+    """
+    n = len(curve)
+    if n == 0:
+        return -1
+    window = max(1, n // 10)
+    s = smooth(curve, window)
+    final = s[-window:].mean()
+    rise = abs(final - s[0])
+    if rise == 0:
+        return 0
+    inside = np.abs(s - final) <= tolerance * rise
+    outside = np.flatnonzero(~inside)
+    return int(outside[-1] + 1) if len(outside) else 0
+
+
+def figure5(curves: pd.DataFrame, out: Path, paper: dict[str, int]) -> pd.DataFrame:
+    """Team return per training episode at the default scenario, mean and 95% CI over seeds."""
+    df = curves[curves.scenario == "default"].copy()
+    rows = []
+    if df.empty:
+        return pd.DataFrame(columns=["method", "convergence_episode", "paper_convergence_episode", "episodes"])
+    window = max(1, df.episode.max() // 20)
+    df["smoothed_return"] = df.groupby(["method", "seed"]).team_return.transform(
+        lambda x: x.rolling(window, min_periods=1).mean())
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    palette = dict(zip(sorted(df.method.unique()), sns.color_palette("tab10")))
+    sns.lineplot(df, x="episode", y="smoothed_return", hue="method", palette=palette, errorbar=("ci", 95), ax=ax)
+    for method, g in df.groupby("method"):
+        mean_curve = g.groupby("episode").team_return.mean().to_numpy()
+        conv = convergence_episode(mean_curve)
+        rows.append({"method": method, "convergence_episode": conv,
+                     "paper_convergence_episode": paper.get(method), "episodes": len(mean_curve)})
+        ax.axvline(conv, ls=":", lw=1, color=palette[method])
+    ax.set_title(f"Training curves, default scenario (moving average over {window} episodes)")
+    ax.set_ylabel("team return")
+    _save(fig, out, "fig5_training_curves")
+    return pd.DataFrame(rows)
+
+
+def sweep_figures(summary: pd.DataFrame, centres: dict[str, float], out: Path) -> None:
+    """Figures 6-8: each paper metric against one sweep axis, one line per method."""
+    for key, name in FIGURE_NAMES.items():
+        rows = sweep_rows(summary, key, centres[key])
+        if rows.empty or rows.value.nunique() < 2:
+            continue
+        fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
+        palette = dict(zip(sorted(rows.method.unique()), sns.color_palette("tab10")))
+        for ax, metric in zip(axes, PAPER_METRICS):
+            for method, g in rows[rows.metric == metric].groupby("method"):
+                g = g.sort_values("value")
+                err = np.vstack([g["mean"] - g.ci_low, g.ci_high - g["mean"]])
+                err = np.where(np.isfinite(err), err, 0.0)
+                ax.errorbar(g.value, g["mean"], yerr=err, marker="o", capsize=3, label=method, color=palette[method])
+            ax.set_xlabel(SWEEP_TITLES[key])
+            ax.set_title(COLUMN_TITLES[metric])
+        axes[-1].legend(fontsize=8, loc="best")
+        fig.suptitle("mean and 95% bootstrap CI over runs")
+        _save(fig, out, name)
+
+
+def sensitivity_figure(summary: pd.DataFrame, out: Path) -> bool:
+    rows = summary[summary.sweep.str.startswith("sensitivity:") | (summary.sweep == "default")]
+    keys = sorted({s.split(":", 1)[1] for s in rows.sweep.unique() if s.startswith("sensitivity:")})
+    if not keys:
+        return False
+    fig, axes = plt.subplots(len(keys), 3, figsize=(13, 3.2 * len(keys)), squeeze=False)
+    for i, key in enumerate(keys):
+        sub = rows[rows.sweep == f"sensitivity:{key}"]
+        for j, metric in enumerate(PAPER_METRICS):
+            ax = axes[i, j]
+            for method, g in sub[sub.metric == metric].groupby("method"):
+                g = g.sort_values("value")
+                ax.errorbar(g.value, g["mean"], yerr=np.nan_to_num(np.vstack([g["mean"] - g.ci_low,
+                                                                               g.ci_high - g["mean"]])),
+                            marker="o", capsize=3, label=method)
+            ax.set_xlabel(key)
+            ax.set_title(COLUMN_TITLES[metric])
+        axes[i, -1].legend(fontsize=8)
+    fig.suptitle("Sensitivity to the values the paper leaves open (default value excluded)")
+    _save(fig, out, "sensitivity")
+    return True

@@ -1,0 +1,159 @@
+"""``reports/<name>/``: tables, figures and ``report.md`` from the aggregated results."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from analysis import figures, stats, tables
+from analysis.schema import LOWER_IS_BETTER, PAPER_CONVERGENCE, TABLE_METRICS
+from benchmark.config import EnvConfig
+from benchmark.metrics import METRIC_NAMES, PAPER_METRICS
+from runner.files import atomic_write_bytes, write_table
+from runner.pipeline_config import PipelineConfig, load
+from runner.provenance import git_commit, provenance
+
+PAPER_BUDGET = {"episodes": 1000, "warmup_episodes": 100, "max_cycles": 500, "batch_size": 256,
+                "buffer_capacity": 500_000, "update_every": 1}
+
+
+def wall_time(benchmarks: Path) -> tuple[float, float]:
+    """(elapsed wall seconds from the first job's start to the last job's end, summed job seconds)."""
+    starts, ends, total = [], [], 0.0
+    for path in benchmarks.rglob("*.tsv"):
+        try:
+            s = float(pd.read_csv(path, sep="\t").s.iloc[0])
+        except Exception:
+            continue
+        end = path.stat().st_mtime
+        starts.append(end - s)
+        ends.append(end)
+        total += s
+    return (max(ends) - min(starts) if ends else float("nan")), total
+
+
+def improvement_table(episodes: pd.DataFrame, reference: str = "per_cmaddpg") -> pd.DataFrame:
+    rows = []
+    if reference not in set(episodes.method):
+        return pd.DataFrame(rows)
+    for scenario, g in episodes.groupby("scenario"):
+        ref = g[g.method == reference]
+        if ref.empty:
+            continue
+        for other in sorted(set(g.method) - {reference}):
+            og = g[g.method == other]
+            for metric in PAPER_METRICS:
+                x, _ = stats.run_values(ref, metric)
+                y, _ = stats.run_values(og, metric)
+                rows.append({"scenario": scenario, "other": other, "metric": metric,
+                             "p_improvement": stats.probability_of_improvement(x, y, metric in LOWER_IS_BETTER)})
+    return pd.DataFrame(rows)
+
+
+def budget_lines(cfg: PipelineConfig) -> list[str]:
+    env = EnvConfig.from_mapping(cfg.scenario)
+    learner = cfg.learner
+    lines = []
+    for key, paper in PAPER_BUDGET.items():
+        ours = env.max_cycles if key == "max_cycles" else learner.get(key)
+        if ours is None:
+            from algorithms.config import LearnerConfig
+
+            ours = getattr(LearnerConfig(), key)
+        flag = "" if ours == paper else "  **(differs from the paper)**"
+        lines.append(f"| {key} | {paper} | {ours} |{flag}")
+    return lines
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--config", required=True, type=Path)
+    parser.add_argument("--results", required=True, type=Path)
+    parser.add_argument("--reports", required=True, type=Path)
+    args = parser.parse_args()
+    cfg = load(args.config)
+    out = args.reports
+    episodes = pd.read_csv(args.results / "aggregate" / "episodes.csv")
+    curves = pd.read_csv(args.results / "aggregate" / "curves.csv")
+    series = pd.read_csv(args.results / "aggregate" / "series_mean.csv")
+    base = EnvConfig.from_mapping(cfg.scenario)
+    centres = {k: getattr(base, k) for k in ("n_agents", "auv_speed", "sonar_radius")}
+
+    summary = stats.summarise(episodes, METRIC_NAMES + ("team_return",))
+    write_table(out / "summary.csv", summary)
+    written = tables.write_sweep_tables(summary, centres, out)
+    conv = figures.figure5(curves, out, PAPER_CONVERGENCE)
+    write_table(out / "convergence.csv", conv)
+    figures.sweep_figures(summary, centres, out)
+    has_sensitivity = figures.sensitivity_figure(summary, out)
+    improvement = improvement_table(episodes)
+    write_table(out / "probability_of_improvement.csv", improvement)
+
+    elapsed, job_seconds = wall_time(args.results / "benchmarks")
+    prov = provenance(json.loads(json.dumps(cfg.__dict__, default=list)), None, cfg.threads)
+    md = [f"# Multi-AUV cooperative search benchmark: `{cfg.name}`", ""]
+    md += ["## What was run", "",
+           f"- methods: {', '.join(cfg.methods)}",
+           f"- scenarios: {', '.join(cfg.all_scenarios())} (one factor at a time around the default,"
+           " as the paper's Tables 3-5)",
+           f"- training seeds: {list(cfg.train_seeds)}; evaluation: {cfg.eval_episodes} episodes on fixed seeds"
+           " shared by every method (heuristics have no training seed: their runs are the evaluation episodes)",
+           f"- git commit `{git_commit()}`; python {prov['versions']['python']}, torch {prov['versions']['torch']},"
+           f" pettingzoo {prov['versions']['pettingzoo']}, stable-baselines3 {prov['versions']['stable-baselines3']};"
+           f" {cfg.threads} torch thread(s) per job",
+           f"- wall time: {elapsed / 60:.1f} min from the first job's start to the last job's end"
+           f" ({job_seconds / 60:.1f} job-minutes in all)", ""]
+    md += ["## Budget against the paper's", "",
+           "| setting | paper | this run |", "|---|---|---|", *budget_lines(cfg),
+           f"| ps_ppo episodes | (no PPO in the paper) | {cfg.ppo.get('episodes', 'default')} |", ""]
+    learner_eps = cfg.learner.get("episodes", 1000)
+    if learner_eps < 1000:
+        md += [f"The learners here trained for **{learner_eps} episodes instead of the paper's 1000**"
+               " (see the table): their numbers show what this budget buys, not what the paper's budget would."
+               " `config/paper.yaml` runs the paper's budget.", ""]
+    md += ["## Tables 3-5 regenerated", "",
+           "Mean with a 95% percentile-bootstrap confidence interval over runs (column n says how many and"
+           " which unit). f1-f3 are the paper's objectives on the fleet map (f3 counts cells at TPM >= xi);"
+           " the columns marked (truth) use ground truth the paper does not report. The paper's PER-CMADDPG row"
+           " stands beside ours.", ""]
+    for name, table in written.items():
+        md += [f"### {name}", "", table.to_markdown(index=False), ""]
+    md += ["Interquartile means and every other metric per method and scenario: `summary.csv`.", ""]
+    md += ["## Figure 5: training curves", "", "![fig5](fig5_training_curves.png)", "",
+           "Convergence episode: the first episode after which the seed-mean team return, smoothed by a trailing"
+           " moving average over 10% of the episodes, stays within 5% of its total rise of its final level"
+           " (the mean of the last 10%).", ""]
+    if not conv.empty:
+        md += [conv.to_markdown(index=False), ""]
+    md += ["## Figures 6-8: metrics against fleet size, speed and sonar radius", ""]
+    for key, name in figures.FIGURE_NAMES.items():
+        if (out / f"{name}.png").exists():
+            md += [f"![{name}]({name}.png)", ""]
+    if has_sensitivity:
+        md += ["## Sensitivity to the values the paper leaves open", "", "![sensitivity](sensitivity.png)", ""]
+    if not improvement.empty:
+        piv = improvement[improvement.scenario == "default"].pivot(index="other", columns="metric",
+                                                                    values="p_improvement")
+        md += ["## Probability that PER-CMADDPG improves on each method (default scenario)", "",
+               "P(a run of PER-CMADDPG is better than a run of the other method), ties counting half; lower"
+               " uncertainty counts as better. All scenarios: `probability_of_improvement.csv`.", "",
+               piv.round(3).to_markdown(), ""]
+    gifs = sorted((out / "gifs").glob("*.gif"))
+    if gifs:
+        md += ["## One seeded episode per method (default scenario)", "",
+               " ".join(f"![{g.stem}](gifs/{g.name})" for g in gifs), ""]
+    final_steps = series.groupby(["method", "scenario"]).step.max()
+    md += ["## Files", "", "- `summary.csv`: every metric, mean, CI, IQM, n", "- `table*.{md,csv,tex}`",
+           "- `convergence.csv`, `probability_of_improvement.csv`",
+           f"- per-step metric series (mean over runs) in `{args.results}/aggregate/series_mean.csv`"
+           f" ({len(final_steps)} method x scenario pairs)", ""]
+    atomic_write_bytes(out / "report.md", "\n".join(md).encode())
+    print(f"wrote {out / 'report.md'}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,65 @@
+"""Interval estimates over runs, with the actual number of runs.
+
+A "run" is a training seed for learned methods. Heuristics have no training seed, so
+their runs are the evaluation episodes; every table says which unit and how many.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+from scipy import stats
+
+HEURISTICS = ("lawnmower", "greedy", "random")
+N_BOOTSTRAP = 2000
+
+
+def run_values(df: pd.DataFrame, metric: str) -> tuple[np.ndarray, str]:
+    """One value per run of one method and scenario: seed means, or episodes for heuristics."""
+    if df.method.iloc[0] in HEURISTICS or df.seed.nunique() == 1:
+        return df[metric].to_numpy(dtype=float), "episodes"
+    return df.groupby("seed")[metric].mean().to_numpy(dtype=float), "seeds"
+
+
+def iqm(x: np.ndarray) -> float:
+    """Interquartile mean (the mean of the middle 50%)."""
+    x = x[np.isfinite(x)]
+    return float(stats.trim_mean(x, 0.25)) if len(x) else float("nan")
+
+
+def bootstrap_ci(x: np.ndarray, seed: int = 0, level: float = 0.95) -> tuple[float, float]:
+    """Percentile bootstrap CI of the mean; NaN when fewer than two finite runs."""
+    x = x[np.isfinite(x)]
+    if len(x) < 2:
+        return float("nan"), float("nan")
+    if np.all(x == x[0]):
+        return float(x[0]), float(x[0])
+    res = stats.bootstrap((x,), np.mean, n_resamples=N_BOOTSTRAP, confidence_level=level, method="percentile",
+                          random_state=np.random.default_rng(seed))
+    return float(res.confidence_interval.low), float(res.confidence_interval.high)
+
+
+def summarise(df: pd.DataFrame, metrics: tuple[str, ...]) -> pd.DataFrame:
+    """Mean, 95% CI, IQM and n per method x scenario x metric."""
+    rows = []
+    for (method, scenario), group in df.groupby(["method", "scenario"], sort=False):
+        for metric in metrics:
+            x, unit = run_values(group, metric)
+            lo, hi = bootstrap_ci(x)
+            finite = x[np.isfinite(x)]
+            rows.append({"method": method, "scenario": scenario, "sweep": group.sweep.iloc[0],
+                         "value": group.value.iloc[0], "metric": metric,
+                         "mean": float(finite.mean()) if len(finite) else float("nan"),
+                         "ci_low": lo, "ci_high": hi, "iqm": iqm(x), "n": int(len(finite)), "unit": unit})
+    return pd.DataFrame(rows)
+
+
+def probability_of_improvement(x: np.ndarray, y: np.ndarray, lower_is_better: bool = False) -> float:
+    """P(X > Y) over all pairs of runs, ties counting half (rliable's definition)."""
+    x, y = x[np.isfinite(x)], y[np.isfinite(y)]
+    if not len(x) or not len(y):
+        return float("nan")
+    if lower_is_better:
+        x, y = -x, -y
+    diff = x[:, None] - y[None, :]
+    return float(((diff > 0) + 0.5 * (diff == 0)).mean())

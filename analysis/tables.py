@@ -1,0 +1,77 @@
+"""The paper's Tables 3-5 regenerated for every method, beside the paper's PER-CMADDPG row."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from analysis.schema import PAPER_TABLE, TABLE_METRICS
+from runner.files import atomic_write_bytes, write_table
+
+COLUMN_TITLES = {
+    "detected_cells": "f3 detected cells",
+    "exploration_rate": "f1 exploration",
+    "uncertainty": "f2 uncertainty",
+    "targets_detected": "targets detected (truth)",
+    "detection_recall": "recall (truth)",
+    "false_positive_cells": "false-positive cells",
+}
+PAPER_METHOD = "per_cmaddpg (paper)"
+
+
+def _fmt(mean: float, lo: float, hi: float) -> str:
+    if not np.isfinite(mean):
+        return "n/a"
+    digits = 3 if abs(mean) < 10 else 1
+    if not (np.isfinite(lo) and np.isfinite(hi)):
+        return f"{mean:.{digits}f}"
+    return f"{mean:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
+
+
+def sweep_rows(summary: pd.DataFrame, key: str, centre: float) -> pd.DataFrame:
+    """Summary rows of one sweep axis; the default scenario stands at its centre value."""
+    rows = summary[(summary.sweep == key) | (summary.sweep == "default")].copy()
+    rows.loc[rows.sweep == "default", "value"] = centre
+    return rows
+
+
+def sweep_table(summary: pd.DataFrame, key: str, centre: float) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """(display table, numeric long table) for one sweep axis."""
+    rows = sweep_rows(summary, key, centre)
+    numeric = rows[rows.metric.isin(TABLE_METRICS)].sort_values(["value", "method", "metric"])
+    display = []
+    for (value, method), g in numeric.groupby(["value", "method"], sort=True):
+        by = g.set_index("metric")
+        line = {key: value, "method": method, "n": f"{int(by.n.iloc[0])} {by.unit.iloc[0]}"}
+        for m in TABLE_METRICS:
+            line[COLUMN_TITLES[m]] = _fmt(by.loc[m, "mean"], by.loc[m, "ci_low"], by.loc[m, "ci_high"]) \
+                if m in by.index else "n/a"
+        display.append(line)
+    for value in sorted(numeric.value.unique()):
+        paper = PAPER_TABLE.get((key, float(value) if key != "n_agents" else int(value)))
+        if paper is not None:
+            f3, f1, f2 = paper
+            display.append({key: value, "method": PAPER_METHOD, "n": "5 scenarios",
+                            COLUMN_TITLES["detected_cells"]: f"{f3:.1f}",
+                            COLUMN_TITLES["exploration_rate"]: f"{f1:.4f}",
+                            COLUMN_TITLES["uncertainty"]: f"{f2:.2f}",
+                            **{COLUMN_TITLES[m]: "not reported" for m in TABLE_METRICS[3:]}})
+    table = pd.DataFrame(display).sort_values([key, "method"], kind="stable").reset_index(drop=True)
+    return table, numeric
+
+
+def write_sweep_tables(summary: pd.DataFrame, centres: dict[str, float], out: Path) -> dict[str, pd.DataFrame]:
+    """Markdown, CSV and LaTeX per sweep axis (table3 fleet size, table4 speed, table5 sonar)."""
+    names = {"n_agents": "table3_fleet_size", "auv_speed": "table4_auv_speed", "sonar_radius": "table5_sonar_radius"}
+    written = {}
+    for key, name in names.items():
+        if key not in centres or not ((summary.sweep == key).any() or (summary.sweep == "default").any()):
+            continue
+        table, numeric = sweep_table(summary, key, centres[key])
+        atomic_write_bytes(out / f"{name}.md", (table.to_markdown(index=False) + "\n").encode())
+        write_table(out / f"{name}.csv", numeric)
+        atomic_write_bytes(out / f"{name}.tex", table.to_latex(index=False, escape=True).encode())
+        written[name] = table
+    return written

@@ -1,0 +1,33 @@
+# The paper's full budget (Table 2): 1000 episodes of 500 steps, 100 random warm-up
+# episodes, batch 256, replay 5e5, an update of every agent at every step; every sweep
+# and the sensitivity study over every method. Meant for a cluster:
+#   snakemake --profile profiles/slurm --configfile config/paper.yaml
+name: paper
+methods: [maddpg, cmaddpg, per_cmaddpg, per_maddpg, ps_ppo, lawnmower, greedy, random]
+train_seeds: [0, 1, 2, 3, 4]
+eval_episodes: 20
+threads: 2
+checkpoint_every: 50
+gif: true
+scenario: {}
+sweeps:
+  n_agents: [3, 6, 9]
+  auv_speed: [1.0, 2.0, 3.0]
+  sonar_radius: [100.0, 200.0, 300.0]
+learner:
+  episodes: 1000
+  warmup_episodes: 100
+  batch_size: 256
+  buffer_capacity: 500000
+  update_every: 1
+ppo:
+  episodes: 1000
+sensitivity:
+  methods: [maddpg, cmaddpg, per_cmaddpg, per_maddpg, ps_ppo, lawnmower, greedy, random]
+  sweeps:
+    - {key: eta, values: [0.9, 0.95, 0.99]}
+    - {key: xi, values: [0.8, 0.95]}
+    - {key: obs_size, values: [5, 9]}
+    - {key: w_uncertainty, values: [0.5, 2.0]}
+    - {key: w_exploration, values: [5.0, 20.0]}
+    - {key: w_detection, values: [5.0, 20.0]}

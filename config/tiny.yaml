@@ -1,0 +1,31 @@
+# CI smoke config: every method, two scenarios plus one sensitivity point, a toy budget.
+# `--configfile` is merged over config/config.yaml: nested dicts merge key by key and lists
+# replace, so this file restates every key that config/config.yaml sets.
+name: tiny
+methods: [maddpg, cmaddpg, per_cmaddpg, per_maddpg, ps_ppo, lawnmower, greedy, random]
+train_seeds: [0, 1]
+eval_episodes: 2
+threads: 1
+checkpoint_every: 1
+gif: true
+scenario:
+  max_cycles: 40
+sweeps:
+  n_agents: [3, 6]
+  auv_speed: [2.0]
+  sonar_radius: [200.0]
+learner:
+  episodes: 2
+  warmup_episodes: 1
+  batch_size: 16
+  buffer_capacity: 1000
+  update_every: 4
+ppo:
+  episodes: 2
+  n_steps: 40
+  batch_size: 40
+  n_epochs: 1
+sensitivity:
+  methods: [greedy]
+  sweeps:
+    - {key: eta, values: [0.9]}

@@ -1,0 +1,193 @@
+"""The pipeline's config: one validated object, and the JSON Schema Snakemake checks it with.
+
+The schema is generated from the same declarations as the Python checks
+(:mod:`fieldspec` on :class:`PipelineConfig`, :class:`EnvConfig`, :class:`LearnerConfig`
+and :class:`PPOConfig`), written to ``config/schema.yaml`` by
+``python -m runner.pipeline_config --write-schema``; a test fails if the committed file
+drifts from the code.
+
+Scenarios follow the paper's Tables 3-5: the default scenario, then one factor at a time
+(fleet size, AUV speed, sonar radius); an optional sensitivity sweep varies one of the
+values MODEL.md marks as ours.
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Mapping
+
+import yaml
+
+import fieldspec
+from algorithms.config import METHODS, LearnerConfig
+from baselines.heuristics import HEURISTICS
+from baselines.ppo import PPOConfig
+from benchmark.config import EnvConfig
+from fieldspec import spec
+
+LEARNERS = tuple(METHODS)
+ALL_METHODS = LEARNERS + ("ps_ppo",) + tuple(HEURISTICS)
+SWEEP_KEYS = ("n_agents", "auv_speed", "sonar_radius")
+SENSITIVITY_KEYS = ("eta", "xi", "obs_size", "w_uncertainty", "w_exploration", "w_detection", "w_collision",
+                    "w_boundary")
+SCHEMA_PATH = Path(__file__).resolve().parents[1] / "config" / "schema.yaml"
+
+
+@dataclass(frozen=True)
+class PipelineConfig:
+    name: str = spec("default", "run name: results/<name>/ and reports/<name>/")
+    methods: tuple[str, ...] = spec(ALL_METHODS, "methods to train and evaluate", enum=ALL_METHODS, min_items=1)
+    train_seeds: tuple[int, ...] = spec((0, 1, 2), "training seeds of learned methods", minimum=0, min_items=1)
+    eval_episodes: int = spec(10, "evaluation episodes per method, scenario and seed (seeds shared)", minimum=1)
+    threads: int = spec(1, "torch threads per job (results are bit-identical only at a fixed count)", minimum=1)
+    checkpoint_every: int = spec(10, "training episodes between checkpoints", minimum=1)
+    gif: bool = spec(True, "render one seeded episode per method at the default scenario")
+    scenario: dict = spec({}, "EnvConfig keys common to every scenario")
+    sweeps: dict = spec({"n_agents": [3, 6, 9], "auv_speed": [1.0, 2.0, 3.0], "sonar_radius": [100.0, 200.0, 300.0]},
+                        "one-factor-at-a-time sweeps around the scenario (Tables 3-5)")
+    learner: dict = spec({}, "LearnerConfig keys for every MADDPG-family method (the training budget)")
+    ppo: dict = spec({}, "PPOConfig keys for ps_ppo (its training budget)")
+    sensitivity: dict = spec({}, "optional: {methods: [...], sweeps: [{key, values}]} over keys MODEL.md marks ours")
+
+    def __post_init__(self) -> None:
+        fieldspec.validate(self)
+        env = EnvConfig.from_mapping(self.scenario)
+        for key, values in self.sweeps.items():
+            if key not in SWEEP_KEYS:
+                raise ValueError(f"PipelineConfig.sweeps.{key}: not a sweep axis; use one of {list(SWEEP_KEYS)}")
+            if not isinstance(values, list) or not values:
+                raise ValueError(f"PipelineConfig.sweeps.{key}: needs a non-empty list of values")
+            for v in values:
+                EnvConfig.from_mapping({**self.scenario, key: v})  # each value must make a valid scenario
+        LearnerConfig.from_mapping({"episodes": max(1, self.learner.get("episodes", 1)), **self.learner})
+        PPOConfig.from_mapping(self.ppo)
+        if self.sensitivity:
+            unknown = set(self.sensitivity) - {"methods", "sweeps"}
+            if unknown:
+                raise ValueError(f"PipelineConfig.sensitivity: unknown key(s) {sorted(unknown)}")
+            for m in self.sensitivity.get("methods", []):
+                if m not in self.methods:
+                    raise ValueError(f"PipelineConfig.sensitivity.methods: {m!r} is not among methods")
+            for i, entry in enumerate(self.sensitivity.get("sweeps", [])):
+                where = f"PipelineConfig.sensitivity.sweeps[{i}]"
+                if not isinstance(entry, dict) or set(entry) != {"key", "values"}:
+                    raise ValueError(f"{where}: expected {{key: ..., values: [...]}}, got {entry!r}")
+                if entry["key"] not in SENSITIVITY_KEYS:
+                    raise ValueError(f"{where}.key: not one of {list(SENSITIVITY_KEYS)}, got {entry['key']!r}")
+                if not isinstance(entry["values"], list) or not entry["values"]:
+                    raise ValueError(f"{where}.values: needs a non-empty list")
+                for v in entry["values"]:
+                    EnvConfig.from_mapping({**self.scenario, entry["key"]: v})
+        del env
+
+    @classmethod
+    def from_mapping(cls, values: Mapping[str, Any]) -> "PipelineConfig":
+        return fieldspec.from_mapping(cls, values)
+
+    # -- the grid ----------------------------------------------------------------------
+
+    def scenarios(self) -> dict[str, dict[str, Any]]:
+        """Scenario id -> ``{"sweep", "value", "env"}``; ``default`` is the centre point."""
+        base = EnvConfig.from_mapping(self.scenario)
+        out = {"default": {"sweep": "default", "value": None, "env": dict(self.scenario)}}
+        for key, values in self.sweeps.items():
+            for v in values:
+                if v == getattr(base, key):
+                    continue  # the centre point is the default scenario
+                out[f"{key}-{v:g}"] = {"sweep": key, "value": v, "env": {**self.scenario, key: v}}
+        return out
+
+    def sensitivity_scenarios(self) -> dict[str, dict[str, Any]]:
+        out = {}
+        base = EnvConfig.from_mapping(self.scenario)
+        for entry in self.sensitivity.get("sweeps", []):
+            key = entry["key"]
+            for v in entry["values"]:
+                if v == getattr(base, key):
+                    continue
+                out[f"sens-{key}-{v:g}"] = {"sweep": f"sensitivity:{key}", "value": v,
+                                            "env": {**self.scenario, key: v}}
+        return out
+
+    def all_scenarios(self) -> dict[str, dict[str, Any]]:
+        return {**self.scenarios(), **self.sensitivity_scenarios()}
+
+    def jobs(self) -> list[dict[str, Any]]:
+        """One row per evaluation job: method, scenario, seed (heuristics: seed 0 only)."""
+        rows = []
+        sens_methods = set(self.sensitivity.get("methods", []))
+        for scen_id, scen in self.all_scenarios().items():
+            sensitivity = scen["sweep"].startswith("sensitivity:")
+            for method in self.methods:
+                if sensitivity and method not in sens_methods:
+                    continue
+                seeds = self.train_seeds if method not in HEURISTICS else (0,)
+                rows += [{"method": method, "scenario": scen_id, "seed": s} for s in seeds]
+        return rows
+
+
+def json_schema() -> dict[str, Any]:
+    """The pipeline schema, with the scenario, learner and PPO keys and their bounds."""
+    schema = fieldspec.json_schema(PipelineConfig)
+    props = schema["properties"]
+    props["scenario"] = {**fieldspec.json_schema(EnvConfig), "description": props["scenario"]["description"],
+                         "default": {}}
+    for key in ("learner", "ppo"):
+        cls = LearnerConfig if key == "learner" else PPOConfig
+        sub = fieldspec.json_schema(cls)
+        sub["properties"].pop("encoder", None)  # fixed by the method name
+        sub["properties"].pop("replay", None)
+        props[key] = {**sub, "description": props[key]["description"], "default": {}}
+    env_props = fieldspec.json_schema(EnvConfig)["properties"]
+    props["sweeps"] = {
+        "type": "object", "additionalProperties": False, "description": props["sweeps"]["description"],
+        "default": props["sweeps"]["default"],
+        "properties": {k: {"type": "array", "minItems": 1, "items": {k2: v for k2, v in env_props[k].items()
+                                                                     if k2 not in ("description", "default")}}
+                       for k in SWEEP_KEYS},
+    }
+    props["sensitivity"] = {
+        "type": "object", "additionalProperties": False, "description": props["sensitivity"]["description"],
+        "default": {},
+        "properties": {
+            "methods": {"type": "array", "items": {"type": "string", "enum": list(ALL_METHODS)}},
+            "sweeps": {"type": "array", "items": {
+                "type": "object", "additionalProperties": False, "required": ["key", "values"],
+                "properties": {"key": {"type": "string", "enum": list(SENSITIVITY_KEYS)},
+                               "values": {"type": "array", "minItems": 1, "items": {"type": "number"}}}}},
+        },
+    }
+    schema["$schema"] = "http://json-schema.org/draft-07/schema#"
+    schema["description"] = "Config of the multi-AUV search benchmark pipeline (generated; do not edit)."
+    return schema
+
+
+def schema_text() -> str:
+    header = "# Generated by `python -m runner.pipeline_config --write-schema` from the Python configs.\n"
+    return header + yaml.safe_dump(json_schema(), sort_keys=False, width=100)
+
+
+def load(path: str | Path, overrides: Mapping[str, Any] | None = None) -> PipelineConfig:
+    values = yaml.safe_load(Path(path).read_text()) or {}
+    values = copy.deepcopy({**values, **(overrides or {})})
+    return PipelineConfig.from_mapping(values)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description="Validate a pipeline config or write config/schema.yaml.")
+    parser.add_argument("--write-schema", action="store_true")
+    parser.add_argument("--check", nargs="*", default=[], help="config files to validate")
+    args = parser.parse_args()
+    if args.write_schema:
+        SCHEMA_PATH.write_text(schema_text())
+        print(f"wrote {SCHEMA_PATH}")
+    for path in args.check:
+        cfg = load(path)
+        print(f"{path}: valid ({len(cfg.jobs())} evaluation jobs)")
+
+
+if __name__ == "__main__":
+    main()
