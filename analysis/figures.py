@@ -32,6 +32,12 @@ def _save(fig, out: Path, name: str) -> list[Path]:
     return paths
 
 
+def _error_bars(g: pd.DataFrame) -> np.ndarray:
+    """Asymmetric error bars from CI columns; 0 where undefined or lost to float rounding."""
+    err = np.vstack([g["mean"] - g.ci_low, g.ci_high - g["mean"]])
+    return np.maximum(np.nan_to_num(err), 0.0)
+
+
 def smooth(values: np.ndarray, window: int) -> np.ndarray:
     return pd.Series(values).rolling(window, min_periods=1).mean().to_numpy()
 
@@ -91,8 +97,7 @@ def sweep_figures(summary: pd.DataFrame, centres: dict[str, float], out: Path) -
         for ax, metric in zip(axes, PAPER_METRICS):
             for method, g in rows[rows.metric == metric].groupby("method"):
                 g = g.sort_values("value")
-                err = np.vstack([g["mean"] - g.ci_low, g.ci_high - g["mean"]])
-                err = np.where(np.isfinite(err), err, 0.0)
+                err = _error_bars(g)
                 ax.errorbar(g.value, g["mean"], yerr=err, marker="o", capsize=3, label=method, color=palette[method])
             ax.set_xlabel(SWEEP_TITLES[key])
             ax.set_title(COLUMN_TITLES[metric])
@@ -113,9 +118,7 @@ def sensitivity_figure(summary: pd.DataFrame, out: Path) -> bool:
             ax = axes[i, j]
             for method, g in sub[sub.metric == metric].groupby("method"):
                 g = g.sort_values("value")
-                ax.errorbar(g.value, g["mean"], yerr=np.nan_to_num(np.vstack([g["mean"] - g.ci_low,
-                                                                               g.ci_high - g["mean"]])),
-                            marker="o", capsize=3, label=method)
+                ax.errorbar(g.value, g["mean"], yerr=_error_bars(g), marker="o", capsize=3, label=method)
             ax.set_xlabel(key)
             ax.set_title(COLUMN_TITLES[metric])
         axes[i, -1].legend(fontsize=8)

@@ -6,11 +6,10 @@ import argparse
 import json
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 
 from analysis import figures, stats, tables
-from analysis.schema import LOWER_IS_BETTER, PAPER_CONVERGENCE, TABLE_METRICS
+from analysis.schema import LOWER_IS_BETTER, PAPER_CONVERGENCE
 from benchmark.config import EnvConfig
 from benchmark.metrics import METRIC_NAMES, PAPER_METRICS
 from runner.files import atomic_write_bytes, write_table
@@ -130,7 +129,7 @@ def main() -> None:
     if not conv.empty:
         md += [conv.to_markdown(index=False), ""]
     md += ["## Figures 6-8: metrics against fleet size, speed and sonar radius", ""]
-    for key, name in figures.FIGURE_NAMES.items():
+    for name in figures.FIGURE_NAMES.values():
         if (out / f"{name}.png").exists():
             md += [f"![{name}]({name}.png)", ""]
     if has_sensitivity:

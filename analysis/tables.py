@@ -8,6 +8,7 @@ import numpy as np
 import pandas as pd
 
 from analysis.schema import PAPER_TABLE, TABLE_METRICS
+from benchmark.metrics import PAPER_METRICS
 from runner.files import atomic_write_bytes, write_table
 
 COLUMN_TITLES = {
@@ -21,13 +22,17 @@ COLUMN_TITLES = {
 PAPER_METHOD = "per_cmaddpg (paper)"
 
 
-def _fmt(mean: float, lo: float, hi: float) -> str:
+def _fmt(mean: float, lo: float, hi: float, iqm: float | None = None) -> str:
+    """``mean [lo, hi]``, plus ``(IQM x)`` where given."""
     if not np.isfinite(mean):
         return "n/a"
     digits = 3 if abs(mean) < 10 else 1
-    if not (np.isfinite(lo) and np.isfinite(hi)):
-        return f"{mean:.{digits}f}"
-    return f"{mean:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
+    text = f"{mean:.{digits}f}"
+    if np.isfinite(lo) and np.isfinite(hi):
+        text += f" [{lo:.{digits}f}, {hi:.{digits}f}]"
+    if iqm is not None and np.isfinite(iqm):
+        text += f" (IQM {iqm:.{digits}f})"
+    return text
 
 
 def sweep_rows(summary: pd.DataFrame, key: str, centre: float) -> pd.DataFrame:
@@ -46,7 +51,8 @@ def sweep_table(summary: pd.DataFrame, key: str, centre: float) -> tuple[pd.Data
         by = g.set_index("metric")
         line = {key: value, "method": method, "n": f"{int(by.n.iloc[0])} {by.unit.iloc[0]}"}
         for m in TABLE_METRICS:
-            line[COLUMN_TITLES[m]] = _fmt(by.loc[m, "mean"], by.loc[m, "ci_low"], by.loc[m, "ci_high"]) \
+            iqm = by.loc[m, "iqm"] if m in PAPER_METRICS and m in by.index else None
+            line[COLUMN_TITLES[m]] = _fmt(by.loc[m, "mean"], by.loc[m, "ci_low"], by.loc[m, "ci_high"], iqm) \
                 if m in by.index else "n/a"
         display.append(line)
     for value in sorted(numeric.value.unique()):

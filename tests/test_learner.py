@@ -25,7 +25,7 @@ def _filled_learner(method, n=3, steps=80, seed=0, **overrides):
     learner = MADDPG(cfg, _spec(n), seed)
     rng = np.random.default_rng(seed)
     learner.buffer.start_episode(rng.random((n, *OBS), dtype=np.float32), rng.random(STATE, dtype=np.float32))
-    for t in range(steps):
+    for _ in range(steps):
         learner.buffer.add(rng.uniform(-0.5, 0.5, (n, 1)), rng.normal(size=n), False,
                            rng.random((n, *OBS), dtype=np.float32), rng.random(STATE, dtype=np.float32))
     return learner

@@ -1,0 +1,52 @@
+"""CI smoke run: the whole pipeline on config/tiny.yaml, then checks that the report holds
+what it must (every table with a row per method and sweep value, every figure, the report).
+
+Usage: ``python scripts/smoke_pipeline.py`` (from the repository root; about 2 minutes).
+"""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def main() -> None:
+    cfg = yaml.safe_load((ROOT / "config/tiny.yaml").read_text())
+    name = cfg["name"]
+    for path in (ROOT / "results" / name, ROOT / "reports" / name, ROOT / "checkpoints" / name):
+        shutil.rmtree(path, ignore_errors=True)
+    cmd = [sys.executable, "-m", "snakemake", "--cores", "2", "--configfile", "config/tiny.yaml"]
+    print("+", " ".join(cmd), flush=True)
+    subprocess.run(cmd, cwd=ROOT, check=True)
+
+    reports = ROOT / "reports" / name
+    for f in ["report.md", "summary.csv", "fig5_training_curves.png", "fig5_training_curves.pdf",
+              "fig6_fleet_size.png", "table3_fleet_size.md", "table3_fleet_size.tex", "sensitivity.png"]:
+        assert (reports / f).exists(), f"missing {f}"
+    episodes = pd.read_csv(ROOT / "results" / name / "aggregate" / "episodes.csv")
+    n_learned = len(cfg["train_seeds"])
+    scenarios = 1 + sum(len(v) - 1 for v in cfg["sweeps"].values())
+    learned = [m for m in cfg["methods"] if m not in ("lawnmower", "greedy", "random")]
+    heuristics = [m for m in cfg["methods"] if m in ("lawnmower", "greedy", "random")]
+    sens = sum(len(s["values"]) for s in cfg["sensitivity"]["sweeps"]) * len(cfg["sensitivity"]["methods"])
+    expected = (scenarios * (len(learned) * n_learned + len(heuristics)) + sens) * cfg["eval_episodes"]
+    assert len(episodes) == expected, f"aggregate has {len(episodes)} rows, expected {expected}"
+    table = pd.read_csv(reports / "table3_fleet_size.csv")
+    for method in cfg["methods"]:
+        for value in cfg["sweeps"]["n_agents"]:
+            rows = table[(table.method == method) & (table.value == value)]
+            assert len(rows) > 0, f"table3 has no row for {method} at n_agents={value}"
+    for method in cfg["methods"]:
+        assert (reports / "gifs" / f"{method}.gif").exists(), f"missing GIF of {method}"
+    print(f"smoke pipeline ok: {len(episodes)} episode rows, report at {reports / 'report.md'}")
+
+
+if __name__ == "__main__":
+    main()

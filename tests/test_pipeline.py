@@ -1,0 +1,142 @@
+"""The pipeline's configs, schema, dry runs and aggregation."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+from snakemake.utils import validate
+
+from analysis.aggregate import ResultError, aggregate
+from analysis.schema import EPISODE_COLUMNS, SERIES_COLUMNS
+from analysis.stats import bootstrap_ci, probability_of_improvement
+from runner.pipeline_config import SCHEMA_PATH, PipelineConfig, schema_text
+
+ROOT = Path(__file__).resolve().parents[1]
+CONFIGS = ["config/config.yaml", "config/tiny.yaml", "config/paper.yaml"]
+
+
+def test_committed_schema_matches_the_python_configs():
+    assert SCHEMA_PATH.read_text() == schema_text(), "run: python -m runner.pipeline_config --write-schema"
+
+
+@pytest.mark.parametrize("path", CONFIGS)
+def test_shipped_configs_are_valid_in_both_validators(path):
+    values = yaml.safe_load((ROOT / path).read_text())
+    validate(dict(values), str(SCHEMA_PATH))
+    PipelineConfig.from_mapping(values)
+
+
+BAD = [
+    ({"methodz": ["greedy"]}, "methodz"),
+    ({"methods": ["greedy", "qmix"]}, "qmix"),
+    ({"eval_episodes": -1}, "eval_episodes"),
+    ({"train_seeds": []}, "train_seeds"),
+    ({"sweeps": {"n_agents": []}}, "n_agents"),
+    ({"eval_episodes": "ten"}, "eval_episodes"),
+    ({"learner": {"gama": 0.9}}, "gama"),
+    ({"scenario": {"sonar_radius": -3}}, "sonar_radius"),
+]
+
+
+@pytest.mark.parametrize("change, field", BAD)
+def test_bad_configs_fail_in_both_validators_naming_the_field(change, field):
+    values = {**yaml.safe_load((ROOT / "config/tiny.yaml").read_text()), **change}
+    with pytest.raises(Exception, match=field):
+        validate(dict(values), str(SCHEMA_PATH))
+    with pytest.raises(ValueError, match=field):
+        PipelineConfig.from_mapping(values)
+
+
+def _snakemake(*args, cwd=ROOT):
+    return subprocess.run([sys.executable, "-m", "snakemake", *args], cwd=cwd, capture_output=True, text=True,
+                          timeout=300)
+
+
+@pytest.mark.parametrize("path", CONFIGS)
+def test_dry_run_with_each_config(path):
+    res = _snakemake("-n", "--cores", "2", "--configfile", path)
+    assert res.returncode == 0, res.stderr[-2000:]
+    assert "report" in res.stdout
+
+
+def test_dry_run_with_the_slurm_profile():
+    res = _snakemake("-n", "--profile", "profiles/slurm", "--configfile", "config/paper.yaml")
+    assert res.returncode == 0, (res.stdout + res.stderr)[-2000:]
+    assert "train_maddpg_family" in res.stdout
+
+
+def test_a_bad_config_stops_the_run_before_any_job(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(yaml.safe_dump({**yaml.safe_load((ROOT / "config/tiny.yaml").read_text()), "eval_episodes": 0}))
+    res = _snakemake("-n", "--cores", "1", "--configfile", str(bad))
+    assert res.returncode != 0
+    assert "eval_episodes" in res.stdout + res.stderr
+    assert "rule train" not in res.stdout
+
+
+# -- aggregation -----------------------------------------------------------------------------
+
+MINI = {"name": "mini", "methods": ["greedy", "maddpg"], "train_seeds": [0, 1], "eval_episodes": 2,
+        "sweeps": {"n_agents": [3, 6]}, "learner": {"episodes": 2, "warmup_episodes": 1}}
+
+
+def _write_results(root: Path, cfg: PipelineConfig, skip=None, truncate=None):
+    for job in cfg.jobs():
+        folder = root / "eval" / f"method~{job['method']}" / f"scenario~{job['scenario']}" / f"seed~{job['seed']}"
+        folder.mkdir(parents=True, exist_ok=True)
+        rows = pd.DataFrame([{c: 0.0 for c in EPISODE_COLUMNS} | {**job, "episode": k, "steps": 40}
+                             for k in range(cfg.eval_episodes)])
+        if (job["method"], job["scenario"], job["seed"]) == skip:
+            continue
+        if (job["method"], job["scenario"], job["seed"]) == truncate:
+            rows = rows.iloc[:1]
+        rows.to_csv(folder / "episodes.csv", index=False)
+        series = pd.DataFrame([{c: 0.0 for c in SERIES_COLUMNS} | {**job, "episode": 0, "step": s}
+                               for s in range(3)])
+        series.to_csv(folder / "series.csv.gz", index=False)
+        if job["method"] == "maddpg":
+            tf = root / "train" / "method~maddpg" / f"scenario~{job['scenario']}" / f"seed~{job['seed']}"
+            tf.mkdir(parents=True, exist_ok=True)
+            pd.DataFrame({"method": "maddpg", "seed": job["seed"], "episode": [0, 1],
+                          "team_return": [1.0, 2.0]}).to_csv(tf / "curve.csv", index=False)
+
+
+def test_aggregate_has_one_row_per_method_scenario_seed_episode(tmp_path):
+    cfg = PipelineConfig.from_mapping(MINI)
+    _write_results(tmp_path, cfg)
+    episodes, series, curves = aggregate(cfg, tmp_path)
+    # 2 scenarios x (greedy 1 seed + maddpg 2 seeds) x 2 episodes
+    assert len(episodes) == 2 * 3 * 2
+    assert not episodes.duplicated(["method", "scenario", "seed", "episode"]).any()
+    assert set(episodes.sweep) == {"default", "n_agents"} and len(curves) == 2 * 2 * 2
+
+
+@pytest.mark.parametrize("kind", ["missing", "truncated", "schema"])
+def test_aggregate_refuses_bad_result_files_naming_them(tmp_path, kind):
+    cfg = PipelineConfig.from_mapping(MINI)
+    job = ("maddpg", "n_agents-3", 1)
+    _write_results(tmp_path, cfg, skip=job if kind == "missing" else None,
+                   truncate=job if kind == "truncated" else None)
+    target = tmp_path / "eval/method~maddpg/scenario~n_agents-3/seed~1/episodes.csv"
+    if kind == "schema":
+        pd.read_csv(target).drop(columns=["uncertainty"]).to_csv(target, index=False)
+    with pytest.raises(ResultError, match="scenario~n_agents-3/seed~1"):
+        aggregate(cfg, tmp_path)
+
+
+def test_bootstrap_uses_the_actual_number_of_runs():
+    lo, hi = bootstrap_ci(np.array([1.0, 2.0, 3.0]))
+    assert 1.0 <= lo < 2.0 < hi <= 3.0
+    assert all(np.isnan(bootstrap_ci(np.array([1.0]))))
+
+
+def test_probability_of_improvement():
+    assert probability_of_improvement(np.array([2.0, 3.0]), np.array([1.0])) == 1.0
+    assert probability_of_improvement(np.array([1.0]), np.array([1.0])) == 0.5
+    assert probability_of_improvement(np.array([1.0]), np.array([2.0]), lower_is_better=True) == 1.0
