@@ -469,5 +469,5 @@ properties:
               minItems: 1
               items:
                 type: number
-$schema: http://json-schema.org/draft-07/schema#
+$schema: https://json-schema.org/draft/2020-12/schema
 description: Config of the multi-AUV search benchmark pipeline (generated; do not edit).

@@ -160,7 +160,7 @@ def json_schema() -> dict[str, Any]:
                                "values": {"type": "array", "minItems": 1, "items": {"type": "number"}}}}},
         },
     }
-    schema["$schema"] = "http://json-schema.org/draft-07/schema#"
+    schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"
     schema["description"] = "Config of the multi-AUV search benchmark pipeline (generated; do not edit)."
     return schema
 

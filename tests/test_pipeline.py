@@ -60,13 +60,13 @@ def _snakemake(*args, cwd=ROOT):
 
 @pytest.mark.parametrize("path", CONFIGS)
 def test_dry_run_with_each_config(path):
-    res = _snakemake("-n", "--cores", "2", "--configfile", path)
+    res = _snakemake("-n", "--forceall", "--cores", "2", "--configfile", path)
     assert res.returncode == 0, res.stderr[-2000:]
     assert "report" in res.stdout
 
 
 def test_dry_run_with_the_slurm_profile():
-    res = _snakemake("-n", "--profile", "profiles/slurm", "--configfile", "config/paper.yaml")
+    res = _snakemake("-n", "--forceall", "--profile", "profiles/slurm", "--configfile", "config/paper.yaml")
     assert res.returncode == 0, (res.stdout + res.stderr)[-2000:]
     assert "train_maddpg_family" in res.stdout
 
