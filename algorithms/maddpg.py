@@ -119,7 +119,12 @@ class MADDPG:
             if cfg.shared_minibatch:
                 next_act = self.target_actor(per_actor[:, :, 0])[:, :, None].expand(-1, -1, g, -1)
             else:
-                next_act = self.target_actor(per_actor.reshape(g, n * g, *per_actor.shape[3:])).reshape(g, n, g, -1)
+                # B x G samples per target actor, in chunks whose activations stay in cache
+                # (several times faster at 9 agents than one pass; the same numbers)
+                rows = max(1, cfg.forward_chunk // g)
+                chunks = [self.target_actor(c.reshape(g, -1, *c.shape[3:])).reshape(g, c.shape[1], g, -1)
+                          for c in per_actor.split(rows, dim=1)]
+                next_act = torch.cat(chunks, dim=1)
             next_joint = next_act.transpose(0, 2)  # (G, B, A, act)
             q_next = self.target_critic(next_critic_in, next_joint)
             y = rewards[own, :, own] + cfg.gamma * not_done * q_next

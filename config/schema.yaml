@@ -366,6 +366,12 @@ properties:
         description: channels-last layout for the batched convolutions
         type: boolean
         default: true
+      forward_chunk:
+        description: samples per agent in one chunk of the target-actor pass (cache locality; the result
+          does not depend on it)
+        type: integer
+        minimum: 1
+        default: 256
     description: LearnerConfig keys for every MADDPG-family method (the training budget)
     default: {}
   ppo:

@@ -41,6 +41,18 @@ def _fill(learner, env, steps: int) -> np.ndarray:
     return o
 
 
+def _median_ms(one_step, steps: int, repeats: int = 3) -> float:
+    """Median over ``repeats`` timed blocks of ``steps`` steps, after one warm-up step."""
+    one_step()  # allocations, oneDNN primitive caches
+    blocks = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        for _ in range(steps):
+            one_step()
+        blocks.append((time.perf_counter() - start) / steps * 1e3)
+    return float(np.median(blocks))
+
+
 def time_batched(env, cfg, steps: int) -> float:
     learner = MADDPG(cfg, agent_spec(env), seed=0)
     o = _fill(learner, env, 2 * cfg.batch_size)
@@ -54,11 +66,7 @@ def time_batched(env, cfg, steps: int) -> float:
         learner.buffer.add(a, np.array([r[n] for n in names]), False, o, env.state())
         learner.update(progress=0.5)
 
-    one_step()  # warm-up (allocations, oneDNN primitive caches)
-    start = time.perf_counter()
-    for _ in range(steps):
-        one_step()
-    return (time.perf_counter() - start) / steps * 1e3
+    return _median_ms(one_step, steps)
 
 
 def time_reference(env, cfg, steps: int) -> float:
@@ -80,11 +88,7 @@ def time_reference(env, cfg, steps: int) -> float:
         td = ref.update_on_batch(batch)
         batched.buffer.update_priorities(batch.slots, torch.stack(td).numpy())
 
-    one_step()
-    start = time.perf_counter()
-    for _ in range(steps):
-        one_step()
-    return (time.perf_counter() - start) / steps * 1e3
+    return _median_ms(one_step, steps)
 
 
 def main() -> None:
