@@ -105,9 +105,18 @@ class GreedyPolicy:
         u = env.agent_maps()["uncertainty"].reshape(cfg.n_agents, -1)  # each AUV's own map
         # uncertainty under the footprint of each candidate cell, from the AUV's own map
         gain = np.einsum("akc,ac->ak", self.footprints[cells], u)
+        # neighbours are assumed to hold their heading: compare where each candidate and each
+        # known neighbour will be, one step and one look-ahead ahead
         known = env.neighbour_matrix()
-        gap = np.linalg.norm(ahead[:, :, None, :] - pos[None, None, :, :], axis=-1)  # (A, K, A)
-        crowding = ((gap < cfg.safe_distance) & known[:, None, :]).any(axis=-1)
+        step = cfg.auv_speed * cfg.dt
+        heading_vec = np.stack([np.cos(heading), np.sin(heading)], axis=-1)
+        cand_vec = np.stack([np.cos(new_heading), np.sin(new_heading)], axis=-1)  # (A, K, 2)
+        crowding = np.zeros_like(outside)
+        for dist in (step, self.ahead):
+            mine = pos[:, None, :] + dist * cand_vec  # (A, K, 2)
+            theirs = pos + dist * heading_vec  # (A, 2)
+            gap = np.linalg.norm(mine[:, :, None, :] - theirs[None, None, :, :], axis=-1)  # (A, K, A)
+            crowding |= ((gap < cfg.safe_distance) & known[:, None, :]).any(axis=-1)
         score = gain - self.penalty * (outside | crowding) - 1e-6 * np.abs(self.turns)[None, :]
         dpsi = self.turns[np.argmax(score, axis=1)]
         return {a: dpsi[i : i + 1] for i, a in enumerate(env.agents)}
