@@ -19,7 +19,10 @@ from snakemake.utils import Paramspace, validate
 from runner.pipeline_config import LEARNERS, PipelineConfig
 
 configfile: "config/config.yaml"
-validate(config, "config/schema.yaml")  # JSON Schema: types, bounds, unknown keys
+# JSON Schema: types, bounds, unknown keys. Defaults are not written into `config`, so a
+# job's parameters hold only the keys a config sets, and a new key with a default does not
+# make Snakemake rerun finished jobs.
+validate(config, "config/schema.yaml", set_default=False)
 PC = PipelineConfig.from_mapping(config)  # the same rules in Python, plus cross-field checks
 
 NAME = PC.name
