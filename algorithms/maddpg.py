@@ -108,7 +108,6 @@ class MADDPG:
         actions, rewards = self._tensor(batch.actions), self._tensor(batch.rewards)
         not_done = 1.0 - self._tensor(batch.terminated).float()
         weights = self._tensor(batch.weights)
-        n = obs.shape[1]
         own = torch.arange(g, device=self.device)
         critic_in = self._tensor(batch.state) if cfg.encoder == "cnn" else obs
         next_critic_in = self._tensor(batch.next_state) if cfg.encoder == "cnn" else next_obs
