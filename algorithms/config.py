@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
-from typing import Any, Mapping
+from typing import Any
 
 import fieldspec
 from fieldspec import spec
@@ -30,7 +30,7 @@ METHODS: dict[str, dict[str, str]] = {
 
 
 @dataclass(frozen=True)
-class LearnerConfig:
+class LearnerConfig(fieldspec.Config):
     """Hyperparameters of the MADDPG family (paper Table 2 unless marked ours)."""
 
     encoder: str = spec("cnn", "network encoder: the paper's CNN or an MLP on flattened inputs", enum=("mlp", "cnn"))
@@ -62,16 +62,12 @@ class LearnerConfig:
     forward_chunk: int = spec(256, "samples per agent in one chunk of the target-actor pass (cache locality; "
                                    "the result does not depend on it)", source="ours", minimum=1)
 
-    def __post_init__(self) -> None:
-        fieldspec.validate(self)
+    def check(self) -> None:
         if self.warmup_episodes > self.episodes:
             raise ValueError(
                 f"LearnerConfig.warmup_episodes: must not exceed episodes ({self.episodes}), got {self.warmup_episodes}"
             )
 
-    @classmethod
-    def from_mapping(cls, values: Mapping[str, Any] | None = None, **overrides: Any) -> "LearnerConfig":
-        return fieldspec.from_mapping(cls, values, **overrides)
 
     @classmethod
     def for_method(cls, method: str, **overrides: Any) -> "LearnerConfig":

@@ -20,18 +20,24 @@ def _flat(shape: Sequence[int]) -> int:
     return int(math.prod(shape))
 
 
+def _encoder(kind: str, image_shape, flat_shape, groups: int | None = None,
+             channels_last: bool = True) -> tuple[nn.Module | None, int]:
+    """The encoder and its output width: the paper's CNN on ``image_shape`` (batched over
+    ``groups`` agents when given), or a flatten of ``flat_shape`` (``None`` when batched, which
+    flattens in ``forward``)."""
+    if kind == "cnn":
+        cnn = PaperCNN(image_shape[0]) if groups is None else BatchedPaperCNN(groups, image_shape[0], channels_last)
+        return cnn, cnn_features(image_shape[1], image_shape[2])
+    return (nn.Flatten() if groups is None else None), _flat(flat_shape)
+
+
 class Actor(nn.Module):
     """One agent's deterministic policy: encoder, FC 64, FC 64, ``tanh`` scaled to the bound."""
 
     def __init__(self, encoder: str, obs_shape: tuple[int, ...], act_dim: int, hidden: int, high: float):
         super().__init__()
         self.high = high
-        if encoder == "cnn":
-            self.encoder: nn.Module = PaperCNN(obs_shape[0])
-            feat = cnn_features(obs_shape[1], obs_shape[2])
-        else:
-            self.encoder = nn.Flatten()
-            feat = _flat(obs_shape)
+        self.encoder, feat = _encoder(encoder, obs_shape, obs_shape)
         self.head = mlp([feat, hidden, hidden, act_dim])
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
@@ -44,13 +50,7 @@ class Critic(nn.Module):
 
     def __init__(self, encoder: str, n_agents: int, obs_shape, state_shape, act_dim: int, hidden: int):
         super().__init__()
-        self.encoder_kind = encoder
-        if encoder == "cnn":
-            self.encoder: nn.Module = PaperCNN(state_shape[0])
-            feat = cnn_features(state_shape[1], state_shape[2])
-        else:
-            self.encoder = nn.Flatten()
-            feat = n_agents * _flat(obs_shape)
+        self.encoder, feat = _encoder(encoder, state_shape, (n_agents, *obs_shape))
         self.head = mlp([feat + n_agents * act_dim, hidden, hidden, 1])
 
     def forward(self, critic_input: torch.Tensor, joint_action: torch.Tensor) -> torch.Tensor:
@@ -65,13 +65,7 @@ class BatchedActor(nn.Module):
                  channels_last: bool = True):
         super().__init__()
         self.high = high
-        self.encoder_kind = encoder
-        if encoder == "cnn":
-            self.cnn = BatchedPaperCNN(groups, obs_shape[0], channels_last)
-            feat = cnn_features(obs_shape[1], obs_shape[2])
-        else:
-            self.cnn = None
-            feat = _flat(obs_shape)
+        self.cnn, feat = _encoder(encoder, obs_shape, obs_shape, groups, channels_last)
         self.head = BatchedMLP(groups, [feat, hidden, hidden, act_dim])
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
@@ -90,12 +84,7 @@ class BatchedCritic(nn.Module):
     def __init__(self, groups: int, encoder: str, n_agents: int, obs_shape, state_shape, act_dim: int,
                  hidden: int, channels_last: bool = True):
         super().__init__()
-        if encoder == "cnn":
-            self.cnn = BatchedPaperCNN(groups, state_shape[0], channels_last)
-            feat = cnn_features(state_shape[1], state_shape[2])
-        else:
-            self.cnn = None
-            feat = n_agents * _flat(obs_shape)
+        self.cnn, feat = _encoder(encoder, state_shape, (n_agents, *obs_shape), groups, channels_last)
         self.head = BatchedMLP(groups, [feat + n_agents * act_dim, hidden, hidden, 1])
 
     def forward(self, critic_input: torch.Tensor, joint_action: torch.Tensor) -> torch.Tensor:

@@ -51,7 +51,8 @@ class SumTrees:
         idx = np.ones(mass.shape, dtype=np.int64)
         for _ in range(self.depth):
             left = self.nodes[self._rows, 2 * idx]
-            right = mass >= left
+            # never descend into an empty subtree, even when rounding leaves mass >= left
+            right = (mass >= left) & (self.nodes[self._rows, 2 * idx + 1] > 0)
             mass = np.where(right, mass - left, mass)
             idx = 2 * idx + right
         return idx - self.size
@@ -60,9 +61,4 @@ class SumTrees:
         """Stratified proportional sampling: one draw in each of ``batch`` equal segments."""
         totals = self.totals[:, None]
         u = (np.arange(batch)[None, :] + rng.random((self.groups, batch))) * (totals / batch)
-        slots = self.find(u)
-        # float rounding at a segment edge can land on an empty slot; move it to a filled one
-        bad = self.leaves()[self._rows, np.minimum(slots, self.capacity - 1)] <= 0
-        if bad.any():
-            slots = np.where(bad, self.find(np.minimum(u, totals * (1 - 1e-12)) * 0.5), slots)
-        return np.minimum(slots, self.capacity - 1)
+        return self.find(u)

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Mapping
 
 import gymnasium as gym
 import numpy as np
@@ -50,7 +49,7 @@ def paper_cnn_extractor():
 
 
 @dataclass(frozen=True)
-class PPOConfig:
+class PPOConfig(fieldspec.Config):
     """Budget and hyperparameters of parameter-sharing PPO (all ours; SB3 defaults otherwise)."""
 
     episodes: int = spec(200, "training episodes (each AUV-step is one PPO sample)", source="ours", minimum=1)
@@ -63,13 +62,6 @@ class PPOConfig:
     hidden: int = spec(64, "units of the CNN's two FC layers", source="ours", minimum=1)
     threads: int = spec(2, "torch intra-op threads", minimum=1)
     checkpoint_every: int = spec(20, "episodes between checkpoints", source="ours", minimum=1)
-
-    def __post_init__(self) -> None:
-        fieldspec.validate(self)
-
-    @classmethod
-    def from_mapping(cls, values: Mapping[str, Any] | None = None, **overrides: Any) -> "PPOConfig":
-        return fieldspec.from_mapping(cls, values, **overrides)
 
 
 def make_vec_env(env_cfg: EnvConfig, seed: int):

@@ -45,12 +45,9 @@ def local_update(
     return decay * q_prev + delta
 
 
-def neighbours(positions: np.ndarray, comm_radius: float) -> np.ndarray:
-    """``(A, A)`` bool: ``|a_j - a_k| <= R_c`` and ``k != j``."""
-    d2 = ((positions[:, None, :] - positions[None, :, :]) ** 2).sum(-1)
-    adj = d2 <= comm_radius**2
-    np.fill_diagonal(adj, False)
-    return adj
+def neighbours(distances: np.ndarray, comm_radius: float) -> np.ndarray:
+    """``(A, A)`` bool from the pairwise distances: ``|a_j - a_k| <= R_c`` and ``k != j``."""
+    return (distances <= comm_radius) & ~_eye(len(distances))
 
 
 def fuse_log_odds(h: np.ndarray, adjacency: np.ndarray, weight: float, q_clip: float) -> np.ndarray:

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, Mapping
 
 import fieldspec
 from fieldspec import spec
@@ -19,7 +18,7 @@ START_LAYOUTS = ("bottom_edge", "random")
 
 
 @dataclass(frozen=True)
-class EnvConfig:
+class EnvConfig(fieldspec.Config):
     """One scenario of the multi-AUV search task. Lengths in metres, speeds in m/s."""
 
     n_agents: int = spec(6, "fleet size N_A", minimum=1)
@@ -62,8 +61,7 @@ class EnvConfig:
     w_collision: float = spec(5.0, "reward weight w4 (safety-distance violation)", source="ours")
     w_boundary: float = spec(5.0, "reward weight w5 (boundary hit)", source="ours")
 
-    def __post_init__(self) -> None:
-        fieldspec.validate(self)
+    def check(self) -> None:
         if self.p_detect <= self.p_false:
             raise ValueError(
                 f"EnvConfig.p_detect: must exceed p_false ({self.p_false}) or a detection carries no "
@@ -72,9 +70,6 @@ class EnvConfig:
         if self.obs_size % 2 == 0:
             raise ValueError(f"EnvConfig.obs_size: must be odd so the crop centres on the AUV, got {self.obs_size}")
 
-    @classmethod
-    def from_mapping(cls, values: Mapping[str, Any] | None = None, **overrides: Any) -> "EnvConfig":
-        return fieldspec.from_mapping(cls, values, **overrides)
 
     @property
     def cell_width(self) -> float:

@@ -107,7 +107,7 @@ class AUVSearchEnv(ParallelEnv):
         self._footprint = np.zeros((n_a, n_c), dtype=bool)
         self._beta = np.zeros(n_a)
         self._cells = self.grid.cell_of(self._pos)
-        self._adjacency = belief.neighbours(self._pos, cfg.comm_radius)
+        self._adjacency = belief.neighbours(distances(self._pos, self._pos), cfg.comm_radius)
         self._p = belief.position_map(self._cells, self._adjacency, n_c)
         self._metrics = EpisodeMetrics(n_t, n_c, self.max_cycles, cfg.q_threshold)
         self._metrics.record(0, self._e, self._q, self.grid.cell_of(self._target_pos), None, 0, 0)
@@ -148,7 +148,7 @@ class AUVSearchEnv(ParallelEnv):
             self._q, footprint, self._footprint, returns, cfg.eta, self._delta_hit, self._delta_miss
         )
         dist = distances(self._pos, self._pos)
-        self._adjacency = adjacency = (dist <= cfg.comm_radius) & self._not_self
+        self._adjacency = adjacency = belief.neighbours(dist, cfg.comm_radius)
         q_prev = self._q
         self._q = belief.fuse_log_odds(h, adjacency, 1.0 / cfg.n_agents, cfg.q_clip)
         u_prev, self._u = self._u, belief.uncertainty(self._q)
@@ -166,11 +166,8 @@ class AUVSearchEnv(ParallelEnv):
         first = (self._q <= cfg.q_threshold) & ~was_hit & ~np.logical_or.reduce(was_hit, axis=0)
         terms[:, 2] = np.add.reduce(first, axis=1)
         too_close = (dist <= cfg.safe_distance) & self._not_self
-        crowded = np.logical_or.reduce(too_close, axis=1)
-        terms[:, 3] = crowded
-        terms[:, 3] *= -1.0
-        terms[:, 4] = out_of_bounds
-        terms[:, 4] *= -1.0
+        terms[:, 3] = np.where(np.logical_or.reduce(too_close, axis=1), -1.0, 0.0)
+        terms[:, 4] = np.where(out_of_bounds, -1.0, 0.0)
         reward = (terms @ self._weights).tolist()
 
         self._metrics.record(
@@ -307,7 +304,7 @@ class AUVSearchEnv(ParallelEnv):
         """Section 4.3: each AUV's four maps cropped around its cell, ``(A, 4, L_o, L_o)``."""
         n_c = self.grid.n_cells
         maps = self._obs_maps
-        maps[:, 0, :n_c] = 1.0 / (1.0 + np.exp(self._q))
+        maps[:, 0, :n_c] = belief.target_probability(self._q)
         maps[:, 1, :n_c] = self._u
         np.multiply(self._e, 1.0 / self.t if self.t > 0 else 0.0, out=maps[:, 2, :n_c])
         maps[:, 3, :n_c] = self._p

@@ -16,7 +16,7 @@ import typing
 from collections.abc import Mapping
 from typing import Any, TypeVar
 
-__all__ = ["spec", "validate", "from_mapping", "json_schema", "to_dict"]
+__all__ = ["Config", "spec", "validate", "from_mapping", "json_schema", "to_dict"]
 
 T = TypeVar("T")
 
@@ -175,3 +175,19 @@ def json_schema(cls: type, *, require_all: bool = False) -> dict[str, Any]:
     if require_all:
         schema["required"] = sorted(props)
     return schema
+
+
+class Config:
+    """Base of the frozen config dataclasses: the field rules run on construction, then
+    :meth:`check` for rules across fields; :meth:`from_mapping` refuses unknown keys."""
+
+    def __post_init__(self) -> None:
+        validate(self)
+        self.check()
+
+    def check(self) -> None:
+        """Rules that involve several fields; raise ``ValueError`` naming the field."""
+
+    @classmethod
+    def from_mapping(cls, values: Mapping[str, Any] | None = None, **overrides: Any):
+        return from_mapping(cls, values, **overrides)

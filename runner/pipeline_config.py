@@ -37,7 +37,7 @@ SCHEMA_PATH = Path(__file__).resolve().parents[1] / "config" / "schema.yaml"
 
 
 @dataclass(frozen=True)
-class PipelineConfig:
+class PipelineConfig(fieldspec.Config):
     name: str = spec("default", "run name: results/<name>/ and reports/<name>/")
     methods: tuple[str, ...] = spec(ALL_METHODS, "methods to train and evaluate", enum=ALL_METHODS, min_items=1)
     train_seeds: tuple[int, ...] = spec((0, 1, 2), "training seeds of learned methods", minimum=0, min_items=1)
@@ -52,9 +52,8 @@ class PipelineConfig:
     ppo: dict = spec({}, "PPOConfig keys for ps_ppo (its training budget)")
     sensitivity: dict = spec({}, "optional: {methods: [...], sweeps: [{key, values}]} over keys MODEL.md marks ours")
 
-    def __post_init__(self) -> None:
-        fieldspec.validate(self)
-        env = EnvConfig.from_mapping(self.scenario)
+    def check(self) -> None:
+        EnvConfig.from_mapping(self.scenario)
         for key, values in self.sweeps.items():
             if key not in SWEEP_KEYS:
                 raise ValueError(f"PipelineConfig.sweeps.{key}: not a sweep axis; use one of {list(SWEEP_KEYS)}")
@@ -81,11 +80,7 @@ class PipelineConfig:
                     raise ValueError(f"{where}.values: needs a non-empty list")
                 for v in entry["values"]:
                     EnvConfig.from_mapping({**self.scenario, entry["key"]: v})
-        del env
 
-    @classmethod
-    def from_mapping(cls, values: Mapping[str, Any]) -> "PipelineConfig":
-        return fieldspec.from_mapping(cls, values)
 
     # -- the grid ----------------------------------------------------------------------
 

@@ -106,11 +106,12 @@ def train_learner(
     learn_steps = max(1, (cfg.episodes - cfg.warmup_episodes) * steps)
     progress = Progress(cfg.episodes, start_episode, f"{method} seed {seed}")
     names = env.possible_agents
+    keeps_state = learner.buffer.state is not None  # only the CNN critic reads the global state
     end = cfg.episodes if stop_after is None else min(cfg.episodes, start_episode + stop_after)
     for ep in range(start_episode, end):
         obs, _ = env.reset(seed=episode_seed(seed, ep))
         o = stack_obs(env, obs)
-        learner.buffer.start_episode(o, env.state())
+        learner.buffer.start_episode(o, env.state() if keeps_state else None)
         returns = np.zeros(len(names))
         losses: dict[str, list[float]] = {"critic_loss": [], "actor_loss": []}
         warm = ep < cfg.warmup_episodes
@@ -121,7 +122,7 @@ def train_learner(
             o = stack_obs(env, obs)
             r = np.array([rewards[n] for n in names])
             returns += r
-            learner.buffer.add(a, r, bool(any(terms.values())), o, env.state())
+            learner.buffer.add(a, r, bool(any(terms.values())), o, env.state() if keeps_state else None)
             if not warm and env.t % cfg.update_every == 0 and learner.ready():
                 done_steps = (ep - cfg.warmup_episodes) * steps + env.t
                 for k, v in learner.update(progress=done_steps / learn_steps).items():

@@ -9,8 +9,7 @@ does not save its rollout buffer.
 
 from __future__ import annotations
 
-import os
-import tempfile
+import io
 from pathlib import Path
 
 import numpy as np
@@ -20,19 +19,15 @@ import torch
 import fieldspec
 from baselines.ppo import PPOConfig, build_ppo, make_vec_env
 from benchmark.config import EnvConfig
-from runner.files import write_json, write_table
+from runner.files import atomic_write_bytes, write_json, write_table
 from runner.provenance import provenance
 
 
 def _atomic_save(model, path: Path) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".zip")
-    os.close(fd)
-    model.save(tmp)
-    with open(tmp, "rb") as f:
-        os.fsync(f.fileno())
-    os.chmod(tmp, 0o644)
-    os.replace(tmp, path)
+    """SB3's zip, through the project's one atomic writer (temp file, fsync, rename)."""
+    buf = io.BytesIO()
+    model.save(buf)
+    atomic_write_bytes(path, buf.getvalue())
 
 
 def train_ppo(env_cfg: EnvConfig, cfg: PPOConfig, seed: int, out_dir: str | Path,

@@ -174,8 +174,12 @@ def test_prioritized_weights_and_priority_updates():
 
 
 def test_replay_stores_each_observation_once():
-    buf = ReplayBuffer(100, 6, OBS, 1, STATE, groups=6)
-    assert buf.obs.shape[0] == buf.capacity and not hasattr(buf, "next_obs")
+    n, cap = 6, 1000
+    buf = ReplayBuffer(cap, n, OBS, 1, STATE, groups=n, prioritized=True)
+    frame = (n * np.prod(OBS) + np.prod(STATE) + n + n) * 4  # obs, state, action, reward (float32)
+    per_slot = frame + 2 + 2 * n * 8 * 2  # flags, and two float64 tree nodes per leaf and tree
+    # a second copy of the next observation would add n * prod(OBS) * 4 bytes per slot
+    assert buf.nbytes() <= buf.capacity * per_slot * 1.01 + 2**16
 
 
 @pytest.mark.parametrize(

@@ -45,7 +45,7 @@ def test_a_detection_raises_the_target_probability():
 
 def test_fusion_weights_are_one_over_fleet_size_and_stop_at_comm_radius():
     pos = np.array([[0.0, 0.0], [400.0, 0.0], [900.0, 0.0]])  # 0-1 and 1-2 within 500 m, 0-2 not
-    adj = belief.neighbours(pos, 500.0)
+    adj = belief.neighbours(np.linalg.norm(pos[:, None] - pos[None], axis=-1), 500.0)
     assert adj.tolist() == [[False, True, False], [True, False, True], [False, True, False]]
     h = np.array([[3.0], [6.0], [9.0]])
     w = 1 / 3
@@ -141,7 +141,7 @@ def test_reward_terms_by_hand(monkeypatch):
     pos = np.array([[50.0, 500.0], [120.0, 500.0], [900.0, 998.5]])
     env._pos, env._heading = pos.copy(), np.array([np.pi, 0.0, np.pi / 2])
     before = env.agent_maps()
-    env.step({a: np.zeros(1) for a in env.agents})
+    _, rewards, *_ = env.step({a: np.zeros(1) for a in env.agents})
     after = env.agent_maps()
     terms = env.last_reward_terms
     # r1: uncertainty reduction of the AUV's own map
@@ -157,7 +157,8 @@ def test_reward_terms_by_hand(monkeypatch):
     cfg = env.cfg
     w = np.array([cfg.w_uncertainty, cfg.w_exploration, cfg.w_detection, cfg.w_collision, cfg.w_boundary])
     assert env.metrics()["boundary_hits"] == 1 and env.metrics()["collisions"] == 1
-    assert np.allclose(terms @ w, (terms * w).sum(axis=1))
+    # the reward paid is w1 r1 + ... + w5 r5
+    assert np.allclose([rewards[a] for a in env.possible_agents], (terms * w).sum(axis=1))
 
 
 def test_first_detection_reward_not_paid_twice(monkeypatch):
