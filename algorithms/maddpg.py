@@ -99,7 +99,13 @@ class MADDPG:
         return losses
 
     def _tensor(self, x: np.ndarray | None) -> torch.Tensor | None:
-        return None if x is None else torch.as_tensor(np.ascontiguousarray(x), device=self.device)
+        """The array as a tensor without a copy where its strides allow (the replay hands
+        out strided views of channels-last frames; a copy here would undo that layout)."""
+        if x is None:
+            return None
+        if not x.flags.writeable or min(x.strides, default=1) <= 0:
+            x = np.ascontiguousarray(x)  # broadcast (shared-minibatch) arrays
+        return torch.as_tensor(x, device=self.device)
 
     def update_on_batch(self, batch: Batch) -> tuple[dict[str, float], np.ndarray]:
         """Critic, actor and target updates on given minibatches; returns losses and TD errors."""
@@ -113,18 +119,7 @@ class MADDPG:
         next_critic_in = self._tensor(batch.next_state) if cfg.encoder == "cnn" else next_obs
 
         with torch.no_grad():
-            # every target actor j on agent j's next observation of every minibatch g
-            per_actor = next_obs.transpose(0, 2)  # (A, B, G, *obs)
-            if cfg.shared_minibatch:
-                next_act = self.target_actor(per_actor[:, :, 0])[:, :, None].expand(-1, -1, g, -1)
-            else:
-                # B x G samples per target actor, in chunks whose activations stay in cache
-                # (several times faster at 9 agents than one pass; the same numbers)
-                rows = max(1, cfg.forward_chunk // g)
-                chunks = [self.target_actor(c.reshape(g, -1, *c.shape[3:])).reshape(g, c.shape[1], g, -1)
-                          for c in per_actor.split(rows, dim=1)]
-                next_act = torch.cat(chunks, dim=1)
-            next_joint = next_act.transpose(0, 2)  # (G, B, A, act)
+            next_joint = self._target_actions(next_obs)
             q_next = self.target_critic(next_critic_in, next_joint)
             y = rewards[own, :, own] + cfg.gamma * not_done * q_next
 
@@ -152,6 +147,23 @@ class MADDPG:
         self.updates += 1
         losses = {"critic_loss": critic_loss.item() / g, "actor_loss": actor_loss.item() / g}
         return losses, td.detach().cpu().numpy()
+
+    def _target_actions(self, next_obs: torch.Tensor) -> torch.Tensor:
+        """``mu'_j(o'_j)`` for every agent ``j`` of every minibatch: ``(G, B, A, act)``.
+
+        Target actor ``j`` runs on agent ``j``'s next observations of all ``G`` minibatches at
+        once, ``G * B`` samples, in chunks of ``forward_chunk`` samples over all actors whose
+        activations stay in cache (at 9 agents one pass is about 3x slower). With the replay's
+        channels-last frames, ``(G, B, H, W, A, C)`` in memory, every chunk is a view: no copy.
+        """
+        g, b = next_obs.shape[:2]
+        if self.cfg.shared_minibatch:  # one minibatch, repeated: run it once
+            acts = self.target_actor(next_obs[0].transpose(0, 1))  # (A, B, act)
+            return acts.transpose(0, 1)[None].expand(g, -1, -1, -1)
+        per_actor = next_obs.movedim(2, 0).reshape(g, g * b, *next_obs.shape[3:])  # (A, G*B, *obs)
+        rows = max(1, self.cfg.forward_chunk // g)
+        acts = torch.cat([self.target_actor(c) for c in per_actor.split(rows, dim=1)], dim=1)
+        return acts.reshape(g, g, b, -1).permute(1, 2, 0, 3)
 
     def _clip(self, module: torch.nn.Module) -> None:
         """Per-agent gradient-norm clipping (each agent's slice of the stacked parameters)."""

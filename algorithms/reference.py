@@ -2,11 +2,14 @@
 
 It is the yardstick for the batched learner: the tests load the same weights into both
 and check they compute the same outputs, gradients and updates; the benchmark script
-times both. Same minibatch layout as :class:`algorithms.replay.Batch`.
+times both. Same minibatch layout as :class:`algorithms.replay.Batch`, made contiguous
+(``(N, C, H, W)`` images, PyTorch's default) as most public code's own buffers hand it out;
+``contiguous=False`` keeps the replay's channels-last strides instead.
 """
 
 from __future__ import annotations
 
+import numpy as np
 import torch
 
 from algorithms.config import LearnerConfig
@@ -16,9 +19,10 @@ from algorithms.replay import Batch
 
 
 class ReferenceMADDPG:
-    def __init__(self, cfg: LearnerConfig, spec: AgentSpec, seed: int):
+    def __init__(self, cfg: LearnerConfig, spec: AgentSpec, seed: int, contiguous: bool = True):
         torch.manual_seed(seed)
         self.cfg, self.spec = cfg, spec
+        self.contiguous = contiguous
         n = spec.n_agents
         self.actors = [Actor(cfg.encoder, spec.obs_shape, spec.act_dim, cfg.hidden, spec.act_high) for _ in range(n)]
         self.critics = [
@@ -38,16 +42,17 @@ class ReferenceMADDPG:
     def update_on_batch(self, batch: Batch) -> list[torch.Tensor]:
         """One update of every agent, agent after agent; returns each agent's TD errors."""
         cfg, n = self.cfg, self.spec.n_agents
+        tensor = (lambda x: torch.as_tensor(np.ascontiguousarray(x))) if self.contiguous else torch.as_tensor
         tds = []
         for i in range(n):
-            obs = torch.as_tensor(batch.obs[i])  # (B, A, *obs)
-            next_obs = torch.as_tensor(batch.next_obs[i])
-            actions = torch.as_tensor(batch.actions[i])  # (B, A, act)
-            reward = torch.as_tensor(batch.rewards[i][:, i])
-            not_done = 1.0 - torch.as_tensor(batch.terminated[i]).float()
-            weights = torch.as_tensor(batch.weights[i])
+            obs = tensor(batch.obs[i])  # (B, A, *obs)
+            next_obs = tensor(batch.next_obs[i])
+            actions = tensor(batch.actions[i])  # (B, A, act)
+            reward = tensor(batch.rewards[i][:, i])
+            not_done = 1.0 - tensor(batch.terminated[i]).float()
+            weights = tensor(batch.weights[i])
             if cfg.encoder == "cnn":
-                critic_in, next_critic_in = torch.as_tensor(batch.state[i]), torch.as_tensor(batch.next_state[i])
+                critic_in, next_critic_in = tensor(batch.state[i]), tensor(batch.next_state[i])
             else:
                 critic_in, next_critic_in = obs, next_obs
             with torch.no_grad():

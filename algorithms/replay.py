@@ -5,6 +5,12 @@ reads it) of one step, plus the joint action, rewards and termination taken from
 The next observation of slot ``k`` is the frame in slot ``k+1``, so no observation is
 stored twice. An episode's final observation takes a slot of its own that no transition
 starts from (``valid`` is False there).
+
+Image frames are stored channels-last with the agents interleaved, ``(H, W, A, C)`` per
+frame (the state as ``(H, W, C)``): that is the memory order of the batched grouped
+convolutions' input, so a minibatch needs no copy between the gather and the first
+convolution. The arrays the buffer hands out keep the logical ``(A, C, H, W)`` order as
+strided views, so nothing outside needs to know the layout.
 """
 
 from __future__ import annotations
@@ -52,8 +58,8 @@ class ReplayBuffer:
         self.alpha = alpha
         self.eps = eps
         cap = self.capacity
-        self.obs = np.zeros((cap, n_agents, *obs_shape), dtype=np.float32)
-        self.state = np.zeros((cap, *state_shape), dtype=np.float32) if state_shape is not None else None
+        self._obs, self.obs = _frames(cap, (n_agents, *obs_shape))  # raw storage, logical view
+        self._state, self.state = _frames(cap, state_shape) if state_shape is not None else (None, None)
         self.actions = np.zeros((cap, n_agents, act_dim), dtype=np.float32)
         self.rewards = np.zeros((cap, n_agents), dtype=np.float32)
         self.terminated = np.zeros(cap, dtype=bool)
@@ -69,9 +75,9 @@ class ReplayBuffer:
         return self.n_valid
 
     def nbytes(self) -> int:
-        arrays = [self.obs, self.actions, self.rewards, self.terminated, self.valid]
-        if self.state is not None:
-            arrays.append(self.state)
+        arrays = [self._obs, self.actions, self.rewards, self.terminated, self.valid]
+        if self._state is not None:
+            arrays.append(self._state)
         total = sum(a.nbytes for a in arrays)
         return total + (self.trees.nodes.nbytes if self.trees is not None else 0)
 
@@ -139,13 +145,13 @@ class ReplayBuffer:
         nxt = (slots + 1) % self.capacity
         return Batch(
             slots=slots,
-            obs=self.obs[slots],
-            state=self.state[slots] if self.state is not None else None,
+            obs=_gather(self._obs, slots),
+            state=_gather(self._state, slots) if self._state is not None else None,
             actions=self.actions[slots],
             rewards=self.rewards[slots],
             terminated=self.terminated[slots],
-            next_obs=self.obs[nxt],
-            next_state=self.state[nxt] if self.state is not None else None,
+            next_obs=_gather(self._obs, nxt),
+            next_state=_gather(self._state, nxt) if self._state is not None else None,
             weights=weights.astype(np.float32),
         )
 
@@ -194,3 +200,36 @@ class ReplayBuffer:
         if self.trees is not None:
             self.trees.nodes[:] = 0.0
             self.trees.update(np.arange(n), d["priorities"])
+
+
+# -- frame layout ------------------------------------------------------------------------
+
+def _frames(capacity: int, shape: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """Storage for ``capacity`` frames of logical ``shape`` and its logical view.
+
+    Frames whose last three axes are an image ``(C, H, W)`` are stored as ``(H, W, *lead, C)``
+    (channels-last, leading axes such as agents interleaved); others as they are.
+    """
+    if len(shape) < 3:
+        raw = np.zeros((capacity, *shape), dtype=np.float32)
+        return raw, raw
+    *lead, c, h, w = shape
+    raw = np.zeros((capacity, h, w, *lead, c), dtype=np.float32)
+    return raw, raw.transpose(_to_logical(len(lead), 1))
+
+
+def _to_logical(n_lead: int, n_batch: int) -> tuple[int, ...]:
+    """Axis order taking ``(*batch, H, W, *lead, C)`` to ``(*batch, *lead, C, H, W)``."""
+    b = list(range(n_batch))
+    h, w = n_batch, n_batch + 1
+    lead = list(range(n_batch + 2, n_batch + 2 + n_lead))
+    c = n_batch + 2 + n_lead
+    return (*b, *lead, c, h, w)
+
+
+def _gather(raw: np.ndarray, slots: np.ndarray) -> np.ndarray:
+    """Frames at ``slots``, in logical order (a strided view of one contiguous gather)."""
+    out = raw[slots]
+    if out.ndim - slots.ndim < 3:
+        return out
+    return out.transpose(_to_logical(out.ndim - slots.ndim - 3, slots.ndim))

@@ -367,11 +367,11 @@ properties:
         type: boolean
         default: true
       forward_chunk:
-        description: samples per agent in one chunk of the target-actor pass (cache locality; the result
-          does not depend on it)
+        description: samples, summed over agents, in one chunk of the target-actor pass (cache locality;
+          the result does not depend on it)
         type: integer
         minimum: 1
-        default: 256
+        default: 6144
     description: LearnerConfig keys for every MADDPG-family method (the training budget)
     default: {}
   ppo:
