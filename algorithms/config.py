@@ -59,6 +59,8 @@ class LearnerConfig(fieldspec.Config):
     threads: int = spec(2, "torch intra-op threads (results are bit-identical only at a fixed count)", minimum=1)
     device: str = spec("cpu", "torch device: cpu, or cuda when asked and available", enum=("cpu", "cuda"))
     channels_last: bool = spec(True, "channels-last layout for the batched convolutions", source="ours")
+    keep_freed_memory: bool = spec(True, "glibc keeps freed large blocks for reuse instead of returning them "
+                                         "to the OS (process-wide; speed only)", source="ours")
     forward_chunk: int = spec(6144, "samples, summed over agents, in one chunk of the target-actor pass "
                                     "(cache locality; the result does not depend on it)", source="ours", minimum=1)
 

@@ -79,9 +79,12 @@ class BatchedMLP(nn.Module):
         super().__init__()
         self.layers = nn.ModuleList(BatchedLinear(groups, a, b) for a, b in zip(sizes[:-1], sizes[1:]))
 
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
-        for i, layer in enumerate(self.layers):
-            x = layer(x)
+    def forward(self, x: torch.Tensor, start: int = 0) -> torch.Tensor:
+        """The MLP on ``x``; with ``start=k``, ``x`` is layer ``k-1``'s output before its ReLU."""
+        if start > 0:
+            x = F.relu(x)
+        for i in range(start, len(self.layers)):
+            x = self.layers[i](x)
             if i < len(self.layers) - 1:
                 x = F.relu(x)
         return x

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
+from algorithms.allocator import keep_freed_memory
 from algorithms.config import LearnerConfig
 from algorithms.networks import BatchedActor, BatchedCritic
 from algorithms.replay import Batch, ReplayBuffer
@@ -45,6 +46,8 @@ class MADDPG:
         if cfg.encoder == "cnn" and (spec.state_shape is None or len(spec.state_shape) != 3 or len(spec.obs_shape) != 3):
             raise ValueError("encoder 'cnn' needs image observations (C, H, W) and an image global state")
         torch.set_num_threads(cfg.threads)
+        if cfg.keep_freed_memory:
+            keep_freed_memory()
         self.cfg, self.spec = cfg, spec
         self.device = resolve_device(cfg.device)
         self.rng = np.random.default_rng(seed)
@@ -56,9 +59,10 @@ class MADDPG:
                                     cfg.channels_last).to(self.device)
         self.target_actor = copy.deepcopy(self.actor).requires_grad_(False)
         self.target_critic = copy.deepcopy(self.critic).requires_grad_(False)
-        # Adam is element-wise, so one optimiser over stacked parameters equals one per agent.
-        self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=cfg.actor_lr)
-        self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=cfg.critic_lr)
+        # Adam is element-wise, so one optimiser over stacked parameters equals one per agent;
+        # the fused kernel does the whole step in one pass over the parameters.
+        self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=cfg.actor_lr, fused=True)
+        self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=cfg.critic_lr, fused=True)
         self.buffer = ReplayBuffer(
             cfg.buffer_capacity, g, spec.obs_shape, spec.act_dim,
             spec.state_shape if cfg.encoder == "cnn" else None, groups=g,
@@ -131,7 +135,7 @@ class MADDPG:
         self._clip(self.critic)
         self.critic_opt.step()
 
-        own_obs = obs[own, :, own]  # (G, B, *obs)
+        own_obs = torch.diagonal(obs, dim1=0, dim2=2).movedim(-1, 0)  # (G, B, *obs), a view
         mine = self.actor(own_obs)  # (G, B, act)
         mask = self._eye[:, None, :, None]  # agent g's own slot in minibatch g
         joint = actions * (1 - mask) + mine[:, :, None, :] * mask

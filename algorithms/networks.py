@@ -89,7 +89,13 @@ class BatchedCritic(nn.Module):
 
     def forward(self, critic_input: torch.Tensor, joint_action: torch.Tensor) -> torch.Tensor:
         x = self.cnn(critic_input) if self.cnn is not None else critic_input.flatten(2)
-        return self.head(torch.cat([x, joint_action.flatten(2)], dim=2)).squeeze(-1)
+        # The first layer on [x, a] as W_x x + W_a a: the same function as on the joined input,
+        # without the join's copy, and the actor's loss backpropagates only into the actions'
+        # columns, not into the frozen encoder's.
+        first = self.head.layers[0]
+        w_x, w_a = first.weight.split([x.shape[-1], first.weight.shape[1] - x.shape[-1]], dim=1)
+        h = torch.baddbmm(torch.baddbmm(first.bias, joint_action.flatten(2), w_a), x, w_x)
+        return self.head(h, start=1).squeeze(-1)
 
     def load_agents(self, critics: Sequence[Critic]) -> None:
         if self.cnn is not None:

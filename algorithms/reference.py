@@ -2,31 +2,58 @@
 
 It is the yardstick for the batched learner: the tests load the same weights into both
 and check they compute the same outputs, gradients and updates; the benchmark script
-times both. Same minibatch layout as :class:`algorithms.replay.Batch`, made contiguous
-(``(N, C, H, W)`` images, PyTorch's default) as most public code's own buffers hand it out;
-``contiguous=False`` keeps the replay's channels-last strides instead.
+times both. Public code's habits, kept on purpose: images arrive contiguous
+``(N, C, H, W)`` (PyTorch's default, as its own buffers hand them out) and the CNN runs its
+layers in the order MODEL.md lists them, conv, ReLU, pool. ``tuned=True`` gives the loop
+every speed choice of the batched learner except batching itself (the replay's
+channels-last strides, pooling before ReLU), so the benchmark can show what batching
+alone buys.
 """
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 import torch
+from torch.nn import functional as F
 
 from algorithms.config import LearnerConfig
+from algorithms.layers import PaperCNN
 from algorithms.maddpg import AgentSpec
 from algorithms.networks import Actor, Critic
 from algorithms.replay import Batch
 
 
+class ListedOrderCNN(PaperCNN):
+    """:class:`PaperCNN` with ReLU before each pool, as MODEL.md lists the layers (the same
+    function: ReLU is monotone, so it commutes with max-pooling)."""
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        x = F.max_pool2d(F.relu(self.conv1(x)), 2, stride=2)
+        x = F.max_pool2d(F.relu(self.conv2(x)), 3, stride=1, padding=1)
+        return x.flatten(1)
+
+
+def _listed_order(module: Actor | Critic) -> Actor | Critic:
+    if isinstance(module.encoder, PaperCNN):
+        cnn = ListedOrderCNN(module.encoder.conv1.in_channels)
+        cnn.load_state_dict(module.encoder.state_dict())
+        module.encoder = cnn
+    return module
+
+
 class ReferenceMADDPG:
-    def __init__(self, cfg: LearnerConfig, spec: AgentSpec, seed: int, contiguous: bool = True):
+    def __init__(self, cfg: LearnerConfig, spec: AgentSpec, seed: int, tuned: bool = False):
         torch.manual_seed(seed)
         self.cfg, self.spec = cfg, spec
-        self.contiguous = contiguous
+        self.contiguous = not tuned
         n = spec.n_agents
-        self.actors = [Actor(cfg.encoder, spec.obs_shape, spec.act_dim, cfg.hidden, spec.act_high) for _ in range(n)]
+        style = (lambda m: m) if tuned else _listed_order
+        self.actors = [style(Actor(cfg.encoder, spec.obs_shape, spec.act_dim, cfg.hidden, spec.act_high))
+                       for _ in range(n)]
         self.critics = [
-            Critic(cfg.encoder, n, spec.obs_shape, spec.state_shape, spec.act_dim, cfg.hidden) for _ in range(n)
+            style(Critic(cfg.encoder, n, spec.obs_shape, spec.state_shape, spec.act_dim, cfg.hidden)) for _ in range(n)
         ]
         self.target_actors = [self._copy(a) for a in self.actors]
         self.target_critics = [self._copy(c) for c in self.critics]
@@ -35,8 +62,6 @@ class ReferenceMADDPG:
 
     @staticmethod
     def _copy(module: torch.nn.Module) -> torch.nn.Module:
-        import copy
-
         return copy.deepcopy(module).requires_grad_(False)
 
     def update_on_batch(self, batch: Batch) -> list[torch.Tensor]:

@@ -366,6 +366,11 @@ properties:
         description: channels-last layout for the batched convolutions
         type: boolean
         default: true
+      keep_freed_memory:
+        description: glibc keeps freed large blocks for reuse instead of returning them to the OS (process-wide;
+          speed only)
+        type: boolean
+        default: true
       forward_chunk:
         description: samples, summed over agents, in one chunk of the target-actor pass (cache locality;
           the result does not depend on it)

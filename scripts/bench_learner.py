@@ -3,13 +3,15 @@
 A full step is: env step, action selection, storing the transition, and one update of
 every agent (critic, actor, soft targets, priorities). Usage::
 
-    python scripts/bench_learner.py [--steps 20] [--threads 2] [--agents 3 6 9]
+    python scripts/bench_learner.py [--steps 10] [--rounds 5] [--threads 2] [--agents 3 6 9]
 
 Prints, per fleet size: the batched learner with per-agent minibatches (the paper's
 Algorithm 1, the default), the same with one shared minibatch (faster, not the paper's),
-and the reference written like most public MADDPG code (a Python loop over per-agent
-modules); the speed-up; the projected hours of a paper-scale run (1000 x 500 steps); and
-the replay buffer's memory at the paper's capacity (5e5).
+the reference written like most public MADDPG code (a Python loop over per-agent
+modules, :class:`algorithms.reference.ReferenceMADDPG`), and that loop given the batched
+learner's memory layout and layer order (what batching alone buys); the speed-up; the
+projected hours of a paper-scale run (1000 x 500 steps); and the replay buffer's memory
+at the paper's capacity (5e5).
 """
 
 from __future__ import annotations
@@ -41,19 +43,25 @@ def _fill(learner, env, steps: int) -> np.ndarray:
     return o
 
 
-def _median_ms(one_step, steps: int, repeats: int = 3) -> float:
-    """Median over ``repeats`` timed blocks of ``steps`` steps, after one warm-up step."""
-    one_step()  # allocations, oneDNN primitive caches
-    blocks = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        for _ in range(steps):
-            one_step()
-        blocks.append((time.perf_counter() - start) / steps * 1e3)
-    return float(np.median(blocks))
+def _interleaved_ms(steppers: dict, steps: int, rounds: int) -> dict[str, float]:
+    """Median ms per step of each stepper, timed in interleaved blocks of ``steps`` steps.
+
+    Interleaving gives every variant the same share of this machine's slow drifts (other
+    tenants, clocks), so their ratio is fairer than that of back-to-back timings.
+    """
+    for one_step in steppers.values():  # allocations, oneDNN primitive caches
+        one_step()
+    blocks: dict[str, list[float]] = {name: [] for name in steppers}
+    for _ in range(rounds):
+        for name, one_step in steppers.items():
+            start = time.perf_counter()
+            for _ in range(steps):
+                one_step()
+            blocks[name].append((time.perf_counter() - start) / steps * 1e3)
+    return {name: float(np.median(b)) for name, b in blocks.items()}
 
 
-def time_batched(env, cfg, steps: int) -> float:
+def batched_stepper(env, cfg):
     learner = MADDPG(cfg, agent_spec(env), seed=0)
     o = _fill(learner, env, 2 * cfg.batch_size)
     names = env.possible_agents
@@ -66,21 +74,22 @@ def time_batched(env, cfg, steps: int) -> float:
         learner.buffer.add(a, np.array([r[n] for n in names]), False, o, env.state())
         learner.update(progress=0.5)
 
-    return _median_ms(one_step, steps)
+    return one_step
 
 
-def time_reference(env, cfg, steps: int) -> float:
-    batched = MADDPG(cfg, agent_spec(env), seed=0)  # only for its replay buffer and RNG
-    ref = ReferenceMADDPG(cfg, agent_spec(env), seed=0)
+def reference_stepper(env, cfg, tuned: bool):
+    batched = MADDPG(cfg, agent_spec(env), seed=0)  # only for its replay buffer
+    ref = ReferenceMADDPG(cfg, agent_spec(env), seed=0, tuned=tuned)
     o = _fill(batched, env, 2 * cfg.batch_size)
     names = env.possible_agents
     rng = np.random.default_rng(0)
+    high = agent_spec(env).act_high
 
     def one_step():
         nonlocal o
         with torch.no_grad():
             a = np.stack([ref.actors[i](torch.as_tensor(o[i : i + 1])).numpy()[0] for i in range(len(names))])
-        a = np.clip(a + rng.normal(0, cfg.noise_std * np.pi / 6, a.shape), -np.pi / 6, np.pi / 6)
+        a = np.clip(a + rng.normal(0, cfg.noise_std * high, a.shape), -high, high)
         obs, r, *_ = env.step({n: a[i] for i, n in enumerate(names)})
         o = stack_obs(env, obs)
         batched.buffer.add(a, np.array([r[n] for n in names]), False, o, env.state())
@@ -88,29 +97,37 @@ def time_reference(env, cfg, steps: int) -> float:
         td = ref.update_on_batch(batch)
         batched.buffer.update_priorities(batch.slots, torch.stack(td).numpy())
 
-    return _median_ms(one_step, steps)
+    return one_step
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--steps", type=int, default=20)
+    parser.add_argument("--steps", type=int, default=10, help="steps per timed block")
+    parser.add_argument("--rounds", type=int, default=5, help="interleaved blocks per variant")
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--agents", type=int, nargs="+", default=[3, 6, 9])
     parser.add_argument("--method", default="per_cmaddpg")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
-    print(f"{args.method}, batch 256, L_o 7, {args.threads} threads, torch {torch.__version__}")
+    print(f"{args.method}, batch 256, L_o 7, {args.threads} threads, torch {torch.__version__}, "
+          f"median of {args.rounds} interleaved blocks of {args.steps} steps")
     for n in args.agents:
         env = AUVSearchEnv(EnvConfig(n_agents=n, max_cycles=10_000))
         cfg = LearnerConfig.for_method(args.method, buffer_capacity=5000, threads=args.threads)
-        batched = time_batched(env, cfg, args.steps)
-        shared = time_batched(env, cfg.replace(shared_minibatch=True), args.steps)
-        ref = time_reference(env, cfg, max(3, args.steps // 2))
+        ms = _interleaved_ms({
+            "batched": batched_stepper(env, cfg),
+            "shared": batched_stepper(env, cfg.replace(shared_minibatch=True)),
+            "reference": reference_stepper(env, cfg, tuned=False),
+            "tuned loop": reference_stepper(env, cfg, tuned=True),
+        }, args.steps, args.rounds)
+        batched, ref = ms["batched"], ms["reference"]
         hours = batched * 1000 * 500 / 3.6e6
         print(f"N_A={n}: batched {batched:8.1f} ms/step | reference loop {ref:8.1f} ms/step | "
               f"speed-up {ref / batched:4.2f}x | paper-scale run {hours:5.1f} h")
-        print(f"N_A={n}: shared-minibatch option (not the paper's Algorithm 1): {shared:8.1f} ms/step "
-              f"({ref / shared:4.2f}x the reference)")
+        print(f"N_A={n}: shared-minibatch option (not the paper's Algorithm 1): {ms['shared']:8.1f} ms/step "
+              f"({ref / ms['shared']:4.2f}x the reference)")
+        print(f"N_A={n}: per-agent loop with the batched learner's layout and layer order, not batched: "
+              f"{ms['tuned loop']:8.1f} ms/step (batching alone: {ms['tuned loop'] / batched:4.2f}x)")
         spec = agent_spec(env)
         buf = ReplayBuffer(500_000, n, spec.obs_shape, spec.act_dim, spec.state_shape, groups=n, prioritized=True)
         print(f"N_A={n}: replay buffer at capacity 5e5 (obs stored once, state, priorities): "

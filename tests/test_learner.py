@@ -8,7 +8,8 @@ import torch
 
 from algorithms.config import METHODS, LearnerConfig
 from algorithms.maddpg import MADDPG, AgentSpec
-from algorithms.reference import ReferenceMADDPG
+from algorithms.layers import PaperCNN
+from algorithms.reference import ListedOrderCNN, ReferenceMADDPG
 from algorithms.replay import ReplayBuffer
 from algorithms.sumtree import SumTrees
 
@@ -31,13 +32,14 @@ def _filled_learner(method, n=3, steps=80, seed=0, **overrides):
     return learner
 
 
+@pytest.mark.parametrize("tuned", [False, True])
 @pytest.mark.parametrize("encoder", ["mlp", "cnn"])
-def test_batched_learner_matches_per_agent_reference(encoder):
+def test_batched_learner_matches_per_agent_reference(encoder, tuned):
     torch.set_num_threads(1)
     n = 3
     method = "maddpg" if encoder == "mlp" else "cmaddpg"
     learner = _filled_learner(method, n)
-    ref = ReferenceMADDPG(learner.cfg, learner.spec, seed=1)
+    ref = ReferenceMADDPG(learner.cfg, learner.spec, seed=1, tuned=tuned)
     for batched, modules in ((learner.actor, ref.actors), (learner.critic, ref.critics),
                              (learner.target_actor, ref.target_actors), (learner.target_critic, ref.target_critics)):
         batched.load_agents(modules)
@@ -57,8 +59,10 @@ def test_batched_learner_matches_per_agent_reference(encoder):
         qi = ref.critics[i](critic_in[i], torch.as_tensor(batch.actions[i]))
         assert torch.allclose(q[i], qi, atol=1e-5)
         qi.sum().backward()
-    ref_head_grad = torch.stack([c.head[0].weight.grad.t() for c in ref.critics])
-    assert torch.allclose(learner.critic.head.layers[0].weight.grad, ref_head_grad, atol=1e-4)
+    mine = _per_agent_params(learner.critic, n, grad=True)
+    for i in range(n):  # every parameter's gradient, convolutions included
+        theirs = _ref_flat(ref.critics[i], encoder, grad=True)
+        assert torch.allclose(torch.cat([g[i] for g in mine]), theirs, atol=1e-4)
     learner.critic.zero_grad()
     for c in ref.critics:
         c.zero_grad()
@@ -74,25 +78,45 @@ def test_batched_learner_matches_per_agent_reference(encoder):
         assert torch.allclose(mine, theirs, atol=1e-5)
 
 
-def _per_agent_params(batched, n):
-    """Batched parameters split into per-agent slices, in the reference's order."""
+def test_pooling_before_relu_is_the_listed_order_even_on_flat_maps():
+    """Pool-then-ReLU equals ReLU-then-pool in value and gradient, also where windows tie
+    (the constant regions real maps have: unexplored prior, zero padding)."""
+    torch.manual_seed(0)
+    ours, listed = PaperCNN(4), ListedOrderCNN(4)
+    listed.load_state_dict(ours.state_dict())
+    x = torch.zeros(8, 4, 10, 10)
+    x[:, :, :5] = 0.5  # flat halves: many tied windows
+    x[::2, :, 7:, 7:] = torch.rand(4, 4, 3, 3)
+    a, b = ours(x), listed(x)
+    assert torch.equal(a, b)
+    w = torch.randn_like(a)
+    (a * w).sum().backward()
+    (b * w).sum().backward()
+    for p, q in zip(ours.parameters(), listed.parameters()):
+        assert torch.allclose(p.grad, q.grad, atol=1e-6)
+
+
+def _per_agent_params(batched, n, grad=False):
+    """Batched parameters (or their gradients) split into per-agent slices, in the reference's order."""
+    get = (lambda p: p.grad) if grad else (lambda p: p)
     out = []
     if batched.cnn is not None:
         for conv in (batched.cnn.conv1, batched.cnn.conv2):
-            out += [conv.weight.reshape(n, -1), conv.bias.reshape(n, -1)]
+            out += [get(conv.weight).reshape(n, -1), get(conv.bias).reshape(n, -1)]
     for layer in batched.head.layers:
-        out += [layer.weight.transpose(1, 2).reshape(n, -1), layer.bias.reshape(n, -1)]
+        out += [get(layer.weight).transpose(1, 2).reshape(n, -1), get(layer.bias).reshape(n, -1)]
     return out
 
 
-def _ref_flat(actor, encoder):
+def _ref_flat(module, encoder, grad=False):
+    get = (lambda p: p.grad) if grad else (lambda p: p)
     parts = []
     if encoder == "cnn":
-        for conv in (actor.encoder.conv1, actor.encoder.conv2):
-            parts += [conv.weight.flatten(), conv.bias.flatten()]
-    for m in actor.head:
+        for conv in (module.encoder.conv1, module.encoder.conv2):
+            parts += [get(conv.weight).flatten(), get(conv.bias).flatten()]
+    for m in module.head:
         if isinstance(m, torch.nn.Linear):
-            parts += [m.weight.flatten(), m.bias.flatten()]
+            parts += [get(m.weight).flatten(), get(m.bias).flatten()]
     return torch.cat(parts)
 
 
