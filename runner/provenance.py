@@ -19,8 +19,9 @@ def git_commit() -> str:
     root = Path(__file__).resolve().parents[1]
     try:
         out = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True, timeout=10)
-        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
-                               capture_output=True, text=True, timeout=10)
+        # generated reports are outputs, not code: rewriting them does not make a run dirty
+        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no",
+                                "--", ".", ":(exclude)reports"], capture_output=True, text=True, timeout=10)
         if out.returncode != 0:
             return "unknown"
         return out.stdout.strip() + ("-dirty" if dirty.stdout.strip() else "")
