@@ -35,6 +35,7 @@ def train_ppo(env_cfg: EnvConfig, cfg: PPOConfig, seed: int, out_dir: str | Path
     from stable_baselines3 import PPO
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.utils import set_random_seed
+    from stable_baselines3.common.logger import Logger
 
     torch.set_num_threads(cfg.threads)
     out_dir = Path(out_dir)
@@ -75,6 +76,9 @@ def train_ppo(env_cfg: EnvConfig, cfg: PPOConfig, seed: int, out_dir: str | Path
             return True
 
     remaining = total - model.num_timesteps
+    # the curve and the progress lines above are the record; SB3's default logger would only
+    # leave an empty SB3-<date> folder in the temp dir on every call of learn()
+    model.set_logger(Logger(folder=None, output_formats=[]))
     if remaining > 0:
         model.learn(total_timesteps=remaining, callback=Recorder(), reset_num_timesteps=False)
     vec.close()
