@@ -206,6 +206,39 @@ def test_replay_stores_each_observation_once():
     assert buf.nbytes() <= buf.capacity * per_slot * 1.01 + 2**16
 
 
+def test_image_frames_round_trip_through_the_channels_last_store():
+    """The buffer stores image frames as (H, W, A, C) but every array it hands out, and its
+    checkpoint, is in the logical (A, C, H, W) order; the batch is one gather, not copies."""
+    n, rng = 3, np.random.default_rng(0)
+    buf = ReplayBuffer(50, n, OBS, 1, STATE, groups=n, prioritized=True)
+    frames = [rng.random((n, *OBS), dtype=np.float32) for _ in range(21)]
+    states = [rng.random(STATE, dtype=np.float32) for _ in range(21)]
+    buf.start_episode(frames[0], states[0])
+    for k in range(1, 21):
+        buf.add(np.full((n, 1), k, np.float32), np.zeros(n), False, frames[k], states[k])
+    batch = buf.sample(rng, 8)
+    for g, b in np.ndindex(*batch.slots.shape):
+        k = int(batch.actions[g, b, 0, 0])  # the transition k -> k+1 was stored with actions k+1
+        assert np.array_equal(batch.obs[g, b], frames[k - 1]) and np.array_equal(batch.next_obs[g, b], frames[k])
+        assert np.array_equal(batch.state[g, b], states[k - 1]) and np.array_equal(batch.next_state[g, b], states[k])
+    # in memory the minibatch is (G, B, H, W, A, C): the grouped convolutions' input order
+    assert batch.next_obs.transpose(0, 1, 4, 5, 2, 3).flags.c_contiguous
+    fresh = ReplayBuffer(50, n, OBS, 1, STATE, groups=n, prioritized=True)
+    fresh.load_state_dict(buf.state_dict())
+    again = fresh.sample(np.random.default_rng(1), 8)
+    ref = buf.sample(np.random.default_rng(1), 8)
+    assert all(np.array_equal(x, y) for x, y in zip(again, ref))
+
+
+def test_target_actor_chunking_does_not_change_the_update():
+    tds = []
+    for chunk in (1, 7, 6144):
+        learner = _filled_learner("per_cmaddpg", n=3, forward_chunk=chunk)
+        _, td = learner.update_on_batch(learner.buffer.sample(np.random.default_rng(3), 16))
+        tds.append(td)
+    assert np.allclose(tds[0], tds[2], atol=1e-6) and np.allclose(tds[1], tds[2], atol=1e-6)
+
+
 @pytest.mark.parametrize(
     "kwargs, field",
     [({"batch_size": 0}, "batch_size"), ({"gamma": 1.5}, "gamma"), ({"tau": 0.0}, "tau"),
