@@ -156,9 +156,10 @@ class MADDPG:
         """``mu'_j(o'_j)`` for every agent ``j`` of every minibatch: ``(G, B, A, act)``.
 
         Target actor ``j`` runs on agent ``j``'s next observations of all ``G`` minibatches at
-        once, ``G * B`` samples, in chunks of ``forward_chunk`` samples over all actors whose
-        activations stay in cache (at 9 agents one pass is about 3x slower). With the replay's
-        channels-last frames, ``(G, B, H, W, A, C)`` in memory, every chunk is a view: no copy.
+        once, ``G * B`` samples, in chunks of ``forward_chunk`` samples over all actors: one
+        pass over all of them allocates hundreds of MB of activations that fault in afresh
+        (at 9 agents 2-2.5x slower). With the replay's channels-last frames,
+        ``(G, B, H, W, A, C)`` in memory, every chunk is a view: no copy.
         """
         g, b = next_obs.shape[:2]
         if self.cfg.shared_minibatch:  # one minibatch, repeated: run it once
