@@ -18,7 +18,7 @@ from benchmark import belief, sensing
 from benchmark.config import EnvConfig
 from benchmark.geometry import distances, wrap_angle
 from benchmark.grid import build_grid
-from benchmark.metrics import EpisodeMetrics, fleet_maps
+from benchmark.metrics import EpisodeMetrics
 from benchmark.targets import make_target_policy, move_targets
 
 MAP_CHANNELS = ("tpm", "uncertainty", "search", "position")
@@ -191,7 +191,7 @@ class AUVSearchEnv(ParallelEnv):
 
     def state(self) -> np.ndarray:
         """Section 4.2: fleet TPM, fleet U, fleet E/t and the true AUV position map."""
-        e_fleet, q_fleet = fleet_maps(self._e, self._q)
+        e_fleet, q_fleet = self._metrics.fleet  # the step's metrics already fused them
         truth = np.zeros(self.grid.n_cells)
         truth[self._cells] = 1.0
         scale = 1.0 / self.t if self.t > 0 else 0.0

@@ -64,6 +64,7 @@ class EpisodeMetrics:
         self._collisions = 0
         self._boundary_hits = 0
         self.t = 0
+        self.fleet: tuple[np.ndarray, np.ndarray] | None = None  # (E_fleet, Q_fleet) after step t
 
     def record(
         self,
@@ -77,7 +78,7 @@ class EpisodeMetrics:
     ) -> None:
         """Fold in the state after step ``t`` (``footprint`` is None at reset)."""
         self.t = t
-        e_fleet, q_fleet = fleet_maps(e, q)
+        self.fleet = e_fleet, q_fleet = fleet_maps(e, q)
         # a target counts once its current cell reaches xi in any AUV's map
         seen_now = np.logical_or.reduce(q[:, target_cells] <= self.q_threshold, axis=0)
         new = seen_now & ~self._detected
