@@ -1,15 +1,15 @@
 """The MADDPG family on any PettingZoo ``ParallelEnv`` with Box spaces and a ``state()``.
 
-The task's own loop (:mod:`runner.train`) adds its metrics, checkpoints and curves; this one
-is the learner and Algorithm 1's loop alone, to show and test that the learner knows
-nothing of the task. The actor's ``tanh`` output in ``[-1, 1]`` is mapped affinely onto each
+:func:`play_episode` is Algorithm 1's episode loop; the task's training (:mod:`runner.train`)
+runs it with its metrics, checkpoints and curves around it, :func:`train_parallel_env` with
+nothing around it, to show and test that the learner knows nothing of the task. The actor's ``tanh`` output in ``[-1, 1]`` is mapped affinely onto each
 action box, so asymmetric bounds (MPE's ``[0, 1]``) work too. Every agent must stay in the
 episode until it ends (the learner's agent axis is fixed).
 """
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 from gymnasium import spaces
@@ -49,37 +49,70 @@ def spec_of(env, encoder: str) -> tuple[AgentSpec, BoxActions]:
     return spec, BoxActions(act_space)
 
 
+def episode_seed(seed: int, episode: int) -> int:
+    """Independent, reproducible env seeds per training episode."""
+    return int(np.random.SeedSequence([seed, episode]).generate_state(1)[0])
+
+
+def stack_obs(env, obs: dict) -> np.ndarray:
+    """The joint observation ``(A, *obs_shape)`` in ``possible_agents`` order, float32."""
+    return np.stack([obs[a] for a in env.possible_agents]).astype(np.float32, copy=False)
+
+
+def play_episode(env, learner: MADDPG, seed: int, warm: bool, to_env: Callable[[np.ndarray], Any],
+                 learn: Callable[[int], dict[str, float] | None]) -> tuple[np.ndarray, list[dict[str, float]]]:
+    """One episode of Algorithm 1: act (uniformly at random while ``warm``), store every
+    transition, and after each step ``t`` past the warm-up call ``learn(t)``, which updates
+    the learner when one is due and returns its losses (or None).
+
+    Returns the per-agent returns and the losses of the episode's updates.
+    """
+    names = env.possible_agents
+    keeps_state = learner.buffer.state is not None  # only the CNN critic reads the global state
+    obs, _ = env.reset(seed=seed)
+    o = stack_obs(env, obs)
+    learner.buffer.start_episode(o, env.state() if keeps_state else None)
+    returns = np.zeros(len(names))
+    losses: list[dict[str, float]] = []
+    t = 0
+    while env.agents:
+        a = learner.random_actions() if warm else learner.act(o, explore=True)
+        obs, rewards, terms, _, _ = env.step({n: to_env(a[i]) for i, n in enumerate(names)})
+        if env.agents and len(env.agents) != len(names):
+            raise ValueError("an agent left the episode early; the learner needs every agent until the end")
+        o = stack_obs(env, obs)
+        r = np.array([rewards[n] for n in names], dtype=np.float64)
+        returns += r
+        learner.buffer.add(a, r, bool(any(terms.values())), o, env.state() if keeps_state else None)
+        t += 1
+        if not warm:
+            out = learn(t)
+            if out is not None:
+                losses.append(out)
+    return returns, losses
+
+
 def train_parallel_env(env, cfg: LearnerConfig, seed: int) -> tuple[MADDPG, list[dict[str, Any]]]:
     """Algorithm 1 on ``env`` for ``cfg.episodes`` episodes; returns the learner and one row
-    per episode (team return and mean losses)."""
+    per episode (team return and mean critic loss)."""
     spec, actions = spec_of(env, cfg.encoder)
     learner = MADDPG(cfg, spec, seed)
-    names = list(env.possible_agents)
-    keeps_state = cfg.encoder == "cnn"
     rows: list[dict[str, Any]] = []
     total_steps = 0
     learn_episodes = max(1, cfg.episodes - cfg.warmup_episodes)
     for ep in range(cfg.episodes):
-        obs, _ = env.reset(seed=int(np.random.SeedSequence([seed, ep]).generate_state(1)[0]))
-        o = np.stack([obs[n] for n in names]).astype(np.float32)
-        learner.buffer.start_episode(o, env.state() if keeps_state else None)
-        warm, team, losses = ep < cfg.warmup_episodes, 0.0, []
-        while env.agents:
-            a = learner.random_actions() if warm else learner.act(o, explore=True)
-            obs, rewards, terms, truncs, _ = env.step({n: actions.to_env(a[i]) for i, n in enumerate(names)})
-            if env.agents and set(env.agents) != set(names):
-                raise ValueError("an agent left the episode early; the learner needs every agent until the end")
-            o = np.stack([obs[n] for n in names]).astype(np.float32)
-            r = np.array([rewards[n] for n in names], dtype=np.float64)
-            team += float(r.sum())
-            learner.buffer.add(a, r, bool(any(terms.values())), o, env.state() if keeps_state else None)
-            if not warm:
-                total_steps += 1
-                if total_steps % cfg.update_every == 0 and learner.ready():
-                    progress = (ep - cfg.warmup_episodes) / learn_episodes  # anneals PER's beta
-                    losses.append(learner.update(progress=progress)["critic_loss"])
-        rows.append({"episode": ep, "warmup": warm, "team_return": team,
-                     "critic_loss": float(np.mean(losses)) if losses else float("nan")})
+
+        def learn(t: int) -> dict[str, float] | None:
+            nonlocal total_steps
+            total_steps += 1
+            if total_steps % cfg.update_every or not learner.ready():
+                return None
+            return learner.update(progress=(ep - cfg.warmup_episodes) / learn_episodes)  # anneals PER's beta
+
+        warm = ep < cfg.warmup_episodes
+        returns, losses = play_episode(env, learner, episode_seed(seed, ep), warm, actions.to_env, learn)
+        rows.append({"episode": ep, "warmup": warm, "team_return": float(returns.sum()),
+                     "critic_loss": float(np.mean([l["critic_loss"] for l in losses])) if losses else float("nan")})
     return learner, rows
 
 
@@ -91,8 +124,7 @@ def evaluate_parallel_env(env, learner: MADDPG, episodes: int, seed: int) -> flo
     for k in range(episodes):
         obs, _ = env.reset(seed=seed + k)
         while env.agents:
-            o = np.stack([obs[n] for n in names]).astype(np.float32)
-            a = learner.act(o, explore=False)
+            a = learner.act(stack_obs(env, obs), explore=False)
             obs, rewards, *_ = env.step({n: actions.to_env(a[i]) for i, n in enumerate(names)})
             total += float(sum(rewards.values()))
     return total / episodes

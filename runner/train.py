@@ -24,12 +24,8 @@ from benchmark.config import EnvConfig
 from benchmark.env import AUVSearchEnv
 from benchmark.metrics import METRIC_NAMES
 from runner.files import load_checkpoint, save_checkpoint, write_json, write_table
+from runner.generic import episode_seed, play_episode, stack_obs
 from runner.provenance import provenance
-
-
-def episode_seed(seed: int, episode: int) -> int:
-    """Independent, reproducible env seeds per training episode."""
-    return int(np.random.SeedSequence([seed, episode]).generate_state(1)[0])
 
 
 def agent_spec(env: AUVSearchEnv) -> AgentSpec:
@@ -41,10 +37,6 @@ def agent_spec(env: AUVSearchEnv) -> AgentSpec:
         act_high=float(env.action_space(agent).high.max()),
         state_shape=tuple(env.state_space.shape),
     )
-
-
-def stack_obs(env, obs: dict) -> np.ndarray:
-    return np.stack([obs[a] for a in env.possible_agents])
 
 
 class Progress:
@@ -106,31 +98,22 @@ def train_learner(
     learn_steps = max(1, (cfg.episodes - cfg.warmup_episodes) * steps)
     progress = Progress(cfg.episodes, start_episode, f"{method} seed {seed}")
     names = env.possible_agents
-    keeps_state = learner.buffer.state is not None  # only the CNN critic reads the global state
     end = cfg.episodes if stop_after is None else min(cfg.episodes, start_episode + stop_after)
     for ep in range(start_episode, end):
-        obs, _ = env.reset(seed=episode_seed(seed, ep))
-        o = stack_obs(env, obs)
-        learner.buffer.start_episode(o, env.state() if keeps_state else None)
-        returns = np.zeros(len(names))
-        losses: dict[str, list[float]] = {"critic_loss": [], "actor_loss": []}
+
+        def learn(t: int) -> dict[str, float] | None:
+            if t % cfg.update_every or not learner.ready():
+                return None
+            return learner.update(progress=((ep - cfg.warmup_episodes) * steps + t) / learn_steps)
+
         warm = ep < cfg.warmup_episodes
         started = time.perf_counter()
-        while env.agents:
-            a = learner.random_actions() if warm else learner.act(o, explore=True)
-            obs, rewards, terms, _, _ = env.step({n: a[i] for i, n in enumerate(names)})
-            o = stack_obs(env, obs)
-            r = np.array([rewards[n] for n in names])
-            returns += r
-            learner.buffer.add(a, r, bool(any(terms.values())), o, env.state() if keeps_state else None)
-            if not warm and env.t % cfg.update_every == 0 and learner.ready():
-                done_steps = (ep - cfg.warmup_episodes) * steps + env.t
-                for k, v in learner.update(progress=done_steps / learn_steps).items():
-                    losses[k].append(v)
+        returns, losses = play_episode(env, learner, episode_seed(seed, ep), warm, lambda a: a, learn)
         final = env.metrics()
         row = {"method": method, "seed": seed, "episode": ep, "warmup": warm, "team_return": float(returns.sum()),
                **{f"return_{n}": float(returns[i]) for i, n in enumerate(names)},
-               **{k: (float(np.mean(v)) if v else np.nan) for k, v in losses.items()},
+               **{k: (float(np.mean([l[k] for l in losses])) if losses else np.nan)
+                  for k in ("critic_loss", "actor_loss")},
                **{m: (np.nan if final[m] is None else final[m]) for m in METRIC_NAMES},
                "wall_s": time.perf_counter() - started}
         curve.append(row)

@@ -28,7 +28,8 @@ from algorithms.reference import ReferenceMADDPG
 from algorithms.replay import ReplayBuffer
 from benchmark.config import EnvConfig
 from benchmark.env import AUVSearchEnv
-from runner.train import agent_spec, stack_obs
+from runner.generic import stack_obs
+from runner.train import agent_spec
 
 
 def _fill(learner, env, steps: int) -> np.ndarray:
