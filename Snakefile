@@ -16,6 +16,7 @@ import pandas as pd
 import yaml
 from snakemake.utils import Paramspace, validate
 
+from baselines.heuristics import HEURISTICS
 from runner.pipeline_config import LEARNERS, PipelineConfig
 
 configfile: "config/config.yaml"
@@ -36,7 +37,7 @@ EVAL = Paramspace(JOBS[["method", "scenario", "seed"]])
 TRAIN = Paramspace(JOBS[JOBS.method.isin(LEARNERS + ("ps_ppo",))][["method", "scenario", "seed"]])
 GIF_METHODS = list(PC.methods) if PC.gif else []
 LEARNED_RE = "|".join(LEARNERS)
-HEURISTIC_RE = "|".join(m for m in ("lawnmower", "greedy", "random"))
+HEURISTIC_RE = "|".join(HEURISTICS)
 
 wildcard_constraints:
     scenario="[A-Za-z0-9_.=+-]+",
@@ -129,9 +130,13 @@ rule train_ps_ppo:
         " --out {params.out} --checkpoint {params.ckpt} --learner {params.ppo} > {log} 2>&1"
 
 
+def policy_path(method, scenario, seed):
+    ext = "zip" if method == "ps_ppo" else "pt"
+    return f"{RES}/train/method~{method}/scenario~{scenario}/seed~{seed}/policy.{ext}"
+
+
 def policy_file(w):
-    ext = "zip" if w.method == "ps_ppo" else "pt"
-    return f"{RES}/train/method~{w.method}/scenario~{w.scenario}/seed~{w.seed}/policy.{ext}"
+    return policy_path(w.method, w.scenario, w.seed)
 
 
 rule evaluate_learned:
@@ -209,8 +214,7 @@ rule aggregate:
 rule gif:
     input:
         scenario=f"{RES}/scenarios/default.yaml",
-        policy=lambda w: [] if w.method in ("lawnmower", "greedy", "random") else
-            policy_file(type("W", (), {"method": w.method, "scenario": "default", "seed": PC.train_seeds[0]})),
+        policy=lambda w: [] if w.method in HEURISTICS else policy_path(w.method, "default", PC.train_seeds[0]),
     output:
         f"{REP}/gifs/{{method}}.gif",
     log:

@@ -55,7 +55,6 @@ class ReplayBuffer:
         # one extra slot per episode holds its final observation; +2 keeps the ring safe
         self.capacity = capacity + 2
         self.groups = groups
-        self.prioritized = prioritized
         self.alpha = alpha
         self.eps = eps
         cap = self.capacity
@@ -128,7 +127,6 @@ class ReplayBuffer:
         groups = 1 if shared else self.groups
         if self.trees is not None:
             slots = self.trees.sample(rng, batch)[:groups]
-            slots = slots.copy()
             probs = self.trees.leaves()[np.arange(groups)[:, None], slots] / self.trees.totals[:groups, None]
             weights = (len(self) * probs) ** (-beta)
             weights = weights / weights.max(axis=1, keepdims=True)

@@ -10,7 +10,8 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-HEURISTICS = ("lawnmower", "greedy", "random")
+from baselines.heuristics import HEURISTICS
+
 N_BOOTSTRAP = 2000
 
 

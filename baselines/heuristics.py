@@ -1,6 +1,6 @@
 """Training-free baselines: a lawnmower sweep, greedy uncertainty seeking, random turns.
 
-Each is a :class:`baselines.policy.Policy` and is vectorised over AUVs (and candidate
+Each follows the policy protocol of :mod:`baselines` and is vectorised over AUVs (and candidate
 turns, for greedy); none loops over cells. All read the task only through its public
 accessors.
 """
@@ -98,7 +98,8 @@ class GreedyPolicy:
         cfg, env = self.cfg, self.env
         pos, heading = env.auv_poses()
         new_heading = heading[:, None] + self.turns[None, :]  # (A, K)
-        ahead = pos[:, None, :] + self.ahead * np.stack([np.cos(new_heading), np.sin(new_heading)], axis=-1)
+        cand_vec = np.stack([np.cos(new_heading), np.sin(new_heading)], axis=-1)  # (A, K, 2)
+        ahead = pos[:, None, :] + self.ahead * cand_vec
         bounds = np.array([cfg.area_width, cfg.area_height])
         outside = ((ahead < 0) | (ahead > bounds)).any(axis=-1)
         cells = env.grid.cell_of(np.clip(ahead, 0, bounds))  # (A, K)
@@ -110,7 +111,6 @@ class GreedyPolicy:
         known = env.neighbour_matrix()
         step = cfg.auv_speed * cfg.dt
         heading_vec = np.stack([np.cos(heading), np.sin(heading)], axis=-1)
-        cand_vec = np.stack([np.cos(new_heading), np.sin(new_heading)], axis=-1)  # (A, K, 2)
         crowding = np.zeros_like(outside)
         for dist in (step, self.ahead):
             mine = pos[:, None, :] + dist * cand_vec  # (A, K, 2)

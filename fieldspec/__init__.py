@@ -162,8 +162,8 @@ def json_schema(cls: type, *, require_all: bool = False) -> dict[str, Any]:
         if jtype == "array":
             item_base, _ = _base_type((typing.get_args(hints[f.name]) or (Any,))[0])
             items = {"type": _JSON_TYPES.get(item_base, "string")}
-            for key in ("minimum", "maximum", "exclusiveMinimum", "exclusiveMaximum", "enum"):
-                if key in rules:
+            for key in _RULE_KEYS:
+                if key != "minItems" and key in rules:
                     items[key] = rules.pop(key)
             prop["items"] = items
         prop["type"] = [jtype, "null"] if optional else jtype

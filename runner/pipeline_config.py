@@ -27,9 +27,9 @@ from baselines.heuristics import HEURISTICS
 from baselines.ppo import PPOConfig
 from benchmark.config import EnvConfig
 from fieldspec import spec
+from runner.cli import ALL_METHODS
 
 LEARNERS = tuple(METHODS)
-ALL_METHODS = LEARNERS + ("ps_ppo",) + tuple(HEURISTICS)
 SWEEP_KEYS = ("n_agents", "auv_speed", "sonar_radius")
 SENSITIVITY_KEYS = ("eta", "xi", "obs_size", "w_uncertainty", "w_exploration", "w_detection", "w_collision",
                     "w_boundary")
@@ -84,27 +84,23 @@ class PipelineConfig(fieldspec.Config):
 
     # -- the grid ----------------------------------------------------------------------
 
+    def _one_factor(self, key: str, values: list, prefix: str, sweep: str) -> dict[str, dict[str, Any]]:
+        """Scenarios that change ``key`` alone; the centre value is the default scenario."""
+        centre = getattr(EnvConfig.from_mapping(self.scenario), key)
+        return {f"{prefix}{key}-{v:g}": {"sweep": sweep, "value": v, "env": {**self.scenario, key: v}}
+                for v in values if v != centre}
+
     def scenarios(self) -> dict[str, dict[str, Any]]:
         """Scenario id -> ``{"sweep", "value", "env"}``; ``default`` is the centre point."""
-        base = EnvConfig.from_mapping(self.scenario)
         out = {"default": {"sweep": "default", "value": None, "env": dict(self.scenario)}}
         for key, values in self.sweeps.items():
-            for v in values:
-                if v == getattr(base, key):
-                    continue  # the centre point is the default scenario
-                out[f"{key}-{v:g}"] = {"sweep": key, "value": v, "env": {**self.scenario, key: v}}
+            out.update(self._one_factor(key, values, "", key))
         return out
 
     def sensitivity_scenarios(self) -> dict[str, dict[str, Any]]:
-        out = {}
-        base = EnvConfig.from_mapping(self.scenario)
+        out: dict[str, dict[str, Any]] = {}
         for entry in self.sensitivity.get("sweeps", []):
-            key = entry["key"]
-            for v in entry["values"]:
-                if v == getattr(base, key):
-                    continue
-                out[f"sens-{key}-{v:g}"] = {"sweep": f"sensitivity:{key}", "value": v,
-                                            "env": {**self.scenario, key: v}}
+            out.update(self._one_factor(entry["key"], entry["values"], "sens-", f"sensitivity:{entry['key']}"))
         return out
 
     def all_scenarios(self) -> dict[str, dict[str, Any]]:

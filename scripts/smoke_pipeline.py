@@ -14,6 +14,8 @@ from pathlib import Path
 import pandas as pd
 import yaml
 
+from baselines.heuristics import HEURISTICS
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -33,8 +35,8 @@ def main() -> None:
     episodes = pd.read_csv(ROOT / "results" / name / "aggregate" / "episodes.csv")
     n_learned = len(cfg["train_seeds"])
     scenarios = 1 + sum(len(v) - 1 for v in cfg["sweeps"].values())
-    learned = [m for m in cfg["methods"] if m not in ("lawnmower", "greedy", "random")]
-    heuristics = [m for m in cfg["methods"] if m in ("lawnmower", "greedy", "random")]
+    learned = [m for m in cfg["methods"] if m not in HEURISTICS]
+    heuristics = [m for m in cfg["methods"] if m in HEURISTICS]
     sens = sum(len(s["values"]) for s in cfg["sensitivity"]["sweeps"]) * len(cfg["sensitivity"]["methods"])
     expected = (scenarios * (len(learned) * n_learned + len(heuristics)) + sens) * cfg["eval_episodes"]
     assert len(episodes) == expected, f"aggregate has {len(episodes)} rows, expected {expected}"
