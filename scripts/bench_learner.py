@@ -4,6 +4,7 @@ A full step is: env step, action selection, storing the transition, and one upda
 every agent (critic, actor, soft targets, priorities). Usage::
 
     python scripts/bench_learner.py [--steps 10] [--rounds 5] [--threads 2] [--agents 3 6 9]
+                                    [--learner KEY=VALUE ...]
 
 Prints, per fleet size: the batched learner with per-agent minibatches (the paper's
 Algorithm 1, the default), the same with one shared minibatch (faster, not the paper's),
@@ -28,6 +29,7 @@ from algorithms.reference import ReferenceMADDPG
 from algorithms.replay import ReplayBuffer
 from benchmark.config import EnvConfig
 from benchmark.env import AUVSearchEnv
+from runner.cli import parse_pairs
 from runner.generic import stack_obs
 from runner.train import agent_spec
 
@@ -108,13 +110,17 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--agents", type=int, nargs="+", default=[3, 6, 9])
     parser.add_argument("--method", default="per_cmaddpg")
+    parser.add_argument("--learner", nargs="*", metavar="KEY=VALUE",
+                        help="LearnerConfig overrides, e.g. forward_chunk=100000000 or keep_freed_memory=false")
     args = parser.parse_args()
+    overrides = parse_pairs(args.learner, "learner")
     torch.set_num_threads(args.threads)
     print(f"{args.method}, batch 256, L_o 7, {args.threads} threads, torch {torch.__version__}, "
-          f"median of {args.rounds} interleaved blocks of {args.steps} steps")
+          f"median of {args.rounds} interleaved blocks of {args.steps} steps"
+          + (f", overrides {overrides}" if overrides else ""))
     for n in args.agents:
         env = AUVSearchEnv(EnvConfig(n_agents=n, max_cycles=10_000))
-        cfg = LearnerConfig.for_method(args.method, buffer_capacity=5000, threads=args.threads)
+        cfg = LearnerConfig.for_method(args.method, **{"buffer_capacity": 5000, "threads": args.threads, **overrides})
         ms = _interleaved_ms({
             "batched": batched_stepper(env, cfg),
             "shared": batched_stepper(env, cfg.replace(shared_minibatch=True)),
