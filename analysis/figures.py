@@ -70,7 +70,7 @@ def figure5(curves: pd.DataFrame, out: Path, paper: dict[str, int]) -> pd.DataFr
         return pd.DataFrame(columns=["method", "convergence_episode", "paper_convergence_episode", "episodes"])
     window = max(1, df.episode.max() // 20)
     df["smoothed_return"] = df.groupby(["method", "seed"]).team_return.transform(
-        lambda x: x.rolling(window, min_periods=1).mean())
+        lambda x: smooth(x.to_numpy(), window))
     fig, ax = plt.subplots(figsize=(7, 4.2))
     palette = dict(zip(sorted(df.method.unique()), sns.color_palette("tab10")))
     sns.lineplot(df, x="episode", y="smoothed_return", hue="method", palette=palette, errorbar=("ci", 95), ax=ax)
@@ -86,6 +86,16 @@ def figure5(curves: pd.DataFrame, out: Path, paper: dict[str, int]) -> pd.DataFr
     return pd.DataFrame(rows)
 
 
+def _metric_lines(ax, rows: pd.DataFrame, metric: str, xlabel: str, palette: dict | None = None) -> None:
+    """One errorbar line per method of ``metric`` against the sweep value."""
+    for method, g in rows[rows.metric == metric].groupby("method"):
+        g = g.sort_values("value")
+        ax.errorbar(g.value, g["mean"], yerr=_error_bars(g), marker="o", capsize=3, label=method,
+                    color=palette[method] if palette else None)
+    ax.set_xlabel(xlabel)
+    ax.set_title(COLUMN_TITLES[metric])
+
+
 def sweep_figures(summary: pd.DataFrame, centres: dict[str, float], out: Path) -> None:
     """Figures 6-8: each paper metric against one sweep axis, one line per method."""
     for key, name in FIGURE_NAMES.items():
@@ -95,12 +105,7 @@ def sweep_figures(summary: pd.DataFrame, centres: dict[str, float], out: Path) -
         fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
         palette = dict(zip(sorted(rows.method.unique()), sns.color_palette("tab10")))
         for ax, metric in zip(axes, PAPER_METRICS):
-            for method, g in rows[rows.metric == metric].groupby("method"):
-                g = g.sort_values("value")
-                err = _error_bars(g)
-                ax.errorbar(g.value, g["mean"], yerr=err, marker="o", capsize=3, label=method, color=palette[method])
-            ax.set_xlabel(SWEEP_TITLES[key])
-            ax.set_title(COLUMN_TITLES[metric])
+            _metric_lines(ax, rows, metric, SWEEP_TITLES[key], palette)
         axes[-1].legend(fontsize=8, loc="best")
         fig.suptitle("mean and 95% bootstrap CI over runs")
         _save(fig, out, name)
@@ -115,12 +120,7 @@ def sensitivity_figure(summary: pd.DataFrame, out: Path) -> bool:
     for i, key in enumerate(keys):
         sub = rows[rows.sweep == f"sensitivity:{key}"]
         for j, metric in enumerate(PAPER_METRICS):
-            ax = axes[i, j]
-            for method, g in sub[sub.metric == metric].groupby("method"):
-                g = g.sort_values("value")
-                ax.errorbar(g.value, g["mean"], yerr=_error_bars(g), marker="o", capsize=3, label=method)
-            ax.set_xlabel(key)
-            ax.set_title(COLUMN_TITLES[metric])
+            _metric_lines(axes[i, j], sub, metric, key)
         axes[i, -1].legend(fontsize=8)
     fig.suptitle("Sensitivity to the values the paper leaves open (default value excluded)")
     _save(fig, out, "sensitivity")

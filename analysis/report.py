@@ -10,10 +10,11 @@ import pandas as pd
 
 from analysis import figures, stats, tables
 from analysis.schema import LOWER_IS_BETTER, PAPER_CONVERGENCE
+from algorithms.config import LearnerConfig
 from benchmark.config import EnvConfig
 from benchmark.metrics import METRIC_NAMES, PAPER_METRICS
 from runner.files import atomic_write_bytes, write_table
-from runner.pipeline_config import PipelineConfig, load
+from runner.pipeline_config import SWEEP_KEYS, PipelineConfig, load
 from runner.provenance import git_commit, provenance
 
 PAPER_BUDGET = {"episodes": 1000, "warmup_episodes": 100, "max_cycles": 500, "batch_size": 256,
@@ -55,14 +56,10 @@ def improvement_table(episodes: pd.DataFrame, reference: str = "per_cmaddpg") ->
 
 def budget_lines(cfg: PipelineConfig) -> list[str]:
     env = EnvConfig.from_mapping(cfg.scenario)
-    learner = cfg.learner
+    learner, defaults = cfg.learner, LearnerConfig()
     lines = []
     for key, paper in PAPER_BUDGET.items():
-        ours = env.max_cycles if key == "max_cycles" else learner.get(key)
-        if ours is None:
-            from algorithms.config import LearnerConfig
-
-            ours = getattr(LearnerConfig(), key)
+        ours = env.max_cycles if key == "max_cycles" else learner.get(key, getattr(defaults, key))
         flag = "" if ours == paper else "  **(differs from the paper)**"
         lines.append(f"| {key} | {paper} | {ours} |{flag}")
     return lines
@@ -80,7 +77,7 @@ def main() -> None:
     curves = pd.read_csv(args.results / "aggregate" / "curves.csv")
     series = pd.read_csv(args.results / "aggregate" / "series_mean.csv")
     base = EnvConfig.from_mapping(cfg.scenario)
-    centres = {k: getattr(base, k) for k in ("n_agents", "auv_speed", "sonar_radius")}
+    centres = {k: getattr(base, k) for k in SWEEP_KEYS}
 
     summary = stats.summarise(episodes, METRIC_NAMES + ("team_return",))
     write_table(out / "summary.csv", summary)
@@ -109,9 +106,9 @@ def main() -> None:
     md += ["## Budget against the paper's", "",
            "| setting | paper | this run |", "|---|---|---|", *budget_lines(cfg),
            f"| ps_ppo episodes | (no PPO in the paper) | {cfg.ppo.get('episodes', 'default')} |", ""]
-    learner_eps = cfg.learner.get("episodes", 1000)
-    if learner_eps < 1000:
-        md += [f"The learners here trained for **{learner_eps} episodes instead of the paper's 1000**"
+    learner_eps = cfg.learner.get("episodes", LearnerConfig().episodes)
+    if learner_eps < PAPER_BUDGET["episodes"]:
+        md += [f"The learners here trained for **{learner_eps} episodes instead of the paper's {PAPER_BUDGET['episodes']}**"
                " (see the table): their numbers show what this budget buys, not what the paper's budget would."
                " `config/paper.yaml` runs the paper's budget.", ""]
     md += ["## Tables 3-5 regenerated", "",

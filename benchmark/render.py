@@ -12,6 +12,8 @@ from typing import Callable
 
 import numpy as np
 
+from benchmark import belief
+
 
 class Renderer:
     """Draws frames of one env; holds a single figure for the env's lifetime."""
@@ -33,8 +35,7 @@ class Renderer:
         env, cfg = self.env, self.env.cfg
         maps = env.agent_maps()
         q_fleet = maps["log_odds"].mean(axis=0)
-        tpm = 1.0 / (1.0 + np.exp(q_fleet))
-        unc = np.exp(-np.abs(q_fleet))
+        tpm, unc = belief.target_probability(q_fleet), belief.uncertainty(q_fleet)
         pos, heading = env.auv_poses()
         targets = env.target_positions()
         adj = env.neighbour_matrix()
