@@ -37,9 +37,27 @@ class PaperCNN(nn.Module):
         return x.flatten(1)
 
 
+def cnn_feature_shape(height: int, width: int) -> tuple[int, int, int]:
+    """``(C, h, w)`` of the paper CNN's last feature map for an ``H x W`` input."""
+    return CONV_CHANNELS[1], height // 2, width // 2
+
+
 def cnn_features(height: int, width: int) -> int:
     """Width of :class:`PaperCNN`'s flattened output for an ``H x W`` input."""
-    return CONV_CHANNELS[1] * (height // 2) * (width // 2)
+    return math.prod(cnn_feature_shape(height, width))
+
+
+def rows_to_batched_order(rows: torch.Tensor, feature_shape: tuple[int, int, int]) -> torch.Tensor:
+    """Rows (axis -2) of a weight on :class:`PaperCNN`'s ``(C, h, w)``-flattened features,
+    reordered for :class:`BatchedPaperCNN`'s ``(h, w, C)`` order."""
+    c, h, w = feature_shape
+    return rows.unflatten(-2, (c, h, w)).movedim(-4, -2).flatten(-4, -2)
+
+
+def rows_to_paper_order(rows: torch.Tensor, feature_shape: tuple[int, int, int]) -> torch.Tensor:
+    """The inverse of :func:`rows_to_batched_order`."""
+    c, h, w = feature_shape
+    return rows.unflatten(-2, (h, w, c)).movedim(-2, -4).flatten(-4, -2)
 
 
 def mlp(sizes: Sequence[int]) -> nn.Sequential:
@@ -95,11 +113,35 @@ class BatchedMLP(nn.Module):
             layer.load_agents([lin[i] for lin in linears])
 
 
+def _wide_contiguous(x: torch.Tensor) -> torch.Tensor:
+    """``x.contiguous()``, moving each run along the last (unit-stride) axis as one wide element.
+
+    Interleaving agents' frames into ``(N, H, W, G*C)`` moves runs of ``C`` channels, 16
+    bytes for the paper's 4 maps; element by element that copy is about 4x slower than
+    with the run reinterpreted as one 16-byte element. A copy moves bits, so the values are
+    exactly those of ``x``. Tensors that need a gradient take the ordinary copy.
+    """
+    if x.is_contiguous() or x.requires_grad or x.stride(-1) != 1:
+        return x.contiguous()
+    run = x.shape[-1] * x.element_size()
+    for wide in (torch.complex128, torch.float64):
+        ratio = wide.itemsize // x.element_size()
+        if run % wide.itemsize == 0 and x.storage_offset() % ratio == 0 and all(
+            s % ratio == 0 for s in x.stride()[:-1]
+        ):
+            return x.view(wide).contiguous().view(x.dtype)
+    return x.contiguous()
+
+
 class BatchedPaperCNN(nn.Module):
     """``G`` copies of :class:`PaperCNN` as grouped convolutions: ``(G, N, C, H, W) -> (G, N, F)``.
 
     The groups ride in the channel axis, ``(N, G*C, H, W)``, kept channels-last, which is
-    the layout oneDNN's CPU convolutions are fastest in.
+    the layout oneDNN's CPU convolutions are fastest in. The features are flattened in
+    ``(h, w, C)`` order, not :class:`PaperCNN`'s ``(C, h, w)``: from channels-last memory
+    that moves runs of ``C`` channels instead of transposing every element. The layer that
+    reads them holds its rows in the same order (:func:`rows_to_batched_order`), so the
+    function is the paper's.
     """
 
     def __init__(self, groups: int, in_channels: int, channels_last: bool = True):
@@ -114,15 +156,16 @@ class BatchedPaperCNN(nn.Module):
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         g, n, c, h, w = x.shape
-        if self.channels_last:  # one copy straight into (N, H, W, G*C) memory
-            x = x.permute(1, 3, 4, 0, 2).reshape(n, h, w, g * c).permute(0, 3, 1, 2)
+        if self.channels_last:  # at most one copy, straight into (N, H, W, G*C) memory
+            x = _wide_contiguous(x.permute(1, 3, 4, 0, 2)).view(n, h, w, g * c).permute(0, 3, 1, 2)
         else:
             x = x.transpose(0, 1).reshape(n, g * c, h, w)
         x = F.relu(F.max_pool2d(self.conv1(x), 2, stride=2), inplace=True)
         x = F.relu(F.max_pool2d(self.conv2(x), 3, stride=1, padding=1), inplace=True)
-        # (N, G*C2, h, w) -> (G, N, C2*h*w), flattened in PaperCNN's (C, h, w) order
-        x = x.reshape(n, g, -1).transpose(0, 1)
-        return x
+        # (N, G*C2, h, w) -> (G, N, h*w*C2)
+        n, gc, h, w = x.shape
+        x = x.permute(0, 2, 3, 1).reshape(n, h * w, g, gc // g).transpose(1, 2).reshape(n, g, -1)
+        return x.transpose(0, 1)
 
     @torch.no_grad()
     def load_agents(self, cnns: Sequence[PaperCNN]) -> None:

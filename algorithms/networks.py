@@ -13,7 +13,8 @@ from typing import Sequence
 import torch
 from torch import nn
 
-from algorithms.layers import BatchedMLP, BatchedPaperCNN, PaperCNN, cnn_features, mlp
+from algorithms.layers import (BatchedLinear, BatchedMLP, BatchedPaperCNN, PaperCNN, cnn_feature_shape,
+                               cnn_features, mlp, rows_to_batched_order)
 
 
 def _flat(shape: Sequence[int]) -> int:
@@ -29,6 +30,14 @@ def _encoder(kind: str, image_shape, flat_shape, groups: int | None = None,
         cnn = PaperCNN(image_shape[0]) if groups is None else BatchedPaperCNN(groups, image_shape[0], channels_last)
         return cnn, cnn_features(image_shape[1], image_shape[2])
     return (nn.Flatten() if groups is None else None), _flat(flat_shape)
+
+
+@torch.no_grad()
+def _features_in_batched_order(first: BatchedLinear, feature_shape: tuple[int, int, int]) -> None:
+    """Reorder the rows of a head's first layer, loaded from per-agent modules, that read
+    the CNN's features (the first ``C*h*w``; any joint-action rows follow unchanged)."""
+    f = math.prod(feature_shape)
+    first.weight[:, :f] = rows_to_batched_order(first.weight[:, :f].clone(), feature_shape)
 
 
 class Actor(nn.Module):
@@ -66,6 +75,7 @@ class BatchedActor(nn.Module):
         super().__init__()
         self.high = high
         self.cnn, feat = _encoder(encoder, obs_shape, obs_shape, groups, channels_last)
+        self.feature_shape = cnn_feature_shape(*obs_shape[1:]) if self.cnn is not None else None
         self.head = BatchedMLP(groups, [feat, hidden, hidden, act_dim])
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
@@ -73,9 +83,10 @@ class BatchedActor(nn.Module):
         return torch.tanh(self.head(x)) * self.high
 
     def load_agents(self, actors: Sequence[Actor]) -> None:
+        self.head.load_agents([a.head for a in actors])
         if self.cnn is not None:
             self.cnn.load_agents([a.encoder for a in actors])
-        self.head.load_agents([a.head for a in actors])
+            _features_in_batched_order(self.head.layers[0], self.feature_shape)
 
 
 class BatchedCritic(nn.Module):
@@ -85,6 +96,7 @@ class BatchedCritic(nn.Module):
                  hidden: int, channels_last: bool = True):
         super().__init__()
         self.cnn, feat = _encoder(encoder, state_shape, (n_agents, *obs_shape), groups, channels_last)
+        self.feature_shape = cnn_feature_shape(*state_shape[1:]) if self.cnn is not None else None
         self.head = BatchedMLP(groups, [feat + n_agents * act_dim, hidden, hidden, 1])
 
     def forward(self, critic_input: torch.Tensor, joint_action: torch.Tensor) -> torch.Tensor:
@@ -98,6 +110,7 @@ class BatchedCritic(nn.Module):
         return self.head(h, start=1).squeeze(-1)
 
     def load_agents(self, critics: Sequence[Critic]) -> None:
+        self.head.load_agents([c.head for c in critics])
         if self.cnn is not None:
             self.cnn.load_agents([c.encoder for c in critics])
-        self.head.load_agents([c.head for c in critics])
+            _features_in_batched_order(self.head.layers[0], self.feature_shape)

@@ -8,7 +8,7 @@ import torch
 
 from algorithms.config import METHODS, LearnerConfig
 from algorithms.maddpg import MADDPG, AgentSpec
-from algorithms.layers import PaperCNN
+from algorithms.layers import PaperCNN, rows_to_paper_order
 from algorithms.reference import ListedOrderCNN, ReferenceMADDPG
 from algorithms.replay import ReplayBuffer
 from algorithms.sumtree import SumTrees
@@ -103,8 +103,12 @@ def _per_agent_params(batched, n, grad=False):
     if batched.cnn is not None:
         for conv in (batched.cnn.conv1, batched.cnn.conv2):
             out += [get(conv.weight).reshape(n, -1), get(conv.bias).reshape(n, -1)]
-    for layer in batched.head.layers:
-        out += [get(layer.weight).transpose(1, 2).reshape(n, -1), get(layer.bias).reshape(n, -1)]
+    for i, layer in enumerate(batched.head.layers):
+        weight = get(layer.weight)
+        if i == 0 and batched.cnn is not None:  # the CNN's features in PaperCNN's order
+            f = int(np.prod(batched.feature_shape))
+            weight = torch.cat([rows_to_paper_order(weight[:, :f], batched.feature_shape), weight[:, f:]], dim=1)
+        out += [weight.transpose(1, 2).reshape(n, -1), get(layer.bias).reshape(n, -1)]
     return out
 
 
