@@ -59,10 +59,13 @@ class LearnerConfig(fieldspec.Config):
     threads: int = spec(2, "torch intra-op threads (results are bit-identical only at a fixed count)", minimum=1)
     device: str = spec("cpu", "torch device: cpu, or cuda when asked and available", enum=("cpu", "cuda"))
     channels_last: bool = spec(True, "channels-last layout for the batched convolutions", source="ours")
+    compile_pooling: bool = spec(True, "torch.compile the pooling, ReLU and flatten of the update's passes that "
+                                       "need no gradient (exact operations: the numbers equal eager ones; eager, "
+                                       "with a warning, where compiling fails)", source="ours")
     keep_freed_memory: bool = spec(True, "glibc keeps freed large blocks for reuse instead of returning them "
                                          "to the OS (process-wide; speed only)", source="ours")
     forward_chunk: int = spec(6144, "samples, summed over agents, in one chunk of the target-actor pass "
-                                    "(cache locality; the result does not depend on it)", source="ours", minimum=1)
+                                    "(bounds the fresh memory one pass faults in; the result does not depend on it)", source="ours", minimum=1)
 
     def check(self) -> None:
         if self.warmup_episodes > self.episodes:

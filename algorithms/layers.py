@@ -10,7 +10,8 @@ is how the tests show both compute the same function.
 from __future__ import annotations
 
 import math
-from typing import Sequence
+import warnings
+from typing import Callable, Sequence
 
 import torch
 from torch import nn
@@ -133,6 +134,45 @@ def _wide_contiguous(x: torch.Tensor) -> torch.Tensor:
     return x.contiguous()
 
 
+def _pool_relu(x: torch.Tensor) -> torch.Tensor:
+    return F.relu(F.max_pool2d(x, 2, stride=2), inplace=True)
+
+
+def _pool_relu_flatten(x: torch.Tensor, groups: int) -> torch.Tensor:
+    """The last pool and ReLU, flattened ``(N, G*C2, h, w) -> (N, G, h*w*C2)``."""
+    x = F.relu(F.max_pool2d(x, 3, stride=1, padding=1), inplace=True)
+    n, gc, h, w = x.shape
+    return x.permute(0, 2, 3, 1).reshape(n, h * w, groups, gc // groups).transpose(1, 2).reshape(n, groups, -1)
+
+
+class _CompiledOnUse:
+    """``fn`` through ``torch.compile`` from its first call; ``fn`` itself, after one warning,
+    where compiling fails (no C++ compiler, say).
+
+    Only for functions of exact operations (maxima, ReLU, copies): compiled or not, they give
+    the same numbers, so a run's results never depend on whether compiling worked.
+    """
+
+    def __init__(self, fn: Callable[..., torch.Tensor]):
+        self.fn, self.compiled, self.failed = fn, None, False
+
+    def __call__(self, *args) -> torch.Tensor:
+        if not self.failed:
+            try:
+                if self.compiled is None:
+                    self.compiled = torch.compile(self.fn, dynamic=False)
+                return self.compiled(*args)
+            except Exception as error:  # noqa: BLE001 - any compiler failure: run eagerly
+                self.failed = True
+                warnings.warn(f"torch.compile failed for {self.fn.__name__}, running it eagerly: {error}",
+                              RuntimeWarning, stacklevel=2)
+        return self.fn(*args)
+
+
+_compiled_pool_relu = _CompiledOnUse(_pool_relu)
+_compiled_pool_relu_flatten = _CompiledOnUse(_pool_relu_flatten)
+
+
 class BatchedPaperCNN(nn.Module):
     """``G`` copies of :class:`PaperCNN` as grouped convolutions: ``(G, N, C, H, W) -> (G, N, F)``.
 
@@ -142,15 +182,20 @@ class BatchedPaperCNN(nn.Module):
     that moves runs of ``C`` channels instead of transposing every element. The layer that
     reads them holds its rows in the same order (:func:`rows_to_batched_order`), so the
     function is the paper's.
+
+    With ``compiled`` set, passes that need no gradient run pooling, ReLU and the flatten
+    compiled (:class:`_CompiledOnUse`): eager ``max_pool2d`` on CPU always also computes
+    the argmax indices only its backward reads, and costs several times a copy. Passes that
+    need a gradient stay eager.
     """
 
-    def __init__(self, groups: int, in_channels: int, channels_last: bool = True):
+    def __init__(self, groups: int, in_channels: int, channels_last: bool = True, compiled: bool = False):
         super().__init__()
         c1, c2 = CONV_CHANNELS
         self.groups = groups
         self.conv1 = nn.Conv2d(groups * in_channels, groups * c1, 3, padding=1, groups=groups)
         self.conv2 = nn.Conv2d(groups * c1, groups * c2, 3, padding=1, groups=groups)
-        self.channels_last = channels_last
+        self.channels_last, self.compiled = channels_last, compiled
         if channels_last:
             self.to(memory_format=torch.channels_last)
 
@@ -160,12 +205,12 @@ class BatchedPaperCNN(nn.Module):
             x = _wide_contiguous(x.permute(1, 3, 4, 0, 2)).view(n, h, w, g * c).permute(0, 3, 1, 2)
         else:
             x = x.transpose(0, 1).reshape(n, g * c, h, w)
-        x = F.relu(F.max_pool2d(self.conv1(x), 2, stride=2), inplace=True)
-        x = F.relu(F.max_pool2d(self.conv2(x), 3, stride=1, padding=1), inplace=True)
-        # (N, G*C2, h, w) -> (G, N, h*w*C2)
-        n, gc, h, w = x.shape
-        x = x.permute(0, 2, 3, 1).reshape(n, h * w, g, gc // g).transpose(1, 2).reshape(n, g, -1)
-        return x.transpose(0, 1)
+        x = self.conv1(x)
+        if self.compiled and not x.requires_grad and x.device.type == "cpu":
+            x = _compiled_pool_relu_flatten(self.conv2(_compiled_pool_relu(x)), g)
+        else:
+            x = _pool_relu_flatten(self.conv2(_pool_relu(x)), g)
+        return x.transpose(0, 1)  # (G, N, h*w*C2)
 
     @torch.no_grad()
     def load_agents(self, cnns: Sequence[PaperCNN]) -> None:

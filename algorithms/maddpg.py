@@ -55,9 +55,13 @@ class MADDPG:
         g = spec.n_agents
         self.actor = BatchedActor(g, cfg.encoder, spec.obs_shape, spec.act_dim, cfg.hidden, spec.act_high,
                                   cfg.channels_last).to(self.device)
+        # the critic's pass in the actor's loss and the target networks need no gradient through
+        # the CNN: they may run compiled; the actor, which also acts one step at a time, stays eager
         self.critic = BatchedCritic(g, cfg.encoder, g, spec.obs_shape, spec.state_shape, spec.act_dim, cfg.hidden,
-                                    cfg.channels_last).to(self.device)
+                                    cfg.channels_last, cfg.compile_pooling).to(self.device)
         self.target_actor = copy.deepcopy(self.actor).requires_grad_(False)
+        if self.target_actor.cnn is not None:
+            self.target_actor.cnn.compiled = cfg.compile_pooling
         self.target_critic = copy.deepcopy(self.critic).requires_grad_(False)
         # Adam is element-wise, so one optimiser over stacked parameters equals one per agent;
         # the fused kernel does the whole step in one pass over the parameters.

@@ -22,12 +22,13 @@ def _flat(shape: Sequence[int]) -> int:
 
 
 def _encoder(kind: str, image_shape, flat_shape, groups: int | None = None,
-             channels_last: bool = True) -> tuple[nn.Module | None, int]:
+             channels_last: bool = True, compiled: bool = False) -> tuple[nn.Module | None, int]:
     """The encoder and its output width: the paper's CNN on ``image_shape`` (batched over
     ``groups`` agents when given), or a flatten of ``flat_shape`` (``None`` when batched, which
     flattens in ``forward``)."""
     if kind == "cnn":
-        cnn = PaperCNN(image_shape[0]) if groups is None else BatchedPaperCNN(groups, image_shape[0], channels_last)
+        cnn = (PaperCNN(image_shape[0]) if groups is None
+               else BatchedPaperCNN(groups, image_shape[0], channels_last, compiled))
         return cnn, cnn_features(image_shape[1], image_shape[2])
     return (nn.Flatten() if groups is None else None), _flat(flat_shape)
 
@@ -71,10 +72,10 @@ class BatchedActor(nn.Module):
     """``G`` actors: ``(G, N, *obs_shape) -> (G, N, act_dim)``."""
 
     def __init__(self, groups: int, encoder: str, obs_shape, act_dim: int, hidden: int, high: float,
-                 channels_last: bool = True):
+                 channels_last: bool = True, compiled: bool = False):
         super().__init__()
         self.high = high
-        self.cnn, feat = _encoder(encoder, obs_shape, obs_shape, groups, channels_last)
+        self.cnn, feat = _encoder(encoder, obs_shape, obs_shape, groups, channels_last, compiled)
         self.feature_shape = cnn_feature_shape(*obs_shape[1:]) if self.cnn is not None else None
         self.head = BatchedMLP(groups, [feat, hidden, hidden, act_dim])
 
@@ -93,9 +94,9 @@ class BatchedCritic(nn.Module):
     """``G`` critics: ``(G, N, *input), (G, N, A, act_dim) -> (G, N)``."""
 
     def __init__(self, groups: int, encoder: str, n_agents: int, obs_shape, state_shape, act_dim: int,
-                 hidden: int, channels_last: bool = True):
+                 hidden: int, channels_last: bool = True, compiled: bool = False):
         super().__init__()
-        self.cnn, feat = _encoder(encoder, state_shape, (n_agents, *obs_shape), groups, channels_last)
+        self.cnn, feat = _encoder(encoder, state_shape, (n_agents, *obs_shape), groups, channels_last, compiled)
         self.feature_shape = cnn_feature_shape(*state_shape[1:]) if self.cnn is not None else None
         self.head = BatchedMLP(groups, [feat + n_agents * act_dim, hidden, hidden, 1])
 

@@ -366,14 +366,20 @@ properties:
         description: channels-last layout for the batched convolutions
         type: boolean
         default: true
+      compile_pooling:
+        description: 'torch.compile the pooling, ReLU and flatten of the update''s passes that need no
+          gradient (exact operations: the numbers equal eager ones; eager, with a warning, where compiling
+          fails)'
+        type: boolean
+        default: true
       keep_freed_memory:
         description: glibc keeps freed large blocks for reuse instead of returning them to the OS (process-wide;
           speed only)
         type: boolean
         default: true
       forward_chunk:
-        description: samples, summed over agents, in one chunk of the target-actor pass (cache locality;
-          the result does not depend on it)
+        description: samples, summed over agents, in one chunk of the target-actor pass (bounds the fresh
+          memory one pass faults in; the result does not depend on it)
         type: integer
         minimum: 1
         default: 6144

@@ -243,6 +243,42 @@ def test_target_actor_chunking_does_not_change_the_update():
     assert np.allclose(tds[0], tds[2], atol=1e-6) and np.allclose(tds[1], tds[2], atol=1e-6)
 
 
+def _three_updates(learner):
+    tds = [learner.update_on_batch(learner.buffer.sample(np.random.default_rng(20 + k), 16))[1] for k in range(3)]
+    return tds, [p.detach().clone() for p in learner.actor.parameters()]
+
+
+def test_compiled_pooling_gives_exactly_the_eager_numbers():
+    """Compiling touches only exact operations (maxima, ReLU, copies), so a run's numbers
+    are the same whether compiling works or not."""
+    import warnings
+    from algorithms import layers
+
+    torch.set_num_threads(1)
+    eager = _three_updates(_filled_learner("per_cmaddpg", n=3, compile_pooling=False))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)  # a compile failure would warn and run eagerly
+        compiled = _three_updates(_filled_learner("per_cmaddpg", n=3, compile_pooling=True))
+    assert layers._compiled_pool_relu.compiled is not None and not layers._compiled_pool_relu.failed
+    for a, b in zip(eager[0] + eager[1], compiled[0] + compiled[1]):
+        assert np.array_equal(np.asarray(a), np.asarray(b))
+
+
+def test_compile_failure_falls_back_to_eager_with_a_warning(monkeypatch):
+    from algorithms import layers
+
+    def broken(fn, **kwargs):
+        raise RuntimeError("no C++ compiler")
+
+    monkeypatch.setattr(torch, "compile", broken)
+    fallback = layers._CompiledOnUse(layers._pool_relu)
+    x = torch.randn(2, 3, 6, 6)
+    with pytest.warns(RuntimeWarning, match="no C\\+\\+ compiler"):
+        out = fallback(x.clone())
+    assert fallback.failed and torch.equal(out, layers._pool_relu(x.clone()))
+    assert torch.equal(fallback(x.clone()), out)  # later calls run eagerly, without trying again
+
+
 @pytest.mark.parametrize(
     "kwargs, field",
     [({"batch_size": 0}, "batch_size"), ({"gamma": 1.5}, "gamma"), ({"tau": 0.0}, "tau"),
