@@ -161,7 +161,10 @@ class _CompiledOnUse:
             try:
                 if self.compiled is None:
                     self.compiled = torch.compile(self.fn, dynamic=False)
-                return self.compiled(*args)
+                # one grad mode (the passes need none), and room for every shape one process
+                # meets (each fleet size, chunk and pass compiles its own kernel)
+                with torch.no_grad(), torch._dynamo.config.patch(recompile_limit=64):
+                    return self.compiled(*args)
             except Exception as error:  # noqa: BLE001 - any compiler failure: run eagerly
                 self.failed = True
                 warnings.warn(f"torch.compile failed for {self.fn.__name__}, running it eagerly: {error}",
