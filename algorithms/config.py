@@ -64,8 +64,9 @@ class LearnerConfig(fieldspec.Config):
                                        "with a warning, where compiling fails)", source="ours")
     keep_freed_memory: bool = spec(True, "glibc keeps freed large blocks for reuse instead of returning them "
                                          "to the OS (process-wide; speed only)", source="ours")
-    forward_chunk: int = spec(6144, "samples, summed over agents, in one chunk of the target-actor pass "
-                                    "(bounds the fresh memory one pass faults in; the result does not depend on it)", source="ours", minimum=1)
+    forward_chunk: int = spec(6144, "samples, summed over agents, in one chunk of the target-actor pass (bounds "
+                                    "the fresh memory one pass faults in; the result does not depend on it)",
+                              source="ours", minimum=1)
 
     def check(self) -> None:
         if self.warmup_episodes > self.episodes:

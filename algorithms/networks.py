@@ -13,8 +13,16 @@ from typing import Sequence
 import torch
 from torch import nn
 
-from algorithms.layers import (BatchedLinear, BatchedMLP, BatchedPaperCNN, PaperCNN, cnn_feature_shape,
-                               cnn_features, mlp, rows_to_batched_order)
+from algorithms.layers import (
+    BatchedLinear,
+    BatchedMLP,
+    BatchedPaperCNN,
+    PaperCNN,
+    cnn_feature_shape,
+    cnn_features,
+    mlp,
+    rows_to_batched_order,
+)
 
 
 def _flat(shape: Sequence[int]) -> int:

@@ -7,8 +7,8 @@ import pytest
 import torch
 
 from algorithms.config import METHODS, LearnerConfig
-from algorithms.maddpg import MADDPG, AgentSpec
 from algorithms.layers import PaperCNN, rows_to_paper_order
+from algorithms.maddpg import MADDPG, AgentSpec
 from algorithms.reference import ListedOrderCNN, ReferenceMADDPG
 from algorithms.replay import ReplayBuffer
 from algorithms.sumtree import SumTrees
@@ -252,6 +252,7 @@ def test_compiled_pooling_gives_exactly_the_eager_numbers():
     """Compiling touches only exact operations (maxima, ReLU, copies), so a run's numbers
     are the same whether compiling works or not."""
     import warnings
+
     from algorithms import layers
 
     torch.set_num_threads(1)
