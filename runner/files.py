@@ -14,7 +14,9 @@ import numpy as np
 import pandas as pd
 import torch
 
-CHECKPOINT_FORMAT = "auv-search-checkpoint/1"
+# /2: the batched networks flatten CNN features in (h, w, C) order, so the first layer of a
+# /1 file's heads would silently read permuted features; /1 files are refused
+CHECKPOINT_FORMAT = "auv-search-checkpoint/2"
 LOG_KEYS = frozenset({"curve"})  # checkpoint entries that are logs, not state
 
 
@@ -84,7 +86,9 @@ def load_checkpoint(path: str | Path) -> dict:
     except Exception as err:  # truncated or corrupt files raise many different errors
         raise CheckpointError(f"checkpoint {path} is unreadable (truncated or corrupt): {err}") from err
     if not isinstance(payload, dict) or payload.get("format") != CHECKPOINT_FORMAT:
-        raise CheckpointError(f"checkpoint {path} is not a {CHECKPOINT_FORMAT} file")
+        found = payload.get("format") if isinstance(payload, dict) else None
+        raise CheckpointError(f"checkpoint {path} is not a {CHECKPOINT_FORMAT} file (found {found!r}; "
+                              "files of another format come from other code: train again)")
     # numbers that must be finite: everything but logs, whose NaN means "not defined yet"
     _check_finite({k: v for k, v in payload.items() if k not in LOG_KEYS}, path.name)
     return payload

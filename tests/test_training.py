@@ -63,9 +63,10 @@ def test_truncated_corrupt_and_non_finite_checkpoints_are_refused(tmp_path):
     (tmp_path / "junk.pt").write_bytes(b"not a checkpoint")
     save_checkpoint(tmp_path / "nan.pt", {"x": torch.tensor([1.0, float("nan")])})
     torch.save({"x": 1}, tmp_path / "foreign.pt")
+    torch.save({"format": "auv-search-checkpoint/1", "x": 1}, tmp_path / "older.pt")  # other weight layout
     assert torch.equal(load_checkpoint(good)["x"], torch.ones(3))
     for name, msg in [("trunc.pt", "unreadable"), ("junk.pt", "unreadable"), ("nan.pt", "non-finite"),
-                      ("foreign.pt", "not a")]:
+                      ("foreign.pt", "not a"), ("older.pt", "found 'auv-search-checkpoint/1'")]:
         with pytest.raises(CheckpointError, match=msg):
             load_checkpoint(tmp_path / name)
 
