@@ -10,9 +10,10 @@ Prints, per fleet size: the batched learner with per-agent minibatches (the pape
 Algorithm 1, the default), the same with one shared minibatch (faster, not the paper's),
 the reference written like most public MADDPG code (a Python loop over per-agent
 modules, :class:`algorithms.reference.ReferenceMADDPG`), and that loop given the batched
-learner's memory layout and layer order (what batching alone buys); the speed-up; the
-projected hours of a paper-scale run (1000 x 500 steps); and the replay buffer's memory
-at the paper's capacity (5e5).
+learner's memory layout and layer order (what batching and the batched learner's other
+choices buy: fused Adam, compiled pooling, ...); the speed-up; the projected hours of a
+paper-scale run (1000 x 500 steps); and the replay buffer's memory at the paper's
+capacity (5e5).
 """
 
 from __future__ import annotations
@@ -134,7 +135,7 @@ def main() -> None:
         print(f"N_A={n}: shared-minibatch option (not the paper's Algorithm 1): {ms['shared']:8.1f} ms/step "
               f"({ref / ms['shared']:4.2f}x the reference)")
         print(f"N_A={n}: per-agent loop with the batched learner's layout and layer order, not batched: "
-              f"{ms['tuned loop']:8.1f} ms/step (batching alone: {ms['tuned loop'] / batched:4.2f}x)")
+              f"{ms['tuned loop']:8.1f} ms/step (batching and the other choices: {ms['tuned loop'] / batched:4.2f}x)")
         spec = agent_spec(env)
         buf = ReplayBuffer(500_000, n, spec.obs_shape, spec.act_dim, spec.state_shape, groups=n, prioritized=True)
         print(f"N_A={n}: replay buffer at capacity 5e5 (obs stored once, state, priorities): "
