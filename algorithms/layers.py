@@ -118,9 +118,9 @@ def _wide_contiguous(x: torch.Tensor) -> torch.Tensor:
     """``x.contiguous()``, moving each run along the last (unit-stride) axis as one wide element.
 
     Interleaving agents' frames into ``(N, H, W, G*C)`` moves runs of ``C`` channels, 16
-    bytes for the paper's 4 maps; element by element that copy is about 4x slower than
-    with the run reinterpreted as one 16-byte element. A copy moves bits, so the values are
-    exactly those of ``x``. Tensors that need a gradient take the ordinary copy.
+    bytes for the paper's 4 maps; with each run reinterpreted as one 16-byte element the copy
+    is several times faster (``scripts/bench_kernels.py``). A copy moves bits, so the values
+    are exactly those of ``x``. Tensors that need a gradient take the ordinary copy.
     """
     if x.is_contiguous() or x.requires_grad or x.stride(-1) != 1:
         return x.contiguous()
@@ -188,8 +188,8 @@ class BatchedPaperCNN(nn.Module):
 
     With ``compiled`` set, passes that need no gradient run pooling, ReLU and the flatten
     compiled (:class:`_CompiledOnUse`): eager ``max_pool2d`` on CPU always also computes
-    the argmax indices only its backward reads, and costs several times a copy. Passes that
-    need a gradient stay eager.
+    the argmax indices only its backward reads (``scripts/bench_kernels.py`` times both).
+    Passes that need a gradient stay eager.
     """
 
     def __init__(self, groups: int, in_channels: int, channels_last: bool = True, compiled: bool = False):

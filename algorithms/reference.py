@@ -5,9 +5,9 @@ and check they compute the same outputs, gradients and updates; the benchmark sc
 times both. Public code's habits, kept on purpose: images arrive contiguous
 ``(N, C, H, W)`` (PyTorch's default, as its own buffers hand them out) and the CNN runs its
 layers in the order MODEL.md lists them, conv, ReLU, pool. ``tuned=True`` gives the loop
-every speed choice of the batched learner except batching itself (the replay's
-channels-last strides, pooling before ReLU), so the benchmark can show what batching
-alone buys.
+the batched learner's memory layout and layer order (the replay's channels-last strides,
+pooling before ReLU), so the benchmark can show what batching and the batched learner's
+remaining choices buy.
 """
 
 from __future__ import annotations

@@ -45,9 +45,17 @@ def local_update(
     return decay * q_prev + delta
 
 
-def neighbours(distances: np.ndarray, comm_radius: float) -> np.ndarray:
-    """``(A, A)`` bool from the pairwise distances: ``|a_j - a_k| <= R_c`` and ``k != j``."""
-    return (distances <= comm_radius) & ~_eye(len(distances))
+@functools.cache
+def _off_diagonal(n: int) -> np.ndarray:
+    mask = ~np.eye(n, dtype=bool)
+    mask.flags.writeable = False
+    return mask
+
+
+def neighbours(distances: np.ndarray, radius: float) -> np.ndarray:
+    """``(A, A)`` bool from the pairwise distances: ``|a_j - a_k| <= radius`` and ``k != j``
+    (communication neighbours at ``R_c``; pairs closer than the safety distance)."""
+    return (distances <= radius) & _off_diagonal(len(distances))
 
 
 def fuse_log_odds(h: np.ndarray, adjacency: np.ndarray, weight: float, q_clip: float) -> np.ndarray:

@@ -73,7 +73,6 @@ class AUVSearchEnv(ParallelEnv):
         self._obs_maps[:, :, n_c] = OBS_PADDING
         self._row_offsets = (np.arange(n_a * 4) * (n_c + 1)).reshape(n_a, 4, 1)
         self._rng: np.random.Generator | None = None
-        self._not_self = ~np.eye(n_a, dtype=bool)
         self.last_reward_terms = np.zeros((n_a, len(REWARD_TERMS)))
         self._renderer = None
 
@@ -165,7 +164,7 @@ class AUVSearchEnv(ParallelEnv):
         was_hit = q_prev <= cfg.q_threshold
         first = (self._q <= cfg.q_threshold) & ~was_hit & ~np.logical_or.reduce(was_hit, axis=0)
         terms[:, 2] = np.add.reduce(first, axis=1)
-        too_close = (dist <= cfg.safe_distance) & self._not_self
+        too_close = belief.neighbours(dist, cfg.safe_distance)
         terms[:, 3] = np.where(np.logical_or.reduce(too_close, axis=1), -1.0, 0.0)
         terms[:, 4] = np.where(out_of_bounds, -1.0, 0.0)
         reward = (terms @ self._weights).tolist()

@@ -2,9 +2,10 @@
 
 :func:`play_episode` is Algorithm 1's episode loop; the task's training (:mod:`runner.train`)
 runs it with its metrics, checkpoints and curves around it, :func:`train_parallel_env` with
-nothing around it, to show and test that the learner knows nothing of the task. The actor's ``tanh`` output in ``[-1, 1]`` is mapped affinely onto each
-action box, so asymmetric bounds (MPE's ``[0, 1]``) work too. Every agent must stay in the
-episode until it ends (the learner's agent axis is fixed).
+nothing around it, to show and test that the learner knows nothing of the task. The
+actor's ``tanh`` output in ``[-1, 1]`` is mapped affinely onto each action box, so
+asymmetric bounds (MPE's ``[0, 1]``) work too. Every agent must stay in the episode until
+it ends (the learner's agent axis is fixed).
 """
 
 from __future__ import annotations
@@ -39,9 +40,10 @@ def spec_of(env, encoder: str) -> tuple[AgentSpec, BoxActions]:
     agents = list(env.possible_agents)
     obs_space, act_space = env.observation_space(agents[0]), env.action_space(agents[0])
     for agent in agents:
-        if not isinstance(env.observation_space(agent), spaces.Box) or not isinstance(env.action_space(agent), spaces.Box):
+        obs_box, act_box = env.observation_space(agent), env.action_space(agent)
+        if not (isinstance(obs_box, spaces.Box) and isinstance(act_box, spaces.Box)):
             raise ValueError(f"agent {agent!r}: the MADDPG family needs Box observation and action spaces")
-        if env.observation_space(agent).shape != obs_space.shape or env.action_space(agent) != act_space:
+        if obs_box.shape != obs_space.shape or act_box != act_space:
             raise ValueError(f"agent {agent!r}: every agent must share one observation shape and action space")
     state_shape = tuple(env.state_space.shape) if encoder == "cnn" else None
     spec = AgentSpec(n_agents=len(agents), obs_shape=tuple(obs_space.shape), act_dim=int(np.prod(act_space.shape)),

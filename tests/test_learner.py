@@ -248,7 +248,7 @@ def _three_updates(learner):
     return tds, [p.detach().clone() for p in learner.actor.parameters()]
 
 
-def test_compiled_pooling_gives_exactly_the_eager_numbers():
+def test_compiled_pooling_gives_exactly_the_eager_numbers(monkeypatch):
     """Compiling touches only exact operations (maxima, ReLU, copies), so a run's numbers
     are the same whether compiling works or not."""
     import warnings
@@ -257,10 +257,14 @@ def test_compiled_pooling_gives_exactly_the_eager_numbers():
 
     torch.set_num_threads(1)
     eager = _three_updates(_filled_learner("per_cmaddpg", n=3, compile_pooling=False))
+    # fresh wrappers: they compile only if this test's updates take the compiled path
+    fresh = [layers._CompiledOnUse(layers._pool_relu), layers._CompiledOnUse(layers._pool_relu_flatten)]
+    monkeypatch.setattr(layers, "_compiled_pool_relu", fresh[0])
+    monkeypatch.setattr(layers, "_compiled_pool_relu_flatten", fresh[1])
     with warnings.catch_warnings():
         warnings.simplefilter("error", RuntimeWarning)  # a compile failure would warn and run eagerly
         compiled = _three_updates(_filled_learner("per_cmaddpg", n=3, compile_pooling=True))
-    assert layers._compiled_pool_relu.compiled is not None and not layers._compiled_pool_relu.failed
+    assert all(f.compiled is not None and not f.failed for f in fresh)
     for a, b in zip(eager[0] + eager[1], compiled[0] + compiled[1]):
         assert np.array_equal(np.asarray(a), np.asarray(b))
 
