@@ -18,26 +18,13 @@ Usage::
 from __future__ import annotations
 
 import argparse
-import time
 
 import numpy as np
 import torch
 
 from algorithms import layers
 from algorithms.allocator import keep_freed_memory
-
-
-def _interleaved_ms(fns: dict, rounds: int, calls: int = 20) -> dict[str, float]:
-    for fn in fns.values():
-        fn()
-    blocks: dict[str, list[float]] = {name: [] for name in fns}
-    for _ in range(rounds):
-        for name, fn in fns.items():
-            start = time.perf_counter()
-            for _ in range(calls):
-                fn()
-            blocks[name].append((time.perf_counter() - start) / calls * 1e3)
-    return {name: float(np.median(b)) for name, b in blocks.items()}
+from bench_learner import interleaved_ms  # scripts/ is on the path when a script runs
 
 
 def _line(what: str, ms: dict[str, float]) -> str:
@@ -61,27 +48,27 @@ def main() -> None:
     frames = rng.random((5000, 7, 7, g, c), dtype=np.float32)  # the replay's (H, W, A, C) obs store
     slots = rng.integers(0, len(frames), size=(g, b))
     rows = torch.from_numpy(slots.reshape(-1))
-    print(_line("replay gather of G x B observation frames", _interleaved_ms({
+    print(_line("replay gather of G x B observation frames", interleaved_ms({
         "numpy fancy indexing": lambda: frames[slots],
         "torch index_select": lambda: torch.from_numpy(frames).index_select(0, rows),
-    }, args.rounds)))
+    }, 20, args.rounds)))
 
     state = torch.rand(g, b, h, h, c).permute(0, 1, 4, 2, 3)  # logical (G, B, C, H, W), as gathered
     interleave = state.permute(1, 3, 4, 0, 2)  # (B, H, W, G, C): not contiguous
-    print(_line("critic input interleaved into (B, H, W, G*C)", _interleaved_ms({
+    print(_line("critic input interleaved into (B, H, W, G*C)", interleaved_ms({
         "element copy": lambda: interleave.contiguous(),
         "16-byte runs": lambda: layers._wide_contiguous(interleave),
-    }, args.rounds)))
+    }, 20, args.rounds)))
 
     conv2_out = torch.randn(b, g * 32, h // 2, h // 2).contiguous(memory_format=torch.channels_last)
     compiled = layers._CompiledOnUse(layers._pool_relu_flatten)
     with torch.no_grad():
         eager_out = layers._pool_relu_flatten(conv2_out, g)
         assert torch.equal(compiled(conv2_out, g), eager_out) and not compiled.failed
-        print(_line("critic's last pool, ReLU and flatten, no gradient", _interleaved_ms({
+        print(_line("critic's last pool, ReLU and flatten, no gradient", interleaved_ms({
             "eager": lambda: layers._pool_relu_flatten(conv2_out, g),
             "compiled": lambda: compiled(conv2_out, g),
-        }, args.rounds)))
+        }, 20, args.rounds)))
 
 
 if __name__ == "__main__":

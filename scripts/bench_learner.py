@@ -47,7 +47,7 @@ def _fill(learner, env, steps: int) -> np.ndarray:
     return o
 
 
-def _interleaved_ms(steppers: dict, steps: int, rounds: int) -> dict[str, float]:
+def interleaved_ms(steppers: dict, steps: int, rounds: int) -> dict[str, float]:
     """Median ms per step of each stepper, timed in interleaved blocks of ``steps`` steps.
 
     Interleaving gives every variant the same share of this machine's slow drifts (other
@@ -122,7 +122,7 @@ def main() -> None:
     for n in args.agents:
         env = AUVSearchEnv(EnvConfig(n_agents=n, max_cycles=10_000))
         cfg = LearnerConfig.for_method(args.method, **{"buffer_capacity": 5000, "threads": args.threads, **overrides})
-        ms = _interleaved_ms({
+        ms = interleaved_ms({
             "batched": batched_stepper(env, cfg),
             "shared": batched_stepper(env, cfg.replace(shared_minibatch=True)),
             "reference": reference_stepper(env, cfg, tuned=False),
