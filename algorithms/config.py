@@ -51,7 +51,18 @@ class LearnerConfig(fieldspec.Config):
                              source="ours", minimum=1)
     shared_minibatch: bool = spec(False, "one minibatch for all agents instead of one per agent (faster; "
                                          "not the paper's Algorithm 1)", source="ours")
-    grad_clip: float = spec(0.0, "max gradient norm per network; 0 disables", source="ours", minimum=0)
+    grad_clip: float = spec(0.5, "max gradient norm per agent's network (actor and critic), as openai/maddpg's "
+                                 "grad_norm_clipping; 0 disables", source="ours", minimum=0)
+    policy_reg: float = spec(1e-3, "weight of mean(pre-tanh action^2) in the actor's loss, as openai/maddpg's "
+                                   "p_reg: keeps tanh out of saturation, where the actor's gradient vanishes",
+                             source="ours", minimum=0)
+    critic_reads_obs: bool = spec(True, "the CNN critic also reads all agents' observations, flattened, beside "
+                                        "the global state (section 4.6); without them it cannot tell whose "
+                                        "action is whose (the MLP critic always reads them)", source="ours")
+    eval_interval: int = spec(10, "training episodes between noise-free evaluations on fixed seeds; 0 disables",
+                              source="ours", minimum=0)
+    eval_episodes: int = spec(2, "episodes of each periodic evaluation (fixed seeds, no exploration noise)",
+                              source="ours", minimum=1)
     per_alpha: float = spec(0.6, "prioritization exponent alpha", source="ours", minimum=0)
     per_beta0: float = spec(0.4, "initial importance-sampling exponent beta (annealed to 1)", source="ours",
                             minimum=0, maximum=1)
@@ -69,6 +80,11 @@ class LearnerConfig(fieldspec.Config):
                               source="ours", minimum=1)
 
     def check(self) -> None:
+        if self.buffer_capacity < self.batch_size:
+            raise ValueError(
+                f"LearnerConfig.buffer_capacity: must hold at least one minibatch (batch_size {self.batch_size}), "
+                f"got {self.buffer_capacity}; such a run would never make an update"
+            )
         if self.warmup_episodes > self.episodes:
             raise ValueError(
                 f"LearnerConfig.warmup_episodes: must not exceed episodes ({self.episodes}), got {self.warmup_episodes}"

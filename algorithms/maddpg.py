@@ -23,6 +23,10 @@ from algorithms.config import LearnerConfig
 from algorithms.networks import BatchedActor, BatchedCritic
 from algorithms.replay import Batch, ReplayBuffer
 
+# An action within 10% of the bound counts as saturated (a capped pre-activation of 1.5
+# still gives tanh 0.9: a near-full turn).
+SATURATION = 0.9
+
 
 @dataclass(frozen=True)
 class AgentSpec:
@@ -58,7 +62,7 @@ class MADDPG:
         # the critic's pass in the actor's loss and the target networks need no gradient through
         # the CNN: they may run compiled; the actor, which also acts one step at a time, stays eager
         self.critic = BatchedCritic(g, cfg.encoder, g, spec.obs_shape, spec.state_shape, spec.act_dim, cfg.hidden,
-                                    cfg.channels_last, cfg.compile_pooling).to(self.device)
+                                    cfg.channels_last, cfg.compile_pooling, cfg.critic_reads_obs).to(self.device)
         self.target_actor = copy.deepcopy(self.actor).requires_grad_(False)
         if self.target_actor.cnn is not None:
             self.target_actor.cnn.compiled = cfg.compile_pooling
@@ -128,10 +132,10 @@ class MADDPG:
 
         with torch.no_grad():
             next_joint = self._target_actions(next_obs)
-            q_next = self.target_critic(next_critic_in, next_joint)
+            q_next = self.target_critic(next_critic_in, next_joint, next_obs)
             y = rewards[own, :, own] + cfg.gamma * not_done * q_next
 
-        q = self.critic(critic_in, actions)
+        q = self.critic(critic_in, actions, obs)
         td = y - q
         critic_loss = (weights * td.pow(2)).mean(dim=1).sum()
         self.critic_opt.zero_grad(set_to_none=True)
@@ -140,11 +144,14 @@ class MADDPG:
         self.critic_opt.step()
 
         own_obs = torch.diagonal(obs, dim1=0, dim2=2).movedim(-1, 0)  # (G, B, *obs), a view
-        mine = self.actor(own_obs)  # (G, B, act)
+        pre = self.actor.pre_activation(own_obs)  # (G, B, act)
+        mine = torch.tanh(pre) * self.actor.high
         mask = self._eye[:, None, :, None]  # agent g's own slot in minibatch g
         joint = actions * (1 - mask) + mine[:, :, None, :] * mask
         self.critic.requires_grad_(False)
-        actor_loss = -self.critic(critic_in, joint).mean(dim=1).sum()
+        q_pi = self.critic(critic_in, joint, obs)
+        # openai/maddpg's policy loss: -Q plus a small penalty on the pre-tanh output
+        actor_loss = -q_pi.mean(dim=1).sum() + cfg.policy_reg * pre.pow(2).mean(dim=(1, 2)).sum()
         self.actor_opt.zero_grad(set_to_none=True)
         actor_loss.backward()
         self.critic.requires_grad_(True)
@@ -153,7 +160,11 @@ class MADDPG:
 
         self._soft_update()
         self.updates += 1
-        losses = {"critic_loss": critic_loss.item() / g, "actor_loss": actor_loss.item() / g}
+        with torch.no_grad():
+            saturated = (mine.abs() >= SATURATION * self.actor.high).float().mean()
+        losses = {"critic_loss": critic_loss.item() / g, "actor_loss": actor_loss.item() / g,
+                  "q_abs": q.detach().abs().mean().item(), "preact_abs": pre.detach().abs().mean().item(),
+                  "saturation": saturated.item()}
         return losses, td.detach().cpu().numpy()
 
     def _target_actions(self, next_obs: torch.Tensor) -> torch.Tensor:
@@ -179,13 +190,14 @@ class MADDPG:
         """Per-agent gradient-norm clipping (each agent's slice of the stacked parameters)."""
         if self.cfg.grad_clip <= 0:
             return
-        grads = [p.grad for p in module.parameters() if p.grad is not None]
         g = self.spec.n_agents
-        per_agent = [gr.reshape(g, -1) for gr in grads]
-        norms = torch.sqrt(sum(pa.pow(2).sum(dim=1) for pa in per_agent))
+        # (G, ...) views of each gradient: agent-major along the first axis in every layout
+        # (a reshape of a channels-last convolution weight would copy, and scale the copy)
+        per_agent = [p.grad.unflatten(0, (g, -1)) for p in module.parameters() if p.grad is not None]
+        norms = torch.sqrt(sum(pa.pow(2).flatten(1).sum(dim=1) for pa in per_agent))
         scale = torch.clamp(self.cfg.grad_clip / (norms + 1e-6), max=1.0)
         for pa in per_agent:
-            pa.mul_(scale[:, None])
+            pa.mul_(scale.view(g, *([1] * (pa.dim() - 1))))
 
     @torch.no_grad()
     def _soft_update(self) -> None:

@@ -58,22 +58,35 @@ class Actor(nn.Module):
         self.encoder, feat = _encoder(encoder, obs_shape, obs_shape)
         self.head = mlp([feat, hidden, hidden, act_dim])
 
+    def pre_activation(self, obs: torch.Tensor) -> torch.Tensor:
+        """The head's output before ``tanh`` (what the policy regulariser penalises)."""
+        return self.head(self.encoder(obs))
+
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
-        return torch.tanh(self.head(self.encoder(obs))) * self.high
+        return torch.tanh(self.pre_activation(obs)) * self.high
 
 
 class Critic(nn.Module):
     """One agent's centralised Q: CNN on the global state, or MLP on all observations;
-    the joint action joins after the encoder."""
+    the joint action joins after the encoder. With ``reads_obs`` the CNN critic also reads
+    all agents' observations, flattened, beside the state's features (section 4.6: the
+    critic's state is composed of all agents' observations), so that it knows whose action
+    is whose."""
 
-    def __init__(self, encoder: str, n_agents: int, obs_shape, state_shape, act_dim: int, hidden: int):
+    def __init__(self, encoder: str, n_agents: int, obs_shape, state_shape, act_dim: int, hidden: int,
+                 reads_obs: bool = False):
         super().__init__()
         self.encoder, feat = _encoder(encoder, state_shape, (n_agents, *obs_shape))
-        self.head = mlp([feat + n_agents * act_dim, hidden, hidden, 1])
+        self.reads_obs = reads_obs and encoder == "cnn"
+        extra = n_agents * _flat(obs_shape) if self.reads_obs else 0
+        self.head = mlp([feat + extra + n_agents * act_dim, hidden, hidden, 1])
 
-    def forward(self, critic_input: torch.Tensor, joint_action: torch.Tensor) -> torch.Tensor:
-        x = self.encoder(critic_input)
-        return self.head(torch.cat([x, joint_action.flatten(1)], dim=1)).squeeze(-1)
+    def forward(self, critic_input: torch.Tensor, joint_action: torch.Tensor,
+                obs: torch.Tensor | None = None) -> torch.Tensor:
+        parts = [self.encoder(critic_input)]
+        if self.reads_obs:
+            parts.append(obs.flatten(1))
+        return self.head(torch.cat([*parts, joint_action.flatten(1)], dim=1)).squeeze(-1)
 
 
 class BatchedActor(nn.Module):
@@ -87,9 +100,12 @@ class BatchedActor(nn.Module):
         self.feature_shape = cnn_feature_shape(*obs_shape[1:]) if self.cnn is not None else None
         self.head = BatchedMLP(groups, [feat, hidden, hidden, act_dim])
 
+    def pre_activation(self, obs: torch.Tensor) -> torch.Tensor:
+        """``(G, N, act_dim)`` before ``tanh``."""
+        return self.head(self.cnn(obs) if self.cnn is not None else obs.flatten(2))
+
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
-        x = self.cnn(obs) if self.cnn is not None else obs.flatten(2)
-        return torch.tanh(self.head(x)) * self.high
+        return torch.tanh(self.pre_activation(obs)) * self.high
 
     def load_agents(self, actors: Sequence[Actor]) -> None:
         self.head.load_agents([a.head for a in actors])
@@ -99,17 +115,23 @@ class BatchedActor(nn.Module):
 
 
 class BatchedCritic(nn.Module):
-    """``G`` critics: ``(G, N, *input), (G, N, A, act_dim) -> (G, N)``."""
+    """``G`` critics: ``(G, N, *input), (G, N, A, act_dim) -> (G, N)``; with ``reads_obs``
+    (CNN only) also ``(G, N, A, *obs_shape)`` observations, as :class:`Critic`."""
 
     def __init__(self, groups: int, encoder: str, n_agents: int, obs_shape, state_shape, act_dim: int,
-                 hidden: int, channels_last: bool = True, compiled: bool = False):
+                 hidden: int, channels_last: bool = True, compiled: bool = False, reads_obs: bool = False):
         super().__init__()
         self.cnn, feat = _encoder(encoder, state_shape, (n_agents, *obs_shape), groups, channels_last, compiled)
         self.feature_shape = cnn_feature_shape(*state_shape[1:]) if self.cnn is not None else None
-        self.head = BatchedMLP(groups, [feat + n_agents * act_dim, hidden, hidden, 1])
+        self.reads_obs = reads_obs and self.cnn is not None
+        extra = n_agents * _flat(obs_shape) if self.reads_obs else 0
+        self.head = BatchedMLP(groups, [feat + extra + n_agents * act_dim, hidden, hidden, 1])
 
-    def forward(self, critic_input: torch.Tensor, joint_action: torch.Tensor) -> torch.Tensor:
+    def forward(self, critic_input: torch.Tensor, joint_action: torch.Tensor,
+                obs: torch.Tensor | None = None) -> torch.Tensor:
         x = self.cnn(critic_input) if self.cnn is not None else critic_input.flatten(2)
+        if self.reads_obs:
+            x = torch.cat([x, obs.flatten(2)], dim=-1)
         # The first layer on [x, a] as W_x x + W_a a: the same function as on the joined input,
         # without the join's copy, and the actor's loss backpropagates only into the actions'
         # columns, not into the frozen encoder's.

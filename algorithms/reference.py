@@ -53,7 +53,8 @@ class ReferenceMADDPG:
         self.actors = [style(Actor(cfg.encoder, spec.obs_shape, spec.act_dim, cfg.hidden, spec.act_high))
                        for _ in range(n)]
         self.critics = [
-            style(Critic(cfg.encoder, n, spec.obs_shape, spec.state_shape, spec.act_dim, cfg.hidden)) for _ in range(n)
+            style(Critic(cfg.encoder, n, spec.obs_shape, spec.state_shape, spec.act_dim, cfg.hidden,
+                         cfg.critic_reads_obs)) for _ in range(n)
         ]
         self.target_actors = [self._copy(a) for a in self.actors]
         self.target_critics = [self._copy(c) for c in self.critics]
@@ -63,6 +64,10 @@ class ReferenceMADDPG:
     @staticmethod
     def _copy(module: torch.nn.Module) -> torch.nn.Module:
         return copy.deepcopy(module).requires_grad_(False)
+
+    def _clip(self, module: torch.nn.Module) -> None:
+        if self.cfg.grad_clip > 0:
+            torch.nn.utils.clip_grad_norm_(module.parameters(), self.cfg.grad_clip)
 
     def update_on_batch(self, batch: Batch) -> list[torch.Tensor]:
         """One update of every agent, agent after agent; returns each agent's TD errors."""
@@ -82,18 +87,22 @@ class ReferenceMADDPG:
                 critic_in, next_critic_in = obs, next_obs
             with torch.no_grad():
                 next_joint = torch.stack([self.target_actors[j](next_obs[:, j]) for j in range(n)], dim=1)
-                y = reward + cfg.gamma * not_done * self.target_critics[i](next_critic_in, next_joint)
-            td = y - self.critics[i](critic_in, actions)
+                y = reward + cfg.gamma * not_done * self.target_critics[i](next_critic_in, next_joint, next_obs)
+            td = y - self.critics[i](critic_in, actions, obs)
             loss = (weights * td.pow(2)).mean()
             self.critic_opts[i].zero_grad()
             loss.backward()
+            self._clip(self.critics[i])
             self.critic_opts[i].step()
 
             joint = [actions[:, j] for j in range(n)]
-            joint[i] = self.actors[i](obs[:, i])
-            actor_loss = -self.critics[i](critic_in, torch.stack(joint, dim=1)).mean()
+            pre = self.actors[i].pre_activation(obs[:, i])
+            joint[i] = torch.tanh(pre) * self.actors[i].high
+            actor_loss = -self.critics[i](critic_in, torch.stack(joint, dim=1), obs).mean()
+            actor_loss = actor_loss + cfg.policy_reg * pre.pow(2).mean()
             self.actor_opts[i].zero_grad()
             actor_loss.backward()
+            self._clip(self.actors[i])
             self.actor_opts[i].step()
             tds.append(td.detach())
         with torch.no_grad():

@@ -54,6 +54,15 @@ class EnvConfig(fieldspec.Config):
                       exclusive_minimum=0, maximum=1)
     xi: float = spec(0.9, "TPM threshold for a detection", source="ours", exclusive_minimum=0.5, exclusive_maximum=1)
     q_clip: float = spec(20.0, "bound on |log-odds| so nothing overflows", source="ours", exclusive_minimum=0)
+    obs_pose: bool = spec(
+        True, "append the AUV's own pose to its observation: four planes, constant over the crop, holding "
+              "cos(heading), sin(heading), x / area_width and y / area_height (false: the paper's four maps only)",
+        source="ours",
+    )
+    start_margin: float = spec(
+        50.0, "distance of the bottom-edge start line from the boundary (m); 0 starts on the boundary",
+        source="ours", minimum=0,
+    )
     obs_size: int = spec(7, "side L_o of the local observation crop (cells, odd)", source="ours", minimum=1)
     w_uncertainty: float = spec(1.0, "reward weight w1 (uncertainty reduction)", source="ours")
     w_exploration: float = spec(10.0, "reward weight w2 (exploration-rate gain)", source="ours")
@@ -66,6 +75,11 @@ class EnvConfig(fieldspec.Config):
             raise ValueError(
                 f"EnvConfig.p_detect: must exceed p_false ({self.p_false}) or a detection carries no "
                 f"information, got {self.p_detect}"
+            )
+        if self.start_margin > self.area_height:
+            raise ValueError(
+                f"EnvConfig.start_margin: must lie inside the area (area_height {self.area_height}), "
+                f"got {self.start_margin}"
             )
         if self.obs_size % 2 == 0:
             raise ValueError(f"EnvConfig.obs_size: must be odd so the crop centres on the AUV, got {self.obs_size}")

@@ -25,6 +25,8 @@ MAP_CHANNELS = ("tpm", "uncertainty", "search", "position")
 # Observation padding outside the area, per channel (section 4.3): no target, no
 # uncertainty, "just searched", no AUV.
 OBS_PADDING = (0.0, 0.0, 1.0, 0.0)
+# Optional pose planes after the maps (EnvConfig.obs_pose), each constant over the crop.
+POSE_CHANNELS = ("cos_heading", "sin_heading", "x", "y")
 REWARD_TERMS = ("uncertainty", "exploration", "detection", "collision", "boundary")
 # Actions exactly at the bound arrive rounded through float32; accept that much.
 _ACTION_TOLERANCE = 1e-6
@@ -55,7 +57,10 @@ class AUVSearchEnv(ParallelEnv):
         self.possible_agents = [f"auv_{i}" for i in range(cfg.n_agents)]
         self.agents: list[str] = []
         n_a, n_c, lo = cfg.n_agents, cfg.n_cells, cfg.obs_size
-        self._obs_space = spaces.Box(0.0, 1.0, shape=(4, lo, lo), dtype=np.float32)
+        n_ch = len(MAP_CHANNELS) + (len(POSE_CHANNELS) if cfg.obs_pose else 0)
+        low = np.zeros((n_ch, lo, lo), dtype=np.float32)
+        low[len(MAP_CHANNELS):len(MAP_CHANNELS) + 2] = -1.0  # cos, sin of the heading
+        self._obs_space = spaces.Box(low, np.ones_like(low), dtype=np.float32)
         self._act_space = spaces.Box(-cfg.max_turn, cfg.max_turn, shape=(1,), dtype=np.float32)
         self.state_space = spaces.Box(0.0, 1.0, shape=(4, cfg.grid_y, cfg.grid_x), dtype=np.float32)
         self.observation_spaces = {a: self._obs_space for a in self.possible_agents}
@@ -93,7 +98,7 @@ class AUVSearchEnv(ParallelEnv):
         self.t = 0
         if cfg.start_layout == "bottom_edge":
             xs = (np.arange(n_a) + 0.5) * cfg.area_width / n_a
-            self._pos = np.stack([xs, np.zeros(n_a)], axis=1)
+            self._pos = np.stack([xs, np.full(n_a, cfg.start_margin)], axis=1)
             self._heading = np.full(n_a, np.pi / 2)
         else:
             self._pos = rng.random((n_a, 2)) * self._bounds
@@ -310,4 +315,10 @@ class AUVSearchEnv(ParallelEnv):
         # one flat gather: offset of (agent, channel) rows plus each AUV's crop indices
         index = self._row_offsets + self.grid.crop_index[self._cells][:, None, :]
         lo = self.cfg.obs_size
-        return maps.ravel().take(index).reshape(len(self._cells), 4, lo, lo)
+        crops = maps.ravel().take(index).reshape(len(self._cells), 4, lo, lo)
+        if not self.cfg.obs_pose:
+            return crops
+        pose = np.stack([np.cos(self._heading), np.sin(self._heading),
+                         self._pos[:, 0] / self.cfg.area_width, self._pos[:, 1] / self.cfg.area_height], axis=1)
+        planes = np.broadcast_to(pose.astype(np.float32)[:, :, None, None], (len(pose), 4, lo, lo))
+        return np.concatenate([crops, planes], axis=1)

@@ -15,8 +15,9 @@ import pandas as pd
 import torch
 
 # /2: the batched networks flatten CNN features in (h, w, C) order, so the first layer of a
-# /1 file's heads would silently read permuted features; /1 files are refused
-CHECKPOINT_FORMAT = "auv-search-checkpoint/2"
+# /1 file's heads would silently read permuted features; /3: observations may carry pose
+# planes and the CNN critic reads them, so /2 heads have other shapes; older files are refused
+CHECKPOINT_FORMAT = "auv-search-checkpoint/3"
 LOG_KEYS = frozenset({"curve"})  # checkpoint entries that are logs, not state
 
 

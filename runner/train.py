@@ -28,6 +28,41 @@ from runner.generic import episode_seed, play_episode, stack_obs
 from runner.provenance import provenance
 
 
+# Per-episode means of the update's diagnostics (MADDPG.update_on_batch): losses, the share
+# of the actor's actions within 10% of the turn limit, its mean |pre-tanh| output, mean |Q|.
+DIAGNOSTICS = ("critic_loss", "actor_loss", "saturation", "preact_abs", "q_abs")
+# The periodic evaluation's columns in curve.csv (NaN on episodes without one).
+EVAL_COLUMNS = ("team_return", "exploration_rate", "uncertainty", "detected_cells", "targets_detected",
+                "auv_coverage_min", "auv_coverage_mean")
+SATURATION_WARNING = 0.5  # warn when over half the training actions sit at the turn limit
+
+
+def due_for_evaluation(episode: int, cfg: LearnerConfig) -> bool:
+    """Every ``eval_interval`` episodes from the end of the warm-up, and after the last."""
+    if cfg.eval_interval <= 0:
+        return False
+    done = episode + 1
+    return done == cfg.episodes or (done >= cfg.warmup_episodes and (done - cfg.warmup_episodes)
+                                    % cfg.eval_interval == 0)
+
+
+def periodic_evaluation(policy: "LearnedPolicy", env_cfg: EnvConfig, episodes: int) -> dict[str, float]:
+    """The noise-free policy on the first ``episodes`` fixed evaluation seeds (those of
+    ``auv-evaluate``, so the last one is comparable with the final evaluation)."""
+    from runner.evaluate import evaluate_policy, evaluation_seeds
+
+    rows, _ = evaluate_policy(policy, env_cfg, evaluation_seeds(episodes), {})
+    return {f"eval_{c}": float(rows[c].mean()) for c in EVAL_COLUMNS}
+
+
+def warn_if_saturated(row: dict, method: str, seed: int) -> None:
+    share = row.get("saturation", np.nan)
+    if share == share and share > SATURATION_WARNING:
+        print(f"warning: [{method} seed {seed}] episode {row['episode'] + 1}: {share:.0%} of the actor's actions "
+              f"sit within 10% of the turn limit (mean |pre-tanh| {row['preact_abs']:.1f}); the policy is "
+              f"saturating and its gradient vanishes", file=sys.stderr, flush=True)
+
+
 def agent_spec(env: AUVSearchEnv) -> AgentSpec:
     agent = env.possible_agents[0]
     return AgentSpec(
@@ -99,6 +134,7 @@ def train_learner(
     progress = Progress(cfg.episodes, start_episode, f"{method} seed {seed}")
     names = env.possible_agents
     end = cfg.episodes if stop_after is None else min(cfg.episodes, start_episode + stop_after)
+    policy = LearnedPolicy.from_learner(learner, method)
     for ep in range(start_episode, end):
 
         def learn(t: int) -> dict[str, float] | None:
@@ -112,11 +148,13 @@ def train_learner(
         final = env.metrics()
         row = {"method": method, "seed": seed, "episode": ep, "warmup": warm, "team_return": float(returns.sum()),
                **{f"return_{n}": float(returns[i]) for i, n in enumerate(names)},
-               **{k: (float(np.mean([l[k] for l in losses])) if losses else np.nan)
-                  for k in ("critic_loss", "actor_loss")},
-               **{m: (np.nan if final[m] is None else final[m]) for m in METRIC_NAMES},
-               "wall_s": time.perf_counter() - started}
+               **{k: (float(np.mean([l[k] for l in losses])) if losses else np.nan) for k in DIAGNOSTICS},
+               **{m: (np.nan if final[m] is None else final[m]) for m in METRIC_NAMES}}
+        if due_for_evaluation(ep, cfg):
+            row.update(periodic_evaluation(policy, env_cfg, cfg.eval_episodes))
+        row["wall_s"] = time.perf_counter() - started
         curve.append(row)
+        warn_if_saturated(row, method, seed)
         progress.update(ep, row)
         if (ep + 1) % checkpoint_every == 0 or ep + 1 == cfg.episodes:
             save_checkpoint(checkpoint_path, {

@@ -53,10 +53,10 @@ def test_batched_learner_matches_per_agent_reference(encoder, tuned):
         assert torch.allclose(out[i], ref.actors[i](own[i]), atol=1e-6)
     # gradients of one critic loss agree
     critic_in = torch.as_tensor(batch.state if encoder == "cnn" else batch.obs)
-    q = learner.critic(critic_in, torch.as_tensor(batch.actions))
+    q = learner.critic(critic_in, torch.as_tensor(batch.actions), obs)
     q.sum().backward()
     for i in range(n):
-        qi = ref.critics[i](critic_in[i], torch.as_tensor(batch.actions[i]))
+        qi = ref.critics[i](critic_in[i], torch.as_tensor(batch.actions[i]), obs[i])
         assert torch.allclose(q[i], qi, atol=1e-5)
         qi.sum().backward()
     mine = _per_agent_params(learner.critic, n, grad=True)
