@@ -63,25 +63,48 @@ def convergence_episode(curve: np.ndarray, tolerance: float = 0.05) -> int:
 
 
 def figure5(curves: pd.DataFrame, out: Path, paper: dict[str, int]) -> pd.DataFrame:
-    """Team return per training episode at the default scenario, mean and 95% CI over seeds."""
+    """Left: the noise-free evaluated exploration rate f1 at the periodic evaluations (fixed
+    seeds, ``eval_exploration_rate`` in ``curve.csv``); right: the training team return.
+    Mean and 95% CI over seeds. Convergence episodes are read off the evaluated f1 where a
+    method has periodic evaluations (a collapse shows there as what it is), else off the
+    training return."""
     df = curves[curves.scenario == "default"].copy()
     rows = []
     if df.empty:
-        return pd.DataFrame(columns=["method", "convergence_episode", "paper_convergence_episode", "episodes"])
-    window = max(1, df.episode.max() // 20)
+        return pd.DataFrame(columns=["method", "convergence_on", "convergence_episode", "paper_convergence_episode",
+                                     "episodes"])
+    window = max(1, int(df.episode.max()) // 20)
     df["smoothed_return"] = df.groupby(["method", "seed"]).team_return.transform(
         lambda x: smooth(x.to_numpy(), window))
-    fig, ax = plt.subplots(figsize=(7, 4.2))
+    evaluated = df.dropna(subset=["eval_exploration_rate"]) if "eval_exploration_rate" in df else df.iloc[:0]
+    fig, (ax_eval, ax_ret) = plt.subplots(1, 2, figsize=(12, 4.2))
     palette = dict(zip(sorted(df.method.unique()), sns.color_palette("tab10")))
-    sns.lineplot(df, x="episode", y="smoothed_return", hue="method", palette=palette, errorbar=("ci", 95), ax=ax)
+    if not evaluated.empty:
+        sns.lineplot(evaluated, x="episode", y="eval_exploration_rate", hue="method", palette=palette,
+                     errorbar=("ci", 95), marker="o", ax=ax_eval, legend=False)
+    ax_eval.set_title("evaluated exploration rate f1 (noise-free, fixed seeds)")
+    ax_eval.set_ylabel("f1")
+    sns.lineplot(df, x="episode", y="smoothed_return", hue="method", palette=palette, errorbar=("ci", 95),
+                 ax=ax_ret)
     for method, g in df.groupby("method"):
-        mean_curve = g.groupby("episode").team_return.mean().to_numpy()
-        conv = convergence_episode(mean_curve)
-        rows.append({"method": method, "convergence_episode": conv,
-                     "paper_convergence_episode": paper.get(method), "episodes": len(mean_curve)})
-        ax.axvline(conv, ls=":", lw=1, color=palette[method])
-    ax.set_title(f"Training curves, default scenario (moving average over {window} episodes)")
-    ax.set_ylabel("team return")
+        ev = evaluated[evaluated.method == method]
+        if not ev.empty:
+            mean = ev.groupby("episode").eval_exploration_rate.mean()
+            conv, on = int(mean.index[convergence_episode(mean.to_numpy())]), "evaluated f1"
+            ax_eval.axvline(conv, ls=":", lw=1, color=palette[method])
+        else:
+            conv, on = convergence_episode(g.groupby("episode").team_return.mean().to_numpy()), "training return"
+            ax_ret.axvline(conv, ls=":", lw=1, color=palette[method])
+        rows.append({"method": method, "convergence_on": on, "convergence_episode": conv,
+                     "paper_convergence_episode": paper.get(method), "episodes": int(g.episode.nunique())})
+    ax_ret.set_title("training team return" + (f" (moving average over {window} episodes)" if window > 1 else ""))
+    ax_ret.set_ylabel("team return")
+    for ax in (ax_eval, ax_ret):
+        ax.set_xlabel("training episode")
+        ax.xaxis.get_major_locator().set_params(integer=True)
+    sns.move_legend(ax_ret, "upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8)
+    fig.suptitle("Default scenario: mean and 95% CI over training seeds; dotted lines: convergence episodes",
+                 fontsize=10)
     _save(fig, out, "fig5_training_curves")
     return pd.DataFrame(rows)
 

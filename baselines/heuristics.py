@@ -1,4 +1,5 @@
-"""Training-free baselines: a lawnmower sweep, greedy uncertainty seeking, random turns.
+"""Training-free baselines: a lawnmower sweep, a spread-and-loiter formation, greedy
+uncertainty seeking, random turns.
 
 Each follows the policy protocol of :mod:`baselines` and is vectorised over AUVs (and candidate
 turns, for greedy); none loops over cells. All read the task only through its public
@@ -41,22 +42,23 @@ def lawnmower_routes(n_agents: int, width: float, height: float, sonar_radius: f
     return routes
 
 
-class LawnmowerPolicy:
-    """Each AUV sweeps its own strip and then sweeps it again in reverse, forever.
+class RoutePolicy:
+    """Each AUV follows its own closed loop of waypoints, turning towards the current one.
 
-    The route depends only on the scenario (fleet size, area, sonar radius); the controller
-    only turns towards the current waypoint, so speed and turn limit are obeyed by design.
+    The loops depend only on the scenario; the controller only steers towards the next
+    waypoint, so speed and turn limit are obeyed by design. Subclasses give the loops.
     """
 
-    name = "lawnmower"
+    name = "route"
+
+    def loops(self, cfg) -> list[np.ndarray]:
+        raise NotImplementedError
 
     def reset(self, env, seed: int | None = None) -> None:
         cfg = self.cfg = env.cfg
         self.env = env
-        margin = min(cfg.cell_height / 2, cfg.area_height / 4)
-        routes = lawnmower_routes(cfg.n_agents, cfg.area_width, cfg.area_height, cfg.sonar_radius, margin)
-        # loop: forward then backward; pad to a common length so all AUVs index one array
-        loops = [np.concatenate([r, r[::-1][1:-1]]) if len(r) > 2 else r for r in routes]
+        loops = self.loops(cfg)
+        # pad to a common length so all AUVs index one array
         self.lengths = np.array([len(r) for r in loops])
         longest = self.lengths.max()
         self.routes = np.stack([np.concatenate([r, np.repeat(r[-1:], longest - len(r), axis=0)]) for r in loops])
@@ -72,6 +74,73 @@ class LawnmowerPolicy:
         goal = self.routes[rows, self.index]
         dpsi = _steer(pos, heading, goal, self.cfg.max_turn)
         return {a: dpsi[i : i + 1] for i, a in enumerate(self.env.agents)}
+
+
+class LawnmowerPolicy(RoutePolicy):
+    """Each AUV sweeps its own strip and then sweeps it again in reverse, forever."""
+
+    name = "lawnmower"
+
+    def loops(self, cfg) -> list[np.ndarray]:
+        margin = min(cfg.cell_height / 2, cfg.area_height / 4)
+        routes = lawnmower_routes(cfg.n_agents, cfg.area_width, cfg.area_height, cfg.sonar_radius, margin)
+        return [np.concatenate([r, r[::-1][1:-1]]) if len(r) > 2 else r for r in routes]
+
+
+def formation_regions(n_agents: int, width: float, height: float) -> np.ndarray:
+    """Centres ``(N, 2)`` and sizes ``(N, 2)`` of a partition of the area into one rectangle
+    per AUV: ``rows`` bands of near-square cells, the last band taking the remainder."""
+    rows = max(1, int(round(np.sqrt(n_agents * height / width))))
+    per_row = [n_agents // rows + (1 if r < n_agents % rows else 0) for r in range(rows)]
+    centres, sizes = [], []
+    band = height / rows
+    for r, k in enumerate(per_row):
+        w = width / k
+        for c in range(k):
+            centres.append(((c + 0.5) * w, (r + 0.5) * band))
+            sizes.append((w, band))
+    return np.array(centres), np.array(sizes)
+
+
+class FormationPolicy(RoutePolicy):
+    """Spread the fleet over the area, one rectangle of a partition per AUV, and loiter there.
+
+    Each AUV goes to its rectangle (assigned to minimise the total distance from the start
+    positions) and orbits its centre on a small square loop, a quarter of the rectangle's
+    shorter side across, so its sonar footprint stays over its own part of the area. No
+    search at all: a benchmark needs it to show what f1 and f2 reward in a static fleet
+    (loops of neighbouring AUVs stay at least half a rectangle apart, beyond ``d_safe`` in
+    the paper's scenarios).
+    """
+
+    name = "formation"
+
+    def loops(self, cfg) -> list[np.ndarray]:
+        from scipy.optimize import linear_sum_assignment
+
+        centres, sizes = formation_regions(cfg.n_agents, cfg.area_width, cfg.area_height)
+        pos, _ = self.env.auv_poses()
+        cost = np.linalg.norm(pos[:, None, :] - centres[None, :, :], axis=-1)
+        _, region = linear_sum_assignment(cost)
+        half = 0.125 * sizes.min(axis=1)[region]  # loop side: a quarter of the shorter side
+        square = np.array([(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)])
+        # AUVs bound for a band wait until every AUV bound for a band further from the start
+        # has passed it, so no transit crosses a loop within d_safe
+        self.goal_y = centres[region, 1]
+        self.clear_y = self.goal_y + half + cfg.safe_distance
+        self.released = np.zeros(cfg.n_agents, dtype=bool)
+        return [centres[k] + h * square for k, h in zip(region, half)]
+
+    def act(self, obs: dict) -> dict:
+        pos, _ = self.env.auv_poses()
+        further = self.goal_y[None, :] > self.goal_y[:, None]  # [k, j]: j is bound beyond k
+        blocked = (further & (pos[None, :, 1] < self.clear_y[:, None])).any(axis=1)
+        self.released |= ~blocked
+        actions = super().act(obs)
+        for i, a in enumerate(self.env.agents):  # waiting AUVs circle on the spot
+            if not self.released[i]:
+                actions[a] = np.array([self.cfg.max_turn])
+        return actions
 
 
 class GreedyPolicy:
@@ -137,4 +206,5 @@ class RandomPolicy:
         return {a: dpsi[i : i + 1] for i, a in enumerate(self.env.agents)}
 
 
-HEURISTICS = {"lawnmower": LawnmowerPolicy, "greedy": GreedyPolicy, "random": RandomPolicy}
+HEURISTICS = {"lawnmower": LawnmowerPolicy, "formation": FormationPolicy, "greedy": GreedyPolicy,
+              "random": RandomPolicy}

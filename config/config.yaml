@@ -2,7 +2,7 @@
 # at a reduced training budget that fits in well under 2 hours on 2 cores. The report
 # states plainly where the budget differs from the paper's (config/paper.yaml).
 name: default
-methods: [maddpg, cmaddpg, per_cmaddpg, per_maddpg, ps_ppo, lawnmower, greedy, random]
+methods: [maddpg, cmaddpg, per_cmaddpg, per_maddpg, ps_ppo, lawnmower, formation, greedy, random]
 train_seeds: [0, 1, 2]
 eval_episodes: 10
 threads: 1
@@ -25,7 +25,7 @@ ppo:
   batch_size: 500
   n_epochs: 5
 sensitivity:
-  methods: [lawnmower, greedy, random]
+  methods: [lawnmower, formation, greedy, random]
   sweeps:
     - {key: eta, values: [0.95, 0.99]}
     - {key: xi, values: [0.8, 0.95]}

@@ -3,7 +3,7 @@
 # and the sensitivity study over every method. Meant for a cluster:
 #   snakemake --profile profiles/slurm --configfile config/paper.yaml
 name: paper
-methods: [maddpg, cmaddpg, per_cmaddpg, per_maddpg, ps_ppo, lawnmower, greedy, random]
+methods: [maddpg, cmaddpg, per_cmaddpg, per_maddpg, ps_ppo, lawnmower, formation, greedy, random]
 train_seeds: [0, 1, 2, 3, 4]
 eval_episodes: 20
 threads: 2
@@ -23,7 +23,7 @@ learner:
 ppo:
   episodes: 1000
 sensitivity:
-  methods: [maddpg, cmaddpg, per_cmaddpg, per_maddpg, ps_ppo, lawnmower, greedy, random]
+  methods: [maddpg, cmaddpg, per_cmaddpg, per_maddpg, ps_ppo, lawnmower, formation, greedy, random]
   sweeps:
     - {key: eta, values: [0.9, 0.95, 0.99]}
     - {key: xi, values: [0.8, 0.95]}

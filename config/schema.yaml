@@ -17,6 +17,7 @@ properties:
       - per_maddpg
       - ps_ppo
       - lawnmower
+      - formation
       - greedy
       - random
     type: array
@@ -28,6 +29,7 @@ properties:
     - per_maddpg
     - ps_ppo
     - lawnmower
+    - formation
     - greedy
     - random
   train_seeds:
@@ -200,6 +202,17 @@ properties:
         type: number
         exclusiveMinimum: 0
         default: 20.0
+      obs_pose:
+        description: 'append the AUV''s own pose to its observation: four planes, constant over the crop,
+          holding cos(heading), sin(heading), x / area_width and y / area_height (false: the paper''s
+          four maps only)'
+        type: boolean
+        default: true
+      start_margin:
+        description: distance of the bottom-edge start line from the boundary (m); 0 starts on the boundary
+        type: number
+        minimum: 0
+        default: 50.0
       obs_size:
         description: side L_o of the local observation crop (cells, odd)
         type: integer
@@ -330,10 +343,33 @@ properties:
         type: boolean
         default: false
       grad_clip:
-        description: max gradient norm per network; 0 disables
+        description: max gradient norm per agent's network (actor and critic), as openai/maddpg's grad_norm_clipping;
+          0 disables
         type: number
         minimum: 0
-        default: 0.0
+        default: 0.5
+      policy_reg:
+        description: 'weight of mean(pre-tanh action^2) in the actor''s loss, as openai/maddpg''s p_reg:
+          keeps tanh out of saturation, where the actor''s gradient vanishes'
+        type: number
+        minimum: 0
+        default: 0.001
+      critic_reads_obs:
+        description: the CNN critic also reads all agents' observations, flattened, beside the global
+          state (section 4.6); without them it cannot tell whose action is whose (the MLP critic always
+          reads them)
+        type: boolean
+        default: true
+      eval_interval:
+        description: training episodes between noise-free evaluations on fixed seeds; 0 disables
+        type: integer
+        minimum: 0
+        default: 10
+      eval_episodes:
+        description: episodes of each periodic evaluation (fixed seeds, no exploration noise)
+        type: integer
+        minimum: 1
+        default: 2
       per_alpha:
         description: prioritization exponent alpha
         type: number
@@ -459,6 +495,7 @@ properties:
           - per_maddpg
           - ps_ppo
           - lawnmower
+          - formation
           - greedy
           - random
       sweeps:

@@ -2,7 +2,7 @@
 # `--configfile` is merged over config/config.yaml: nested dicts merge key by key and lists
 # replace, so this file restates every key that config/config.yaml sets.
 name: tiny
-methods: [maddpg, cmaddpg, per_cmaddpg, per_maddpg, ps_ppo, lawnmower, greedy, random]
+methods: [maddpg, cmaddpg, per_cmaddpg, per_maddpg, ps_ppo, lawnmower, formation, greedy, random]
 train_seeds: [0, 1]
 eval_episodes: 2
 threads: 1

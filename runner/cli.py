@@ -35,7 +35,13 @@ def parse_pairs(pairs: list[str] | None, what: str) -> dict[str, Any]:
         if "=" not in pair:
             raise SystemExit(f"--{what}: expected key=value, got {pair!r}")
         key, value = pair.split("=", 1)
-        out[key.strip()] = yaml.safe_load(value)
+        parsed = yaml.safe_load(value)
+        if isinstance(parsed, str):  # YAML 1.1 reads 1e-4 (no dot) as a string
+            try:
+                parsed = float(parsed)
+            except ValueError:
+                pass
+        out[key.strip()] = parsed
     return out
 
 
