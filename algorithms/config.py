@@ -45,7 +45,8 @@ class LearnerConfig(fieldspec.Config):
     actor_lr: float = spec(1e-3, "actor learning rate (Adam)", exclusive_minimum=0)
     critic_lr: float = spec(1e-3, "critic learning rate (Adam)", exclusive_minimum=0)
     hidden: int = spec(64, "units of each hidden fully connected layer", minimum=1)
-    noise_std: float = spec(0.1, "Gaussian exploration noise, as a fraction of the largest action",
+    noise_std: float = spec(0.5, "Gaussian exploration noise, as a fraction of the largest action (MODEL.md's "
+                                 "0.1 cannot move an actor off the turn limit; see docs/model.md)",
                             source="ours", minimum=0)
     update_every: int = spec(1, "env steps between updates (Algorithm 1 updates at every step)",
                              source="ours", minimum=1)

@@ -67,8 +67,8 @@ class EnvConfig(fieldspec.Config):
     w_uncertainty: float = spec(1.0, "reward weight w1 (uncertainty reduction)", source="ours")
     w_exploration: float = spec(10.0, "reward weight w2 (exploration-rate gain)", source="ours")
     w_detection: float = spec(10.0, "reward weight w3 (first detections)", source="ours")
-    w_collision: float = spec(5.0, "reward weight w4 (safety-distance violation)", source="ours")
-    w_boundary: float = spec(5.0, "reward weight w5 (boundary hit)", source="ours")
+    w_collision: float = spec(1.0, "reward weight w4 (safety-distance violation)", source="ours")
+    w_boundary: float = spec(1.0, "reward weight w5 (boundary hit)", source="ours")
 
     def check(self) -> None:
         if self.p_detect <= self.p_false:

@@ -31,3 +31,4 @@ sensitivity:
     - {key: xi, values: [0.8, 0.95]}
     - {key: obs_size, values: [5, 9]}
     - {key: w_exploration, values: [5.0, 20.0]}
+    - {key: start_margin, values: [0.0, 100.0]}

@@ -31,3 +31,6 @@ sensitivity:
     - {key: w_uncertainty, values: [0.5, 2.0]}
     - {key: w_exploration, values: [5.0, 20.0]}
     - {key: w_detection, values: [5.0, 20.0]}
+    - {key: w_collision, values: [5.0]}
+    - {key: w_boundary, values: [5.0]}
+    - {key: start_margin, values: [0.0, 100.0]}

@@ -233,11 +233,11 @@ properties:
       w_collision:
         description: reward weight w4 (safety-distance violation)
         type: number
-        default: 5.0
+        default: 1.0
       w_boundary:
         description: reward weight w5 (boundary hit)
         type: number
-        default: 5.0
+        default: 1.0
     description: EnvConfig keys common to every scenario
     default: {}
   sweeps:
@@ -328,10 +328,11 @@ properties:
         minimum: 1
         default: 64
       noise_std:
-        description: Gaussian exploration noise, as a fraction of the largest action
+        description: Gaussian exploration noise, as a fraction of the largest action (MODEL.md's 0.1 cannot
+          move an actor off the turn limit; see docs/model.md)
         type: number
         minimum: 0
-        default: 0.1
+        default: 0.5
       update_every:
         description: env steps between updates (Algorithm 1 updates at every step)
         type: integer
@@ -513,6 +514,7 @@ properties:
               - eta
               - xi
               - obs_size
+              - start_margin
               - w_uncertainty
               - w_exploration
               - w_detection

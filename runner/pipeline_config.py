@@ -31,8 +31,8 @@ from runner.cli import ALL_METHODS
 
 LEARNERS = tuple(METHODS)
 SWEEP_KEYS = ("n_agents", "auv_speed", "sonar_radius")
-SENSITIVITY_KEYS = ("eta", "xi", "obs_size", "w_uncertainty", "w_exploration", "w_detection", "w_collision",
-                    "w_boundary")
+SENSITIVITY_KEYS = ("eta", "xi", "obs_size", "start_margin", "w_uncertainty", "w_exploration", "w_detection",
+                    "w_collision", "w_boundary")
 SCHEMA_PATH = Path(__file__).resolve().parents[1] / "config" / "schema.yaml"
 
 

@@ -186,8 +186,9 @@ class LearnedPolicy:
         payload = load_checkpoint(path)
         self.method = payload["method"]
         spec = AgentSpec(**{k: (tuple(v) if isinstance(v, list) else v) for k, v in payload["spec"].items()})
-        cfg = LearnerConfig.from_mapping({**payload["learner"], "buffer_capacity": 1, "threads": threads,
-                                          "device": "cpu"})
+        # acting needs no replay: the smallest buffer the config allows
+        cfg = LearnerConfig.from_mapping({**payload["learner"], "buffer_capacity": payload["learner"]["batch_size"],
+                                          "threads": threads, "device": "cpu"})
         self.learner = MADDPG(cfg, spec, seed=0)
         self.learner.actor.load_state_dict(payload["policy"]["actor"])
         self.env_cfg = payload["env"]

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import torch
 
-from baselines import GreedyPolicy, LawnmowerPolicy, RandomPolicy
+from baselines import FormationPolicy, GreedyPolicy, LawnmowerPolicy, RandomPolicy
 from baselines.heuristics import lawnmower_routes
 from baselines.ppo import PPOConfig, PPOPolicy
 from benchmark import auv_search_v0
@@ -54,11 +54,26 @@ def test_greedy_beats_random_on_the_paper_metrics():
     greedy = evaluate_policy(GreedyPolicy(), cfg, seeds, {})[0]
     rand = evaluate_policy(RandomPolicy(), cfg, seeds, {})[0]
     assert greedy.exploration_rate.mean() > rand.exploration_rate.mean()
-    assert greedy.uncertainty.mean() < rand.uncertainty.mean()
     assert greedy.targets_detected.mean() > rand.targets_detected.mean()
+    # f2 no longer separates them: unobserved cells decay back to U = 1 within ~100 steps,
+    # so every moving fleet ends near 60 (random beat greedy on it only while it started
+    # on, and kept bumping into, the boundary); what f2 rewards is shown below
 
 
-@pytest.mark.parametrize("policy", [LawnmowerPolicy, GreedyPolicy, RandomPolicy])
+def test_a_static_formation_wins_f2_and_f1_over_every_moving_heuristic():
+    """The finding the report must show: f1 and f2 reward holding footprints over a spread,
+    not search."""
+    cfg = EnvConfig()
+    seeds = evaluation_seeds(3)
+    formation = evaluate_policy(FormationPolicy(), cfg, seeds, {})[0]
+    assert formation.collisions.sum() == 0 and formation.boundary_hits.sum() == 0
+    for policy in (LawnmowerPolicy(), GreedyPolicy(), RandomPolicy()):
+        other = evaluate_policy(policy, cfg, seeds, {})[0]
+        assert formation.uncertainty.mean() < other.uncertainty.mean() - 15
+        assert formation.exploration_rate.mean() > other.exploration_rate.mean() + 0.1
+
+
+@pytest.mark.parametrize("policy", [LawnmowerPolicy, FormationPolicy, GreedyPolicy, RandomPolicy])
 def test_heuristics_are_deterministic_given_the_seed(policy):
     cfg = EnvConfig(max_cycles=80)
     a = evaluate_policy(policy(), cfg, [5, 6], {})[0].drop(columns="wall_s")

@@ -131,7 +131,8 @@ def test_shapes_for_every_method_and_fleet_size(method, n):
     a = learner.act(np.zeros((n, *OBS), dtype=np.float32))
     assert a.shape == (n, 1) and (np.abs(a) <= np.pi / 6 + 1e-7).all()
     losses = learner.update(progress=0.0)
-    assert set(losses) == {"critic_loss", "actor_loss"} and all(np.isfinite(list(losses.values())))
+    assert set(losses) == {"critic_loss", "actor_loss", "saturation", "preact_abs", "q_abs"}
+    assert all(np.isfinite(list(losses.values()))) and 0.0 <= losses["saturation"] <= 1.0
 
 
 def test_soft_update_moves_targets_by_tau():

@@ -42,5 +42,6 @@ def test_short_auv_training_keeps_the_actor_off_the_turn_limit(tmp_path):
     learning = curve[~curve.warmup]
     assert np.isfinite(learning.saturation).all() and np.isfinite(learning.q_abs).all()
     assert learning.saturation.mean() < 0.3, learning.saturation.tolist()
-    # periodic noise-free evaluations after the warm-up and at the end
-    assert curve.dropna(subset=["eval_exploration_rate"]).episode.tolist() == [4, 7]
+    # periodic noise-free evaluations: the untrained actor at the end of the warm-up, then
+    # every eval_interval episodes and after the last
+    assert curve.dropna(subset=["eval_exploration_rate"]).episode.tolist() == [1, 4, 7]

@@ -111,10 +111,22 @@ def test_crop_is_centred_and_padded():
 def test_observation_padding_values_outside_the_area():
     env = auv_search_v0.parallel_env(n_agents=1, obs_size=7)
     obs, _ = env.reset(seed=0)
-    o = obs["auv_0"]  # AUV in cell (0, 0): the 3 rows below and columns left lie outside
+    o = obs["auv_0"][:4]  # the maps; AUV in cell (0, 0): the 3 rows below and columns left lie outside
     assert (o[:, :3, :] == np.array([0, 0, 1, 0], dtype=np.float32)[:, None, None]).all()
     assert (o[1, 3:, 3:] == 1.0).all()  # unknown area inside: U = 1
     assert o[3, 3, 3] == 1.0  # own position
+
+
+def test_pose_planes_hold_heading_and_position_and_can_be_switched_off():
+    env = auv_search_v0.parallel_env(n_agents=2, start_margin=50.0)
+    obs, _ = env.reset(seed=0)
+    o = obs["auv_1"]
+    assert o.shape == env.observation_space("auv_1").shape == (8, 7, 7)
+    assert np.allclose(o[4:, 0, 0], [0.0, 1.0, 0.75, 0.05], atol=1e-6)  # heading north, (750, 50) m
+    assert (o[4:] == o[4:, :1, :1]).all()  # constant over the crop
+    assert env.observation_space("auv_1").contains(o)
+    paper = auv_search_v0.parallel_env(n_agents=2, obs_pose=False)
+    assert paper.reset(seed=0)[0]["auv_1"].shape == (4, 7, 7)
 
 
 def _frozen_env(monkeypatch, **kwargs):

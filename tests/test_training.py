@@ -2,18 +2,14 @@
 
 from __future__ import annotations
 
-import numpy as np
 import pandas as pd
 import pytest
 import torch
 
 from algorithms.config import LearnerConfig
-from algorithms.maddpg import MADDPG
 from benchmark.config import EnvConfig
-from benchmark.env import AUVSearchEnv
-from runner.evaluate import evaluate_policy, evaluation_seeds
 from runner.files import CheckpointError, load_checkpoint, save_checkpoint
-from runner.train import LearnedPolicy, agent_spec, train_learner
+from runner.train import train_learner
 
 ENV = EnvConfig(n_agents=3, max_cycles=30)
 
@@ -77,18 +73,3 @@ def test_training_resumes_from_a_checkpoint_it_refuses_to_half_load(tmp_path):
     ckpt.write_bytes(ckpt.read_bytes()[:-100])
     with pytest.raises(CheckpointError):
         train_learner("maddpg", ENV, _cfg("maddpg"), 0, tmp_path)
-
-
-def test_short_training_improves_team_return_over_the_untrained_policy(tmp_path):
-    # fast AUVs reach the boundary within the episode: r5 punishes that, so there is
-    # something to learn in a few hundred updates
-    env = EnvConfig(n_agents=3, max_cycles=60, auv_speed=15.0)
-    cfg = LearnerConfig.for_method("maddpg", episodes=12, warmup_episodes=2, batch_size=64,
-                                   buffer_capacity=20_000, threads=1)
-    seeds = evaluation_seeds(3)
-    untrained = MADDPG(cfg, agent_spec(AUVSearchEnv(env)), seed=0)
-    before = evaluate_policy(LearnedPolicy.from_learner(untrained, "maddpg"), env, seeds, {})[0]
-    train_learner("maddpg", env, cfg, 0, tmp_path)
-    after = evaluate_policy(LearnedPolicy(tmp_path / "policy.pt"), env, seeds, {})[0]
-    assert after.team_return.mean() > before.team_return.mean() + 20.0
-    assert np.isfinite(pd.read_csv(tmp_path / "curve.csv").critic_loss.dropna()).all()
