@@ -79,7 +79,9 @@ def main() -> None:
     base = EnvConfig.from_mapping(cfg.scenario)
     centres = {k: getattr(base, k) for k in SWEEP_KEYS}
 
-    summary = stats.summarise(episodes, METRIC_NAMES + ("team_return",))
+    # the worst and mean AUV's own coverage and path (runner.evaluate.per_auv_figures), where recorded
+    per_auv = tuple(c for c in ("auv_coverage_min", "auv_coverage_mean", "auv_path_min") if c in episodes)
+    summary = stats.summarise(episodes, METRIC_NAMES + ("team_return",) + per_auv)
     write_table(out / "summary.csv", summary)
     written = tables.write_sweep_tables(summary, centres, out)
     conv = figures.figure5(curves, out, PAPER_CONVERGENCE)
