@@ -165,6 +165,12 @@ def train_learner(
     progress.close()
     df = pd.DataFrame(curve)
     if len(curve) == cfg.episodes:
+        if learner.updates == 0:
+            raise ValueError(
+                f"{method} seed {seed}: the run made no update (episodes {cfg.episodes}, warmup_episodes "
+                f"{cfg.warmup_episodes}, batch_size {cfg.batch_size}, update_every {cfg.update_every}); "
+                "no policy is written for an untrained actor"
+            )
         config = {"method": method, "env": fieldspec.to_dict(env_cfg), "learner": fieldspec.to_dict(learner_cfg)}
         save_checkpoint(out_dir / "policy.pt", {"kind": "maddpg", **config, "seed": seed, "spec": spec.__dict__,
                                                "policy": learner.policy_state_dict()})

@@ -289,7 +289,8 @@ def test_compile_failure_falls_back_to_eager_with_a_warning(monkeypatch):
     "kwargs, field",
     [({"batch_size": 0}, "batch_size"), ({"gamma": 1.5}, "gamma"), ({"tau": 0.0}, "tau"),
      ({"actor_lr": -1e-3}, "actor_lr"), ({"threads": 0}, "threads"), ({"device": "tpu"}, "device"),
-     ({"episodes": 5, "warmup_episodes": 6}, "warmup_episodes"), ({"bogus": 1}, "bogus")],
+     ({"episodes": 5, "warmup_episodes": 6}, "warmup_episodes"), ({"bogus": 1}, "bogus"),
+     ({"buffer_capacity": 8, "batch_size": 16}, "buffer_capacity"), ({"policy_reg": -1.0}, "policy_reg")],
 )
 def test_invalid_hyperparameters_name_the_field(kwargs, field):
     with pytest.raises(ValueError, match=field):

@@ -45,3 +45,16 @@ def test_short_auv_training_keeps_the_actor_off_the_turn_limit(tmp_path):
     # periodic noise-free evaluations: the untrained actor at the end of the warm-up, then
     # every eval_interval episodes and after the last
     assert curve.dropna(subset=["eval_exploration_rate"]).episode.tolist() == [1, 4, 7]
+
+
+def test_a_run_that_made_no_update_writes_no_policy(tmp_path):
+    env = EnvConfig(n_agents=2, max_cycles=10)
+    cfg = LearnerConfig.for_method("maddpg", episodes=2, warmup_episodes=2, batch_size=16, buffer_capacity=100,
+                                   threads=1)
+    try:
+        train_learner("maddpg", env, cfg, 0, tmp_path)
+    except ValueError as err:
+        assert "made no update" in str(err)
+    else:
+        raise AssertionError("a run without a single update wrote a policy")
+    assert not (tmp_path / "policy.pt").exists()
