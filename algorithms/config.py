@@ -54,8 +54,9 @@ class LearnerConfig(fieldspec.Config):
                                          "not the paper's Algorithm 1)", source="ours")
     grad_clip: float = spec(0.5, "max gradient norm per agent's network (actor and critic), as openai/maddpg's "
                                  "grad_norm_clipping; 0 disables", source="ours", minimum=0)
-    policy_reg: float = spec(1e-3, "weight of mean(pre-tanh action^2) in the actor's loss, as openai/maddpg's "
-                                   "p_reg: keeps tanh out of saturation, where the actor's gradient vanishes",
+    policy_reg: float = spec(1e-2, "weight of mean(pre-tanh action^2) in the actor's loss (openai/maddpg's "
+                                   "p_reg, there 1e-3, which here leaves most actions at the turn limit): keeps "
+                                   "tanh out of saturation, where the actor's gradient vanishes",
                              source="ours", minimum=0)
     critic_reads_obs: bool = spec(True, "the CNN critic also reads all agents' observations, flattened, beside "
                                         "the global state (section 4.6); without them it cannot tell whose "

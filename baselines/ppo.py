@@ -5,6 +5,13 @@ The AUVs become the sub-environments of one SB3 vector env
 transition as a sample for the single shared policy. The policy's encoder is the
 paper's CNN (:class:`algorithms.layers.PaperCNN`) as an SB3 features extractor.
 
+Actions: SB3's Gaussian policy is unbounded and SB3 clips its samples to the box. On the
+task's ``[-pi/6, pi/6]`` a unit initial std puts most samples beyond the bound, and the
+clipped, one-sided returns drag the mean out of the box: the deterministic policy then
+turns at the limit for ever (the collapse PS-PPO showed, f1 0.26). SB3's advice is a
+``[-1, 1]`` action space; :class:`UnitTurnActions` gives the policy that, scaled to the
+turn limit, and ``log_std_init`` starts the std below the bound.
+
 Seeding: ``PPO(seed=...)`` calls ``env.seed``, which SuperSuit's ``ConcatVecEnv`` lacks;
 so the process is seeded with ``set_random_seed`` and the inner env reset with the seed.
 """
@@ -17,6 +24,7 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import torch
+from pettingzoo.utils.wrappers import BaseParallelWrapper
 from torch import nn
 
 import fieldspec
@@ -59,15 +67,34 @@ class PPOConfig(fieldspec.Config):
     learning_rate: float = spec(3e-4, "Adam learning rate", source="ours", exclusive_minimum=0)
     gamma: float = spec(0.99, "discount factor", source="ours", minimum=0, maximum=1)
     ent_coef: float = spec(0.0, "entropy bonus", source="ours", minimum=0)
+    log_std_init: float = spec(-1.0, "initial log std of the Gaussian policy on the [-1, 1] turn (std 0.37)",
+                               source="ours")
     hidden: int = spec(64, "units of the CNN's two FC layers", source="ours", minimum=1)
     threads: int = spec(2, "torch intra-op threads", minimum=1)
     checkpoint_every: int = spec(20, "episodes between checkpoints", source="ours", minimum=1)
 
 
+class UnitTurnActions(BaseParallelWrapper):
+    """Actions in ``[-1, 1]``, scaled to the task's turn limit."""
+
+    def __init__(self, env: AUVSearchEnv):
+        super().__init__(env)
+        self.limit = env.cfg.max_turn
+        shape = env.action_space(env.possible_agents[0]).shape
+        self._box = gym.spaces.Box(-1.0, 1.0, shape=shape, dtype=np.float32)
+
+    def action_space(self, agent):
+        return self._box
+
+    def step(self, actions):
+        return self.env.step({a: np.clip(np.asarray(v, dtype=np.float64), -1.0, 1.0) * self.limit
+                              for a, v in actions.items()})
+
+
 def make_vec_env(env_cfg: EnvConfig, seed: int):
     import supersuit as ss
 
-    par = AUVSearchEnv(env_cfg)
+    par = UnitTurnActions(AUVSearchEnv(env_cfg))
     vec = ss.pettingzoo_env_to_vec_env_v1(par)
     vec = ss.concat_vec_envs_v1(vec, 1, num_cpus=0, base_class="stable_baselines3")
     vec.venv.reset(seed=seed)  # SB3VecEnvWrapper.reset(seed) would call the missing ConcatVecEnv.seed
@@ -81,7 +108,7 @@ def build_ppo(vec, cfg: PPOConfig):
     return PPO(
         "MlpPolicy", vec, n_steps=cfg.n_steps, batch_size=cfg.batch_size, n_epochs=cfg.n_epochs,
         learning_rate=cfg.learning_rate, gamma=cfg.gamma, ent_coef=cfg.ent_coef, device="cpu", verbose=0,
-        policy_kwargs={"features_extractor_class": paper_cnn_extractor(),
+        policy_kwargs={"log_std_init": cfg.log_std_init, "features_extractor_class": paper_cnn_extractor(),
                        "features_extractor_kwargs": {"features_dim": cfg.hidden}, "net_arch": []},
     )
 
@@ -104,6 +131,7 @@ class PPOPolicy:
     def act(self, obs: dict) -> dict:
         batch = np.stack([obs[a] for a in self.env.agents])
         actions, _ = self.model.predict(batch, deterministic=True)
-        actions = np.clip(np.asarray(actions, dtype=np.float64).reshape(len(batch), -1), -self.high, self.high)
+        unit = np.clip(np.asarray(actions, dtype=np.float64).reshape(len(batch), -1), -1.0, 1.0)
+        actions = unit * self.high  # the policy acts on [-1, 1] (UnitTurnActions)
         return {a: actions[i] for i, a in enumerate(self.env.agents)}
 

@@ -13,6 +13,7 @@ import fieldspec
 from fieldspec import spec
 
 SENSOR_MODELS = ("exponential", "constant")
+FLEET_MAPS = ("mean", "most_informed")
 TARGET_POLICIES = ("evasive", "random")
 START_LAYOUTS = ("bottom_edge", "random")
 
@@ -35,7 +36,8 @@ class EnvConfig(fieldspec.Config):
     p_detect: float = spec(0.7, "filter detection probability P_D", exclusive_minimum=0, exclusive_maximum=1)
     p_false: float = spec(0.3, "filter false-alarm probability P_F", exclusive_minimum=0, exclusive_maximum=1)
     sensor_model: str = spec(
-        "exponential", "true sonar model: P_D(d)=exp(-d/R_s) or the constant P_D", source="ours", enum=SENSOR_MODELS
+        "constant", "true sonar model: the filter's constant P_D, or Eq. 6's P_D(d)=exp(-d/R_s) (exponential)",
+        source="ours", enum=SENSOR_MODELS
     )
     max_turn: float = spec(math.pi / 6, "largest heading change per step (rad)", exclusive_minimum=0, maximum=math.pi)
     dt: float = spec(1.0, "time step (s)", source="ours", exclusive_minimum=0)
@@ -53,6 +55,14 @@ class EnvConfig(fieldspec.Config):
     eta: float = spec(0.98, "log-odds decay for cells not sensed on consecutive steps", source="ours",
                       exclusive_minimum=0, maximum=1)
     xi: float = spec(0.9, "TPM threshold for a detection", source="ours", exclusive_minimum=0.5, exclusive_maximum=1)
+    fusion_weight: float = spec(
+        0.0, "weight w of each neighbour's log-odds in the fusion (Eq. 13); 0 means the paper's 1 / N_A",
+        source="ours", minimum=0, maximum=1,
+    )
+    fleet_map: str = spec(
+        "mean", "the fleet's log-odds map for f2, f3: the mean of the AUVs' maps, or per cell the map of the "
+                "AUV most certain about it (largest |Q|)", source="ours", enum=FLEET_MAPS,
+    )
     q_clip: float = spec(20.0, "bound on |log-odds| so nothing overflows", source="ours", exclusive_minimum=0)
     obs_pose: bool = spec(
         True, "append the AUV's own pose to its observation: four planes, constant over the crop, holding "
@@ -81,6 +91,11 @@ class EnvConfig(fieldspec.Config):
                 f"EnvConfig.start_margin: must lie inside the area (area_height {self.area_height}), "
                 f"got {self.start_margin}"
             )
+        if self.fusion_weight * max(self.n_agents - 1, 0) > 1.0:
+            raise ValueError(
+                f"EnvConfig.fusion_weight: (n_agents - 1) * w must not exceed 1, or an AUV's own evidence would "
+                f"count negatively; got w = {self.fusion_weight} with {self.n_agents} AUVs"
+            )
         if self.obs_size % 2 == 0:
             raise ValueError(f"EnvConfig.obs_size: must be odd so the crop centres on the AUV, got {self.obs_size}")
 
@@ -96,6 +111,11 @@ class EnvConfig(fieldspec.Config):
     @property
     def n_cells(self) -> int:
         return self.grid_x * self.grid_y
+
+    @property
+    def neighbour_weight(self) -> float:
+        """The fusion weight in force: ``fusion_weight``, or the paper's ``1 / N_A`` when 0."""
+        return self.fusion_weight if self.fusion_weight > 0 else 1.0 / self.n_agents
 
     @property
     def q_threshold(self) -> float:

@@ -113,7 +113,7 @@ class AUVSearchEnv(ParallelEnv):
         self._cells = self.grid.cell_of(self._pos)
         self._adjacency = belief.neighbours(distances(self._pos, self._pos), cfg.comm_radius)
         self._p = belief.position_map(self._cells, self._adjacency, n_c)
-        self._metrics = EpisodeMetrics(n_t, n_c, self.max_cycles, cfg.q_threshold)
+        self._metrics = EpisodeMetrics(n_t, n_c, self.max_cycles, cfg.q_threshold, cfg.fleet_map)
         self._metrics.record(0, self._e, self._q, self.grid.cell_of(self._target_pos), None, 0, 0)
         self.last_reward_terms[:] = 0.0
         obs = self._observe()
@@ -154,7 +154,7 @@ class AUVSearchEnv(ParallelEnv):
         dist = distances(self._pos, self._pos)
         self._adjacency = adjacency = belief.neighbours(dist, cfg.comm_radius)
         q_prev = self._q
-        self._q = belief.fuse_log_odds(h, adjacency, 1.0 / cfg.n_agents, cfg.q_clip)
+        self._q = belief.fuse_log_odds(h, adjacency, cfg.neighbour_weight, cfg.q_clip)
         u_prev, self._u = self._u, belief.uncertainty(self._q)
         self._e = belief.update_search_map(self._e, footprint, t, adjacency)
         self._p = belief.position_map(self._cells, adjacency, grid.n_cells)

@@ -27,9 +27,14 @@ GROUND_TRUTH_METRICS = (
 METRIC_NAMES = PAPER_METRICS + GROUND_TRUTH_METRICS
 
 
-def fleet_maps(e: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The fleet's search map (max over AUVs) and log-odds map (mean over AUVs)."""
-    return np.maximum.reduce(e, axis=0), np.add.reduce(q, axis=0) * (1.0 / len(q))
+def fleet_maps(e: np.ndarray, q: np.ndarray, how: str = "mean") -> tuple[np.ndarray, np.ndarray]:
+    """The fleet's search map (max over AUVs) and log-odds map: the mean over AUVs, or
+    (``most_informed``) per cell the log-odds of the AUV with the largest ``|Q|``."""
+    if how == "most_informed":
+        q_fleet = np.take_along_axis(q, np.abs(q).argmax(axis=0)[None], axis=0)[0]
+    else:
+        q_fleet = np.add.reduce(q, axis=0) * (1.0 / len(q))
+    return np.maximum.reduce(e, axis=0), q_fleet
 
 
 def exploration_rate(e_fleet: np.ndarray, t: int) -> float:
@@ -53,8 +58,9 @@ class EpisodeMetrics:
     This runs every env step, so it keeps counters rather than recomputing from history.
     """
 
-    def __init__(self, n_targets: int, n_cells: int, max_cycles: int, q_threshold: float):
+    def __init__(self, n_targets: int, n_cells: int, max_cycles: int, q_threshold: float, fleet_map: str = "mean"):
         self.q_threshold = q_threshold
+        self.fleet_map = fleet_map
         self.table = np.full((max_cycles + 1, len(METRIC_NAMES)), np.nan)
         self._n_targets = n_targets
         self._detected = np.zeros(n_targets, dtype=bool)
@@ -78,7 +84,7 @@ class EpisodeMetrics:
     ) -> None:
         """Fold in the state after step ``t`` (``footprint`` is None at reset)."""
         self.t = t
-        self.fleet = e_fleet, q_fleet = fleet_maps(e, q)
+        self.fleet = e_fleet, q_fleet = fleet_maps(e, q, self.fleet_map)
         # a target counts once its current cell reaches xi in any AUV's map
         seen_now = np.logical_or.reduce(q[:, target_cells] <= self.q_threshold, axis=0)
         new = seen_now & ~self._detected

@@ -1,6 +1,7 @@
-# The default run of `snakemake --cores 2`: every method over the paper's three sweeps,
-# at a reduced training budget that fits in well under 2 hours on 2 cores. The report
-# states plainly where the budget differs from the paper's (config/paper.yaml).
+# The default run of `snakemake --cores 2`: every learner on the default scenario (the
+# paper's Figure 5), PER-CMADDPG alone on the sweeps (its Tables 3-5), every heuristic on
+# every scenario, at a reduced training budget that fits in under 2 hours on 2 cores. The
+# report states plainly where the budget differs from the paper's (config/paper.yaml).
 name: default
 methods: [maddpg, cmaddpg, per_cmaddpg, per_maddpg, ps_ppo, lawnmower, formation, greedy, random]
 train_seeds: [0, 1, 2]
@@ -9,18 +10,20 @@ threads: 1
 checkpoint_every: 5
 gif: true
 scenario: {}          # the paper's default scenario: 6 AUVs, 6 targets, 2 m/s, R_s 200 m, 500 steps
+sweep_learners: [per_cmaddpg]
 sweeps:
   n_agents: [3, 6, 9]
   auv_speed: [1.0, 2.0, 3.0]
   sonar_radius: [100.0, 200.0, 300.0]
 learner:
-  episodes: 15
-  warmup_episodes: 3
+  episodes: 40
+  warmup_episodes: 5
   batch_size: 64
   update_every: 5
   buffer_capacity: 100000
+  eval_interval: 5
 ppo:
-  episodes: 15
+  episodes: 40
   n_steps: 500
   batch_size: 500
   n_epochs: 5

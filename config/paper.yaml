@@ -10,6 +10,7 @@ threads: 2
 checkpoint_every: 50
 gif: true
 scenario: {}
+sweep_learners: [maddpg, cmaddpg, per_cmaddpg, per_maddpg, ps_ppo]
 sweeps:
   n_agents: [3, 6, 9]
   auv_speed: [1.0, 2.0, 3.0]
@@ -20,6 +21,7 @@ learner:
   batch_size: 256
   buffer_capacity: 500000
   update_every: 1
+  eval_interval: 10
 ppo:
   episodes: 1000
 sensitivity:

@@ -134,12 +134,12 @@ properties:
         exclusiveMaximum: 1
         default: 0.3
       sensor_model:
-        description: 'true sonar model: P_D(d)=exp(-d/R_s) or the constant P_D'
+        description: 'true sonar model: the filter''s constant P_D, or Eq. 6''s P_D(d)=exp(-d/R_s) (exponential)'
         type: string
         enum:
         - exponential
         - constant
-        default: exponential
+        default: constant
       max_turn:
         description: largest heading change per step (rad)
         type: number
@@ -197,6 +197,21 @@ properties:
         exclusiveMinimum: 0.5
         exclusiveMaximum: 1
         default: 0.9
+      fusion_weight:
+        description: weight w of each neighbour's log-odds in the fusion (Eq. 13); 0 means the paper's
+          1 / N_A
+        type: number
+        minimum: 0
+        maximum: 1
+        default: 0.0
+      fleet_map:
+        description: 'the fleet''s log-odds map for f2, f3: the mean of the AUVs'' maps, or per cell the
+          map of the AUV most certain about it (largest |Q|)'
+        type: string
+        enum:
+        - mean
+        - most_informed
+        default: mean
       q_clip:
         description: bound on |log-odds| so nothing overflows
         type: number
@@ -276,6 +291,24 @@ properties:
         items:
           type: number
           exclusiveMinimum: 0
+  sweep_learners:
+    description: learned methods also trained on the sweep scenarios (heuristics run on every scenario);
+      the paper tabulates PER-CMADDPG alone over the sweeps
+    items:
+      type: string
+      enum:
+      - maddpg
+      - cmaddpg
+      - per_cmaddpg
+      - per_maddpg
+      - ps_ppo
+    type: array
+    default:
+    - maddpg
+    - cmaddpg
+    - per_cmaddpg
+    - per_maddpg
+    - ps_ppo
   learner:
     type: object
     additionalProperties: false
@@ -350,11 +383,12 @@ properties:
         minimum: 0
         default: 0.5
       policy_reg:
-        description: 'weight of mean(pre-tanh action^2) in the actor''s loss, as openai/maddpg''s p_reg:
-          keeps tanh out of saturation, where the actor''s gradient vanishes'
+        description: 'weight of mean(pre-tanh action^2) in the actor''s loss (openai/maddpg''s p_reg,
+          there 1e-3, which here leaves most actions at the turn limit): keeps tanh out of saturation,
+          where the actor''s gradient vanishes'
         type: number
         minimum: 0
-        default: 0.001
+        default: 0.01
       critic_reads_obs:
         description: the CNN critic also reads all agents' observations, flattened, beside the global
           state (section 4.6); without them it cannot tell whose action is whose (the MLP critic always
@@ -462,6 +496,10 @@ properties:
         type: number
         minimum: 0
         default: 0.0
+      log_std_init:
+        description: initial log std of the Gaussian policy on the [-1, 1] turn (std 0.37)
+        type: number
+        default: -1.0
       hidden:
         description: units of the CNN's two FC layers
         type: integer

@@ -10,6 +10,7 @@ checkpoint_every: 1
 gif: true
 scenario:
   max_cycles: 40
+sweep_learners: [per_cmaddpg]
 sweeps:
   n_agents: [3, 6]
   auv_speed: [2.0]
@@ -20,6 +21,7 @@ learner:
   batch_size: 16
   buffer_capacity: 1000
   update_every: 4
+  eval_interval: 1
 ppo:
   episodes: 2
   n_steps: 40

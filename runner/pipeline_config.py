@@ -27,7 +27,7 @@ from baselines.heuristics import HEURISTICS
 from baselines.ppo import PPOConfig
 from benchmark.config import EnvConfig
 from fieldspec import spec
-from runner.cli import ALL_METHODS
+from runner.cli import ALL_METHODS, LEARNED
 
 LEARNERS = tuple(METHODS)
 SWEEP_KEYS = ("n_agents", "auv_speed", "sonar_radius")
@@ -48,6 +48,9 @@ class PipelineConfig(fieldspec.Config):
     scenario: dict = spec({}, "EnvConfig keys common to every scenario")
     sweeps: dict = spec({"n_agents": [3, 6, 9], "auv_speed": [1.0, 2.0, 3.0], "sonar_radius": [100.0, 200.0, 300.0]},
                         "one-factor-at-a-time sweeps around the scenario (Tables 3-5)")
+    sweep_learners: tuple[str, ...] = spec(
+        LEARNED, "learned methods also trained on the sweep scenarios (heuristics run on every "
+        "scenario); the paper tabulates PER-CMADDPG alone over the sweeps", enum=LEARNED)
     learner: dict = spec({}, "LearnerConfig keys for every MADDPG-family method (the training budget)")
     ppo: dict = spec({}, "PPOConfig keys for ps_ppo (its training budget)")
     sensitivity: dict = spec({}, "optional: {methods: [...], sweeps: [{key, values}]} over keys MODEL.md marks ours")
@@ -112,8 +115,11 @@ class PipelineConfig(fieldspec.Config):
         sens_methods = set(self.sensitivity.get("methods", []))
         for scen_id, scen in self.all_scenarios().items():
             sensitivity = scen["sweep"].startswith("sensitivity:")
+            swept = scen["sweep"] != "default" and not sensitivity
             for method in self.methods:
                 if sensitivity and method not in sens_methods:
+                    continue
+                if swept and method not in HEURISTICS and method not in self.sweep_learners:
                     continue
                 seeds = self.train_seeds if method not in HEURISTICS else (0,)
                 rows += [{"method": method, "scenario": scen_id, "seed": s} for s in seeds]

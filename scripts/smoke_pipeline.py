@@ -34,14 +34,16 @@ def main() -> None:
         assert (reports / f).exists(), f"missing {f}"
     episodes = pd.read_csv(ROOT / "results" / name / "aggregate" / "episodes.csv")
     n_learned = len(cfg["train_seeds"])
-    scenarios = 1 + sum(len(v) - 1 for v in cfg["sweeps"].values())
+    swept = sum(len(v) - 1 for v in cfg["sweeps"].values())
     learned = [m for m in cfg["methods"] if m not in HEURISTICS]
+    swept_learned = [m for m in learned if m in cfg.get("sweep_learners", learned)]
     heuristics = [m for m in cfg["methods"] if m in HEURISTICS]
     sens = sum(len(s["values"]) for s in cfg["sensitivity"]["sweeps"]) * len(cfg["sensitivity"]["methods"])
-    expected = (scenarios * (len(learned) * n_learned + len(heuristics)) + sens) * cfg["eval_episodes"]
+    runs = (len(learned) * n_learned + len(heuristics)) + swept * (len(swept_learned) * n_learned + len(heuristics))
+    expected = (runs + sens) * cfg["eval_episodes"]
     assert len(episodes) == expected, f"aggregate has {len(episodes)} rows, expected {expected}"
     table = pd.read_csv(reports / "table3_fleet_size.csv")
-    for method in cfg["methods"]:
+    for method in heuristics + swept_learned:
         for value in cfg["sweeps"]["n_agents"]:
             rows = table[(table.method == method) & (table.value == value)]
             assert len(rows) > 0, f"table3 has no row for {method} at n_agents={value}"

@@ -223,3 +223,21 @@ def test_state_channels():
     assert np.allclose(s[1], np.exp(-np.abs(q_fleet)), atol=1e-6)
     assert np.allclose(s[2], maps["search"].max(axis=0) / 1.0)
     assert s[3].sum() == len(set(build_grid(env.cfg).cell_of(env.auv_poses()[0]).tolist()))
+
+
+def test_fleet_map_mean_or_most_informed():
+    from benchmark.metrics import fleet_maps
+
+    e = np.array([[1.0, 5.0], [3.0, 2.0]])
+    q = np.array([[-4.0, 0.5], [1.0, -0.2]])
+    e_fleet, q_mean = fleet_maps(e, q)
+    assert np.array_equal(e_fleet, [3.0, 5.0]) and np.allclose(q_mean, [-1.5, 0.15])
+    _, q_best = fleet_maps(e, q, "most_informed")
+    assert np.array_equal(q_best, [-4.0, 0.5])
+
+
+def test_fusion_weight_key_overrides_one_over_fleet_size():
+    assert EnvConfig(n_agents=4).neighbour_weight == 0.25
+    assert EnvConfig(n_agents=4, fusion_weight=0.1).neighbour_weight == 0.1
+    with pytest.raises(ValueError, match="fusion_weight"):
+        EnvConfig(n_agents=4, fusion_weight=0.5)
