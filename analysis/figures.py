@@ -15,6 +15,10 @@ import seaborn as sns  # noqa: E402
 
 from analysis.tables import COLUMN_TITLES, sweep_rows  # noqa: E402
 from benchmark.metrics import PAPER_METRICS  # noqa: E402
+from runner.cli import ALL_METHODS  # noqa: E402
+
+# One colour per method in every figure (tab10 has one for each of the suite's methods).
+METHOD_COLOURS = dict(zip(ALL_METHODS, sns.color_palette("tab10")))
 
 SWEEP_TITLES = {"n_agents": "fleet size N_A", "auv_speed": "AUV speed (m/s)", "sonar_radius": "sonar radius R_s (m)"}
 FIGURE_NAMES = {"n_agents": "fig6_fleet_size", "auv_speed": "fig7_auv_speed", "sonar_radius": "fig8_sonar_radius"}
@@ -78,7 +82,7 @@ def figure5(curves: pd.DataFrame, out: Path, paper: dict[str, int]) -> pd.DataFr
         lambda x: smooth(x.to_numpy(), window))
     evaluated = df.dropna(subset=["eval_exploration_rate"]) if "eval_exploration_rate" in df else df.iloc[:0]
     fig, (ax_eval, ax_ret) = plt.subplots(1, 2, figsize=(12, 4.2))
-    palette = dict(zip(sorted(df.method.unique()), sns.color_palette("tab10")))
+    palette = METHOD_COLOURS
     if not evaluated.empty:
         sns.lineplot(evaluated, x="episode", y="eval_exploration_rate", hue="method", palette=palette,
                      errorbar=("ci", 95), marker="o", ax=ax_eval, legend=False)
@@ -117,6 +121,8 @@ def _metric_lines(ax, rows: pd.DataFrame, metric: str, xlabel: str, palette: dic
                     color=palette[method] if palette else None)
     ax.set_xlabel(xlabel)
     ax.set_title(COLUMN_TITLES[metric])
+    if xlabel.startswith("fleet size"):
+        ax.xaxis.get_major_locator().set_params(integer=True)
 
 
 def sweep_figures(summary: pd.DataFrame, centres: dict[str, float], out: Path) -> None:
@@ -126,7 +132,7 @@ def sweep_figures(summary: pd.DataFrame, centres: dict[str, float], out: Path) -
         if rows.empty or rows.value.nunique() < 2:
             continue
         fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
-        palette = dict(zip(sorted(rows.method.unique()), sns.color_palette("tab10")))
+        palette = METHOD_COLOURS
         for ax, metric in zip(axes, PAPER_METRICS):
             _metric_lines(ax, rows, metric, SWEEP_TITLES[key], palette)
         axes[-1].legend(fontsize=8, loc="best")
@@ -143,7 +149,7 @@ def sensitivity_figure(summary: pd.DataFrame, out: Path) -> bool:
     for i, key in enumerate(keys):
         sub = rows[rows.sweep == f"sensitivity:{key}"]
         for j, metric in enumerate(PAPER_METRICS):
-            _metric_lines(axes[i, j], sub, metric, key)
+            _metric_lines(axes[i, j], sub, metric, key, METHOD_COLOURS)
         axes[i, -1].legend(fontsize=8)
     fig.suptitle("Sensitivity to the values the paper leaves open (default value excluded)")
     _save(fig, out, "sensitivity")

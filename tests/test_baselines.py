@@ -103,3 +103,18 @@ def test_ppo_smoke_train_resume_and_evaluate(tmp_path):
     rows, series = evaluate_policy(PPOPolicy(tmp_path / "run/policy.zip"), TINY, evaluation_seeds(2), {"m": 1})
     assert len(rows) == 2 and len(series) == 2 * 41
     assert np.isfinite(rows.team_return).all()
+
+
+def test_ppo_acts_on_the_unit_interval_scaled_to_the_turn_limit():
+    """SB3 clips an unbounded Gaussian to the box: on [-pi/6, pi/6] its mean drifted out of
+    the box and the policy turned at the limit for ever; the policy's box is [-1, 1]."""
+    from baselines.ppo import UnitTurnActions
+    from benchmark.env import AUVSearchEnv
+
+    env = UnitTurnActions(AUVSearchEnv(n_agents=2, max_cycles=5))
+    env.reset(seed=0)
+    assert env.action_space("auv_0").low[0] == -1.0 and env.action_space("auv_0").high[0] == 1.0
+    _, heading0 = env.unwrapped.auv_poses()
+    env.step({"auv_0": np.array([1.0]), "auv_1": np.array([-3.0])})  # beyond the box: clipped
+    _, heading1 = env.unwrapped.auv_poses()
+    assert np.allclose(heading1 - heading0, [np.pi / 6, -np.pi / 6])
