@@ -9,7 +9,7 @@ from pathlib import Path
 import pandas as pd
 
 from analysis import figures, stats, tables
-from analysis.schema import LOWER_IS_BETTER, PAPER_CONVERGENCE
+from analysis.schema import LOWER_IS_BETTER, PAPER_CONVERGENCE, PER_AUV_COLUMNS
 from algorithms.config import LearnerConfig
 from benchmark.config import EnvConfig
 from benchmark.metrics import METRIC_NAMES, PAPER_METRICS
@@ -54,6 +54,25 @@ def improvement_table(episodes: pd.DataFrame, reference: str = "per_cmaddpg") ->
     return pd.DataFrame(rows)
 
 
+def what_f1_f2_reward(summary: pd.DataFrame) -> list[str]:
+    """A plain sentence on what the paper's objectives rank first, computed from the table."""
+    rows = summary[(summary.scenario == "default")].set_index(["metric", "method"])["mean"]
+    if "exploration_rate" not in rows.index.get_level_values(0):
+        return []
+    f1, f2 = rows["exploration_rate"], rows["uncertainty"]
+    found = rows["targets_detected"] if "targets_detected" in rows.index.get_level_values(0) else None
+    text = (f"What f1 and f2 reward: the highest f1 here is {f1.idxmax()}'s ({f1.max():.3f}) and the lowest f2"
+            f" {f2.idxmin()}'s ({f2.min():.1f})")
+    if found is not None and found.max() > 0:
+        text += f"; the most targets found, {found.idxmax()}'s ({found.max():.1f})"
+    text += "."
+    if "formation" in f1.index:
+        text += (" The formation baseline spreads the fleet and loiters, with no search at all: f1 and f2"
+                 " reward holding footprints over a spread, so a method's f1 / f2 beside the formation's says"
+                 " how much of it is search.")
+    return [text]
+
+
 def budget_lines(cfg: PipelineConfig) -> list[str]:
     env = EnvConfig.from_mapping(cfg.scenario)
     learner, defaults = cfg.learner, LearnerConfig()
@@ -79,9 +98,8 @@ def main() -> None:
     base = EnvConfig.from_mapping(cfg.scenario)
     centres = {k: getattr(base, k) for k in SWEEP_KEYS}
 
-    # the worst and mean AUV's own coverage and path (runner.evaluate.per_auv_figures), where recorded
-    per_auv = tuple(c for c in ("auv_coverage_min", "auv_coverage_mean", "auv_path_min") if c in episodes)
-    summary = stats.summarise(episodes, METRIC_NAMES + ("team_return",) + per_auv)
+    # with the worst and mean AUV's own coverage and path (runner.evaluate.per_auv_figures)
+    summary = stats.summarise(episodes, METRIC_NAMES + ("team_return",) + PER_AUV_COLUMNS)
     write_table(out / "summary.csv", summary)
     written = tables.write_sweep_tables(summary, centres, out)
     conv = figures.figure5(curves, out, PAPER_CONVERGENCE)
@@ -105,6 +123,18 @@ def main() -> None:
            f" {cfg.threads} torch thread(s) per job",
            f"- wall time: {elapsed / 60:.1f} min from the first job's start to the last job's end"
            f" ({job_seconds / 60:.1f} job-minutes in all)", ""]
+    headline = tables.headline_table(summary)
+    if not headline.empty:
+        atomic_write_bytes(out / "headline.md", (headline.to_markdown(index=False) + "\n").encode())
+        md += ["## The default scenario at a glance", "",
+               "Ground truth first: distinct targets found (a target counts once its cell reaches xi in some"
+               " AUV's map), recall, the step of the first detection, cells wrongly at xi, the share of cells"
+               " ever inside a footprint, and the least-travelled AUV's own coverage (a fleet can hide AUVs"
+               " circling on the spot behind a good f1); then the paper's f1-f3 and the team return. Mean"
+               " [95% bootstrap CI]; column n gives the unit of a CI: learners over training seeds (each seed's"
+               " evaluation mean), heuristics over evaluation episodes. The two units are not pooled; with"
+               " 2-3 seeds a learner's CI is wide and means little.", "",
+               headline.to_markdown(index=False), "", *what_f1_f2_reward(summary), ""]
     md += ["## Budget against the paper's", "",
            "| setting | paper | this run |", "|---|---|---|", *budget_lines(cfg),
            f"| ps_ppo episodes | (no PPO in the paper) | {cfg.ppo.get('episodes', 'default')} |", ""]
@@ -122,9 +152,14 @@ def main() -> None:
         md += [f"### {name}", "", table.to_markdown(index=False), ""]
     md += ["Interquartile means and every other metric per method and scenario: `summary.csv`.", ""]
     md += ["## Figure 5: training curves", "", "![fig5](fig5_training_curves.png)", "",
-           "Convergence episode: the first episode after which the seed-mean team return, smoothed by a trailing"
-           " moving average over 10% of the episodes, stays within 5% of its total rise of its final level"
-           " (the mean of the last 10%).", ""]
+           "Left: the noise-free evaluated exploration rate f1 at the periodic evaluations during training"
+           " (`eval_interval`; the first point is the untrained actor at the end of the warm-up), mean and 95%"
+           " CI over training seeds. Right: the training team return (with exploration noise), smoothed by a"
+           " trailing moving average where the run is long enough. Dotted lines: convergence episodes, the"
+           " first episode after which the seed-mean curve (evaluated f1 where there is one, else the training"
+           " return), smoothed over 10% of its points, stays within 5% of its total rise of its final level"
+           " (the mean of its last 10%); the paper reports 400 / 690 / 750 episodes (PER-CMADDPG / CMADDPG /"
+           " MADDPG) at its budget.", ""]
     if not conv.empty:
         md += [conv.to_markdown(index=False), ""]
     md += ["## Figures 6-8: metrics against fleet size, speed and sonar radius", ""]

@@ -18,7 +18,17 @@ COLUMN_TITLES = {
     "targets_detected": "targets detected (truth)",
     "detection_recall": "recall (truth)",
     "false_positive_cells": "false-positive cells",
+    "first_detection_step": "first detection (step, truth)",
+    "true_coverage": "coverage (truth)",
+    "auv_coverage_min": "worst AUV's own coverage",
+    "collisions": "d_safe violations (pair-steps)",
+    "team_return": "team return",
 }
+# The default scenario's headline: what a user of a search system cares about first
+# (ground truth), then the paper's objectives and the reward.
+HEADLINE_METRICS = ("targets_detected", "detection_recall", "first_detection_step", "false_positive_cells",
+                    "true_coverage", "auv_coverage_min", "collisions", "exploration_rate", "uncertainty",
+                    "detected_cells", "team_return")
 PAPER_METHOD = "per_cmaddpg (paper)"
 
 
@@ -81,3 +91,21 @@ def write_sweep_tables(summary: pd.DataFrame, centres: dict[str, float], out: Pa
         atomic_write_bytes(out / f"{name}.tex", table.to_latex(index=False, escape=True).encode())
         written[name] = table
     return written
+
+
+def headline_table(summary: pd.DataFrame) -> pd.DataFrame:
+    """Every method at the default scenario: ground truth first, then f1-f3 and the return,
+    each as mean [95% CI] with the unit of its runs."""
+    rows = summary[summary.scenario == "default"]
+    display = []
+    for method, g in rows.groupby("method", sort=False):
+        by = g.set_index("metric")
+        line = {"method": method, "n": f"{int(by.n.iloc[0])} {by.unit.iloc[0]}"}
+        for m in HEADLINE_METRICS:
+            line[COLUMN_TITLES[m]] = _fmt(by.loc[m, "mean"], by.loc[m, "ci_low"], by.loc[m, "ci_high"]) \
+                if m in by.index else "n/a"
+        display.append(line)
+    table = pd.DataFrame(display)
+    order = {m: i for i, m in enumerate(("per_cmaddpg", "cmaddpg", "per_maddpg", "maddpg", "ps_ppo",
+                                         "formation", "lawnmower", "greedy", "random"))}
+    return table.sort_values("method", key=lambda c: c.map(lambda m: order.get(m, 99))).reset_index(drop=True)
