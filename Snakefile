@@ -7,7 +7,9 @@
 #   snakemake --profile profiles/slurm --configfile config/paper.yaml   # a SLURM cluster
 #
 # A killed run: `snakemake --unlock`, then run again with `--rerun-incomplete`; training
-# resumes from checkpoints/<name>/, which lies outside every declared output.
+# resumes from checkpoints/<name>/, which lies outside every declared output. Checkpoint
+# files are keyed by the run's identity (auv-train --checkpoint-dir), so a run whose config
+# changed starts afresh instead of meeting another run's checkpoint.
 
 import shlex
 import sys
@@ -97,12 +99,12 @@ rule train_maddpg_family:
         cpus_per_task=PC.threads,
     params:
         out=lambda w, output: str(output.policy).rsplit("/", 1)[0],
-        ckpt=lambda w: f"{CKPT}/{w.method}/{w.scenario}/seed{w.seed}/checkpoint.pt",
+        ckpt=lambda w: f"{CKPT}/{w.method}/{w.scenario}/seed{w.seed}",
         learner=pairs(PC.learner, {"threads": PC.threads}),
         every=PC.checkpoint_every,
     shell:
         "{PY} -m runner.cli train --method {wildcards.method} --scenario {input.scenario} --seed {wildcards.seed}"
-        " --out {params.out} --checkpoint {params.ckpt} --checkpoint-every {params.every}"
+        " --out {params.out} --checkpoint-dir {params.ckpt} --checkpoint-every {params.every}"
         " --learner {params.learner} > {log} 2>&1"
 
 
@@ -123,11 +125,11 @@ rule train_ps_ppo:
         cpus_per_task=PC.threads,
     params:
         out=lambda w, output: str(output.policy).rsplit("/", 1)[0],
-        ckpt=lambda w: f"{CKPT}/ps_ppo/{w.scenario}/seed{w.seed}/checkpoint.zip",
+        ckpt=lambda w: f"{CKPT}/ps_ppo/{w.scenario}/seed{w.seed}",
         ppo=pairs(PC.ppo, {"threads": PC.threads, "checkpoint_every": PC.checkpoint_every}),
     shell:
         "{PY} -m runner.cli train --method ps_ppo --scenario {input.scenario} --seed {wildcards.seed}"
-        " --out {params.out} --checkpoint {params.ckpt} --learner {params.ppo} > {log} 2>&1"
+        " --out {params.out} --checkpoint-dir {params.ckpt} --learner {params.ppo} > {log} 2>&1"
 
 
 def policy_path(method, scenario, seed):

@@ -29,7 +29,8 @@ def _save(fig, out: Path, name: str) -> list[Path]:
     paths = []
     for ext in ("png", "pdf"):
         tmp = out / f".{name}.tmp.{ext}"
-        fig.savefig(tmp, dpi=120, bbox_inches="tight")
+        # no creation date in the PDF, so identical runs write identical bytes
+        fig.savefig(tmp, dpi=120, bbox_inches="tight", metadata={"CreationDate": None} if ext == "pdf" else None)
         tmp.replace(out / f"{name}.{ext}")
         paths.append(out / f"{name}.{ext}")
     plt.close(fig)

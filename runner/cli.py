@@ -56,6 +56,17 @@ def load_scenario(path: str | None, pairs: list[str] | None) -> EnvConfig:
     return EnvConfig.from_mapping(values)
 
 
+def keyed_checkpoint(args: argparse.Namespace, method: str, env_cfg: EnvConfig, cfg: Any, suffix: str) -> Path | None:
+    """``--checkpoint`` as given, or the file for this run's identity in ``--checkpoint-dir``."""
+    if args.checkpoint_dir is None:
+        return args.checkpoint
+    from runner.files import run_key
+
+    key = run_key({"method": method, "seed": args.seed, "env": fieldspec.to_dict(env_cfg),
+                   "learner": fieldspec.to_dict(cfg)})
+    return args.checkpoint_dir / f"checkpoint-{key}{suffix}"
+
+
 def _common(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--method", required=True, choices=ALL_METHODS)
     parser.add_argument("--scenario", help="YAML file of EnvConfig keys")
@@ -68,8 +79,13 @@ def train_main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="auv-train", description="Train a learner or ps_ppo on one scenario.")
     _common(parser)
     parser.add_argument("--learner", nargs="*", metavar="KEY=VALUE", help="learner config overrides")
-    parser.add_argument("--checkpoint", type=Path, help="checkpoint file (default: OUT/checkpoint.pt|zip)")
-    parser.add_argument("--checkpoint-every", type=int, default=50, help="episodes between checkpoints")
+    where = parser.add_mutually_exclusive_group()
+    where.add_argument("--checkpoint", type=Path, help="checkpoint file (default: OUT/checkpoint.pt|zip); a "
+                       "MADDPG-family run refuses one that belongs to another run")
+    where.add_argument("--checkpoint-dir", type=Path, help="folder of checkpoints keyed by the run's identity "
+                       "(method, seed, resolved configs): the same run resumes, a changed one starts afresh")
+    parser.add_argument("--checkpoint-every", type=int, default=5,
+                        help="episodes between checkpoints (5: a few minutes of work at the paper's settings)")
     args = parser.parse_args(argv)
     try:
         env_cfg = load_scenario(args.scenario, args.env)
@@ -81,14 +97,16 @@ def train_main(argv: list[str] | None = None) -> None:
             from runner.train_ppo import train_ppo
 
             cfg = PPOConfig.from_mapping(overrides)
-            train_ppo(env_cfg, cfg, args.seed, args.out, args.checkpoint)
+            ckpt = keyed_checkpoint(args, "ps_ppo", env_cfg, cfg, ".zip")
+            train_ppo(env_cfg, cfg, args.seed, args.out, ckpt)
         else:
             from runner.train import train_learner
 
             cfg = LearnerConfig.for_method(args.method, **overrides)
             if args.checkpoint_every < 1:
                 raise ValueError("--checkpoint-every: must be >= 1")
-            train_learner(args.method, env_cfg, cfg, args.seed, args.out, args.checkpoint, args.checkpoint_every)
+            ckpt = keyed_checkpoint(args, args.method, env_cfg, cfg, ".pt")
+            train_learner(args.method, env_cfg, cfg, args.seed, args.out, ckpt, args.checkpoint_every)
     except ValueError as err:
         raise SystemExit(f"auv-train: {err}") from None
 

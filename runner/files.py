@@ -43,6 +43,15 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
     return path
 
 
+def run_key(identity: dict) -> str:
+    """A short content hash of a run's identity (method, seed, resolved configs), so each
+    distinct run has its own checkpoint file and a changed one starts afresh."""
+    import hashlib
+
+    text = json.dumps(identity, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
 def write_json(path: str | Path, obj: Any) -> Path:
     return atomic_write_bytes(path, (json.dumps(obj, indent=2, sort_keys=True, default=str) + "\n").encode())
 
@@ -51,7 +60,8 @@ def write_table(path: str | Path, df: pd.DataFrame) -> Path:
     """A tidy table as CSV (gzip when the name ends in .gz), written atomically."""
     path = Path(path)
     buf = io.BytesIO()
-    df.to_csv(buf, index=False, compression="gzip" if path.suffix == ".gz" else None)
+    # gzip's header holds a time stamp unless told otherwise: mtime 0 keeps reruns byte-identical
+    df.to_csv(buf, index=False, compression={"method": "gzip", "mtime": 0} if path.suffix == ".gz" else None)
     return atomic_write_bytes(path, buf.getvalue())
 
 

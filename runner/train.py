@@ -77,23 +77,26 @@ def agent_spec(env: AUVSearchEnv) -> AgentSpec:
 class Progress:
     """A progress bar on a terminal, plain periodic lines otherwise (logs, CI, Snakemake)."""
 
-    def __init__(self, total: int, start: int, label: str, every: int = 10):
-        self.total, self.label, self.every = total, label, every
+    def __init__(self, total: int, start: int, label: str, every: int = 10, seconds: float = 30.0):
+        self.total, self.label, self.every, self.seconds = total, label, every, seconds
         self.bar = None
         if sys.stderr.isatty():
             from tqdm import tqdm
 
             self.bar = tqdm(total=total, initial=start, desc=label, unit="ep")
-        self.start = time.perf_counter()
+        self.start = self.last = time.perf_counter()
 
     def update(self, episode: int, row: dict) -> None:
         msg = f"return {row['team_return']:.1f}  explore {row['exploration_rate']:.3f}"
         if self.bar is not None:
             self.bar.update(1)
             self.bar.set_postfix_str(msg)
-        elif (episode + 1) % self.every == 0 or episode + 1 == self.total:
-            elapsed = time.perf_counter() - self.start
-            print(f"[{self.label}] episode {episode + 1}/{self.total}  {msg}  ({elapsed:.0f}s)", flush=True)
+        else:  # every `every` episodes, and at least every `seconds` however long an episode takes
+            now = time.perf_counter()
+            if (episode + 1) % self.every == 0 or episode + 1 == self.total or now - self.last >= self.seconds:
+                self.last = now
+                print(f"[{self.label}] episode {episode + 1}/{self.total}  {msg}  ({now - self.start:.0f}s)",
+                      flush=True)
 
     def close(self) -> None:
         if self.bar is not None:
@@ -107,7 +110,7 @@ def train_learner(
     seed: int,
     out_dir: str | Path,
     checkpoint_path: str | Path | None = None,
-    checkpoint_every: int = 50,
+    checkpoint_every: int = 5,
     stop_after: int | None = None,
 ) -> pd.DataFrame:
     """Train one learner; ``stop_after`` ends early after that many episodes (for tests)."""

@@ -140,3 +140,27 @@ def test_probability_of_improvement():
     assert probability_of_improvement(np.array([2.0, 3.0]), np.array([1.0])) == 1.0
     assert probability_of_improvement(np.array([1.0]), np.array([1.0])) == 0.5
     assert probability_of_improvement(np.array([1.0]), np.array([2.0]), lower_is_better=True) == 1.0
+
+
+def test_tables_and_figures_are_byte_identical_across_writes(tmp_path):
+    import time
+
+    import matplotlib.pyplot as plt
+
+    from analysis.figures import _save
+    from runner.files import write_table
+
+    df = pd.DataFrame({"a": [1, 2], "b": [0.5, 0.25]})
+    write_table(tmp_path / "x.csv.gz", df)
+    first = (tmp_path / "x.csv.gz").read_bytes()
+    time.sleep(1.1)  # time stamps have one-second resolution
+    write_table(tmp_path / "x.csv.gz", df)
+    assert (tmp_path / "x.csv.gz").read_bytes() == first
+    pdfs = []
+    for k in range(2):
+        fig, ax = plt.subplots()
+        ax.plot([0, 1], [1, 0])
+        _save(fig, tmp_path / str(k), "f")
+        pdfs.append((tmp_path / str(k) / "f.pdf").read_bytes())
+        time.sleep(1.1 * (k == 0))
+    assert pdfs[0] == pdfs[1]

@@ -73,3 +73,19 @@ def test_training_resumes_from_a_checkpoint_it_refuses_to_half_load(tmp_path):
     ckpt.write_bytes(ckpt.read_bytes()[:-100])
     with pytest.raises(CheckpointError):
         train_learner("maddpg", ENV, _cfg("maddpg"), 0, tmp_path)
+
+
+def test_keyed_checkpoints_resume_the_same_run_and_start_a_changed_one_afresh(tmp_path, capsys):
+    """Editing the budget used to dead-end the pipeline ('belongs to a different run')."""
+    from runner.cli import train_main
+
+    common = ["--method", "maddpg", "--seed", "0", "--checkpoint-dir", str(tmp_path / "ckpt"),
+              "--env", "n_agents=2", "max_cycles=20", "--checkpoint-every", "1", "--learner", "warmup_episodes=1",
+              "batch_size=8", "buffer_capacity=200", "threads=1"]
+    train_main([*common, "episodes=2", "--out", str(tmp_path / "a")])
+    assert len(list((tmp_path / "ckpt").glob("checkpoint-*.pt"))) == 1
+    train_main([*common, "episodes=3", "--out", str(tmp_path / "b")])  # a changed budget: afresh
+    assert "resuming" not in capsys.readouterr().out
+    assert len(list((tmp_path / "ckpt").glob("checkpoint-*.pt"))) == 2
+    train_main([*common, "episodes=3", "--out", str(tmp_path / "c")])  # the same run again: resumes
+    assert "resuming maddpg seed 0 from episode 3" in capsys.readouterr().out
