@@ -67,6 +67,36 @@ def keyed_checkpoint(args: argparse.Namespace, method: str, env_cfg: EnvConfig, 
     return args.checkpoint_dir / f"checkpoint-{key}{suffix}"
 
 
+def writable_folder(path: Path, flag: str = "--out") -> None:
+    """Fail before any compute is spent when ``path`` cannot take our files."""
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        probe = path / ".write-test"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as err:
+        raise ValueError(f"{flag} {path}: not writable ({err.strerror}); choose a folder you can write to") from None
+
+
+def run_command(prog: str, body) -> None:
+    """Run a command's body; every expected failure ends in one line naming what to fix."""
+    from runner.files import CheckpointError
+
+    try:
+        body()
+    except KeyboardInterrupt:
+        raise SystemExit(f"{prog}: interrupted; checkpoints written so far are kept, and the same command "
+                         "resumes from the last one") from None
+    except (ValueError, CheckpointError) as err:
+        raise SystemExit(f"{prog}: {err}") from None
+    except FileNotFoundError as err:
+        raise SystemExit(f"{prog}: {err.filename}: no such file") from None
+    except OSError as err:
+        where = f" {err.filename}" if err.filename else ""
+        raise SystemExit(f"{prog}: cannot write{where}: {err.strerror or err}; free space or choose another "
+                         "--out") from None
+
+
 def _common(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--method", required=True, choices=ALL_METHODS)
     parser.add_argument("--scenario", help="YAML file of EnvConfig keys")
@@ -87,28 +117,30 @@ def train_main(argv: list[str] | None = None) -> None:
     parser.add_argument("--checkpoint-every", type=int, default=5,
                         help="episodes between checkpoints (5: a few minutes of work at the paper's settings)")
     args = parser.parse_args(argv)
-    try:
-        env_cfg = load_scenario(args.scenario, args.env)
-        overrides = parse_pairs(args.learner, "learner")
-        if args.method in HEURISTICS:
-            raise ValueError(f"method {args.method!r} needs no training; evaluate it directly")
-        if args.method == "ps_ppo":
-            from baselines.ppo import PPOConfig
-            from runner.train_ppo import train_ppo
+    run_command("auv-train", lambda: _train(args))
 
-            cfg = PPOConfig.from_mapping(overrides)
-            ckpt = keyed_checkpoint(args, "ps_ppo", env_cfg, cfg, ".zip")
-            train_ppo(env_cfg, cfg, args.seed, args.out, ckpt)
-        else:
-            from runner.train import train_learner
 
-            cfg = LearnerConfig.for_method(args.method, **overrides)
-            if args.checkpoint_every < 1:
-                raise ValueError("--checkpoint-every: must be >= 1")
-            ckpt = keyed_checkpoint(args, args.method, env_cfg, cfg, ".pt")
-            train_learner(args.method, env_cfg, cfg, args.seed, args.out, ckpt, args.checkpoint_every)
-    except ValueError as err:
-        raise SystemExit(f"auv-train: {err}") from None
+def _train(args: argparse.Namespace) -> None:
+    env_cfg = load_scenario(args.scenario, args.env)
+    overrides = parse_pairs(args.learner, "learner")
+    writable_folder(args.out)
+    if args.method in HEURISTICS:
+        raise ValueError(f"method {args.method!r} needs no training; evaluate it directly")
+    if args.method == "ps_ppo":
+        from baselines.ppo import PPOConfig
+        from runner.train_ppo import train_ppo
+
+        cfg = PPOConfig.from_mapping(overrides)
+        ckpt = keyed_checkpoint(args, "ps_ppo", env_cfg, cfg, ".zip")
+        train_ppo(env_cfg, cfg, args.seed, args.out, ckpt)
+    else:
+        from runner.train import train_learner
+
+        cfg = LearnerConfig.for_method(args.method, **overrides)
+        if args.checkpoint_every < 1:
+            raise ValueError("--checkpoint-every: must be >= 1")
+        ckpt = keyed_checkpoint(args, args.method, env_cfg, cfg, ".pt")
+        train_learner(args.method, env_cfg, cfg, args.seed, args.out, ckpt, args.checkpoint_every)
 
 
 def make_policy(method: str, policy_path: Path | None, threads: int = 1):
@@ -137,33 +169,37 @@ def evaluate_main(argv: list[str] | None = None) -> None:
     parser.add_argument("--scenario-name", default="custom", help="label of the scenario in the tables")
     parser.add_argument("--threads", type=int, default=1)
     args = parser.parse_args(argv)
-    try:
-        import torch
+    run_command("auv-evaluate", lambda: _evaluate(args))
 
-        torch.set_num_threads(args.threads)
-        from runner.evaluate import evaluate_policy, evaluation_seeds
-        from runner.files import write_json, write_table
-        from runner.provenance import provenance
 
-        if args.episodes < 1:
-            raise ValueError("--episodes: must be >= 1")
-        env_cfg = load_scenario(args.scenario, args.env)
-        policy = make_policy(args.method, args.policy, args.threads)
-        labels = {"method": args.method, "scenario": args.scenario_name, "seed": args.seed}
+def _evaluate(args: argparse.Namespace) -> None:
+    if args.threads < 1:
+        raise ValueError(f"--threads: must be >= 1, got {args.threads}")
+    import torch
 
-        def report(k, n, row):
-            print(f"[eval {args.method} {args.scenario_name} seed {args.seed}] episode {k}/{n}  "
-                  f"targets {row['targets_detected']:.0f}  explore {row['exploration_rate']:.3f}  "
-                  f"uncertainty {row['uncertainty']:.1f}", flush=True)
+    torch.set_num_threads(args.threads)
+    from runner.evaluate import evaluate_policy, evaluation_seeds
+    from runner.files import write_json, write_table
+    from runner.provenance import provenance
 
-        episodes, series = evaluate_policy(policy, env_cfg, evaluation_seeds(args.episodes), labels, report)
-        write_table(args.out / "episodes.csv", episodes)
-        write_table(args.out / "series.csv.gz", series)
-        config = {"method": args.method, "env": fieldspec.to_dict(env_cfg),
-                  "policy": str(args.policy) if args.policy else None, "episodes": args.episodes}
-        write_json(args.out / "provenance.json", provenance(config, args.seed, args.threads))
-    except ValueError as err:
-        raise SystemExit(f"auv-evaluate: {err}") from None
+    if args.episodes < 1:
+        raise ValueError("--episodes: must be >= 1")
+    env_cfg = load_scenario(args.scenario, args.env)
+    writable_folder(args.out)
+    policy = make_policy(args.method, args.policy, args.threads)
+    labels = {"method": args.method, "scenario": args.scenario_name, "seed": args.seed}
+
+    def report(k, n, row):
+        print(f"[eval {args.method} {args.scenario_name} seed {args.seed}] episode {k}/{n}  "
+              f"targets {row['targets_detected']:.0f}  explore {row['exploration_rate']:.3f}  "
+              f"uncertainty {row['uncertainty']:.1f}", flush=True)
+
+    episodes, series = evaluate_policy(policy, env_cfg, evaluation_seeds(args.episodes), labels, report)
+    write_table(args.out / "episodes.csv", episodes)
+    write_table(args.out / "series.csv.gz", series)
+    config = {"method": args.method, "env": fieldspec.to_dict(env_cfg),
+              "policy": str(args.policy) if args.policy else None, "episodes": args.episodes}
+    write_json(args.out / "provenance.json", provenance(config, args.seed, args.threads))
 
 
 def main() -> None:

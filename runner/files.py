@@ -92,6 +92,8 @@ def _check_finite(obj: Any, where: str) -> None:
 def load_checkpoint(path: str | Path) -> dict:
     """Load and fully validate a checkpoint before anything uses it."""
     path = Path(path)
+    if not path.is_file():
+        raise CheckpointError(f"{path}: no such file (train first, or check the path)")
     try:
         payload = torch.load(path, map_location="cpu", weights_only=False)
     except Exception as err:  # truncated or corrupt files raise many different errors

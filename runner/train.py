@@ -203,6 +203,14 @@ class LearnedPolicy:
         self.env_cfg = payload["env"]
 
     def reset(self, env, seed: int | None = None) -> None:
+        spec = self.learner.spec
+        obs_shape = tuple(env.observation_space(env.possible_agents[0]).shape)
+        if len(env.possible_agents) != spec.n_agents or obs_shape != tuple(spec.obs_shape):
+            raise ValueError(
+                f"this {self.method} policy was trained for {spec.n_agents} AUVs with observations "
+                f"{tuple(spec.obs_shape)}; the scenario has {len(env.possible_agents)} AUVs with {obs_shape}: "
+                "evaluate it on the scenario it was trained on (n_agents, obs_size, obs_pose)"
+            )
         self.env = env
 
     def act(self, obs: dict) -> dict:

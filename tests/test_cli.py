@@ -1,0 +1,62 @@
+"""The commands fail in one line that names the file or field and what to do, never a
+traceback, and before any compute is spent."""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+
+from runner.cli import evaluate_main, train_main
+
+TINY = ["--env", "n_agents=2", "max_cycles=10"]
+
+
+def _fails(main, argv, *needles):
+    with pytest.raises(SystemExit) as info:
+        main(argv)
+    message = str(info.value.code)
+    assert "\n" not in message and "Traceback" not in message, message
+    for needle in needles:
+        assert needle in message, message
+    return message
+
+
+def test_missing_files_and_bad_numbers_are_one_line(tmp_path):
+    _fails(evaluate_main, ["--method", "maddpg", "--policy", str(tmp_path / "nope.pt"), "--out", str(tmp_path / "e")],
+           "nope.pt", "no such file")
+    _fails(evaluate_main, ["--method", "greedy", "--scenario", str(tmp_path / "missing.yaml"),
+                           "--out", str(tmp_path / "e")], "missing.yaml", "no such file")
+    _fails(evaluate_main, ["--method", "greedy", "--threads", "0", "--out", str(tmp_path / "e")], "--threads")
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root writes everywhere")
+def test_unwritable_out_is_refused_before_training(tmp_path):
+    locked = tmp_path / "locked"
+    locked.mkdir(mode=0o500)
+    _fails(train_main, ["--method", "maddpg", "--out", str(locked / "run"), *TINY], "--out", "not writable")
+
+
+def test_out_that_is_a_file_is_refused_before_training(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    _fails(train_main, ["--method", "maddpg", "--out", str(blocker / "run"), *TINY, "--learner", "episodes=1",
+                        "warmup_episodes=0", "batch_size=4", "buffer_capacity=50"], "--out", "not writable")
+
+
+def test_a_policy_on_another_fleet_size_is_a_clear_error(tmp_path):
+    train_main(["--method", "maddpg", "--out", str(tmp_path / "run"), *TINY, "--learner", "episodes=2",
+                "warmup_episodes=1", "batch_size=4", "buffer_capacity=50", "threads=1"])
+    _fails(evaluate_main, ["--method", "maddpg", "--policy", str(tmp_path / "run/policy.pt"), "--env", "n_agents=3",
+                           "max_cycles=10", "--episodes", "1", "--out", str(tmp_path / "e")],
+           "trained for 2 AUVs", "3 AUVs")
+
+
+def test_interrupt_is_one_line(monkeypatch, tmp_path):
+    import runner.train
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(runner.train, "train_learner", interrupted)
+    _fails(train_main, ["--method", "maddpg", "--out", str(tmp_path / "run"), *TINY], "interrupted", "resumes")
