@@ -62,8 +62,8 @@ def keyed_checkpoint(args: argparse.Namespace, method: str, env_cfg: EnvConfig, 
         return args.checkpoint
     from runner.files import run_key
 
-    key = run_key({"method": method, "seed": args.seed, "env": fieldspec.to_dict(env_cfg),
-                   "learner": fieldspec.to_dict(cfg)})
+    learner = {k: v for k, v in fieldspec.to_dict(cfg).items() if k != "checkpoint_every"}  # not what it computes
+    key = run_key({"method": method, "seed": args.seed, "env": fieldspec.to_dict(env_cfg), "learner": learner})
     return args.checkpoint_dir / f"checkpoint-{key}{suffix}"
 
 
@@ -114,8 +114,9 @@ def train_main(argv: list[str] | None = None) -> None:
                        "MADDPG-family run refuses one that belongs to another run")
     where.add_argument("--checkpoint-dir", type=Path, help="folder of checkpoints keyed by the run's identity "
                        "(method, seed, resolved configs): the same run resumes, a changed one starts afresh")
-    parser.add_argument("--checkpoint-every", type=int, default=5,
-                        help="episodes between checkpoints (5: a few minutes of work at the paper's settings)")
+    parser.add_argument("--checkpoint-every", type=int, default=None,
+                        help="episodes between checkpoints (default 5: a few minutes of work at the paper's "
+                             "settings; for ps_ppo it sets PPOConfig.checkpoint_every)")
     args = parser.parse_args(argv)
     run_command("auv-train", lambda: _train(args))
 
@@ -130,6 +131,8 @@ def _train(args: argparse.Namespace) -> None:
         from baselines.ppo import PPOConfig
         from runner.train_ppo import train_ppo
 
+        if args.checkpoint_every is not None:
+            overrides = {**overrides, "checkpoint_every": args.checkpoint_every}
         cfg = PPOConfig.from_mapping(overrides)
         ckpt = keyed_checkpoint(args, "ps_ppo", env_cfg, cfg, ".zip")
         train_ppo(env_cfg, cfg, args.seed, args.out, ckpt)
@@ -137,10 +140,11 @@ def _train(args: argparse.Namespace) -> None:
         from runner.train import train_learner
 
         cfg = LearnerConfig.for_method(args.method, **overrides)
-        if args.checkpoint_every < 1:
+        every = 5 if args.checkpoint_every is None else args.checkpoint_every
+        if every < 1:
             raise ValueError("--checkpoint-every: must be >= 1")
         ckpt = keyed_checkpoint(args, args.method, env_cfg, cfg, ".pt")
-        train_learner(args.method, env_cfg, cfg, args.seed, args.out, ckpt, args.checkpoint_every)
+        train_learner(args.method, env_cfg, cfg, args.seed, args.out, ckpt, every)
 
 
 def make_policy(method: str, policy_path: Path | None, threads: int = 1):

@@ -3,13 +3,16 @@
 Writes ``policy.zip``, ``curve.csv`` (one row per training episode) and
 ``provenance.json``; the checkpoint (``checkpoint_path``, SB3's zip: weights and
 optimiser) and its curve are saved every ``checkpoint_every`` episodes. A resumed run
-continues from the saved weights; it is not bit-identical to an uninterrupted one, as SB3
-does not save its rollout buffer.
+continues from the saved weights and refuses a checkpoint of another run (its identity,
+method, seed and resolved configs, lies beside it). It is not bit-identical to an
+uninterrupted run: the checkpoint is taken when an episode ends, before SB3 trains on that
+rollout, and SB3 saves neither its rollout buffer nor the env's random stream.
 """
 
 from __future__ import annotations
 
 import io
+import json
 from pathlib import Path
 
 import numpy as np
@@ -45,7 +48,15 @@ def train_ppo(env_cfg: EnvConfig, cfg: PPOConfig, seed: int, out_dir: str | Path
     vec = make_vec_env(env_cfg, seed)
     n_agents = env_cfg.n_agents
     total = cfg.episodes * env_cfg.max_cycles * n_agents  # SB3 counts AUV-steps
+    # how often it checkpoints is no part of what a run computes
+    ppo = {k: v for k, v in fieldspec.to_dict(cfg).items() if k != "checkpoint_every"}
+    identity = {"method": "ps_ppo", "seed": seed, "env": fieldspec.to_dict(env_cfg), "ppo": ppo}
+    identity_path = checkpoint_path.with_name(checkpoint_path.stem + ".identity.json")
     if checkpoint_path.exists():
+        stored = json.loads(identity_path.read_text()) if identity_path.exists() else None
+        if stored != json.loads(json.dumps(identity)):
+            raise ValueError(f"checkpoint {checkpoint_path} belongs to a different run (or carries no identity); "
+                             "remove it to start afresh, or use --checkpoint-dir")
         model = PPO.load(checkpoint_path, env=vec, device="cpu")
         curve = pd.read_csv(curve_path).to_dict("records") if curve_path.exists() else []
         print(f"resuming ps_ppo seed {seed} at {model.num_timesteps} of {total} timesteps", flush=True)
@@ -69,6 +80,7 @@ def train_ppo(env_cfg: EnvConfig, cfg: PPOConfig, seed: int, out_dir: str | Path
                               **{f"return_auv_{i}": float(r) for i, r in enumerate(self.returns)}})
                 self.returns[:] = 0.0
                 if (episode + 1) % cfg.checkpoint_every == 0:
+                    write_json(identity_path, identity)
                     _atomic_save(self.model, checkpoint_path)
                     write_table(curve_path, pd.DataFrame(curve))
                     print(f"[ps_ppo seed {seed}] episode {episode + 1}/{cfg.episodes}  "

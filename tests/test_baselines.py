@@ -97,9 +97,13 @@ def test_ppo_smoke_train_resume_and_evaluate(tmp_path):
     ckpt = tmp_path / "ckpt/checkpoint.zip"
     curve = train_ppo(TINY, TINY_PPO, 0, tmp_path / "run", checkpoint_path=ckpt)
     assert len(curve) == 3 and ckpt.exists()
+    again = train_ppo(TINY, TINY_PPO, 0, tmp_path / "run", checkpoint_path=ckpt)  # the same run: resumes
+    assert again.episode.tolist() == [0, 1, 2]
+    # another run's checkpoint is refused, as the MADDPG family refuses one (it was resumed silently)
     longer = PPOConfig(**{**TINY_PPO.__dict__, "episodes": 5})
-    resumed = train_ppo(TINY, longer, 0, tmp_path / "run", checkpoint_path=ckpt)  # continues from 3
-    assert len(resumed) == 5 and resumed.episode.tolist() == list(range(5))
+    for seed, cfg in ((5, TINY_PPO), (0, longer)):
+        with pytest.raises(ValueError, match="different run"):
+            train_ppo(TINY, cfg, seed, tmp_path / "other", checkpoint_path=ckpt)
     rows, series = evaluate_policy(PPOPolicy(tmp_path / "run/policy.zip"), TINY, evaluation_seeds(2), {"m": 1})
     assert len(rows) == 2 and len(series) == 2 * 41
     assert np.isfinite(rows.team_return).all()
