@@ -191,3 +191,13 @@ class Config:
     @classmethod
     def from_mapping(cls, values: Mapping[str, Any] | None = None, **overrides: Any):
         return from_mapping(cls, values, **overrides)
+
+
+def describe(cls: type, indent: str = "  ") -> str:
+    """One line per field: ``key = default: doc [(ours)]`` (for command-line help)."""
+    lines = []
+    for f in dataclasses.fields(cls):
+        default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
+        mark = " (ours)" if f.metadata.get("source") == "ours" else ""
+        lines.append(f"{indent}{f.name} = {default!r}: {f.metadata.get('doc', '')}{mark}")
+    return "\n".join(lines)

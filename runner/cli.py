@@ -101,12 +101,26 @@ def _common(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--method", required=True, choices=ALL_METHODS)
     parser.add_argument("--scenario", help="YAML file of EnvConfig keys")
     parser.add_argument("--env", nargs="*", metavar="KEY=VALUE", help="EnvConfig overrides")
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seed", type=int, default=0, help="training seed; for evaluation only a label of the "
+                        "rows (evaluation episodes always use the shared fixed seeds)")
     parser.add_argument("--out", required=True, type=Path, help="output folder")
 
 
+def keys_help(learners: bool) -> str:
+    """The valid --env (and --learner) keys with their defaults, from the typed configs."""
+    from baselines.ppo import PPOConfig
+
+    text = "--env keys (EnvConfig; lengths in m, speeds in m/s, angles in rad):\n" + fieldspec.describe(EnvConfig)
+    if learners:
+        text += ("\n\n--learner keys for the MADDPG family (LearnerConfig):\n" + fieldspec.describe(LearnerConfig)
+                 + "\n\n--learner keys for ps_ppo (PPOConfig):\n" + fieldspec.describe(PPOConfig))
+    return text
+
+
 def train_main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(prog="auv-train", description="Train a learner or ps_ppo on one scenario.")
+    parser = argparse.ArgumentParser(prog="auv-train", description="Train a learner or ps_ppo on one scenario.",
+                                     formatter_class=argparse.RawDescriptionHelpFormatter,
+                                     epilog=keys_help(learners=True))
     _common(parser)
     parser.add_argument("--learner", nargs="*", metavar="KEY=VALUE", help="learner config overrides")
     where = parser.add_mutually_exclusive_group()
@@ -166,7 +180,9 @@ def make_policy(method: str, policy_path: Path | None, threads: int = 1):
 
 
 def evaluate_main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(prog="auv-evaluate", description="Evaluate a method on fixed evaluation seeds.")
+    parser = argparse.ArgumentParser(prog="auv-evaluate", description="Evaluate a method on fixed evaluation seeds.",
+                                     formatter_class=argparse.RawDescriptionHelpFormatter,
+                                     epilog=keys_help(learners=False))
     _common(parser)
     parser.add_argument("--policy", type=Path, help="trained policy (policy.pt or policy.zip) for learned methods")
     parser.add_argument("--episodes", type=int, default=20)

@@ -60,3 +60,15 @@ def test_interrupt_is_one_line(monkeypatch, tmp_path):
 
     monkeypatch.setattr(runner.train, "train_learner", interrupted)
     _fails(train_main, ["--method", "maddpg", "--out", str(tmp_path / "run"), *TINY], "interrupted", "resumes")
+
+
+def test_help_lists_every_config_key_with_its_default(capsys):
+    from algorithms.config import LearnerConfig
+    from benchmark.config import EnvConfig
+
+    with pytest.raises(SystemExit):
+        train_main(["--help"])
+    text = capsys.readouterr().out
+    for name in list(EnvConfig.__dataclass_fields__) + list(LearnerConfig.__dataclass_fields__):
+        assert f"  {name} = " in text, name
+    assert "policy_reg = 0.01" in text and "only a label" in text
