@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import hashlib
 import io
 import json
 import math
 import os
+import pickle
 import tempfile
 from pathlib import Path
 from typing import Any
@@ -16,8 +18,9 @@ import torch
 
 # /2: the batched networks flatten CNN features in (h, w, C) order, so the first layer of a
 # /1 file's heads would silently read permuted features; /3: observations may carry pose
-# planes and the CNN critic reads them, so /2 heads have other shapes; older files are refused
-CHECKPOINT_FORMAT = "auv-search-checkpoint/3"
+# planes and the CNN critic reads them, so /2 heads have other shapes; /4: a content hash
+# and a body that loads without running code (see MAGIC); older files are refused
+CHECKPOINT_FORMAT = "auv-search-checkpoint/4"
 LOG_KEYS = frozenset({"curve"})  # checkpoint entries that are logs, not state
 
 
@@ -46,8 +49,6 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
 def run_key(identity: dict) -> str:
     """A short content hash of a run's identity (method, seed, resolved configs), so each
     distinct run has its own checkpoint file and a changed one starts afresh."""
-    import hashlib
-
     text = json.dumps(identity, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
@@ -65,10 +66,51 @@ def write_table(path: str | Path, df: pd.DataFrame) -> Path:
     return atomic_write_bytes(path, buf.getvalue())
 
 
+# A checkpoint file: this marker line, the SHA-256 of the body in hex and a newline, then
+# the body, a torch.save of tensors and plain data only (numpy arrays travel as tensors).
+# Loading checks the hash first and unpickles with weights_only=True, so a file can neither
+# be silently corrupted nor run code.
+MAGIC = b"auv-search-checkpoint\n"
+_NDARRAY = "__ndarray__"
+
+
+def _to_plain(obj: Any) -> Any:
+    """numpy arrays and scalars to tensors and Python numbers, recursively."""
+    if isinstance(obj, np.ndarray):
+        return {_NDARRAY: torch.from_numpy(np.ascontiguousarray(obj))}
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, dict):
+        return {k: _to_plain(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return type(obj)(_to_plain(v) for v in obj)
+    return obj
+
+
+def _from_plain(obj: Any) -> Any:
+    if isinstance(obj, dict):
+        if set(obj) == {_NDARRAY}:
+            return obj[_NDARRAY].numpy()
+        return {k: _from_plain(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return type(obj)(_from_plain(v) for v in obj)
+    return obj
+
+
 def save_checkpoint(path: str | Path, payload: dict) -> Path:
     buf = io.BytesIO()
-    torch.save({"format": CHECKPOINT_FORMAT, **payload}, buf)
-    return atomic_write_bytes(path, buf.getvalue())
+    torch.save(_to_plain({"format": CHECKPOINT_FORMAT, **payload}), buf)
+    body = buf.getvalue()
+    return atomic_write_bytes(path, MAGIC + hashlib.sha256(body).hexdigest().encode() + b"\n" + body)
+
+
+def _found_format(data: bytes) -> Any:
+    """The format marker of a file without the header (older code, or not ours), read safely."""
+    try:
+        old = torch.load(io.BytesIO(data), map_location="cpu", weights_only=True)
+    except Exception:  # noqa: BLE001 - anything unreadable under the safe loader
+        return None
+    return old.get("format") if isinstance(old, dict) else None
 
 
 def _check_finite(obj: Any, where: str) -> None:
@@ -94,10 +136,24 @@ def load_checkpoint(path: str | Path) -> dict:
     path = Path(path)
     if not path.is_file():
         raise CheckpointError(f"{path}: no such file (train first, or check the path)")
+    data = path.read_bytes()
+    if not data.startswith(MAGIC):
+        found = _found_format(data)
+        if found is None and data[:2] != b"PK":  # torch.save files are zip archives
+            raise CheckpointError(f"checkpoint {path} is unreadable (truncated or corrupt, or not a checkpoint)")
+        raise CheckpointError(f"checkpoint {path} is not a {CHECKPOINT_FORMAT} file (found {found!r}; "
+                              "files of another format come from other code: train again)")
+    digest, _, body = data[len(MAGIC):].partition(b"\n")
+    if hashlib.sha256(body).hexdigest().encode() != digest:
+        raise CheckpointError(f"checkpoint {path} is unreadable (truncated or corrupt: its content hash does "
+                              "not match); train again or restore the file")
     try:
-        payload = torch.load(path, map_location="cpu", weights_only=False)
-    except Exception as err:  # truncated or corrupt files raise many different errors
-        raise CheckpointError(f"checkpoint {path} is unreadable (truncated or corrupt): {err}") from err
+        payload = _from_plain(torch.load(io.BytesIO(body), map_location="cpu", weights_only=True))
+    except pickle.UnpicklingError as err:
+        raise CheckpointError(f"checkpoint {path} is refused: it holds objects other than tensors and plain "
+                              f"data, which loading would have to run as code ({err})") from err
+    except Exception as err:  # noqa: BLE001 - a body that hashes right yet does not load
+        raise CheckpointError(f"checkpoint {path} is unreadable: {err}") from err
     if not isinstance(payload, dict) or payload.get("format") != CHECKPOINT_FORMAT:
         found = payload.get("format") if isinstance(payload, dict) else None
         raise CheckpointError(f"checkpoint {path} is not a {CHECKPOINT_FORMAT} file (found {found!r}; "

@@ -89,3 +89,40 @@ def test_keyed_checkpoints_resume_the_same_run_and_start_a_changed_one_afresh(tm
     assert len(list((tmp_path / "ckpt").glob("checkpoint-*.pt"))) == 2
     train_main([*common, "episodes=3", "--out", str(tmp_path / "c")])  # the same run again: resumes
     assert "resuming maddpg seed 0 from episode 3" in capsys.readouterr().out
+
+
+def test_corrupted_bytes_in_a_checkpoint_are_refused(tmp_path):
+    """32 garbage bytes written into a checkpoint used to load (the replay silently changed)."""
+    train_learner("maddpg", ENV, _cfg("maddpg"), 0, tmp_path, stop_after=1, checkpoint_every=1)
+    ckpt = tmp_path / "checkpoint.pt"
+    data = bytearray(ckpt.read_bytes())
+    data[len(data) // 2: len(data) // 2 + 32] = b"\x5a" * 32
+    ckpt.write_bytes(bytes(data))
+    with pytest.raises(CheckpointError, match="content hash"):
+        load_checkpoint(ckpt)
+
+
+def test_loading_never_runs_code_from_the_file(tmp_path):
+    import hashlib
+    import io
+
+    from runner.files import CHECKPOINT_FORMAT, MAGIC
+
+    marker = tmp_path / "pwned"
+
+    class Payload:
+        def __reduce__(self):
+            return (open, (str(marker), "w"))
+
+    buf = io.BytesIO()
+    torch.save({"format": CHECKPOINT_FORMAT, "x": Payload()}, buf)
+    body = buf.getvalue()
+    hashed = tmp_path / "hashed.pt"  # a well-formed header: only the safe unpickler stands in the way
+    hashed.write_bytes(MAGIC + hashlib.sha256(body).hexdigest().encode() + b"\n" + body)
+    bare = tmp_path / "bare.pt"  # a plain torch.save, as older code wrote
+    bare.write_bytes(body)
+    with pytest.raises(CheckpointError, match="refused"):
+        load_checkpoint(hashed)
+    with pytest.raises(CheckpointError):
+        load_checkpoint(bare)
+    assert not marker.exists()
