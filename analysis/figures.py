@@ -76,8 +76,8 @@ def figure5(curves: pd.DataFrame, out: Path, paper: dict[str, int]) -> pd.DataFr
     df = curves[curves.scenario == "default"].copy()
     rows = []
     if df.empty:
-        return pd.DataFrame(columns=["method", "convergence_on", "convergence_episode", "paper_convergence_episode",
-                                     "episodes"])
+        return pd.DataFrame(columns=["method", "convergence_on", "convergence_episode", "converged",
+                                     "paper_convergence_episode", "episodes"])
     window = max(1, int(df.episode.max()) // 20)
     df["smoothed_return"] = df.groupby(["method", "seed"]).team_return.transform(
         lambda x: smooth(x.to_numpy(), window))
@@ -100,7 +100,9 @@ def figure5(curves: pd.DataFrame, out: Path, paper: dict[str, int]) -> pd.DataFr
         else:
             conv, on = convergence_episode(g.groupby("episode").team_return.mean().to_numpy()), "training return"
             ax_ret.axvline(conv, ls=":", lw=1, color=palette[method])
+        last = int(ev.episode.max()) if not ev.empty else int(g.episode.max())
         rows.append({"method": method, "convergence_on": on, "convergence_episode": conv,
+                     "converged": conv < last,  # still changing at its last point: not converged in budget
                      "paper_convergence_episode": paper.get(method), "episodes": int(g.episode.nunique())})
     ax_ret.set_title("training team return" + (f" (moving average over {window} episodes)" if window > 1 else ""))
     ax_ret.set_ylabel("team return")

@@ -159,7 +159,8 @@ def main() -> None:
            " first episode after which the seed-mean curve (evaluated f1 where there is one, else the training"
            " return), smoothed over 10% of its points, stays within 5% of its total rise of its final level"
            " (the mean of its last 10%); the paper reports 400 / 690 / 750 episodes (PER-CMADDPG / CMADDPG /"
-           " MADDPG) at its budget.", ""]
+           " MADDPG) at its budget. `converged` is false where the curve was still moving at its last point:"
+           " then the budget ended before convergence and the episode says nothing more.", ""]
     if not conv.empty:
         md += [conv.to_markdown(index=False), ""]
     md += ["## Figures 6-8: metrics against fleet size, speed and sonar radius", ""]
