@@ -9,10 +9,10 @@ from pathlib import Path
 import pandas as pd
 
 from analysis import figures, stats, tables
-from analysis.schema import LOWER_IS_BETTER, PAPER_CONVERGENCE, PER_AUV_COLUMNS
+from analysis.schema import LOWER_IS_BETTER, PAPER_CONVERGENCE
 from algorithms.config import LearnerConfig
 from benchmark.config import EnvConfig
-from benchmark.metrics import METRIC_NAMES, PAPER_METRICS
+from benchmark.metrics import METRIC_NAMES, PAPER_METRICS, PER_AUV_FIGURES
 from runner.files import atomic_write_bytes, write_table
 from runner.pipeline_config import SWEEP_KEYS, PipelineConfig, load
 from runner.provenance import git_commit, provenance
@@ -98,8 +98,8 @@ def main() -> None:
     base = EnvConfig.from_mapping(cfg.scenario)
     centres = {k: getattr(base, k) for k in SWEEP_KEYS}
 
-    # with the worst and mean AUV's own coverage and path (runner.evaluate.per_auv_figures)
-    summary = stats.summarise(episodes, METRIC_NAMES + ("team_return",) + PER_AUV_COLUMNS)
+    # with the per-AUV figures of each episode (EpisodeMetrics.per_auv)
+    summary = stats.summarise(episodes, METRIC_NAMES + ("team_return",) + PER_AUV_FIGURES)
     write_table(out / "summary.csv", summary)
     written = tables.write_sweep_tables(summary, centres, out)
     conv = figures.figure5(curves, out, PAPER_CONVERGENCE)

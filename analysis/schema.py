@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-from benchmark.metrics import METRIC_NAMES, PAPER_METRICS
+from benchmark.metrics import METRIC_NAMES, PAPER_METRICS, PER_AUV_FIGURES
 
 LABELS = ("method", "scenario", "seed", "episode")
-PER_AUV_COLUMNS = ("auv_coverage_min", "auv_coverage_mean", "auv_path_min", "auv_path_mean")  # runner.evaluate
-EPISODE_COLUMNS = LABELS + ("eval_seed", "team_return", "steps") + METRIC_NAMES + PER_AUV_COLUMNS + ("wall_s",)
+EPISODE_COLUMNS = LABELS + ("eval_seed", "team_return", "steps") + METRIC_NAMES + PER_AUV_FIGURES + ("wall_s",)
 SERIES_COLUMNS = ("method", "scenario", "seed", "episode", "step") + METRIC_NAMES
 CURVE_REQUIRED = ("method", "seed", "episode", "team_return")
 

@@ -18,7 +18,7 @@ from benchmark import belief, sensing
 from benchmark.config import EnvConfig
 from benchmark.geometry import distances, wrap_angle
 from benchmark.grid import build_grid
-from benchmark.metrics import EpisodeMetrics
+from benchmark.metrics import AT_LIMIT, EpisodeMetrics
 from benchmark.targets import make_target_policy, move_targets
 
 MAP_CHANNELS = ("tpm", "uncertainty", "search", "position")
@@ -113,7 +113,7 @@ class AUVSearchEnv(ParallelEnv):
         self._cells = self.grid.cell_of(self._pos)
         self._adjacency = belief.neighbours(distances(self._pos, self._pos), cfg.comm_radius)
         self._p = belief.position_map(self._cells, self._adjacency, n_c)
-        self._metrics = EpisodeMetrics(n_t, n_c, self.max_cycles, cfg.q_threshold, cfg.fleet_map)
+        self._metrics = EpisodeMetrics(n_a, n_t, n_c, self.max_cycles, cfg.q_threshold, cfg.fleet_map)
         self._metrics.record(0, self._e, self._q, self.grid.cell_of(self._target_pos), None, 0, 0)
         self.last_reward_terms[:] = 0.0
         obs = self._observe()
@@ -131,8 +131,12 @@ class AUVSearchEnv(ParallelEnv):
         # Eq. 7: turn, then move at constant speed; the area is a hard boundary (r5).
         self._heading = wrap_angle(self._heading + dpsi)
         moved = self._pos + self._step_len * np.exp(1j * self._heading).view(np.float64).reshape(-1, 2)
-        self._pos = np.minimum(np.maximum(moved, 0.0), self._bounds)
+        prev, self._pos = self._pos, np.minimum(np.maximum(moved, 0.0), self._bounds)
         out_of_bounds = np.logical_or.reduce(self._pos != moved, axis=1)
+        self._metrics.record_motion(
+            np.hypot(*(self._pos - prev).T) if out_of_bounds.any() else np.full(len(prev), self._step_len),
+            np.abs(dpsi) >= AT_LIMIT * cfg.max_turn,
+        )
 
         new_heading = self._target_policy(self._rng, self._target_pos, self._target_heading, self._pos)
         self._target_pos, self._target_heading = move_targets(
@@ -248,6 +252,10 @@ class AUVSearchEnv(ParallelEnv):
             return maps
         i = self.possible_agents.index(agent)
         return {k: v[i] for k, v in maps.items()}
+
+    def auv_figures(self) -> dict[str, float]:
+        """The episode so far per AUV: worst and mean own coverage and path, turns at the limit."""
+        return self._metrics.per_auv()
 
     def auv_poses(self) -> tuple[np.ndarray, np.ndarray]:
         """True AUV positions ``(A, 2)`` (m) and headings ``(A,)`` (rad), copies."""

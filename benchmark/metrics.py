@@ -25,6 +25,11 @@ GROUND_TRUTH_METRICS = (
     "boundary_hits",
 )
 METRIC_NAMES = PAPER_METRICS + GROUND_TRUTH_METRICS
+# Per-AUV figures of a whole episode (EpisodeMetrics.per_auv), beside the fleet's metrics.
+PER_AUV_FIGURES = ("auv_coverage_min", "auv_coverage_mean", "auv_path_min", "auv_path_mean", "turn_limit_share",
+                   "turn_limit_share_max")
+# A turn within 10% of the limit counts as at the limit (as the learners' saturation does).
+AT_LIMIT = 0.9
 
 
 def fleet_maps(e: np.ndarray, q: np.ndarray, how: str = "mean") -> tuple[np.ndarray, np.ndarray]:
@@ -58,13 +63,17 @@ class EpisodeMetrics:
     This runs every env step, so it keeps counters rather than recomputing from history.
     """
 
-    def __init__(self, n_targets: int, n_cells: int, max_cycles: int, q_threshold: float, fleet_map: str = "mean"):
+    def __init__(self, n_agents: int, n_targets: int, n_cells: int, max_cycles: int, q_threshold: float,
+                 fleet_map: str = "mean"):
         self.q_threshold = q_threshold
         self.fleet_map = fleet_map
         self.table = np.full((max_cycles + 1, len(METRIC_NAMES)), np.nan)
         self._n_targets = n_targets
         self._detected = np.zeros(n_targets, dtype=bool)
-        self._covered = np.zeros(n_cells, dtype=bool)
+        self._covered_by = np.zeros((n_agents, n_cells), dtype=bool)  # each AUV's own footprints so far
+        self._path = np.zeros(n_agents)
+        self._at_limit = np.zeros(n_agents)
+        self._moves = 0
         self._first_step = math.nan
         self._detection_step_sum = 0
         self._collisions = 0
@@ -95,7 +104,7 @@ class EpisodeMetrics:
             if math.isnan(self._first_step):
                 self._first_step = t
         if footprint is not None:
-            self._covered |= np.logical_or.reduce(footprint, axis=0)
+            self._covered_by |= footprint
         self._collisions += close_pairs
         self._boundary_hits += boundary_hits
 
@@ -114,10 +123,28 @@ class EpisodeMetrics:
             n_false,
             self._first_step,
             self._detection_step_sum / n_detected if n_detected else math.nan,
-            np.count_nonzero(self._covered) / len(self._covered),
+            np.count_nonzero(np.logical_or.reduce(self._covered_by, axis=0)) / self._covered_by.shape[1],
             self._collisions,
             self._boundary_hits,
         )
+
+    def record_motion(self, step_length: np.ndarray, at_limit: np.ndarray) -> None:
+        """Fold in one step's distance moved by each AUV (m) and whether its turn sat within
+        10% of the turn limit."""
+        self._path += step_length
+        self._at_limit += at_limit
+        self._moves += 1
+
+    def per_auv(self) -> dict[str, float]:
+        """The fleet's worst and mean AUV so far: own coverage (share of cells ever in that
+        AUV's own footprint), path length (m), and the share of its turns at the limit. A
+        fleet whose f1 looks fine can hide AUVs circling on the spot: their own coverage
+        stays near one footprint and their turns at the limit."""
+        coverage = self._covered_by.mean(axis=1)
+        limit = self._at_limit / max(self._moves, 1)
+        return {"auv_coverage_min": float(coverage.min()), "auv_coverage_mean": float(coverage.mean()),
+                "auv_path_min": float(self._path.min()), "auv_path_mean": float(self._path.mean()),
+                "turn_limit_share": float(limit.mean()), "turn_limit_share_max": float(limit.max())}
 
     def current(self) -> dict[str, float | None]:
         """Every figure after the latest step; ``None`` where undefined (no detection yet).

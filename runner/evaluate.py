@@ -16,15 +16,6 @@ from benchmark.metrics import METRIC_NAMES
 EVAL_SEED_BASE = 1_000_000  # evaluation seeds never coincide with training episode seeds
 
 
-def per_auv_figures(path: np.ndarray, own: np.ndarray) -> dict[str, float]:
-    """The fleet's worst and mean AUV: path length (m) and own coverage (share of cells ever
-    in that AUV's own footprint). A fleet whose f1 looks fine can hide AUVs that circle on
-    the spot; their own coverage stays near one footprint."""
-    coverage = own.mean(axis=1)
-    return {"auv_coverage_min": float(coverage.min()), "auv_coverage_mean": float(coverage.mean()),
-            "auv_path_min": float(path.min()), "auv_path_mean": float(path.mean())}
-
-
 def evaluation_seeds(n_episodes: int, base: int = EVAL_SEED_BASE) -> list[int]:
     """The seeds of evaluation episodes ``0..n-1``: the same for every method."""
     return [base + k for k in range(n_episodes)]
@@ -49,20 +40,13 @@ def evaluate_policy(
         policy.reset(env, seed=seed)
         team_return = 0.0
         start = time.perf_counter()
-        pos, _ = env.auv_poses()
-        path = np.zeros(len(pos))
-        own = np.zeros((len(pos), env.grid.n_cells), dtype=bool)
         while env.agents:
             obs, rewards, *_ = env.step(policy.act(obs))
             team_return += sum(rewards.values())
-            new_pos, _ = env.auv_poses()
-            path += np.hypot(*(new_pos - pos).T)
-            pos = new_pos
-            own |= env.footprints().reshape(len(pos), -1)
         final = env.metrics()
         rows.append({**labels, "episode": k, "eval_seed": seed, "team_return": team_return,
                      "steps": env.t, **{m: (np.nan if final[m] is None else final[m]) for m in METRIC_NAMES},
-                     **per_auv_figures(path, own), "wall_s": time.perf_counter() - start})
+                     **env.auv_figures(), "wall_s": time.perf_counter() - start})
         hist = pd.DataFrame(env.metric_history())
         hist.insert(0, "step", np.arange(len(hist)))
         for col, val in reversed(list({**labels, "episode": k}.items())):

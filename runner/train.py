@@ -33,7 +33,7 @@ from runner.provenance import provenance
 DIAGNOSTICS = ("critic_loss", "actor_loss", "saturation", "preact_abs", "q_abs")
 # The periodic evaluation's columns in curve.csv (NaN on episodes without one).
 EVAL_COLUMNS = ("team_return", "exploration_rate", "uncertainty", "detected_cells", "targets_detected",
-                "auv_coverage_min", "auv_coverage_mean")
+                "auv_coverage_min", "auv_coverage_mean", "turn_limit_share")
 SATURATION_WARNING = 0.5  # warn when over half the training actions sit at the turn limit
 
 

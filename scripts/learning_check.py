@@ -22,7 +22,8 @@ from pathlib import Path
 import pandas as pd
 
 ROOT = Path(__file__).resolve().parents[1]
-FIGURES = ["exploration_rate", "uncertainty", "targets_detected", "team_return", "auv_coverage_min"]
+FIGURES = ["exploration_rate", "uncertainty", "targets_detected", "team_return", "auv_coverage_min", "auv_path_min",
+           "turn_limit_share", "turn_limit_share_max"]
 
 
 def main() -> None:

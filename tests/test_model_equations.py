@@ -188,7 +188,7 @@ def test_first_detection_reward_not_paid_twice(monkeypatch):
 
 
 def test_objective_metrics_on_a_constructed_state():
-    m = EpisodeMetrics(n_targets=2, n_cells=4, max_cycles=10, q_threshold=math.log(1 / 0.9 - 1))
+    m = EpisodeMetrics(n_agents=2, n_targets=2, n_cells=4, max_cycles=10, q_threshold=math.log(1 / 0.9 - 1))
     e = np.array([[4.0, 0.0, 2.0, 0.0], [1.0, 3.0, 0.0, 0.0]])
     q_hit = math.log(1 / 0.95 - 1)
     q = np.array([[q_hit, 0.0, q_hit, 0.0], [q_hit, 0.0, q_hit, 0.0]])
@@ -203,10 +203,14 @@ def test_objective_metrics_on_a_constructed_state():
     assert got["first_detection_step"] == 4 and got["mean_detection_step"] == 4
     assert got["true_coverage"] == 0.5 and got["collisions"] == 2 and got["boundary_hits"] == 1
     assert set(got) == set(METRIC_NAMES)
+    m.record_motion(np.array([2.0, 0.5]), np.array([False, True]))
+    m.record_motion(np.array([2.0, 0.5]), np.array([False, False]))
+    assert m.per_auv() == {"auv_coverage_min": 0.0, "auv_coverage_mean": 0.25, "auv_path_min": 1.0,
+                           "auv_path_mean": 2.5, "turn_limit_share": 0.25, "turn_limit_share_max": 0.5}
 
 
 def test_undefined_detection_times_are_none_before_any_detection():
-    m = EpisodeMetrics(n_targets=1, n_cells=2, max_cycles=3, q_threshold=-2.0)
+    m = EpisodeMetrics(n_agents=1, n_targets=1, n_cells=2, max_cycles=3, q_threshold=-2.0)
     m.record(0, np.zeros((1, 2)), np.zeros((1, 2)), np.array([0]), None, 0, 0)
     assert m.current()["first_detection_step"] is None
     assert math.isnan(m.history()["first_detection_step"][0])
