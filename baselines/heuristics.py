@@ -65,14 +65,18 @@ class RoutePolicy:
         self.index = np.zeros(cfg.n_agents, dtype=np.int64)
         self.reach = max(cfg.auv_speed * cfg.dt * 2.0, 1e-6)
 
-    def act(self, obs: dict) -> dict:
+    def turns(self) -> np.ndarray:
+        """``(A,)`` turn rates towards each AUV's current waypoint (advancing it on arrival)."""
         pos, heading = self.env.auv_poses()
         rows = np.arange(len(pos))
         goal = self.routes[rows, self.index]
         arrived = np.hypot(*(goal - pos).T) <= self.reach
         self.index = np.where(arrived, (self.index + 1) % self.lengths, self.index)
         goal = self.routes[rows, self.index]
-        dpsi = _steer(pos, heading, goal, self.cfg.max_turn)
+        return _steer(pos, heading, goal, self.cfg.max_turn)
+
+    def act(self, obs: dict) -> dict:
+        dpsi = self.turns()
         return {a: dpsi[i : i + 1] for i, a in enumerate(self.env.agents)}
 
 
@@ -131,16 +135,12 @@ class FormationPolicy(RoutePolicy):
         self.released = np.zeros(cfg.n_agents, dtype=bool)
         return [centres[k] + h * square for k, h in zip(region, half)]
 
-    def act(self, obs: dict) -> dict:
+    def turns(self) -> np.ndarray:
         pos, _ = self.env.auv_poses()
         further = self.goal_y[None, :] > self.goal_y[:, None]  # [k, j]: j is bound beyond k
         blocked = (further & (pos[None, :, 1] < self.clear_y[:, None])).any(axis=1)
         self.released |= ~blocked
-        actions = super().act(obs)
-        for i, a in enumerate(self.env.agents):  # waiting AUVs circle on the spot
-            if not self.released[i]:
-                actions[a] = np.array([self.cfg.max_turn])
-        return actions
+        return np.where(self.released, super().turns(), self.cfg.max_turn)  # waiting AUVs circle on the spot
 
 
 class GreedyPolicy:

@@ -22,7 +22,7 @@ def test_maddpg_gets_most_of_the_way_to_the_optimum_of_a_toy_task():
     torch.set_num_threads(1)
     env = ToyReach()
     optimum = mean_team_return(env, scripted_optimum, 20, 10_000)
-    floor = mean_team_return(env, random_policy, 20, 10_000)
+    floor = mean_team_return(env, random_policy(), 20, 10_000)
     cfg = LearnerConfig.for_method("maddpg", episodes=150, warmup_episodes=10, batch_size=64,
                                    buffer_capacity=20_000, threads=1, eval_interval=0)
     learner, _ = train_parallel_env(env, cfg, seed=0)

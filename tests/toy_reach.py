@@ -75,8 +75,10 @@ def scripted_optimum(env: ToyReach, obs: dict) -> dict:
     return out
 
 
-def random_policy(env: ToyReach, obs: dict, rng=np.random.default_rng(0)) -> dict:
-    return {a: rng.uniform(-1, 1, 2).astype(np.float32) for a in env.agents}
+def random_policy(seed: int = 0):
+    """Uniform velocities from a stream of its own, so the floor does not depend on call order."""
+    rng = np.random.default_rng(seed)
+    return lambda env, obs: {a: rng.uniform(-1, 1, 2).astype(np.float32) for a in env.agents}
 
 
 def mean_team_return(env: ToyReach, policy, episodes: int, seed: int) -> float:
