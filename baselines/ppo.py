@@ -13,11 +13,21 @@ turns at the limit for ever (the collapse PS-PPO showed, f1 0.26). SB3's advice 
 turn limit, and ``log_std_init`` starts the std below the bound.
 
 Seeding: ``PPO(seed=...)`` calls ``env.seed``, which SuperSuit's ``ConcatVecEnv`` lacks;
-so the process is seeded with ``set_random_seed`` and the inner env reset with the seed.
+so the process is seeded with ``set_random_seed``, and every episode is reset with its own
+seed (:class:`SeededEpisodes`), so that a resumed run needs no saved env state.
+
+Loading: SB3's ``PPO.load`` unpickles (cloudpickle) the objects in the zip's ``data``
+member, which runs any code a file holds. :func:`load_ppo` never reads them: it builds
+the model from the suite's own JSON member and loads only ``policy.pth``, with
+``weights_only=True``, after checking its SHA-256.
 """
 
 from __future__ import annotations
 
+import hashlib
+import io
+import json
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -91,14 +101,28 @@ class UnitTurnActions(BaseParallelWrapper):
                               for a, v in actions.items()})
 
 
-def make_vec_env(env_cfg: EnvConfig, seed: int):
+class SeededEpisodes(BaseParallelWrapper):
+    """Reset ``k`` (counted from ``first_episode``) seeds the env with episode ``k``'s own
+    seed, whatever seed the caller passes: SB3 and SuperSuit reset without one, and a run
+    resumed at episode ``k`` then meets the very episode the uninterrupted run met."""
+
+    def __init__(self, env, seed: int, first_episode: int = 0):
+        super().__init__(env)
+        self.base_seed, self.episode = seed, first_episode
+
+    def reset(self, seed=None, options=None):
+        # the training loop's formula (runner.generic.episode_seed), which baselines cannot import
+        episode_seed = int(np.random.SeedSequence([self.base_seed, self.episode]).generate_state(1)[0])
+        self.episode += 1
+        return self.env.reset(seed=episode_seed, options=options)
+
+
+def make_vec_env(env_cfg: EnvConfig, seed: int, first_episode: int = 0):
     import supersuit as ss
 
-    par = UnitTurnActions(AUVSearchEnv(env_cfg))
+    par = SeededEpisodes(UnitTurnActions(AUVSearchEnv(env_cfg)), seed, first_episode)
     vec = ss.pettingzoo_env_to_vec_env_v1(par)
-    vec = ss.concat_vec_envs_v1(vec, 1, num_cpus=0, base_class="stable_baselines3")
-    vec.venv.reset(seed=seed)  # SB3VecEnvWrapper.reset(seed) would call the missing ConcatVecEnv.seed
-    return vec
+    return ss.concat_vec_envs_v1(vec, 1, num_cpus=0, base_class="stable_baselines3")
 
 
 def build_ppo(vec, cfg: PPOConfig):
@@ -113,18 +137,70 @@ def build_ppo(vec, cfg: PPOConfig):
     )
 
 
+META = "auv_search.json"  # the suite's member of a policy zip: configs and the weights' hash
+
+
+class PolicyFileError(RuntimeError):
+    """A PPO policy file that is missing, corrupt, not the suite's, or would run code."""
+
+
+def policy_zip(model, config: dict) -> bytes:
+    """SB3's zip of ``model`` (SB3 can load it), plus the suite's JSON member."""
+    buf = io.BytesIO()
+    model.save(buf)
+    with zipfile.ZipFile(buf) as z:
+        weights = z.read("policy.pth")
+    with zipfile.ZipFile(buf, "a") as z:
+        z.writestr(META, json.dumps({**config, "policy_sha256": hashlib.sha256(weights).hexdigest()},
+                                    sort_keys=True))
+    return buf.getvalue()
+
+
+def load_ppo(path: str | Path):
+    """The PPO model of a policy zip, built from its configs; nothing in it is unpickled."""
+    from benchmark.config import EnvConfig as _EnvConfig
+
+    path = Path(path)
+    if not path.is_file():
+        raise PolicyFileError(f"{path}: no such file (train first, or check the path)")
+    try:
+        with zipfile.ZipFile(path) as z:
+            names = set(z.namelist())
+            if META not in names or "policy.pth" not in names:
+                raise PolicyFileError(f"policy {path} was not written by this suite (no {META}); train again "
+                                      "(SB3's own PPO.load would unpickle its data and run any code it holds)")
+            meta, weights = json.loads(z.read(META)), z.read("policy.pth")
+    except (zipfile.BadZipFile, OSError, ValueError) as err:  # zip CRC errors are BadZipFile
+        raise PolicyFileError(f"policy {path} is unreadable (truncated or corrupt: {err}); train again") from err
+    if hashlib.sha256(weights).hexdigest() != meta.get("policy_sha256"):
+        raise PolicyFileError(f"policy {path} is corrupt: its weights do not match their hash; train again")
+    try:
+        state = torch.load(io.BytesIO(weights), map_location="cpu", weights_only=True)
+    except Exception as err:  # noqa: BLE001 - pickle.UnpicklingError for anything but tensors
+        raise PolicyFileError(f"policy {path} is refused: its weights hold objects that loading would have to "
+                              f"run as code ({err})") from err
+    env_cfg = _EnvConfig.from_mapping(meta["env"])
+    model = build_ppo(make_vec_env(env_cfg, 0), PPOConfig.from_mapping(meta["ppo"]))
+    model.policy.load_state_dict(state)
+    return model, env_cfg
+
+
 class PPOPolicy:
     """A trained shared PPO policy, acting deterministically for every AUV at once."""
 
     name = "ps_ppo"
 
     def __init__(self, path: str | Path, threads: int = 1):
-        from stable_baselines3 import PPO
-
         torch.set_num_threads(threads)
-        self.model = PPO.load(path, device="cpu")
+        self.model, self.trained_env = load_ppo(path)
 
     def reset(self, env, seed: int | None = None) -> None:
+        trained = (self.trained_env.n_agents, self.trained_env.obs_size, self.trained_env.obs_pose)
+        shape = tuple(self.model.observation_space.shape)
+        if tuple(env.observation_space(env.possible_agents[0]).shape) != shape:
+            raise ValueError(f"this ps_ppo policy was trained on observations {shape} (n_agents, obs_size, "
+                             f"obs_pose = {trained}); the scenario's differ: evaluate it on a scenario with "
+                             "the same obs_size and obs_pose")
         self.env = env
         self.high = env.cfg.max_turn
 

@@ -80,6 +80,7 @@ def writable_folder(path: Path, flag: str = "--out") -> None:
 
 def run_command(prog: str, body) -> None:
     """Run a command's body; every expected failure ends in one line naming what to fix."""
+    from baselines.ppo import PolicyFileError
     from runner.files import CheckpointError
 
     try:
@@ -87,7 +88,7 @@ def run_command(prog: str, body) -> None:
     except KeyboardInterrupt:
         raise SystemExit(f"{prog}: interrupted; checkpoints written so far are kept, and the same command "
                          "resumes from the last one") from None
-    except (ValueError, CheckpointError) as err:
+    except (ValueError, CheckpointError, PolicyFileError) as err:
         raise SystemExit(f"{prog}: {err}") from None
     except FileNotFoundError as err:
         raise SystemExit(f"{prog}: {err.filename}: no such file") from None
@@ -124,8 +125,8 @@ def train_main(argv: list[str] | None = None) -> None:
     _common(parser)
     parser.add_argument("--learner", nargs="*", metavar="KEY=VALUE", help="learner config overrides")
     where = parser.add_mutually_exclusive_group()
-    where.add_argument("--checkpoint", type=Path, help="checkpoint file (default: OUT/checkpoint.pt|zip); a "
-                       "MADDPG-family run refuses one that belongs to another run")
+    where.add_argument("--checkpoint", type=Path, help="checkpoint file (default: OUT/checkpoint.pt); a run "
+                       "refuses one that belongs to another run")
     where.add_argument("--checkpoint-dir", type=Path, help="folder of checkpoints keyed by the run's identity "
                        "(method, seed, resolved configs): the same run resumes, a changed one starts afresh")
     parser.add_argument("--checkpoint-every", type=int, default=None,
@@ -148,7 +149,7 @@ def _train(args: argparse.Namespace) -> None:
         if args.checkpoint_every is not None:
             overrides = {**overrides, "checkpoint_every": args.checkpoint_every}
         cfg = PPOConfig.from_mapping(overrides)
-        ckpt = keyed_checkpoint(args, "ps_ppo", env_cfg, cfg, ".zip")
+        ckpt = keyed_checkpoint(args, "ps_ppo", env_cfg, cfg, ".pt")
         train_ppo(env_cfg, cfg, args.seed, args.out, ckpt)
     else:
         from runner.train import train_learner

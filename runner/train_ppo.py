@@ -1,18 +1,22 @@
-"""Training of parameter-sharing PPO through the same ``train`` command, resumable.
+"""Training of parameter-sharing PPO through the same ``train`` command, resumable bit for bit.
 
-Writes ``policy.zip``, ``curve.csv`` (one row per training episode) and
-``provenance.json``; the checkpoint (``checkpoint_path``, SB3's zip: weights and
-optimiser) and its curve are saved every ``checkpoint_every`` episodes. A resumed run
-continues from the saved weights and refuses a checkpoint of another run (its identity,
-method, seed and resolved configs, lies beside it). It is not bit-identical to an
-uninterrupted run: the checkpoint is taken when an episode ends, before SB3 trains on that
-rollout, and SB3 saves neither its rollout buffer nor the env's random stream.
+Writes ``policy.zip`` (SB3's zip, loadable by SB3, plus the suite's ``auv_search.json``
+member; :func:`baselines.ppo.load_ppo` reads it without unpickling anything), ``curve.csv``
+(one row per training episode, with SB3's training statistics of the update that followed
+it) and ``provenance.json``.
+
+Resume is bit-identical at a fixed thread count: the checkpoint is taken at the start of
+a rollout that starts an episode, after SB3 has trained on the previous one, so no
+rollout is half-collected; it holds the policy and optimiser, SB3's counters, the global
+random streams SB3 draws from (torch, numpy, python) and the curve, in the suite's
+checkpoint format (content hash, tensors and plain data only). The env needs no saved
+state: every episode is reset with its own seed (:class:`baselines.ppo.SeededEpisodes`).
+A checkpoint of another run (method, seed, resolved configs) is refused.
 """
 
 from __future__ import annotations
 
-import io
-import json
+import random
 from pathlib import Path
 
 import numpy as np
@@ -20,56 +24,88 @@ import pandas as pd
 import torch
 
 import fieldspec
-from baselines.ppo import PPOConfig, build_ppo, make_vec_env
+from baselines.ppo import PPOConfig, build_ppo, make_vec_env, policy_zip
 from benchmark.config import EnvConfig
-from runner.files import atomic_write_bytes, write_json, write_table
+from runner.files import atomic_write_bytes, load_checkpoint, save_checkpoint, write_json, write_table
 from runner.provenance import provenance
 
+# SB3's statistics of each update (train/*), copied into the curve row of the episode before it
+SB3_STATS = ("entropy_loss", "policy_gradient_loss", "value_loss", "approx_kl", "clip_fraction", "loss",
+             "explained_variance", "std")
 
-def _atomic_save(model, path: Path) -> None:
-    """SB3's zip, through the project's one atomic writer (temp file, fsync, rename)."""
-    buf = io.BytesIO()
-    model.save(buf)
-    atomic_write_bytes(path, buf.getvalue())
+
+def _random_streams() -> dict:
+    np_state = np.random.get_state()
+    return {"torch": torch.get_rng_state(), "python": list(random.getstate()[1]),
+            "numpy": {"key": np_state[1], "pos": int(np_state[2]), "has_gauss": int(np_state[3]),
+                      "cached": float(np_state[4])}}
+
+
+def _restore_streams(s: dict) -> None:
+    torch.set_rng_state(s["torch"])
+    random.setstate((3, tuple(int(v) for v in s["python"]), None))
+    n = s["numpy"]
+    np.random.set_state(("MT19937", np.asarray(n["key"], dtype=np.uint32), n["pos"], n["has_gauss"], n["cached"]))
 
 
 def train_ppo(env_cfg: EnvConfig, cfg: PPOConfig, seed: int, out_dir: str | Path,
-              checkpoint_path: str | Path | None = None) -> pd.DataFrame:
-    from stable_baselines3 import PPO
+              checkpoint_path: str | Path | None = None, stop_after: int | None = None,
+              tensorboard: str | Path | None = None) -> pd.DataFrame:
+    """Train PS-PPO; ``stop_after`` ends early, as a kill would, after that many new
+    episodes (for tests of resume); ``tensorboard`` also writes SB3's own log there."""
     from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.logger import Logger, configure
     from stable_baselines3.common.utils import set_random_seed
-    from stable_baselines3.common.logger import Logger
 
     torch.set_num_threads(cfg.threads)
     out_dir = Path(out_dir)
-    checkpoint_path = Path(checkpoint_path) if checkpoint_path else out_dir / "checkpoint.zip"
-    curve_path = checkpoint_path.with_name(checkpoint_path.stem + ".curve.csv")
+    checkpoint_path = Path(checkpoint_path) if checkpoint_path else out_dir / "checkpoint.pt"
     set_random_seed(seed)
-    vec = make_vec_env(env_cfg, seed)
-    n_agents = env_cfg.n_agents
-    total = cfg.episodes * env_cfg.max_cycles * n_agents  # SB3 counts AUV-steps
+    n_agents, steps = env_cfg.n_agents, env_cfg.max_cycles
+    total = cfg.episodes * steps * n_agents  # SB3 counts AUV-steps
     # how often it checkpoints is no part of what a run computes
     ppo = {k: v for k, v in fieldspec.to_dict(cfg).items() if k != "checkpoint_every"}
     identity = {"method": "ps_ppo", "seed": seed, "env": fieldspec.to_dict(env_cfg), "ppo": ppo}
-    identity_path = checkpoint_path.with_name(checkpoint_path.stem + ".identity.json")
+    state = None
     if checkpoint_path.exists():
-        stored = json.loads(identity_path.read_text()) if identity_path.exists() else None
-        if stored != json.loads(json.dumps(identity)):
-            raise ValueError(f"checkpoint {checkpoint_path} belongs to a different run (or carries no identity); "
-                             "remove it to start afresh, or use --checkpoint-dir")
-        model = PPO.load(checkpoint_path, env=vec, device="cpu")
-        curve = pd.read_csv(curve_path).to_dict("records") if curve_path.exists() else []
-        print(f"resuming ps_ppo seed {seed} at {model.num_timesteps} of {total} timesteps", flush=True)
-    else:
-        model = build_ppo(vec, cfg)
-        curve = []
+        state = load_checkpoint(checkpoint_path)
+        if state.get("identity") != identity:
+            raise ValueError(f"checkpoint {checkpoint_path} belongs to a different run; remove it to start afresh, "
+                             "or use --checkpoint-dir")
+    start = state["episodes"] if state else 0
+    vec = make_vec_env(env_cfg, seed, first_episode=start)
+    model = build_ppo(vec, cfg)
+    curve: list[dict] = []
+    if state:
+        model.policy.load_state_dict(state["policy"])
+        model.policy.optimizer.load_state_dict(state["optimizer"])
+        model.num_timesteps, model._n_updates = state["num_timesteps"], state["n_updates"]
+        curve = state["curve"]
+        _restore_streams(state["random"])  # last: building the model drew from them
+        print(f"resuming ps_ppo seed {seed} from episode {start} of {cfg.episodes}", flush=True)
 
     class Recorder(BaseCallback):
-        """Per-episode returns into the curve; checkpoints every ``checkpoint_every`` episodes."""
+        """Per-episode returns into the curve; SB3's update statistics onto the episode they
+        followed; checkpoints at rollout starts on episode boundaries."""
 
         def __init__(self) -> None:
             super().__init__()
             self.returns = np.zeros(n_agents)
+
+        def _on_rollout_start(self) -> None:
+            if self.model.num_timesteps % (steps * n_agents) or not curve:
+                return  # mid-episode, or nothing done yet
+            done = len(curve)
+            stats = self.model.logger.name_to_value
+            if "train/loss" in stats and "entropy_loss" not in curve[-1]:
+                curve[-1].update({k: float(stats[f"train/{k}"]) for k in SB3_STATS if f"train/{k}" in stats})
+            if done > start and done % cfg.checkpoint_every == 0:
+                save_checkpoint(checkpoint_path, {
+                    "identity": identity, "episodes": done, "curve": curve,
+                    "policy": self.model.policy.state_dict(), "optimizer": self.model.policy.optimizer.state_dict(),
+                    "num_timesteps": int(self.model.num_timesteps), "n_updates": int(self.model._n_updates),
+                    "random": _random_streams(),
+                })
 
         def _on_step(self) -> bool:
             self.returns += self.locals["rewards"]
@@ -79,24 +115,32 @@ def train_ppo(env_cfg: EnvConfig, cfg: PPOConfig, seed: int, out_dir: str | Path
                               "team_return": float(self.returns.sum()),
                               **{f"return_auv_{i}": float(r) for i, r in enumerate(self.returns)}})
                 self.returns[:] = 0.0
-                if (episode + 1) % cfg.checkpoint_every == 0:
-                    write_json(identity_path, identity)
-                    _atomic_save(self.model, checkpoint_path)
-                    write_table(curve_path, pd.DataFrame(curve))
+                if (episode + 1) % 10 == 0 or episode + 1 == cfg.episodes:
                     print(f"[ps_ppo seed {seed}] episode {episode + 1}/{cfg.episodes}  "
                           f"return {curve[-1]['team_return']:.1f}", flush=True)
+                if stop_after and episode + 1 - start >= stop_after and episode + 1 < cfg.episodes:
+                    return False  # as if killed here: the last checkpoint is the one to resume from
             return True
 
+    # The curve, SB3's statistics in it and the progress lines are the record; SB3's default
+    # logger would leave an empty SB3-<date> folder in the temp dir on every call of learn()
+    model.set_logger(configure(str(tensorboard), ["tensorboard"]) if tensorboard
+                     else Logger(folder=None, output_formats=[]))
     remaining = total - model.num_timesteps
-    # the curve and the progress lines above are the record; SB3's default logger would only
-    # leave an empty SB3-<date> folder in the temp dir on every call of learn()
-    model.set_logger(Logger(folder=None, output_formats=[]))
     if remaining > 0:
         model.learn(total_timesteps=remaining, callback=Recorder(), reset_num_timesteps=False)
     vec.close()
-    df = pd.DataFrame(curve[: cfg.episodes])
-    _atomic_save(model, out_dir / "policy.zip")
-    write_table(out_dir / "curve.csv", df)
+    stats = model.logger.name_to_value  # the last update's, which no rollout start followed
+    if curve and "train/loss" in stats and "entropy_loss" not in curve[-1] and len(curve) == cfg.episodes:
+        curve[-1].update({k: float(stats[f"train/{k}"]) for k in SB3_STATS if f"train/{k}" in stats})
+    if len(curve) < cfg.episodes:
+        if stop_after is None:
+            raise RuntimeError(f"ps_ppo seed {seed}: SB3 ended after {len(curve)} of {cfg.episodes} episodes")
+        return pd.DataFrame(curve)  # stopped early (a test of resume): no outputs
+    df = pd.DataFrame(curve)
     config = {"method": "ps_ppo", "env": fieldspec.to_dict(env_cfg), "ppo": fieldspec.to_dict(cfg)}
+    atomic_write_bytes(out_dir / "policy.zip", policy_zip(model, config))
+    write_table(out_dir / "curve.csv", df)
     write_json(out_dir / "provenance.json", provenance(config, seed, cfg.threads))
     return df
+

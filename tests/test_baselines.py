@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
 
 import numpy as np
+import pandas as pd
 import pytest
 import torch
 
@@ -94,9 +97,10 @@ def test_ppo_same_seed_gives_identical_weights(tmp_path):
 
 
 def test_ppo_smoke_train_resume_and_evaluate(tmp_path):
-    ckpt = tmp_path / "ckpt/checkpoint.zip"
+    ckpt = tmp_path / "ckpt/checkpoint.pt"
     curve = train_ppo(TINY, TINY_PPO, 0, tmp_path / "run", checkpoint_path=ckpt)
     assert len(curve) == 3 and ckpt.exists()
+    assert np.isfinite(curve.loc[2, ["approx_kl", "explained_variance", "entropy_loss"]].astype(float)).all()
     again = train_ppo(TINY, TINY_PPO, 0, tmp_path / "run", checkpoint_path=ckpt)  # the same run: resumes
     assert again.episode.tolist() == [0, 1, 2]
     # another run's checkpoint is refused, as the MADDPG family refuses one (it was resumed silently)
@@ -107,6 +111,73 @@ def test_ppo_smoke_train_resume_and_evaluate(tmp_path):
     rows, series = evaluate_policy(PPOPolicy(tmp_path / "run/policy.zip"), TINY, evaluation_seeds(2), {"m": 1})
     assert len(rows) == 2 and len(series) == 2 * 41
     assert np.isfinite(rows.team_return).all()
+
+
+def test_ppo_resume_after_a_kill_is_bit_identical(tmp_path):
+    """A run stopped mid-episode (as kill -9 would) and resumed from its last checkpoint
+    ends with the weights and curve of the uninterrupted run (it used to resume from an
+    episode boundary before SB3's update, without the env's or SB3's random streams)."""
+    cfg = PPOConfig(**{**TINY_PPO.__dict__, "episodes": 4, "n_epochs": 2, "batch_size": 20})
+    whole = train_ppo(TINY, cfg, 3, tmp_path / "whole", checkpoint_path=tmp_path / "whole.pt")
+    ckpt = tmp_path / "cut.pt"
+    train_ppo(TINY, cfg, 3, tmp_path / "cut", checkpoint_path=ckpt, stop_after=2)
+    assert not (tmp_path / "cut/policy.zip").exists()  # a stopped run writes no policy
+    resumed = train_ppo(TINY, cfg, 3, tmp_path / "cut", checkpoint_path=ckpt)
+    pd.testing.assert_frame_equal(whole, resumed)
+    a = PPOPolicy(tmp_path / "whole/policy.zip").model.policy.state_dict()
+    b = PPOPolicy(tmp_path / "cut/policy.zip").model.policy.state_dict()
+    assert all(torch.equal(a[k], b[k]) for k in a)
+
+
+def test_ppo_policy_files_that_are_corrupt_foreign_or_would_run_code_are_refused(tmp_path):
+    import io
+    import zipfile
+
+    from baselines.ppo import PolicyFileError
+
+    train_ppo(TINY, TINY_PPO, 0, tmp_path / "run")
+    good = (tmp_path / "run/policy.zip").read_bytes()
+
+    def rewrite(name: str, replace: dict[str, bytes], drop: tuple[str, ...] = ()) -> None:
+        buf = io.BytesIO()
+        with zipfile.ZipFile(io.BytesIO(good)) as src, zipfile.ZipFile(buf, "w") as dst:
+            for item in src.namelist():
+                if item not in drop:
+                    dst.writestr(item, replace.get(item, src.read(item)))
+        (tmp_path / name).write_bytes(buf.getvalue())
+
+    marker = tmp_path / "pwned"
+
+    class Payload:
+        def __reduce__(self):
+            return (open, (str(marker), "w"))
+
+    evil = io.BytesIO()
+    torch.save({"x": Payload()}, evil)
+    with zipfile.ZipFile(io.BytesIO(good)) as z:
+        meta = json.loads(z.read("auv_search.json"))
+    meta["policy_sha256"] = hashlib.sha256(evil.getvalue()).hexdigest()  # hash matches: only weights_only stands
+    rewrite("evil.zip", {"policy.pth": evil.getvalue(), "auv_search.json": json.dumps(meta).encode()})
+    # SB3's PPO.load would unpickle a data member like this one: ours never reads it
+    import base64
+    import cloudpickle
+
+    with zipfile.ZipFile(io.BytesIO(good)) as z:
+        data = json.loads(z.read("data"))
+    data["policy_class"] = {":serialized:": base64.b64encode(cloudpickle.dumps(Payload())).decode()}
+    rewrite("evil_data.zip", {"data": json.dumps(data).encode()})
+    rewrite("foreign.zip", {}, drop=("auv_search.json",))
+    flipped = bytearray(good)
+    flipped[len(flipped) // 3: len(flipped) // 3 + 32] = b"\x5a" * 32
+    (tmp_path / "garbage.zip").write_bytes(bytes(flipped))
+    for name, msg in [("evil.zip", "run as code"), ("foreign.zip", "not written by this suite"),
+                      ("garbage.zip", "corrupt"), ("missing.zip", "no such file")]:
+        with pytest.raises(PolicyFileError, match=msg):
+            PPOPolicy(tmp_path / name)
+    PPOPolicy(tmp_path / "evil_data.zip")  # loads: the pickled data member is never read
+    assert not marker.exists()
+    with pytest.raises(ValueError, match="trained on observations"):
+        PPOPolicy(tmp_path / "run/policy.zip").reset(auv_search_v0.parallel_env(n_agents=3, obs_size=5))
 
 
 def test_ppo_acts_on_the_unit_interval_scaled_to_the_turn_limit():
