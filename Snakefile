@@ -80,32 +80,64 @@ rule scenario_file:
             yaml.safe_dump(dict(params.env), f)
 
 
-rule train_maddpg_family:
-    input:
-        scenario=f"{RES}/scenarios/{{scenario}}.yaml",
-    output:
-        policy=f"{RES}/train/method~{{method}}/scenario~{{scenario}}/seed~{{seed}}/policy.pt",
-        curve=f"{RES}/train/method~{{method}}/scenario~{{scenario}}/seed~{{seed}}/curve.csv",
-    wildcard_constraints:
-        method=LEARNED_RE,
-    log:
-        f"logs/{NAME}/train/{{method}}/{{scenario}}/seed{{seed}}.log",
-    benchmark:
-        f"{RES}/benchmarks/train/{{method}}/{{scenario}}/seed{{seed}}.tsv"
-    threads: PC.threads
-    resources:
-        runtime=720,
-        mem_mb=6000,
-        cpus_per_task=PC.threads,
-    params:
-        out=lambda w, output: str(output.policy).rsplit("/", 1)[0],
-        ckpt=lambda w: f"{CKPT}/{w.method}/{w.scenario}/seed{w.seed}",
-        learner=pairs(PC.learner, {"threads": PC.threads}),
-        every=PC.checkpoint_every,
-    shell:
-        "{PY} -m runner.cli train --method {wildcards.method} --scenario {input.scenario} --seed {wildcards.seed}"
-        " --out {params.out} --checkpoint-dir {params.ckpt} --checkpoint-every {params.every}"
-        " --learner {params.learner} > {log} 2>&1"
+if not PC.batch_seeds:
+
+    rule train_maddpg_family:
+        input:
+            scenario=f"{RES}/scenarios/{{scenario}}.yaml",
+        output:
+            policy=f"{RES}/train/method~{{method}}/scenario~{{scenario}}/seed~{{seed}}/policy.pt",
+            curve=f"{RES}/train/method~{{method}}/scenario~{{scenario}}/seed~{{seed}}/curve.csv",
+        wildcard_constraints:
+            method=LEARNED_RE,
+        log:
+            f"logs/{NAME}/train/{{method}}/{{scenario}}/seed{{seed}}.log",
+        benchmark:
+            f"{RES}/benchmarks/train/{{method}}/{{scenario}}/seed{{seed}}.tsv"
+        threads: PC.threads
+        resources:
+            runtime=720,
+            mem_mb=6000,
+            cpus_per_task=PC.threads,
+        params:
+            out=lambda w, output: str(output.policy).rsplit("/", 1)[0],
+            ckpt=lambda w: f"{CKPT}/{w.method}/{w.scenario}/seed{w.seed}",
+            learner=pairs(PC.learner, {"threads": PC.threads}),
+            every=PC.checkpoint_every,
+        shell:
+            "{PY} -m runner.cli train --method {wildcards.method} --scenario {input.scenario} --seed {wildcards.seed}"
+            " --out {params.out} --checkpoint-dir {params.ckpt} --checkpoint-every {params.every}"
+            " --learner {params.learner} > {log} 2>&1"
+
+else:  # batch_seeds: one job, one learner of every training seed (runner.train.train_learners)
+
+    rule train_maddpg_family_seeds:
+        input:
+            scenario=f"{RES}/scenarios/{{scenario}}.yaml",
+        output:
+            policy=[f"{RES}/train/method~{{method}}/scenario~{{scenario}}/seed~{s}/policy.pt" for s in PC.train_seeds],
+            curve=[f"{RES}/train/method~{{method}}/scenario~{{scenario}}/seed~{s}/curve.csv" for s in PC.train_seeds],
+        wildcard_constraints:
+            method=LEARNED_RE,
+        log:
+            f"logs/{NAME}/train/{{method}}/{{scenario}}/seeds.log",
+        benchmark:
+            f"{RES}/benchmarks/train/{{method}}/{{scenario}}/seeds.tsv"
+        threads: PC.threads
+        resources:
+            runtime=720 * len(PC.train_seeds),
+            mem_mb=6000 * len(PC.train_seeds),
+            cpus_per_task=PC.threads,
+        params:
+            out=lambda w: shlex.quote(f"{RES}/train/method~{w.method}/scenario~{w.scenario}/seed~{{seed}}"),
+            seeds=" ".join(map(str, PC.train_seeds)),
+            ckpt=lambda w: f"{CKPT}/{w.method}/{w.scenario}/seeds",
+            learner=pairs(PC.learner, {"threads": PC.threads}),
+            every=PC.checkpoint_every,
+        shell:
+            "{PY} -m runner.cli train --method {wildcards.method} --scenario {input.scenario} --seeds {params.seeds}"
+            " --out {params.out} --checkpoint-dir {params.ckpt} --checkpoint-every {params.every}"
+            " --learner {params.learner} > {log} 2>&1"
 
 
 rule train_ps_ppo:

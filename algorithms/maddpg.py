@@ -7,6 +7,13 @@ targets. All ``N`` agents run as one batched computation (:mod:`algorithms.netwo
 with prioritized replay each agent's critic loss is weighted by its IS weights and its
 TD errors set its tree's priorities (Eqs. 41-43).
 
+One learner object may also train ``S`` independent seeds at once (``seed`` a sequence):
+each seed keeps its own replay (and priority trees), RNG stream, noise and initial
+weights (drawn as the single-seed learner draws them), and the ``S x N`` actors and
+critics run as one grouped computation, the batched-agents design extended to seeds (as
+JaxMARL vmaps seeds). Seed ``k`` of a batched learner computes what the single-seed
+learner of seed ``k`` computes (``tests/test_learner.py`` checks it after many updates).
+
 The learner sees only arrays and shapes (:class:`AgentSpec`), never the environment.
 """
 
@@ -14,6 +21,7 @@ from __future__ import annotations
 
 import copy
 from dataclasses import dataclass
+from typing import Sequence
 
 import numpy as np
 import torch
@@ -45,70 +53,128 @@ def resolve_device(name: str) -> torch.device:
     return torch.device(name)
 
 
+def _stacked(modules: Sequence[torch.nn.Module], into: torch.nn.Module) -> torch.nn.Module:
+    """``into`` (built for ``S x N`` groups) holding the ``S`` modules' parameters one after
+    another: every parameter of the batched modules is group-major along its first axis."""
+    with torch.no_grad():
+        for name, p in into.named_parameters():
+            p.copy_(torch.cat([m.get_parameter(name) for m in modules]))
+    return into
+
+
+def _seed_slice(state: dict[str, torch.Tensor], k: int, n_seeds: int) -> dict[str, torch.Tensor]:
+    """Seed ``k``'s share of a batched module's state dict (group-major first axes)."""
+    out = {}
+    for name, t in state.items():
+        rows = t.shape[0] // n_seeds
+        out[name] = t[k * rows:(k + 1) * rows].clone()
+    return out
+
+
 class MADDPG:
-    def __init__(self, cfg: LearnerConfig, spec: AgentSpec, seed: int):
+    def __init__(self, cfg: LearnerConfig, spec: AgentSpec, seed: int | Sequence[int]):
         if cfg.encoder == "cnn" and (spec.state_shape is None or len(spec.state_shape) != 3 or len(spec.obs_shape) != 3):
             raise ValueError("encoder 'cnn' needs image observations (C, H, W) and an image global state")
+        self.seeds = [int(seed)] if np.isscalar(seed) else [int(s) for s in seed]
+        if not self.seeds:
+            raise ValueError("MADDPG: at least one seed")
+        if cfg.shared_minibatch and len(self.seeds) > 1:
+            raise ValueError("LearnerConfig.shared_minibatch: not available with several seeds in one learner")
         torch.set_num_threads(cfg.threads)
         if cfg.keep_freed_memory:
             keep_freed_memory()
         self.cfg, self.spec = cfg, spec
         self.device = resolve_device(cfg.device)
-        self.rng = np.random.default_rng(seed)
-        torch.manual_seed(seed)
-        g = spec.n_agents
-        self.actor = BatchedActor(g, cfg.encoder, spec.obs_shape, spec.act_dim, cfg.hidden, spec.act_high,
-                                  cfg.channels_last).to(self.device)
+        self.n_seeds, n = len(self.seeds), spec.n_agents
+        self.groups = g = self.n_seeds * n  # group (s, i): seed s's agent i
+        self.rngs = [np.random.default_rng(s) for s in self.seeds]
+        self.rng = self.rngs[0]
+        actors, critics = [], []
+        for s in self.seeds:  # each seed's networks drawn exactly as a single-seed learner draws them
+            torch.manual_seed(s)
+            actors.append(self._actor(n))
+            critics.append(self._critic(n))
+        self.actor = actors[0] if self.n_seeds == 1 else _stacked(actors, self._actor(g))
+        self.critic = critics[0] if self.n_seeds == 1 else _stacked(critics, self._critic(g))
         # the critic's pass in the actor's loss and the target networks need no gradient through
         # the CNN: they may run compiled; the actor, which also acts one step at a time, stays eager
-        self.critic = BatchedCritic(g, cfg.encoder, g, spec.obs_shape, spec.state_shape, spec.act_dim, cfg.hidden,
-                                    cfg.channels_last, cfg.compile_pooling, cfg.critic_reads_obs).to(self.device)
         self.target_actor = copy.deepcopy(self.actor).requires_grad_(False)
         if self.target_actor.cnn is not None:
             self.target_actor.cnn.compiled = cfg.compile_pooling
         self.target_critic = copy.deepcopy(self.critic).requires_grad_(False)
-        # Adam is element-wise, so one optimiser over stacked parameters equals one per agent;
-        # the fused kernel does the whole step in one pass over the parameters.
+        # Adam is element-wise, so one optimiser over stacked parameters equals one per agent
+        # (and per seed); the fused kernel does the whole step in one pass over the parameters.
         self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=cfg.actor_lr, fused=True)
         self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=cfg.critic_lr, fused=True)
-        self.buffer = ReplayBuffer(
-            cfg.buffer_capacity, g, spec.obs_shape, spec.act_dim,
-            spec.state_shape if cfg.encoder == "cnn" else None, groups=g,
+        self.buffers = [ReplayBuffer(
+            cfg.buffer_capacity, n, spec.obs_shape, spec.act_dim,
+            spec.state_shape if cfg.encoder == "cnn" else None, groups=n,
             prioritized=cfg.replay == "prioritized", alpha=cfg.per_alpha, eps=cfg.per_eps,
-        )
-        self._eye = torch.eye(g, device=self.device)
+        ) for _ in self.seeds]
+        self.buffer = self.buffers[0]
+        own = torch.arange(g, device=self.device) % n
+        self._own = own  # the agent slot each group's actor and reward belong to
+        self._mask = (torch.arange(n, device=self.device)[None, :] == own[:, None]).float()[:, None, :, None]
         self.updates = 0
+
+    def _actor(self, groups: int) -> BatchedActor:
+        cfg, spec = self.cfg, self.spec
+        return BatchedActor(groups, cfg.encoder, spec.obs_shape, spec.act_dim, cfg.hidden, spec.act_high,
+                            cfg.channels_last).to(self.device)
+
+    def _critic(self, groups: int) -> BatchedCritic:
+        cfg, spec = self.cfg, self.spec
+        return BatchedCritic(groups, cfg.encoder, spec.n_agents, spec.obs_shape, spec.state_shape, spec.act_dim,
+                             cfg.hidden, cfg.channels_last, cfg.compile_pooling, cfg.critic_reads_obs).to(self.device)
+
+    def seed_actor(self, k: int = 0) -> BatchedActor:
+        """Seed ``k``'s actors as a module of their own (the learner's own when it has one seed)."""
+        if self.n_seeds == 1:
+            return self.actor
+        actor = self._actor(self.spec.n_agents)
+        actor.load_state_dict(_seed_slice(self.actor.state_dict(), k, self.n_seeds))
+        return actor
 
     # -- acting ----------------------------------------------------------------------------
 
     @torch.no_grad()
     def act(self, obs: np.ndarray, explore: bool = True) -> np.ndarray:
-        """Joint action ``(A, act_dim)`` for the joint observation ``(A, *obs_shape)``."""
-        x = torch.as_tensor(obs, dtype=torch.float32, device=self.device)[:, None]
-        a = self.actor(x)[:, 0].cpu().numpy().astype(np.float64)
+        """Joint action ``(A, act_dim)`` for the joint observation ``(A, *obs_shape)``; with
+        several seeds, ``(S, A, act_dim)`` for ``(S, A, *obs_shape)``."""
+        single = obs.ndim == 1 + len(self.spec.obs_shape)
+        x = torch.as_tensor(obs, dtype=torch.float32, device=self.device).reshape(self.groups, 1, *self.spec.obs_shape)
+        a = self.actor(x)[:, 0].cpu().numpy().astype(np.float64).reshape(self.n_seeds, self.spec.n_agents, -1)
         if explore and self.cfg.noise_std > 0:
             high = self.spec.act_high
-            a = np.clip(a + self.rng.normal(0.0, self.cfg.noise_std * high, a.shape), -high, high)
-        return a
+            for k, rng in enumerate(self.rngs):
+                a[k] = np.clip(a[k] + rng.normal(0.0, self.cfg.noise_std * high, a[k].shape), -high, high)
+        return a[0] if single else a
 
     def random_actions(self) -> np.ndarray:
-        """Uniform actions for the warm-up episodes, from the learner's own RNG."""
+        """Uniform actions for the warm-up episodes, from each seed's own RNG: ``(A, act)``,
+        or ``(S, A, act)`` with several seeds."""
         high = self.spec.act_high
-        return self.rng.uniform(-high, high, (self.spec.n_agents, self.spec.act_dim))
+        a = [rng.uniform(-high, high, (self.spec.n_agents, self.spec.act_dim)) for rng in self.rngs]
+        return a[0] if self.n_seeds == 1 else np.stack(a)
 
     # -- learning --------------------------------------------------------------------------
 
     def ready(self) -> bool:
-        return len(self.buffer) >= self.cfg.batch_size
+        return all(len(b) >= self.cfg.batch_size for b in self.buffers)
 
-    def update(self, progress: float) -> dict[str, float]:
-        """One update of every agent on its own minibatch; ``progress`` in [0, 1] anneals beta."""
+    def update(self, progress: float) -> dict[str, float] | list[dict[str, float]]:
+        """One update of every agent (of every seed) on its own minibatch; ``progress`` in
+        [0, 1] anneals beta. Diagnostics as :meth:`update_on_batch`'s, one dict per seed
+        when there are several."""
         cfg = self.cfg
         beta = cfg.per_beta0 + (1.0 - cfg.per_beta0) * min(max(progress, 0.0), 1.0)
-        batch = self.buffer.sample(self.rng, cfg.batch_size, beta=beta, shared=cfg.shared_minibatch)
-        losses, td = self.update_on_batch(batch)
-        self.buffer.update_priorities(batch.slots, td)
-        return losses
+        batches = [buf.sample(rng, cfg.batch_size, beta=beta, shared=cfg.shared_minibatch)
+                   for buf, rng in zip(self.buffers, self.rngs)]
+        losses, td = self._update(batches[0] if self.n_seeds == 1 else Batch.concat(batches))
+        n = self.spec.n_agents
+        for k, (buf, b) in enumerate(zip(self.buffers, batches)):
+            buf.update_priorities(b.slots, td[k * n:(k + 1) * n])
+        return losses[0] if self.n_seeds == 1 else losses
 
     def _tensor(self, x: np.ndarray | None) -> torch.Tensor | None:
         """The array as a tensor without a copy where its strides allow (the replay hands
@@ -120,38 +186,51 @@ class MADDPG:
         return torch.as_tensor(x, device=self.device)
 
     def update_on_batch(self, batch: Batch) -> tuple[dict[str, float], np.ndarray]:
-        """Critic, actor and target updates on given minibatches; returns losses and TD errors."""
-        cfg, g = self.cfg, self.spec.n_agents
+        """Critic, actor and target updates on given minibatches (one learner seed); returns
+        the diagnostics (losses, mean |Q|, mean |pre-tanh|, share of saturated actions) and
+        the TD errors."""
+        if self.n_seeds != 1:
+            raise ValueError("update_on_batch takes one seed's minibatches; a learner of several seeds uses update")
+        losses, td = self._update(batch)
+        return losses[0], td
+
+    def _update(self, batch: Batch) -> tuple[list[dict[str, float]], np.ndarray]:
+        cfg, g, n, s = self.cfg, self.groups, self.spec.n_agents, self.n_seeds
         obs, next_obs = self._tensor(batch.obs), self._tensor(batch.next_obs)  # (G, B, A, *obs)
         actions, rewards = self._tensor(batch.actions), self._tensor(batch.rewards)
         not_done = 1.0 - self._tensor(batch.terminated).float()
         weights = self._tensor(batch.weights)
-        own = torch.arange(g, device=self.device)
+        groups = torch.arange(g, device=self.device)
         critic_in = self._tensor(batch.state) if cfg.encoder == "cnn" else obs
         next_critic_in = self._tensor(batch.next_state) if cfg.encoder == "cnn" else next_obs
 
         with torch.no_grad():
             next_joint = self._target_actions(next_obs)
             q_next = self.target_critic(next_critic_in, next_joint, next_obs)
-            y = rewards[own, :, own] + cfg.gamma * not_done * q_next
+            y = rewards[groups, :, self._own] + cfg.gamma * not_done * q_next
 
         q = self.critic(critic_in, actions, obs)
         td = y - q
-        critic_loss = (weights * td.pow(2)).mean(dim=1).sum()
+        critic_per_group = (weights * td.pow(2)).mean(dim=1)
+        critic_loss = critic_per_group.sum()
         self.critic_opt.zero_grad(set_to_none=True)
         critic_loss.backward()
         self._clip(self.critic)
         self.critic_opt.step()
 
-        own_obs = torch.diagonal(obs, dim1=0, dim2=2).movedim(-1, 0)  # (G, B, *obs), a view
+        if s == 1:
+            own_obs = torch.diagonal(obs, dim1=0, dim2=2).movedim(-1, 0)  # (G, B, *obs), a view
+        else:  # group (k, i) reads agent i's slot of its own minibatches
+            own_obs = torch.diagonal(obs.unflatten(0, (s, n)), dim1=1, dim2=3).movedim(-1, 1).flatten(0, 1)
         pre = self.actor.pre_activation(own_obs)  # (G, B, act)
         mine = torch.tanh(pre) * self.actor.high
-        mask = self._eye[:, None, :, None]  # agent g's own slot in minibatch g
+        mask = self._mask  # agent g's own slot in minibatch g
         joint = actions * (1 - mask) + mine[:, :, None, :] * mask
         self.critic.requires_grad_(False)
         q_pi = self.critic(critic_in, joint, obs)
         # openai/maddpg's policy loss: -Q plus a small penalty on the pre-tanh output
-        actor_loss = -q_pi.mean(dim=1).sum() + cfg.policy_reg * pre.pow(2).mean(dim=(1, 2)).sum()
+        actor_per_group = -q_pi.mean(dim=1) + cfg.policy_reg * pre.pow(2).mean(dim=(1, 2))
+        actor_loss = actor_per_group.sum()
         self.actor_opt.zero_grad(set_to_none=True)
         actor_loss.backward()
         self.critic.requires_grad_(True)
@@ -161,11 +240,15 @@ class MADDPG:
         self._soft_update()
         self.updates += 1
         with torch.no_grad():
-            saturated = (mine.abs() >= SATURATION * self.actor.high).float().mean()
-        losses = {"critic_loss": critic_loss.item() / g, "actor_loss": actor_loss.item() / g,
-                  "q_abs": q.detach().abs().mean().item(), "preact_abs": pre.detach().abs().mean().item(),
-                  "saturation": saturated.item()}
-        return losses, td.detach().cpu().numpy()
+            per_seed = {
+                "critic_loss": critic_per_group.detach().view(s, n).sum(1) / n,
+                "actor_loss": actor_per_group.detach().view(s, n).sum(1) / n,
+                "q_abs": q.detach().abs().reshape(s, -1).mean(1),
+                "preact_abs": pre.detach().abs().reshape(s, -1).mean(1),
+                "saturation": (mine.abs() >= SATURATION * self.actor.high).float().reshape(s, -1).mean(1),
+            }
+            values = {k: v.tolist() for k, v in per_seed.items()}
+        return [{k: v[i] for k, v in values.items()} for i in range(s)], td.detach().cpu().numpy()
 
     def _target_actions(self, next_obs: torch.Tensor) -> torch.Tensor:
         """``mu'_j(o'_j)`` for every agent ``j`` of every minibatch: ``(G, B, A, act)``.
@@ -178,19 +261,21 @@ class MADDPG:
         ``(G, B, H, W, A, C)`` in memory, every chunk is a view: no copy.
         """
         g, b = next_obs.shape[:2]
+        s, n = self.n_seeds, self.spec.n_agents
         if self.cfg.shared_minibatch:  # one minibatch, repeated: run it once
             acts = self.target_actor(next_obs[0].transpose(0, 1))  # (A, B, act)
             return acts.transpose(0, 1)[None].expand(g, -1, -1, -1)
-        per_actor = next_obs.movedim(2, 0).reshape(g, g * b, *next_obs.shape[3:])  # (A, G*B, *obs)
-        rows = max(1, self.cfg.forward_chunk // g)
+        # actor (k, j) reads agent j's next observations in all n minibatches of seed k
+        per_actor = next_obs.unflatten(0, (s, n)).movedim(3, 1).reshape(g, n * b, *next_obs.shape[3:])
+        rows = max(1, self.cfg.forward_chunk // n)  # per actor, as many as one seed alone would take
         acts = torch.cat([self.target_actor(c) for c in per_actor.split(rows, dim=1)], dim=1)
-        return acts.reshape(g, g, b, -1).permute(1, 2, 0, 3)
+        return acts.reshape(s, n, n, b, -1).permute(0, 2, 3, 1, 4).reshape(g, b, n, -1)
 
     def _clip(self, module: torch.nn.Module) -> None:
         """Per-agent gradient-norm clipping (each agent's slice of the stacked parameters)."""
         if self.cfg.grad_clip <= 0:
             return
-        g = self.spec.n_agents
+        g = self.groups
         # (G, ...) views of each gradient: agent-major along the first axis in every layout
         # (a reshape of a channels-last convolution weight would copy, and scale the copy)
         per_agent = [p.grad.unflatten(0, (g, -1)) for p in module.parameters() if p.grad is not None]
@@ -209,30 +294,36 @@ class MADDPG:
 
     def state_dict(self) -> dict:
         return {
+            "seeds": list(self.seeds),
             "actor": self.actor.state_dict(),
             "critic": self.critic.state_dict(),
             "target_actor": self.target_actor.state_dict(),
             "target_critic": self.target_critic.state_dict(),
             "actor_opt": self.actor_opt.state_dict(),
             "critic_opt": self.critic_opt.state_dict(),
-            "buffer": self.buffer.state_dict(),
-            "rng": self.rng.bit_generator.state,
+            "buffers": [b.state_dict() for b in self.buffers],
+            "rngs": [r.bit_generator.state for r in self.rngs],
             "torch_rng": torch.get_rng_state(),
             "updates": self.updates,
         }
 
     def load_state_dict(self, d: dict) -> None:
+        if list(d["seeds"]) != self.seeds:
+            raise ValueError(f"checkpoint of seeds {list(d['seeds'])}, learner of seeds {self.seeds}")
         self.actor.load_state_dict(d["actor"])
         self.critic.load_state_dict(d["critic"])
         self.target_actor.load_state_dict(d["target_actor"])
         self.target_critic.load_state_dict(d["target_critic"])
         self.actor_opt.load_state_dict(d["actor_opt"])
         self.critic_opt.load_state_dict(d["critic_opt"])
-        self.buffer.load_state_dict(d["buffer"])
-        self.rng.bit_generator.state = d["rng"]
+        for buf, state in zip(self.buffers, d["buffers"], strict=True):
+            buf.load_state_dict(state)
+        for rng, state in zip(self.rngs, d["rngs"], strict=True):
+            rng.bit_generator.state = state
         torch.set_rng_state(d["torch_rng"])
         self.updates = d["updates"]
 
-    def policy_state_dict(self) -> dict:
-        """Just what acting needs (for evaluation checkpoints)."""
-        return {"actor": self.actor.state_dict()}
+    def policy_state_dict(self, k: int = 0) -> dict:
+        """Just what acting needs (for evaluation checkpoints): seed ``k``'s actors, in the
+        single-seed learner's shapes."""
+        return {"actor": self.seed_actor(k).state_dict()}

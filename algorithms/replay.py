@@ -36,6 +36,22 @@ class Batch(NamedTuple):
     next_state: np.ndarray | None
     weights: np.ndarray  # (G, B) importance weights (ones for uniform replay)
 
+    @classmethod
+    def concat(cls, batches: "list[Batch]") -> "Batch":
+        """Several learners' (seeds') minibatches as one, along the group axis; image frames
+        keep the buffer's channels-last memory order (the concatenation runs on it)."""
+        def join(arrays):
+            if arrays[0] is None:
+                return None
+            a = arrays[0]
+            if a.ndim >= 5:  # (G, B, *lead, C, H, W) views of (G, B, H, W, *lead, C) memory
+                order = _to_logical(a.ndim - 5, 2)
+                back = np.argsort(order)
+                return np.concatenate([x.transpose(back) for x in arrays]).transpose(order)
+            return np.concatenate(arrays)
+
+        return cls(*(join([getattr(b, f) for b in batches]) for f in cls._fields))
+
 
 class ReplayBuffer:
     """A ring of frames; ``groups`` minibatches (one per agent) are drawn per sample."""

@@ -58,6 +58,12 @@ properties:
     type: integer
     minimum: 1
     default: 10
+  batch_seeds:
+    description: 'train all train_seeds of a MADDPG-family method x scenario in one job, one learner of
+      S seeds (scripts/bench_seeds.py: 1.05x per core at S = 3 on a 2-core machine, so off by default;
+      it cuts the job count)'
+    type: boolean
+    default: false
   gif:
     description: render one seeded episode per method at the default scenario
     type: boolean

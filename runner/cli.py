@@ -63,7 +63,8 @@ def keyed_checkpoint(args: argparse.Namespace, method: str, env_cfg: EnvConfig, 
     from runner.files import run_key
 
     learner = {k: v for k, v in fieldspec.to_dict(cfg).items() if k != "checkpoint_every"}  # not what it computes
-    key = run_key({"method": method, "seed": args.seed, "env": fieldspec.to_dict(env_cfg), "learner": learner})
+    seed = args.seed if getattr(args, "seeds", None) is None else list(args.seeds)
+    key = run_key({"method": method, "seed": seed, "env": fieldspec.to_dict(env_cfg), "learner": learner})
     return args.checkpoint_dir / f"checkpoint-{key}{suffix}"
 
 
@@ -129,6 +130,9 @@ def train_main(argv: list[str] | None = None) -> None:
                        "refuses one that belongs to another run")
     where.add_argument("--checkpoint-dir", type=Path, help="folder of checkpoints keyed by the run's identity "
                        "(method, seed, resolved configs): the same run resumes, a changed one starts afresh")
+    parser.add_argument("--seeds", type=int, nargs="+", metavar="SEED",
+                        help="MADDPG family: train these seeds at once in one learner (one grouped computation); "
+                             "--out must then contain {seed}, each seed's folder")
     parser.add_argument("--checkpoint-every", type=int, default=None,
                         help="episodes between checkpoints (default 5: a few minutes of work at the paper's "
                              "settings; for ps_ppo it sets PPOConfig.checkpoint_every)")
@@ -139,7 +143,17 @@ def train_main(argv: list[str] | None = None) -> None:
 def _train(args: argparse.Namespace) -> None:
     env_cfg = load_scenario(args.scenario, args.env)
     overrides = parse_pairs(args.learner, "learner")
-    writable_folder(args.out)
+    if args.seeds is not None:
+        if args.method not in METHODS:
+            raise ValueError(f"--seeds: only the MADDPG family trains several seeds in one learner, not {args.method!r}")
+        if "{seed}" not in str(args.out):
+            raise ValueError("--out: with --seeds it must contain {seed} (each seed's output folder)")
+        if len(set(args.seeds)) != len(args.seeds):
+            raise ValueError(f"--seeds: seeds must be distinct, got {args.seeds}")
+        for seed in args.seeds:
+            writable_folder(Path(str(args.out).replace("{seed}", str(seed))))
+    else:
+        writable_folder(args.out)
     if args.method in HEURISTICS:
         raise ValueError(f"method {args.method!r} needs no training; evaluate it directly")
     if args.method == "ps_ppo":
@@ -159,7 +173,13 @@ def _train(args: argparse.Namespace) -> None:
         if every < 1:
             raise ValueError("--checkpoint-every: must be >= 1")
         ckpt = keyed_checkpoint(args, args.method, env_cfg, cfg, ".pt")
-        train_learner(args.method, env_cfg, cfg, args.seed, args.out, ckpt, every)
+        if args.seeds is None:
+            train_learner(args.method, env_cfg, cfg, args.seed, args.out, ckpt, every)
+        else:
+            from runner.train import train_learners
+
+            outs = [Path(str(args.out).replace("{seed}", str(s))) for s in args.seeds]
+            train_learners(args.method, env_cfg, cfg, list(args.seeds), outs, ckpt or outs[0] / "checkpoint.pt", every)
 
 
 def make_policy(method: str, policy_path: Path | None, threads: int = 1):

@@ -19,9 +19,10 @@ import torch
 # /2: the batched networks flatten CNN features in (h, w, C) order, so the first layer of a
 # /1 file's heads would silently read permuted features; /3: observations may carry pose
 # planes and the CNN critic reads them, so /2 heads have other shapes; /4: a content hash
-# and a body that loads without running code (see MAGIC); older files are refused
-CHECKPOINT_FORMAT = "auv-search-checkpoint/4"
-LOG_KEYS = frozenset({"curve"})  # checkpoint entries that are logs, not state
+# and a body that loads without running code (see MAGIC); /5: a learner may hold several
+# seeds (per-seed replays, RNG streams and curves); older files are refused
+CHECKPOINT_FORMAT = "auv-search-checkpoint/5"
+LOG_KEYS = frozenset({"curve", "curves"})  # checkpoint entries that are logs, not state
 
 
 class CheckpointError(RuntimeError):

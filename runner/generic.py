@@ -61,37 +61,58 @@ def stack_obs(env, obs: dict) -> np.ndarray:
     return np.stack([obs[a] for a in env.possible_agents]).astype(np.float32, copy=False)
 
 
-def play_episode(env, learner: MADDPG, seed: int, warm: bool, to_env: Callable[[np.ndarray], Any],
-                 learn: Callable[[int], dict[str, float] | None]) -> tuple[np.ndarray, list[dict[str, float]]]:
-    """One episode of Algorithm 1: act (uniformly at random while ``warm``), store every
-    transition, and after each step ``t`` past the warm-up call ``learn(t)``, which updates
-    the learner when one is due and returns its losses (or None).
+def play_episodes(envs: list, learner: MADDPG, seeds: list[int], warm: bool, to_env: Callable[[np.ndarray], Any],
+                  learn: Callable[[int], list[dict[str, float]] | None]) -> tuple[np.ndarray, list[list[dict]]]:
+    """One episode of Algorithm 1 in each of the learner's seeds' envs, in lockstep: act
+    (uniformly at random while ``warm``), store every transition in that seed's replay, and
+    after each step ``t`` past the warm-up call ``learn(t)``, which updates the learner when
+    one is due and returns one dict of diagnostics per seed (or None).
 
-    Returns the per-agent returns and the losses of the episode's updates.
+    Returns the per-agent returns ``(S, A)`` and, per seed, the diagnostics of its updates.
     """
-    names = env.possible_agents
+    if len(envs) != learner.n_seeds or len(seeds) != learner.n_seeds:
+        raise ValueError(f"{learner.n_seeds} learner seeds, {len(envs)} envs and {len(seeds)} episode seeds")
+    names = envs[0].possible_agents
     keeps_state = learner.buffer.state is not None  # only the CNN critic reads the global state
-    obs, _ = env.reset(seed=seed)
-    o = stack_obs(env, obs)
-    learner.buffer.start_episode(o, env.state() if keeps_state else None)
-    returns = np.zeros(len(names))
-    losses: list[dict[str, float]] = []
+    o = np.empty((len(envs), len(names), *learner.spec.obs_shape), dtype=np.float32)
+    for k, (env, buf, seed) in enumerate(zip(envs, learner.buffers, seeds)):
+        obs, _ = env.reset(seed=seed)
+        o[k] = stack_obs(env, obs)
+        buf.start_episode(o[k], env.state() if keeps_state else None)
+    returns = np.zeros((len(envs), len(names)))
+    losses: list[list[dict[str, float]]] = [[] for _ in envs]
     t = 0
-    while env.agents:
-        a = learner.random_actions() if warm else learner.act(o, explore=True)
-        obs, rewards, terms, _, _ = env.step({n: to_env(a[i]) for i, n in enumerate(names)})
-        if env.agents and len(env.agents) != len(names):
-            raise ValueError("an agent left the episode early; the learner needs every agent until the end")
-        o = stack_obs(env, obs)
-        r = np.array([rewards[n] for n in names], dtype=np.float64)
-        returns += r
-        learner.buffer.add(a, r, bool(any(terms.values())), o, env.state() if keeps_state else None)
+    while envs[0].agents:
+        a = learner.random_actions() if warm else learner.act(o if len(envs) > 1 else o[0], explore=True)
+        a = a.reshape(len(envs), len(names), -1)
+        for k, (env, buf) in enumerate(zip(envs, learner.buffers)):
+            obs, rewards, terms, _, _ = env.step({n: to_env(a[k, i]) for i, n in enumerate(names)})
+            if len(env.agents) != (len(names) if envs[0].agents else 0):
+                raise ValueError("an agent left the episode early; the learner needs every agent until the end, "
+                                 "and every seed's episode must last as long")
+            o[k] = stack_obs(env, obs)
+            r = np.array([rewards[n] for n in names], dtype=np.float64)
+            returns[k] += r
+            buf.add(a[k], r, bool(any(terms.values())), o[k], env.state() if keeps_state else None)
         t += 1
         if not warm:
             out = learn(t)
             if out is not None:
-                losses.append(out)
+                for k in range(len(envs)):
+                    losses[k].append(out[k])
     return returns, losses
+
+
+def play_episode(env, learner: MADDPG, seed: int, warm: bool, to_env: Callable[[np.ndarray], Any],
+                 learn: Callable[[int], dict[str, float] | None]) -> tuple[np.ndarray, list[dict[str, float]]]:
+    """:func:`play_episodes` for a learner of one seed: per-agent returns and the
+    diagnostics of the episode's updates."""
+    def learn_one(t: int) -> list[dict[str, float]] | None:
+        out = learn(t)
+        return None if out is None else [out]
+
+    returns, losses = play_episodes([env], learner, [seed], warm, to_env, learn_one)
+    return returns[0], losses[0]
 
 
 def train_parallel_env(env, cfg: LearnerConfig, seed: int) -> tuple[MADDPG, list[dict[str, Any]]]:

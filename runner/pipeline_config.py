@@ -44,6 +44,9 @@ class PipelineConfig(fieldspec.Config):
     eval_episodes: int = spec(10, "evaluation episodes per method, scenario and seed (seeds shared)", minimum=1)
     threads: int = spec(1, "torch threads per job (results are bit-identical only at a fixed count)", minimum=1)
     checkpoint_every: int = spec(10, "training episodes between checkpoints", minimum=1)
+    batch_seeds: bool = spec(False, "train all train_seeds of a MADDPG-family method x scenario in one job, one "
+                                    "learner of S seeds (scripts/bench_seeds.py: 1.05x per core at S = 3 on a "
+                                    "2-core machine, so off by default; it cuts the job count)")
     gif: bool = spec(True, "render one seeded episode per method at the default scenario")
     scenario: dict = spec({}, "EnvConfig keys common to every scenario")
     sweeps: dict = spec({"n_agents": [3, 6, 9], "auv_speed": [1.0, 2.0, 3.0], "sonar_radius": [100.0, 200.0, 300.0]},

@@ -20,11 +20,12 @@ import torch
 import fieldspec
 from algorithms.config import LearnerConfig
 from algorithms.maddpg import MADDPG, AgentSpec
+from algorithms.networks import BatchedActor
 from benchmark.config import EnvConfig
 from benchmark.env import AUVSearchEnv
 from benchmark.metrics import METRIC_NAMES
 from runner.files import load_checkpoint, save_checkpoint, write_json, write_table
-from runner.generic import episode_seed, play_episode, stack_obs
+from runner.generic import episode_seed, play_episodes, stack_obs
 from runner.provenance import provenance
 
 
@@ -114,96 +115,135 @@ def train_learner(
     stop_after: int | None = None,
 ) -> pd.DataFrame:
     """Train one learner; ``stop_after`` ends early after that many episodes (for tests)."""
-    out_dir = Path(out_dir)
-    checkpoint_path = Path(checkpoint_path) if checkpoint_path else out_dir / "checkpoint.pt"
+    return train_learners(method, env_cfg, learner_cfg, [seed], [out_dir], checkpoint_path, checkpoint_every,
+                          stop_after)[0]
+
+
+def train_learners(
+    method: str,
+    env_cfg: EnvConfig,
+    learner_cfg: LearnerConfig,
+    seeds: list[int],
+    out_dirs: list[str | Path],
+    checkpoint_path: str | Path | None = None,
+    checkpoint_every: int = 5,
+    stop_after: int | None = None,
+) -> list[pd.DataFrame]:
+    """Train ``len(seeds)`` independent seeds in one learner (one grouped computation,
+    :class:`MADDPG` with several seeds), each seed's outputs in its own ``out_dirs`` entry,
+    the same files a single-seed run writes; one checkpoint holds them all."""
+    if len(seeds) != len(out_dirs) or len(set(seeds)) != len(seeds):
+        raise ValueError(f"seeds: {len(seeds)} distinct seeds need as many output folders, got {seeds}, {out_dirs}")
+    out_dirs = [Path(d) for d in out_dirs]
+    checkpoint_path = Path(checkpoint_path) if checkpoint_path else out_dirs[0] / "checkpoint.pt"
     torch.set_num_threads(learner_cfg.threads)
-    env = AUVSearchEnv(env_cfg)
-    spec = agent_spec(env)
-    learner = MADDPG(learner_cfg, spec, seed)
-    curve: list[dict[str, Any]] = []
+    envs = [AUVSearchEnv(env_cfg) for _ in seeds]
+    spec = agent_spec(envs[0])
+    learner = MADDPG(learner_cfg, spec, seeds)
+    curves: list[list[dict[str, Any]]] = [[] for _ in seeds]
     start_episode = 0
+    identity_seed = seeds[0] if len(seeds) == 1 else list(seeds)
+    label = f"{method} seed {seeds[0]}" if len(seeds) == 1 else f"{method} seeds {','.join(map(str, seeds))}"
     if checkpoint_path.exists():
         ckpt = load_checkpoint(checkpoint_path)
-        if ckpt["method"] != method or ckpt["seed"] != seed or ckpt["learner"] != fieldspec.to_dict(learner_cfg) \
-                or ckpt["env"] != fieldspec.to_dict(env_cfg):
+        if ckpt["method"] != method or ckpt["seed"] != identity_seed \
+                or ckpt["learner"] != fieldspec.to_dict(learner_cfg) or ckpt["env"] != fieldspec.to_dict(env_cfg):
             raise ValueError(f"checkpoint {checkpoint_path} belongs to a different run; remove it to start afresh")
         learner.load_state_dict(ckpt["learner_state"])
-        curve, start_episode = ckpt["curve"], ckpt["episode"]
-        print(f"resuming {method} seed {seed} from episode {start_episode}", flush=True)
+        curves, start_episode = ckpt["curves"], ckpt["episode"]
+        print(f"resuming {label} from episode {start_episode}", flush=True)
 
     cfg = learner_cfg
     steps = env_cfg.max_cycles
     learn_steps = max(1, (cfg.episodes - cfg.warmup_episodes) * steps)
-    progress = Progress(cfg.episodes, start_episode, f"{method} seed {seed}")
-    names = env.possible_agents
+    progress = Progress(cfg.episodes, start_episode, label)
+    names = envs[0].possible_agents
     end = cfg.episodes if stop_after is None else min(cfg.episodes, start_episode + stop_after)
-    policy = LearnedPolicy.from_learner(learner, method)
+    policies = [LearnedPolicy.from_learner(learner, method, k) for k in range(len(seeds))]
     for ep in range(start_episode, end):
 
-        def learn(t: int) -> dict[str, float] | None:
+        def learn(t: int) -> list[dict[str, float]] | None:
             if t % cfg.update_every or not learner.ready():
                 return None
-            return learner.update(progress=((ep - cfg.warmup_episodes) * steps + t) / learn_steps)
+            out = learner.update(progress=((ep - cfg.warmup_episodes) * steps + t) / learn_steps)
+            return [out] if len(seeds) == 1 else out
 
         warm = ep < cfg.warmup_episodes
         started = time.perf_counter()
-        returns, losses = play_episode(env, learner, episode_seed(seed, ep), warm, lambda a: a, learn)
-        final = env.metrics()
-        row = {"method": method, "seed": seed, "episode": ep, "warmup": warm, "team_return": float(returns.sum()),
-               **{f"return_{n}": float(returns[i]) for i, n in enumerate(names)},
-               **{k: (float(np.mean([l[k] for l in losses])) if losses else np.nan) for k in DIAGNOSTICS},
-               **{m: (np.nan if final[m] is None else final[m]) for m in METRIC_NAMES}}
-        if due_for_evaluation(ep, cfg):
-            row.update(periodic_evaluation(policy, env_cfg, cfg.eval_episodes))
-        row["wall_s"] = time.perf_counter() - started
-        curve.append(row)
-        warn_if_saturated(row, method, seed)
-        progress.update(ep, row)
+        returns, losses = play_episodes(envs, learner, [episode_seed(s, ep) for s in seeds], warm, lambda a: a, learn)
+        evaluate = due_for_evaluation(ep, cfg)
+        for k, (seed, env) in enumerate(zip(seeds, envs)):
+            final = env.metrics()
+            row = {"method": method, "seed": seed, "episode": ep, "warmup": warm,
+                   "team_return": float(returns[k].sum()),
+                   **{f"return_{n}": float(returns[k, i]) for i, n in enumerate(names)},
+                   **{d: (float(np.mean([l[d] for l in losses[k]])) if losses[k] else np.nan) for d in DIAGNOSTICS},
+                   **{m: (np.nan if final[m] is None else final[m]) for m in METRIC_NAMES}}
+            if evaluate:
+                row.update(periodic_evaluation(policies[k].refreshed(), env_cfg, cfg.eval_episodes))
+            row["wall_s"] = (time.perf_counter() - started) / len(seeds)  # each seed's share of the step
+            curves[k].append(row)
+            warn_if_saturated(row, method, seed)
+        progress.update(ep, curves[0][-1])
         if (ep + 1) % checkpoint_every == 0 or ep + 1 == cfg.episodes:
             save_checkpoint(checkpoint_path, {
-                "method": method, "seed": seed, "episode": ep + 1, "curve": curve,
+                "method": method, "seed": identity_seed, "episode": ep + 1, "curves": curves,
                 "learner": fieldspec.to_dict(learner_cfg), "env": fieldspec.to_dict(env_cfg),
                 "learner_state": learner.state_dict(),
             })
     progress.close()
-    df = pd.DataFrame(curve)
-    if len(curve) == cfg.episodes:
+    frames = [pd.DataFrame(c) for c in curves]
+    if len(curves[0]) == cfg.episodes:
         if learner.updates == 0:
             raise ValueError(
-                f"{method} seed {seed}: the run made no update (episodes {cfg.episodes}, warmup_episodes "
+                f"{label}: the run made no update (episodes {cfg.episodes}, warmup_episodes "
                 f"{cfg.warmup_episodes}, batch_size {cfg.batch_size}, update_every {cfg.update_every}); "
                 "no policy is written for an untrained actor"
             )
         config = {"method": method, "env": fieldspec.to_dict(env_cfg), "learner": fieldspec.to_dict(learner_cfg)}
-        save_checkpoint(out_dir / "policy.pt", {"kind": "maddpg", **config, "seed": seed, "spec": spec.__dict__,
-                                               "policy": learner.policy_state_dict()})
-        write_table(out_dir / "curve.csv", df)
-        write_json(out_dir / "provenance.json", provenance(config, seed, learner_cfg.threads))
-    return df
+        for k, (seed, out_dir) in enumerate(zip(seeds, out_dirs)):
+            save_checkpoint(out_dir / "policy.pt", {"kind": "maddpg", **config, "seed": seed, "spec": spec.__dict__,
+                                                   "policy": learner.policy_state_dict(k)})
+            write_table(out_dir / "curve.csv", frames[k])
+            prov = provenance(config, seed, learner_cfg.threads)
+            if len(seeds) > 1:
+                prov["trained_with_seeds"] = list(seeds)  # one learner, one grouped computation
+            write_json(out_dir / "provenance.json", prov)
+    return frames
 
 
 class LearnedPolicy:
     """A trained actor as an evaluation policy: deterministic, no exploration noise."""
 
     @classmethod
-    def from_learner(cls, learner: MADDPG, method: str) -> "LearnedPolicy":
+    def from_learner(cls, learner: MADDPG, method: str, k: int = 0) -> "LearnedPolicy":
+        """Seed ``k``'s actors of a learner in training (see :meth:`refreshed`)."""
         policy = cls.__new__(cls)
-        policy.learner, policy.method = learner, method
+        policy.learner, policy.method, policy.k = learner, method, k
+        policy.spec, policy.actor = learner.spec, learner.seed_actor(k)
         return policy
+
+    def refreshed(self) -> "LearnedPolicy":
+        """Itself, holding the learner's current weights (a learner of several seeds hands
+        out copies of each seed's actors, taken afresh here)."""
+        if self.learner.n_seeds > 1:
+            self.actor = self.learner.seed_actor(self.k)
+        return self
 
     def __init__(self, path: str | Path, threads: int = 1):
         payload = load_checkpoint(path)
         self.method = payload["method"]
-        spec = AgentSpec(**{k: (tuple(v) if isinstance(v, list) else v) for k, v in payload["spec"].items()})
-        # acting needs no replay: the smallest buffer the config allows
+        self.spec = AgentSpec(**{k: (tuple(v) if isinstance(v, list) else v) for k, v in payload["spec"].items()})
         cfg = LearnerConfig.from_mapping({**payload["learner"], "buffer_capacity": payload["learner"]["batch_size"],
                                           "threads": threads, "device": "cpu"})
-        self.learner = MADDPG(cfg, spec, seed=0)
-        self.learner.actor.load_state_dict(payload["policy"]["actor"])
+        torch.set_num_threads(threads)
+        self.actor = BatchedActor(self.spec.n_agents, cfg.encoder, self.spec.obs_shape, self.spec.act_dim,
+                                  cfg.hidden, self.spec.act_high, cfg.channels_last)
+        self.actor.load_state_dict(payload["policy"]["actor"])
         self.env_cfg = payload["env"]
 
     def reset(self, env, seed: int | None = None) -> None:
-        spec = self.learner.spec
+        spec = self.spec
         obs_shape = tuple(env.observation_space(env.possible_agents[0]).shape)
         if len(env.possible_agents) != spec.n_agents or obs_shape != tuple(spec.obs_shape):
             raise ValueError(
@@ -213,6 +253,8 @@ class LearnedPolicy:
             )
         self.env = env
 
+    @torch.no_grad()
     def act(self, obs: dict) -> dict:
-        a = self.learner.act(stack_obs(self.env, obs), explore=False)
+        x = torch.as_tensor(stack_obs(self.env, obs), dtype=torch.float32)[:, None]
+        a = self.actor(x)[:, 0].numpy().astype(np.float64)
         return {n: a[i] for i, n in enumerate(self.env.possible_agents)}

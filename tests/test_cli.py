@@ -72,3 +72,16 @@ def test_help_lists_every_config_key_with_its_default(capsys):
     for name in list(EnvConfig.__dataclass_fields__) + list(LearnerConfig.__dataclass_fields__):
         assert f"  {name} = " in text, name
     assert "policy_reg = 0.01" in text and "only a label" in text
+
+
+def test_several_seeds_train_in_one_learner_each_into_its_own_folder(tmp_path):
+    out = str(tmp_path / "run/seed~{seed}")
+    train_main(["--method", "maddpg", "--seeds", "4", "7", "--out", out, "--checkpoint-dir", str(tmp_path / "ck"),
+                *TINY, "--learner", "episodes=2", "warmup_episodes=1", "batch_size=4", "threads=1"])
+    for seed in (4, 7):
+        assert (tmp_path / f"run/seed~{seed}/policy.pt").exists()
+        assert (tmp_path / f"run/seed~{seed}/curve.csv").exists()
+    _fails(train_main, ["--method", "maddpg", "--seeds", "1", "2", "--out", str(tmp_path / "x"), *TINY],
+           "--out", "{seed}")
+    _fails(train_main, ["--method", "ps_ppo", "--seeds", "1", "2", "--out", out, *TINY], "--seeds", "ps_ppo")
+    _fails(train_main, ["--method", "maddpg", "--seeds", "1", "1", "--out", out, *TINY], "--seeds", "distinct")

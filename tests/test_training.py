@@ -9,7 +9,7 @@ import torch
 from algorithms.config import LearnerConfig
 from benchmark.config import EnvConfig
 from runner.files import CheckpointError, load_checkpoint, save_checkpoint
-from runner.train import train_learner
+from runner.train import train_learner, train_learners
 
 ENV = EnvConfig(n_agents=3, max_cycles=30)
 
@@ -126,3 +126,40 @@ def test_loading_never_runs_code_from_the_file(tmp_path):
     with pytest.raises(CheckpointError):
         load_checkpoint(bare)
     assert not marker.exists()
+
+
+@pytest.mark.parametrize("method", ["per_cmaddpg", "maddpg"])
+def test_seeds_batched_in_one_learner_equal_their_single_seed_runs(tmp_path, method):
+    """Seed k of a learner of seeds (3, 5, 8) computes what the single-seed learner of seed
+    k computes: its own replay, priorities, noise, minibatches and initial weights, inside
+    one grouped computation. Bit for bit for the first few dozen updates; then float32
+    round-off appears (about 1e-9 in one bias after 35 updates, seen by scripts in the
+    closing note): torch's sum reductions pick their vectorisation by the tensor's shape,
+    so the bias gradient of a 1-wide layer summed over B samples is added in another order
+    when there are 3 x 3 groups instead of 3. The bounds below are that round-off."""
+    seeds = [3, 5, 8]
+    # no periodic evaluation: a deterministic episode can cross a detection or a boundary hit
+    # on a 1e-7 change of a turn, which says nothing of the learner
+    cfg = _cfg(method, episodes=5, eval_interval=0)
+    batched = train_learners(method, ENV, cfg, seeds, [tmp_path / f"b{s}" for s in seeds], checkpoint_every=1)
+    for seed, got in zip(seeds, batched):
+        alone = train_learner(method, ENV, cfg, seed, tmp_path / f"s{seed}")
+        pd.testing.assert_frame_equal(alone.drop(columns="wall_s"), got.drop(columns="wall_s"), rtol=1e-4)
+        wa, wb = _weights(tmp_path / f"s{seed}/policy.pt"), _weights(tmp_path / f"b{seed}/policy.pt")
+        assert all(torch.allclose(wa[k], wb[k], rtol=1e-4, atol=1e-5) for k in wa)
+
+
+def test_a_batched_run_resumes_bit_identically_and_refuses_other_seeds(tmp_path):
+    seeds, cfg = [1, 2], _cfg("per_cmaddpg")
+    full = train_learners("per_cmaddpg", ENV, cfg, seeds, [tmp_path / "f1", tmp_path / "f2"], checkpoint_every=1)
+    ckpt = tmp_path / "cut.pt"
+    dirs = [tmp_path / "c1", tmp_path / "c2"]
+    train_learners("per_cmaddpg", ENV, cfg, seeds, dirs, ckpt, checkpoint_every=1, stop_after=2)
+    resumed = train_learners("per_cmaddpg", ENV, cfg, seeds, dirs, ckpt, checkpoint_every=1)
+    for a, b in zip(full, resumed):
+        pd.testing.assert_frame_equal(a.drop(columns="wall_s"), b.drop(columns="wall_s"))
+    for s in (1, 2):
+        wf, wr = _weights(tmp_path / f"f{s}/policy.pt"), _weights(tmp_path / f"c{s}/policy.pt")
+        assert all(torch.equal(wf[k], wr[k]) for k in wf)
+    with pytest.raises(ValueError, match="different run"):
+        train_learners("per_cmaddpg", ENV, cfg, [1, 3], dirs, ckpt)
