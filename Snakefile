@@ -102,7 +102,7 @@ if not PC.batch_seeds:
         params:
             out=lambda w, output: str(output.policy).rsplit("/", 1)[0],
             ckpt=lambda w: f"{CKPT}/{w.method}/{w.scenario}/seed{w.seed}",
-            learner=pairs(PC.learner, {"threads": PC.threads}),
+            learner=lambda w: pairs(PC.learner_for(w.scenario), {"threads": PC.threads}),
             every=PC.checkpoint_every,
         shell:
             "{PY} -m runner.cli train --method {wildcards.method} --scenario {input.scenario} --seed {wildcards.seed}"
@@ -132,7 +132,7 @@ else:  # batch_seeds: one job, one learner of every training seed (runner.train.
             out=lambda w: shlex.quote(f"{RES}/train/method~{w.method}/scenario~{w.scenario}/seed~{{seed}}"),
             seeds=" ".join(map(str, PC.train_seeds)),
             ckpt=lambda w: f"{CKPT}/{w.method}/{w.scenario}/seeds",
-            learner=pairs(PC.learner, {"threads": PC.threads}),
+            learner=lambda w: pairs(PC.learner_for(w.scenario), {"threads": PC.threads}),
             every=PC.checkpoint_every,
         shell:
             "{PY} -m runner.cli train --method {wildcards.method} --scenario {input.scenario} --seeds {params.seeds}"

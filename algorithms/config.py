@@ -58,6 +58,10 @@ class LearnerConfig(fieldspec.Config):
                                    "p_reg, there 1e-3, which here leaves most actions at the turn limit): keeps "
                                    "tanh out of saturation, where the actor's gradient vanishes",
                              source="ours", minimum=0)
+    final_layer_init: float = spec(0.0, "the actor's and critic's last layers start uniform in [-x, x] (DDPG, "
+                                        "Lillicrap et al. 2016, sec. 7: 3e-3), so every actor starts near a zero "
+                                        "turn; 0 keeps torch's default (3e-3 did not help PER-CMADDPG's seed 0: "
+                                        "docs/model.md)", source="ours", minimum=0)
     critic_reads_obs: bool = spec(True, "the CNN critic also reads all agents' observations, flattened, beside "
                                         "the global state (section 4.6); without them it cannot tell whose "
                                         "action is whose (the MLP critic always reads them)", source="ours")

@@ -119,13 +119,24 @@ class MADDPG:
 
     def _actor(self, groups: int) -> BatchedActor:
         cfg, spec = self.cfg, self.spec
-        return BatchedActor(groups, cfg.encoder, spec.obs_shape, spec.act_dim, cfg.hidden, spec.act_high,
-                            cfg.channels_last).to(self.device)
+        return self._small_last_layer(BatchedActor(groups, cfg.encoder, spec.obs_shape, spec.act_dim, cfg.hidden,
+                                                   spec.act_high, cfg.channels_last).to(self.device))
 
     def _critic(self, groups: int) -> BatchedCritic:
         cfg, spec = self.cfg, self.spec
-        return BatchedCritic(groups, cfg.encoder, spec.n_agents, spec.obs_shape, spec.state_shape, spec.act_dim,
-                             cfg.hidden, cfg.channels_last, cfg.compile_pooling, cfg.critic_reads_obs).to(self.device)
+        return self._small_last_layer(BatchedCritic(
+            groups, cfg.encoder, spec.n_agents, spec.obs_shape, spec.state_shape, spec.act_dim, cfg.hidden,
+            cfg.channels_last, cfg.compile_pooling, cfg.critic_reads_obs).to(self.device))
+
+    @torch.no_grad()
+    def _small_last_layer(self, module):
+        """DDPG's initialisation of the output layer (``final_layer_init``)."""
+        bound = self.cfg.final_layer_init
+        if bound > 0:
+            last = module.head.layers[-1]
+            last.weight.uniform_(-bound, bound)
+            last.bias.uniform_(-bound, bound)
+        return module
 
     def seed_actor(self, k: int = 0) -> BatchedActor:
         """Seed ``k``'s actors as a module of their own (the learner's own when it has one seed)."""

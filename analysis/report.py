@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from analysis import figures, stats, tables
+from analysis import cost, figures, stats, tables
 from analysis.schema import LOWER_IS_BETTER, PAPER_CONVERGENCE
 from algorithms.config import LearnerConfig
 from benchmark.config import EnvConfig
@@ -74,14 +74,46 @@ def what_f1_f2_reward(summary: pd.DataFrame) -> list[str]:
 
 
 def budget_lines(cfg: PipelineConfig) -> list[str]:
+    """The budget table: the paper's, the default scenario's, and the sweeps' where they differ."""
     env = EnvConfig.from_mapping(cfg.scenario)
-    learner, defaults = cfg.learner, LearnerConfig()
-    lines = []
+    defaults = LearnerConfig()
+    columns = {"default scenario": cfg.learner_for("default")}
+    if cfg.sweep_learner:
+        columns["sweep scenarios"] = cfg.learner_for("sweep")
+    lines = ["| setting | paper | " + " | ".join(columns) + " |", "|---" * (2 + len(columns)) + "|"]
     for key, paper in PAPER_BUDGET.items():
-        ours = env.max_cycles if key == "max_cycles" else learner.get(key, getattr(defaults, key))
-        flag = "" if ours == paper else "  **(differs from the paper)**"
-        lines.append(f"| {key} | {paper} | {ours} |{flag}")
+        ours = [env.max_cycles if key == "max_cycles" else c.get(key, getattr(defaults, key)) for c in columns.values()]
+        flag = "" if all(o == paper for o in ours) else "  **(differs from the paper)**"
+        lines.append(f"| {key} | {paper} | " + " | ".join(map(str, ours)) + f" |{flag}")
+    lines.append(f"| ps_ppo episodes | (no PPO in the paper) | {cfg.ppo.get('episodes', 'default')} |"
+                 + " |" * (len(columns) - 1))
     return lines
+
+
+def paper_cost_lines(curves: pd.DataFrame, cfg: PipelineConfig, benchmarks: Path) -> list[str]:
+    """The cost of ``config/paper.yaml``, projected from this run's measured times."""
+    paper_path = Path(__file__).resolve().parents[1] / "config" / "paper.yaml"
+    if not paper_path.exists():
+        return []
+    paper = load(paper_path)
+    measured, total, runs = cost.paper_projection(curves, cfg, paper, benchmarks)
+    if measured.empty:
+        return []
+    table = measured.assign(env_ms_per_step=measured.get("env_s_per_step", pd.Series(dtype=float)) * 1e3,
+                            update_ms=measured.get("update_s", pd.Series(dtype=float)) * 1e3)
+    table = table[[c for c in ("method", "scenario", "env_ms_per_step", "update_ms", "batch_size",
+                               "ppo_s_per_episode", "paper_core_hours_per_run") if c in table]]
+    return ["## What the paper's budget costs (config/paper.yaml), projected from this run", "",
+            "Measured here at one torch thread: a warm-up episode's time per step is the env's cost, a learning"
+            " episode's extra time per update the update's cost at this run's batch; the paper's run is"
+            f" {paper.learner.get('episodes')} episodes with an update every"
+            f" {paper.learner.get('update_every')} step(s) at batch {paper.learner.get('batch_size')}, its update"
+            " cost taken as proportional to the batch (an upper bound). PS-PPO from its jobs' benchmark files.",
+            "", table.round(3).to_markdown(index=False), "",
+            f"The whole paper grid trains {runs} runs ({len(paper.train_seeds)} seeds, every learner on every sweep"
+            f" and sensitivity scenario): about **{total:,.0f} core-hours** of training, plus its evaluations. Pairs"
+            " this run did not train take their method's default-scenario cost, scaled as PER-CMADDPG's cost"
+            " scales to that scenario.", ""]
 
 
 def main() -> None:
@@ -135,14 +167,13 @@ def main() -> None:
                " evaluation mean), heuristics over evaluation episodes. The two units are not pooled; with"
                " 2-3 seeds a learner's CI is wide and means little.", "",
                headline.to_markdown(index=False), "", *what_f1_f2_reward(summary), ""]
-    md += ["## Budget against the paper's", "",
-           "| setting | paper | this run |", "|---|---|---|", *budget_lines(cfg),
-           f"| ps_ppo episodes | (no PPO in the paper) | {cfg.ppo.get('episodes', 'default')} |", ""]
+    md += ["## Budget against the paper's", "", *budget_lines(cfg), ""]
     learner_eps = cfg.learner.get("episodes", LearnerConfig().episodes)
     if learner_eps < PAPER_BUDGET["episodes"]:
         md += [f"The learners here trained for **{learner_eps} episodes instead of the paper's {PAPER_BUDGET['episodes']}**"
                " (see the table): their numbers show what this budget buys, not what the paper's budget would."
                " `config/paper.yaml` runs the paper's budget.", ""]
+    md += paper_cost_lines(curves, cfg, args.results / "benchmarks")
     md += ["## Tables 3-5 regenerated", "",
            "Mean with a 95% percentile-bootstrap confidence interval over runs (column n says how many and"
            " which unit). f1-f3 are the paper's objectives on the fleet map (f3 counts cells at TPM >= xi);"

@@ -300,3 +300,16 @@ def test_invalid_hyperparameters_name_the_field(kwargs, field):
 def test_unknown_method_is_refused():
     with pytest.raises(ValueError, match="method"):
         LearnerConfig.for_method("qmix")
+
+
+@pytest.mark.parametrize("encoder", ["mlp", "cnn"])
+def test_final_layer_init_bounds_the_output_layers_of_actor_and_critic(encoder):
+    cfg = LearnerConfig(encoder=encoder, buffer_capacity=64, batch_size=8, threads=1, final_layer_init=3e-3)
+    learner = MADDPG(cfg, _spec(3), seed=0)
+    for net in (learner.actor, learner.critic, learner.target_actor, learner.target_critic):
+        last = net.head.layers[-1]
+        assert last.weight.abs().max() <= 3e-3 and last.bias.abs().max() <= 3e-3
+    obs = np.random.default_rng(0).random((3, *OBS)).astype(np.float32)
+    assert np.abs(learner.act(obs, explore=False)).max() < 0.05  # every actor starts near a zero turn
+    default = MADDPG(cfg.replace(final_layer_init=0.0), _spec(3), seed=0)
+    assert default.actor.head.layers[-1].weight.abs().max() > 3e-3  # torch's default initialisation

@@ -1,0 +1,106 @@
+"""What ``config/paper.yaml`` would cost, projected from this run's measured times.
+
+Per MADDPG-family method and scenario, a warm-up episode's wall time (no updates) is the
+env's cost per step; a learning episode's extra time over it, divided by its updates, is
+one update's cost at this run's batch. The paper's run is then ``episodes`` episodes of
+env steps plus an update every ``update_every`` steps after the warm-up, at the paper's
+batch, its update cost taken as growing in proportion to the batch (an upper bound: the
+measured cost per sample falls with the batch, ``scripts/bench_learner.py``). PS-PPO's
+cost per episode comes from its jobs' ``benchmark:`` files. Figures are core-hours at one
+torch thread, the thread count they were measured at.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from algorithms.config import LearnerConfig
+from benchmark.config import EnvConfig
+from runner.pipeline_config import LEARNERS, PipelineConfig
+
+
+def _benchmark_seconds(benchmarks: Path, rule: str, method: str, scenario: str) -> list[float]:
+    out = []
+    for path in sorted((benchmarks / rule / method / scenario).glob("*.tsv")):
+        try:
+            out.append(float(pd.read_csv(path, sep="\t").s.iloc[0]))
+        except Exception:  # noqa: BLE001 - a file from a failed job
+            continue
+    return out
+
+
+def measured_costs(curves: pd.DataFrame, cfg: PipelineConfig, benchmarks: Path) -> pd.DataFrame:
+    """One row per learned method x scenario: seconds per env step and per update (MADDPG
+    family; the batch it was measured at), or per episode (PS-PPO)."""
+    rows = []
+    defaults = LearnerConfig()
+    scenarios = cfg.all_scenarios()
+    for (method, scenario), g in curves.groupby(["method", "scenario"]):
+        steps = EnvConfig.from_mapping(scenarios[scenario]["env"]).max_cycles
+        if method in LEARNERS:
+            learner = cfg.learner_for(scenario)
+            plain = g[g["eval_team_return"].isna()] if "eval_team_return" in g else g  # no periodic evaluation
+            warm, learn = plain[plain.warmup.astype(bool)].wall_s, plain[~plain.warmup.astype(bool)].wall_s
+            if warm.empty or learn.empty:
+                continue
+            updates = steps // learner.get("update_every", defaults.update_every)
+            rows.append({"method": method, "scenario": scenario, "env_s_per_step": warm.median() / steps,
+                         "update_s": max(learn.median() - warm.median(), 0.0) / max(updates, 1),
+                         "batch_size": learner.get("batch_size", defaults.batch_size)})
+        elif method == "ps_ppo":
+            seconds = _benchmark_seconds(benchmarks, "train", method, scenario)
+            if seconds:
+                rows.append({"method": method, "scenario": scenario,
+                             "ppo_s_per_episode": float(np.median(seconds)) / len(g.episode.unique())})
+    return pd.DataFrame(rows)
+
+
+def projected_run_hours(row: pd.Series, paper: PipelineConfig, steps: int) -> float:
+    """Core-hours of one training run at ``paper``'s budget, from one measured row."""
+    defaults = LearnerConfig()
+    if row["method"] == "ps_ppo":
+        return row["ppo_s_per_episode"] * paper.ppo.get("episodes", 200) / 3600
+    learner = paper.learner
+    episodes = learner.get("episodes", defaults.episodes)
+    warmup = learner.get("warmup_episodes", defaults.warmup_episodes)
+    every = learner.get("update_every", defaults.update_every)
+    batch = learner.get("batch_size", defaults.batch_size)
+    seconds = episodes * steps * row["env_s_per_step"] \
+        + (episodes - warmup) * (steps // every) * row["update_s"] * batch / row["batch_size"]
+    return seconds / 3600
+
+
+def paper_projection(curves: pd.DataFrame, cfg: PipelineConfig, paper: PipelineConfig,
+                     benchmarks: Path) -> tuple[pd.DataFrame, float, int]:
+    """Per measured method x scenario, the projected core-hours of one run at the paper's
+    budget; and the whole paper grid's training core-hours and run count. A pair this run
+    did not train takes its method's default-scenario cost, scaled as PER-CMADDPG's cost
+    scales from the default scenario to that one (or unscaled where that is unmeasured)."""
+    measured = measured_costs(curves, cfg, benchmarks)
+    if measured.empty:
+        return measured, float("nan"), 0
+    scenarios = paper.all_scenarios()
+    own = cfg.all_scenarios()
+    measured["paper_core_hours_per_run"] = [
+        projected_run_hours(r, paper, EnvConfig.from_mapping(own[r["scenario"]]["env"]).max_cycles)
+        for _, r in measured.iterrows()]
+    cost = {(r.method, r.scenario): r.paper_core_hours_per_run for r in measured.itertuples()}
+    total, runs = 0.0, 0
+    for job in paper.jobs():
+        method, scenario = job["method"], job["scenario"]
+        if method not in LEARNERS + ("ps_ppo",):
+            continue
+        runs += 1
+        if (method, scenario) in cost:
+            total += cost[(method, scenario)]
+            continue
+        base = cost.get((method, "default"), cost.get(("per_cmaddpg", "default"), np.nan))
+        ref, ref_default = cost.get(("per_cmaddpg", scenario)), cost.get(("per_cmaddpg", "default"))
+        scale = ref / ref_default if ref and ref_default else 1.0
+        if scenario not in scenarios:
+            continue
+        total += base * scale
+    return measured, total, runs
