@@ -7,6 +7,7 @@ train_seeds: [0, 1]
 eval_episodes: 2
 threads: 1
 checkpoint_every: 1
+batch_seeds: true     # one training job per learner x scenario: start-up dominates at this budget
 gif: true
 scenario:
   max_cycles: 40
@@ -22,6 +23,8 @@ learner:
   buffer_capacity: 1000
   update_every: 4
   eval_interval: 1
+sweep_learner:
+  episodes: 2
 ppo:
   episodes: 2
   n_steps: 40
