@@ -46,6 +46,9 @@ wildcard_constraints:
     seed=r"\d+",
 
 
+TB = (lambda w: f"--tensorboard logs/{NAME}/tensorboard/{w.scenario}") if PC.tensorboard else (lambda w: "")
+
+
 def pairs(mapping, extra=None):
     """key=value words for the CLI (values in YAML syntax)."""
     items = {**mapping, **(extra or {})}
@@ -104,9 +107,10 @@ if not PC.batch_seeds:
             ckpt=lambda w: f"{CKPT}/{w.method}/{w.scenario}/seed{w.seed}",
             learner=lambda w: pairs(PC.learner_for(w.scenario), {"threads": PC.threads}),
             every=PC.checkpoint_every,
+            tb=TB,
         shell:
             "{PY} -m runner.cli train --method {wildcards.method} --scenario {input.scenario} --seed {wildcards.seed}"
-            " --out {params.out} --checkpoint-dir {params.ckpt} --checkpoint-every {params.every}"
+            " --out {params.out} --checkpoint-dir {params.ckpt} --checkpoint-every {params.every} {params.tb}"
             " --learner {params.learner} > {log} 2>&1"
 
 else:  # batch_seeds: one job, one learner of every training seed (runner.train.train_learners)
@@ -134,9 +138,10 @@ else:  # batch_seeds: one job, one learner of every training seed (runner.train.
             ckpt=lambda w: f"{CKPT}/{w.method}/{w.scenario}/seeds",
             learner=lambda w: pairs(PC.learner_for(w.scenario), {"threads": PC.threads}),
             every=PC.checkpoint_every,
+            tb=TB,
         shell:
             "{PY} -m runner.cli train --method {wildcards.method} --scenario {input.scenario} --seeds {params.seeds}"
-            " --out {params.out} --checkpoint-dir {params.ckpt} --checkpoint-every {params.every}"
+            " --out {params.out} --checkpoint-dir {params.ckpt} --checkpoint-every {params.every} {params.tb}"
             " --learner {params.learner} > {log} 2>&1"
 
 
@@ -159,9 +164,10 @@ rule train_ps_ppo:
         out=lambda w, output: str(output.policy).rsplit("/", 1)[0],
         ckpt=lambda w: f"{CKPT}/ps_ppo/{w.scenario}/seed{w.seed}",
         ppo=pairs(PC.ppo, {"threads": PC.threads, "checkpoint_every": PC.checkpoint_every}),
+        tb=TB,
     shell:
         "{PY} -m runner.cli train --method ps_ppo --scenario {input.scenario} --seed {wildcards.seed}"
-        " --out {params.out} --checkpoint-dir {params.ckpt} --learner {params.ppo} > {log} 2>&1"
+        " --out {params.out} --checkpoint-dir {params.ckpt} {params.tb} --learner {params.ppo} > {log} 2>&1"
 
 
 def policy_path(method, scenario, seed):

@@ -43,6 +43,8 @@ def measured_costs(curves: pd.DataFrame, cfg: PipelineConfig, benchmarks: Path) 
         if method in LEARNERS:
             learner = cfg.learner_for(scenario)
             plain = g[g["eval_team_return"].isna()] if "eval_team_return" in g else g  # no periodic evaluation
+            if plain.warmup.astype(bool).all() or not plain.warmup.astype(bool).any():
+                plain = g  # every episode evaluated (tiny runs): its time counts, an overestimate
             warm, learn = plain[plain.warmup.astype(bool)].wall_s, plain[~plain.warmup.astype(bool)].wall_s
             if warm.empty or learn.empty:
                 continue

@@ -157,3 +157,23 @@ def sensitivity_figure(summary: pd.DataFrame, out: Path) -> bool:
     fig.suptitle("Sensitivity to the values the paper leaves open (default value excluded)")
     _save(fig, out, "sensitivity")
     return True
+
+
+def performance_profiles(profiles: dict[str, dict[str, tuple[np.ndarray, np.ndarray]]], taus: np.ndarray,
+                         metric: str, out: Path) -> list[Path]:
+    """rliable's performance profiles, one panel per unit of a run (learners: training
+    seeds; heuristics: evaluation episodes), never pooled."""
+    from rliable import plot_utils
+
+    panels = [(title, p) for title, p in profiles.items() if p]
+    fig, axes = plt.subplots(1, len(panels), figsize=(6.5 * len(panels), 4.2), squeeze=False)
+    for ax, (title, prof) in zip(axes[0], panels):
+        plot_utils.plot_performance_profiles(
+            {m: v[0] for m, v in prof.items()}, taus, performance_profile_cis={m: v[1] for m, v in prof.items()},
+            ax=ax, colors={m: METHOD_COLOURS[m] for m in prof}, xlabel=f"{COLUMN_TITLES.get(metric, metric)} ($\\tau$)",
+            ylabel=r"fraction of runs with score $> \tau$", labelsize="medium", ticklabelsize="medium")
+        ax.set_title(title, fontsize="medium")
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=3, frameon=False, fontsize="small")
+    fig.suptitle("Performance profiles over every scenario each method ran (95% stratified bootstrap bands)",
+                 fontsize="medium", y=1.02)
+    return _save(fig, out, "performance_profiles")

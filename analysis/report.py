@@ -6,11 +6,13 @@ import argparse
 import json
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
-from analysis import cost, figures, stats, tables
+from analysis import aggregates, cost, export, figures, stats, tables
 from analysis.schema import LOWER_IS_BETTER, PAPER_CONVERGENCE
 from algorithms.config import LearnerConfig
+from baselines.heuristics import HEURISTICS
 from benchmark.config import EnvConfig
 from benchmark.metrics import METRIC_NAMES, PAPER_METRICS, PER_AUV_FIGURES
 from runner.files import atomic_write_bytes, write_table
@@ -36,22 +38,56 @@ def wall_time(benchmarks: Path) -> tuple[float, float]:
     return (max(ends) - min(starts) if ends else float("nan")), total
 
 
-def improvement_table(episodes: pd.DataFrame, reference: str = "per_cmaddpg") -> pd.DataFrame:
-    rows = []
-    if reference not in set(episodes.method):
-        return pd.DataFrame(rows)
-    for scenario, g in episodes.groupby("scenario"):
-        ref = g[g.method == reference]
-        if ref.empty:
-            continue
-        for other in sorted(set(g.method) - {reference}):
-            og = g[g.method == other]
-            for metric in PAPER_METRICS:
-                x, _ = stats.run_values(ref, metric)
-                y, _ = stats.run_values(og, metric)
-                rows.append({"scenario": scenario, "other": other, "metric": metric,
-                             "p_improvement": stats.probability_of_improvement(x, y, metric in LOWER_IS_BETTER)})
-    return pd.DataFrame(rows)
+def aggregate_statistics(episodes: pd.DataFrame, cfg: PipelineConfig, out: Path) -> list[str]:
+    """rliable's aggregates over scenarios, probabilities of improvement among learners, and
+    performance profiles (analysis.aggregates); the report's lines about them."""
+    grid = [s for s in cfg.scenarios() if s in set(episodes.scenario)]  # no sensitivity points
+    tasks = {m: [s for s in grid if ((episodes.method == m) & (episodes.scenario == s)).any()]
+             for m in cfg.methods if m in set(episodes.method)}
+    tasks = {m: t for m, t in tasks.items() if t}
+    metrics = {"exploration_rate": False, "uncertainty": True}
+    agg = aggregates.aggregate_table(episodes, tasks, metrics)
+    write_table(out / "aggregate_iqm.csv", agg)
+    learners = [m for m in tasks if m not in HEURISTICS]
+    lines = ["## Aggregates over scenarios (rliable)", "",
+             "Interquartile mean (IQM) and mean of each method's runs over every scenario of the grid it ran"
+             " (tasks), with 95% stratified bootstrap CIs (runs resampled within each scenario), after Agarwal et"
+             " al. (2021). A learner's runs are its training seeds (each seed's evaluation mean); a heuristic's,"
+             " its evaluation episodes: the two units are never pooled, so read the two groups apart. Full"
+             " table: `aggregate_iqm.csv`.", ""]
+    view = agg.assign(**{"IQM [95% CI]": [f"{r.iqm:.3f} [{r.iqm_low:.3f}, {r.iqm_high:.3f}]" for r in agg.itertuples()]})
+    table = view.pivot(index=["unit", "method", "runs", "tasks"], columns="metric", values="IQM [95% CI]")
+    lines += [table.sort_index(level=["unit", "method"], ascending=[False, True]).reset_index()
+              .rename(columns={"exploration_rate": "f1 exploration", "uncertainty": "f2 uncertainty"})
+              .to_markdown(index=False), ""]
+    few = [m for m in learners if agg[(agg.method == m)].runs.max() <= aggregates.FEW_SEEDS]
+    if few:
+        lines += [f"**Few seeds:** {', '.join(few)} ran {aggregates.FEW_SEEDS} or fewer training seeds: with so few"
+                  " runs a bootstrap CI is little more than the range of the seeds and a probability of improvement"
+                  " takes only a handful of values; read them as descriptions, not as tests.", ""]
+    reference = "per_cmaddpg" if "per_cmaddpg" in learners else (learners[0] if learners else None)
+    if reference and len(learners) > 1:
+        poi = aggregates.improvement_table(episodes, reference, [m for m in learners if m != reference], "default",
+                                           metrics)
+        write_table(out / "probability_of_improvement.csv", poi)
+        poi = poi.assign(value=[f"{r.p_improvement:.2f} [{r.ci_low:.2f}, {r.ci_high:.2f}]" for r in poi.itertuples()])
+        lines += [f"### Probability that {reference} improves on each learner (default scenario)", "",
+                  f"P(a training seed of {reference} scores better than one of the other learner), ties half, lower"
+                  " uncertainty better (rliable's estimator), with a 95% stratified bootstrap CI over seeds."
+                  " Learners only: heuristics have no training seeds to compare with.", "",
+                  poi.pivot(index="other", columns="metric", values="value").to_markdown(), ""]
+    taus = np.linspace(0.0, 1.0, 101)
+    groups = {"learners (runs: training seeds)": [m for m in tasks if m not in HEURISTICS],
+              "heuristics (runs: evaluation episodes)": [m for m in tasks if m in HEURISTICS]}
+    profiles = {title: {m: aggregates.performance_profile(
+        aggregates.score_matrix(episodes, m, "exploration_rate", tasks[m]), taus) for m in ms}
+        for title, ms in groups.items()}
+    figures.performance_profiles(profiles, taus, "exploration_rate", out)
+    lines += ["### Performance profiles (f1)", "", "![performance profiles](performance_profiles.png)", "",
+              "The fraction of a method's runs, over every scenario it ran, whose f1 exceeds each threshold; a"
+              " curve above another dominates it. Learners and heuristics in separate panels, as their runs are"
+              " different units.", ""]
+    return lines
 
 
 def what_f1_f2_reward(summary: pd.DataFrame) -> list[str]:
@@ -138,8 +174,9 @@ def main() -> None:
     write_table(out / "convergence.csv", conv)
     figures.sweep_figures(summary, centres, out)
     has_sensitivity = figures.sensitivity_figure(summary, out)
-    improvement = improvement_table(episodes)
-    write_table(out / "probability_of_improvement.csv", improvement)
+    stat_lines = aggregate_statistics(episodes, cfg, out)
+    steps = {k: EnvConfig.from_mapping(v["env"]).max_cycles for k, v in cfg.all_scenarios().items()}
+    export.write_marl_eval_json(out / "marl_eval.json", episodes, curves, steps)
 
     elapsed, job_seconds = wall_time(args.results / "benchmarks")
     prov = provenance(json.loads(json.dumps(cfg.__dict__, default=list)), None, cfg.threads)
@@ -200,20 +237,16 @@ def main() -> None:
             md += [f"![{name}]({name}.png)", ""]
     if has_sensitivity:
         md += ["## Sensitivity to the values the paper leaves open", "", "![sensitivity](sensitivity.png)", ""]
-    if not improvement.empty:
-        piv = improvement[improvement.scenario == "default"].pivot(index="other", columns="metric",
-                                                                    values="p_improvement")
-        md += ["## Probability that PER-CMADDPG improves on each method (default scenario)", "",
-               "P(a run of PER-CMADDPG is better than a run of the other method), ties counting half; lower"
-               " uncertainty counts as better. All scenarios: `probability_of_improvement.csv`.", "",
-               piv.round(3).to_markdown(), ""]
+    md += stat_lines
     gifs = sorted((out / "gifs").glob("*.gif"))
     if gifs:
         md += ["## One seeded episode per method (default scenario)", "",
                " ".join(f"![{g.stem}](gifs/{g.name})" for g in gifs), ""]
     final_steps = series.groupby(["method", "scenario"]).step.max()
     md += ["## Files", "", "- `summary.csv`: every metric, mean, CI, IQM, n", "- `table*.{md,csv,tex}`",
-           "- `convergence.csv`, `probability_of_improvement.csv`",
+           "- `convergence.csv`, `aggregate_iqm.csv`, `probability_of_improvement.csv` (learners)",
+           "- `marl_eval.json`: every evaluation in marl-eval's raw-data format (as BenchMARL writes it): a"
+           " learner's runs are its seeds, with its periodic evaluations as steps",
            f"- per-step metric series (mean over runs) in `{args.results}/aggregate/series_mean.csv`"
            f" ({len(final_steps)} method x scenario pairs)", ""]
     atomic_write_bytes(out / "report.md", "\n".join(md).encode())

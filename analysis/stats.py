@@ -23,9 +23,11 @@ def run_values(df: pd.DataFrame, metric: str) -> tuple[np.ndarray, str]:
 
 
 def iqm(x: np.ndarray) -> float:
-    """Interquartile mean (the mean of the middle 50%)."""
+    """Interquartile mean (the mean of the middle 50%), rliable's estimator."""
+    from rliable.metrics import aggregate_iqm
+
     x = x[np.isfinite(x)]
-    return float(stats.trim_mean(x, 0.25)) if len(x) else float("nan")
+    return float(aggregate_iqm(x[:, None])) if len(x) else float("nan")
 
 
 def bootstrap_ci(x: np.ndarray, seed: int = 0, level: float = 0.95) -> tuple[float, float]:
@@ -53,14 +55,3 @@ def summarise(df: pd.DataFrame, metrics: tuple[str, ...]) -> pd.DataFrame:
                          "mean": float(finite.mean()) if len(finite) else float("nan"),
                          "ci_low": lo, "ci_high": hi, "iqm": iqm(x), "n": int(len(finite)), "unit": unit})
     return pd.DataFrame(rows)
-
-
-def probability_of_improvement(x: np.ndarray, y: np.ndarray, lower_is_better: bool = False) -> float:
-    """P(X > Y) over all pairs of runs, ties counting half (rliable's definition)."""
-    x, y = x[np.isfinite(x)], y[np.isfinite(y)]
-    if not len(x) or not len(y):
-        return float("nan")
-    if lower_is_better:
-        x, y = -x, -y
-    diff = x[:, None] - y[None, :]
-    return float(((diff > 0) + 0.5 * (diff == 0)).mean())

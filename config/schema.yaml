@@ -68,6 +68,11 @@ properties:
     description: render one seeded episode per method at the default scenario
     type: boolean
     default: true
+  tensorboard:
+    description: training jobs also log their curves to TensorBoard under logs/<name>/tensorboard/<scenario>/
+      (tensorboard --logdir logs/<name>/tensorboard)
+    type: boolean
+    default: false
   scenario:
     type: object
     additionalProperties: false

@@ -133,6 +133,10 @@ def train_main(argv: list[str] | None = None) -> None:
     parser.add_argument("--seeds", type=int, nargs="+", metavar="SEED",
                         help="MADDPG family: train these seeds at once in one learner (one grouped computation); "
                              "--out must then contain {seed}, each seed's folder")
+    parser.add_argument("--tensorboard", type=Path, metavar="DIR",
+                        help="also log every training-curve column to TensorBoard under DIR (MADDPG family: "
+                             "losses, saturation, metrics, periodic evaluations; ps_ppo: SB3's own logger, with "
+                             "entropy, approx. KL, explained variance)")
     parser.add_argument("--checkpoint-every", type=int, default=None,
                         help="episodes between checkpoints (default 5: a few minutes of work at the paper's "
                              "settings; for ps_ppo it sets PPOConfig.checkpoint_every)")
@@ -164,7 +168,7 @@ def _train(args: argparse.Namespace) -> None:
             overrides = {**overrides, "checkpoint_every": args.checkpoint_every}
         cfg = PPOConfig.from_mapping(overrides)
         ckpt = keyed_checkpoint(args, "ps_ppo", env_cfg, cfg, ".pt")
-        train_ppo(env_cfg, cfg, args.seed, args.out, ckpt)
+        train_ppo(env_cfg, cfg, args.seed, args.out, ckpt, tensorboard=args.tensorboard)
     else:
         from runner.train import train_learner
 
@@ -174,12 +178,13 @@ def _train(args: argparse.Namespace) -> None:
             raise ValueError("--checkpoint-every: must be >= 1")
         ckpt = keyed_checkpoint(args, args.method, env_cfg, cfg, ".pt")
         if args.seeds is None:
-            train_learner(args.method, env_cfg, cfg, args.seed, args.out, ckpt, every)
+            train_learner(args.method, env_cfg, cfg, args.seed, args.out, ckpt, every, tensorboard=args.tensorboard)
         else:
             from runner.train import train_learners
 
             outs = [Path(str(args.out).replace("{seed}", str(s))) for s in args.seeds]
-            train_learners(args.method, env_cfg, cfg, list(args.seeds), outs, ckpt or outs[0] / "checkpoint.pt", every)
+            train_learners(args.method, env_cfg, cfg, list(args.seeds), outs, ckpt or outs[0] / "checkpoint.pt", every,
+                           tensorboard=args.tensorboard)
 
 
 def make_policy(method: str, policy_path: Path | None, threads: int = 1):

@@ -48,6 +48,8 @@ class PipelineConfig(fieldspec.Config):
                                     "learner of S seeds (scripts/bench_seeds.py: 1.05x per core at S = 3 on a "
                                     "2-core machine, so off by default; it cuts the job count)")
     gif: bool = spec(True, "render one seeded episode per method at the default scenario")
+    tensorboard: bool = spec(False, "training jobs also log their curves to TensorBoard under "
+                                    "logs/<name>/tensorboard/<scenario>/ (tensorboard --logdir logs/<name>/tensorboard)")
     scenario: dict = spec({}, "EnvConfig keys common to every scenario")
     sweeps: dict = spec({"n_agents": [3, 6, 9], "auv_speed": [1.0, 2.0, 3.0], "sonar_radius": [100.0, 200.0, 300.0]},
                         "one-factor-at-a-time sweeps around the scenario (Tables 3-5)")

@@ -104,6 +104,25 @@ class Progress:
             self.bar.close()
 
 
+def _tensorboard_writers(folder: str | Path | None, method: str, seeds: list[int]) -> list:
+    if folder is None:
+        return []
+    from torch.utils.tensorboard import SummaryWriter
+
+    return [SummaryWriter(log_dir=str(Path(folder) / f"{method}_seed{s}")) for s in seeds]
+
+
+def _log_scalars(writer, row: dict, episode: int) -> None:
+    """Every numeric, finite curve column of one episode (losses, diagnostics, metrics,
+    the periodic evaluation's eval_* columns when there is one)."""
+    for key, value in row.items():
+        if key in ("seed", "episode") or isinstance(value, (bool, np.bool_, str)):
+            continue
+        if isinstance(value, (int, float, np.integer, np.floating)) and np.isfinite(value):
+            tag = ("eval/" + key[5:]) if key.startswith("eval_") else ("train/" + key)
+            writer.add_scalar(tag, float(value), episode)
+
+
 def train_learner(
     method: str,
     env_cfg: EnvConfig,
@@ -113,10 +132,11 @@ def train_learner(
     checkpoint_path: str | Path | None = None,
     checkpoint_every: int = 5,
     stop_after: int | None = None,
+    tensorboard: str | Path | None = None,
 ) -> pd.DataFrame:
     """Train one learner; ``stop_after`` ends early after that many episodes (for tests)."""
     return train_learners(method, env_cfg, learner_cfg, [seed], [out_dir], checkpoint_path, checkpoint_every,
-                          stop_after)[0]
+                          stop_after, tensorboard)[0]
 
 
 def train_learners(
@@ -128,10 +148,13 @@ def train_learners(
     checkpoint_path: str | Path | None = None,
     checkpoint_every: int = 5,
     stop_after: int | None = None,
+    tensorboard: str | Path | None = None,
 ) -> list[pd.DataFrame]:
     """Train ``len(seeds)`` independent seeds in one learner (one grouped computation,
     :class:`MADDPG` with several seeds), each seed's outputs in its own ``out_dirs`` entry,
-    the same files a single-seed run writes; one checkpoint holds them all."""
+    the same files a single-seed run writes; one checkpoint holds them all. With
+    ``tensorboard``, every numeric curve column also goes to ``<tensorboard>/<method>_seed<k>``
+    (TensorBoard scalars, one step per episode)."""
     if len(seeds) != len(out_dirs) or len(set(seeds)) != len(seeds):
         raise ValueError(f"seeds: {len(seeds)} distinct seeds need as many output folders, got {seeds}, {out_dirs}")
     out_dirs = [Path(d) for d in out_dirs]
@@ -160,6 +183,7 @@ def train_learners(
     names = envs[0].possible_agents
     end = cfg.episodes if stop_after is None else min(cfg.episodes, start_episode + stop_after)
     policies = [LearnedPolicy.from_learner(learner, method, k) for k in range(len(seeds))]
+    writers = _tensorboard_writers(tensorboard, method, seeds)
     for ep in range(start_episode, end):
 
         def learn(t: int) -> list[dict[str, float]] | None:
@@ -183,6 +207,8 @@ def train_learners(
                 row.update(periodic_evaluation(policies[k].refreshed(), env_cfg, cfg.eval_episodes))
             row["wall_s"] = (time.perf_counter() - started) / len(seeds)  # each seed's share of the step
             curves[k].append(row)
+            if writers:
+                _log_scalars(writers[k], row, ep)
             warn_if_saturated(row, method, seed)
         progress.update(ep, curves[0][-1])
         if (ep + 1) % checkpoint_every == 0 or ep + 1 == cfg.episodes:
@@ -192,6 +218,8 @@ def train_learners(
                 "learner_state": learner.state_dict(),
             })
     progress.close()
+    for w in writers:
+        w.close()
     frames = [pd.DataFrame(c) for c in curves]
     if len(curves[0]) == cfg.episodes:
         if learner.updates == 0:

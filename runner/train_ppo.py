@@ -124,7 +124,7 @@ def train_ppo(env_cfg: EnvConfig, cfg: PPOConfig, seed: int, out_dir: str | Path
 
     # The curve, SB3's statistics in it and the progress lines are the record; SB3's default
     # logger would leave an empty SB3-<date> folder in the temp dir on every call of learn()
-    model.set_logger(configure(str(tensorboard), ["tensorboard"]) if tensorboard
+    model.set_logger(configure(str(Path(tensorboard) / f"ps_ppo_seed{seed}"), ["tensorboard"]) if tensorboard
                      else Logger(folder=None, output_formats=[]))
     remaining = total - model.num_timesteps
     if remaining > 0:

@@ -14,7 +14,7 @@ from snakemake.utils import validate
 
 from analysis.aggregate import ResultError, aggregate
 from analysis.schema import EPISODE_COLUMNS, SERIES_COLUMNS
-from analysis.stats import bootstrap_ci, probability_of_improvement
+from analysis.stats import bootstrap_ci
 from runner.pipeline_config import SCHEMA_PATH, PipelineConfig, schema_text
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -136,11 +136,17 @@ def test_bootstrap_uses_the_actual_number_of_runs():
     assert all(np.isnan(bootstrap_ci(np.array([1.0]))))
 
 
-def test_probability_of_improvement():
-    assert probability_of_improvement(np.array([2.0, 3.0]), np.array([1.0])) == 1.0
-    assert probability_of_improvement(np.array([1.0]), np.array([1.0])) == 0.5
-    assert probability_of_improvement(np.array([1.0]), np.array([2.0]), lower_is_better=True) == 1.0
+def test_rliable_estimators_and_the_stratified_bootstrap():
+    from analysis.aggregates import stratified_bootstrap
+    from rliable import metrics as rly
 
+    x, y = np.array([[2.0], [3.0]]), np.array([[1.0]])
+    assert rly.probability_of_improvement(x, y) == 1.0
+    assert rly.probability_of_improvement(y, y) == 0.5
+    scores = np.arange(8.0).reshape(4, 2)  # 4 runs x 2 tasks
+    lo, hi = stratified_bootstrap(rly.aggregate_mean, scores)
+    assert scores.min() <= lo <= rly.aggregate_mean(scores) <= hi <= scores.max()
+    assert stratified_bootstrap(rly.aggregate_mean, scores) == (lo, hi)  # seeded: deterministic
 
 def test_tables_and_figures_are_byte_identical_across_writes(tmp_path):
     import time
@@ -164,3 +170,25 @@ def test_tables_and_figures_are_byte_identical_across_writes(tmp_path):
         pdfs.append((tmp_path / str(k) / "f.pdf").read_bytes())
         time.sleep(1.1 * (k == 0))
     assert pdfs[0] == pdfs[1]
+
+
+def test_marl_eval_export_has_marl_evals_layout():
+    import pandas as pd
+
+    from analysis.export import marl_eval_json
+
+    episodes = pd.DataFrame({"scenario": "default", "method": ["maddpg"] * 4 + ["greedy"] * 2,
+                             "seed": [0, 0, 1, 1, 0, 0], "episode": [0, 1, 0, 1, 0, 1],
+                             "team_return": [1.0, 2.0, 3.0, 4.0, 5.0, 6.0], "exploration_rate": 0.5,
+                             "uncertainty": 40.0, "detected_cells": 1.0, "targets_detected": 2.0})
+    curves = pd.DataFrame({"scenario": "default", "method": "maddpg", "seed": [0, 0, 1, 1], "episode": [0, 1, 0, 1],
+                           "eval_team_return": [np.nan, 7.0, np.nan, 8.0], "eval_exploration_rate": 0.4,
+                           "eval_uncertainty": 50.0, "eval_detected_cells": 0.0, "eval_targets_detected": 1.0})
+    data = marl_eval_json(episodes, curves, {"default": 500})
+    runs = data["auv_search"]["default"]["maddpg"]
+    assert sorted(runs) == ["run_0", "run_1"]
+    assert runs["run_1"]["absolute_metrics"]["return"] == [3.0, 4.0]
+    assert runs["run_0"]["step_0"] == {"step_count": 1000, "return": [7.0], "exploration_rate": [0.4],
+                                       "uncertainty": [50.0], "detected_cells": [0.0], "targets_detected": [1.0]}
+    greedy = data["auv_search"]["default"]["greedy"]
+    assert list(greedy) == ["run_0"] and list(greedy["run_0"]) == ["absolute_metrics"]

@@ -163,3 +163,21 @@ def test_a_batched_run_resumes_bit_identically_and_refuses_other_seeds(tmp_path)
         assert all(torch.equal(wf[k], wr[k]) for k in wf)
     with pytest.raises(ValueError, match="different run"):
         train_learners("per_cmaddpg", ENV, cfg, [1, 3], dirs, ckpt)
+
+
+def test_tensorboard_logs_every_curve_column_of_both_learner_kinds(tmp_path):
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    from baselines.ppo import PPOConfig
+    from runner.train_ppo import train_ppo
+
+    tb = tmp_path / "tb"
+    curve = train_learner("maddpg", ENV, _cfg("maddpg", eval_interval=1), 0, tmp_path / "m", tensorboard=tb)
+    events = EventAccumulator(str(tb / "maddpg_seed0")).Reload()
+    tags = set(events.Tags()["scalars"])
+    assert {"train/critic_loss", "train/saturation", "train/team_return", "eval/exploration_rate"} <= tags
+    assert [e.value for e in events.Scalars("train/team_return")] == pytest.approx(curve.team_return.tolist())
+    train_ppo(EnvConfig(n_agents=2, max_cycles=20), PPOConfig(episodes=2, n_steps=20, batch_size=20, n_epochs=1,
+                                                              threads=1), 0, tmp_path / "p", tensorboard=tb)
+    ppo_tags = set(EventAccumulator(str(tb / "ps_ppo_seed0")).Reload().Tags()["scalars"])
+    assert {"train/approx_kl", "train/entropy_loss", "train/explained_variance"} <= ppo_tags
