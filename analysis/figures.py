@@ -20,7 +20,18 @@ from runner.cli import ALL_METHODS  # noqa: E402
 # One colour per method in every figure (tab10 has one for each of the suite's methods).
 METHOD_COLOURS = dict(zip(ALL_METHODS, sns.color_palette("tab10")))
 
-SWEEP_TITLES = {"n_agents": "fleet size N_A", "auv_speed": "AUV speed (m/s)", "sonar_radius": "sonar radius R_s (m)"}
+SWEEP_TITLES = {"n_agents": "fleet size N_A (AUVs)", "auv_speed": "AUV speed (m/s)",
+                "sonar_radius": "sonar radius R_s (m)"}
+# y-axis labels with units (f1 is a share of the area's cells, f2 a sum over cells of an
+# uncertainty in [0, 1], f3 a count of cells)
+METRIC_AXES = {"exploration_rate": "f1 exploration (share of cells)", "uncertainty": "f2 uncertainty (sum over cells)",
+               "detected_cells": "f3 detected cells (cells)"}
+# the sensitivity keys with their units
+KEY_TITLES = {"eta": "eta, detection probability (-)", "xi": "xi, detection threshold (-)",
+              "obs_size": "L_o, observation side (cells)", "w_exploration": "w2, exploration weight (-)",
+              "w_uncertainty": "w1, uncertainty weight (-)", "w_detection": "w3, detection weight (-)",
+              "w_collision": "w4, collision weight (-)", "w_boundary": "w5, boundary weight (-)",
+              "start_margin": "start margin (m)"}
 FIGURE_NAMES = {"n_agents": "fig6_fleet_size", "auv_speed": "fig7_auv_speed", "sonar_radius": "fig8_sonar_radius"}
 
 
@@ -88,7 +99,7 @@ def figure5(curves: pd.DataFrame, out: Path, paper: dict[str, int]) -> pd.DataFr
         sns.lineplot(evaluated, x="episode", y="eval_exploration_rate", hue="method", palette=palette,
                      errorbar=("ci", 95), marker="o", ax=ax_eval, legend=False)
     ax_eval.set_title("evaluated exploration rate f1 (noise-free, fixed seeds)")
-    ax_eval.set_ylabel("f1")
+    ax_eval.set_ylabel(METRIC_AXES["exploration_rate"])
     sns.lineplot(df, x="episode", y="smoothed_return", hue="method", palette=palette, errorbar=("ci", 95),
                  ax=ax_ret)
     for method, g in df.groupby("method"):
@@ -123,9 +134,22 @@ def _metric_lines(ax, rows: pd.DataFrame, metric: str, xlabel: str, palette: dic
         ax.errorbar(g.value, g["mean"], yerr=_error_bars(g), marker="o", capsize=3, label=method,
                     color=palette[method] if palette else None)
     ax.set_xlabel(xlabel)
-    ax.set_title(COLUMN_TITLES[metric])
-    if xlabel.startswith("fleet size"):
+    ax.set_ylabel(METRIC_AXES.get(metric, COLUMN_TITLES[metric]), fontsize=9)
+    values = rows.value.dropna().unique()
+    if xlabel.startswith("fleet size") or (len(values) and np.allclose(values, np.round(values))):
         ax.xaxis.get_major_locator().set_params(integer=True)
+        if len(values) <= 6:
+            ax.set_xticks(sorted(values))
+
+
+def _legend_below(fig, axes) -> None:
+    """One legend for the whole figure, below the panels (never on the data)."""
+    handles, labels = {}, {}
+    for ax in np.ravel(axes):
+        for h, lab in zip(*ax.get_legend_handles_labels()):
+            handles.setdefault(lab, h)
+    fig.legend(list(handles.values()), list(handles), loc="outside lower center", ncol=min(len(handles), 9),
+               fontsize=9, frameon=False)
 
 
 def sweep_figures(summary: pd.DataFrame, centres: dict[str, float], out: Path) -> None:
@@ -134,12 +158,13 @@ def sweep_figures(summary: pd.DataFrame, centres: dict[str, float], out: Path) -
         rows = sweep_rows(summary, key, centres[key])
         if rows.empty or rows.value.nunique() < 2:
             continue
-        fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
+        fig, axes = plt.subplots(1, 3, figsize=(13, 4.2), layout="constrained")
         palette = METHOD_COLOURS
         for ax, metric in zip(axes, PAPER_METRICS):
             _metric_lines(ax, rows, metric, SWEEP_TITLES[key], palette)
-        axes[-1].legend(fontsize=8, loc="best")
-        fig.suptitle("mean and 95% bootstrap CI over runs")
+        _legend_below(fig, axes)
+        fig.suptitle(f"Paper metrics against {SWEEP_TITLES[key]}: mean and 95% bootstrap CI over runs "
+                     "(learners: training seeds; heuristics: evaluation episodes)", fontsize=10)
         _save(fig, out, name)
 
 
@@ -148,13 +173,14 @@ def sensitivity_figure(summary: pd.DataFrame, out: Path) -> bool:
     keys = sorted({s.split(":", 1)[1] for s in rows.sweep.unique() if s.startswith("sensitivity:")})
     if not keys:
         return False
-    fig, axes = plt.subplots(len(keys), 3, figsize=(13, 3.2 * len(keys)), squeeze=False)
+    fig, axes = plt.subplots(len(keys), 3, figsize=(13, 3.0 * len(keys) + 0.8), squeeze=False, layout="constrained")
     for i, key in enumerate(keys):
         sub = rows[rows.sweep == f"sensitivity:{key}"]
         for j, metric in enumerate(PAPER_METRICS):
-            _metric_lines(axes[i, j], sub, metric, key, METHOD_COLOURS)
-        axes[i, -1].legend(fontsize=8)
-    fig.suptitle("Sensitivity to the values the paper leaves open (default value excluded)")
+            _metric_lines(axes[i, j], sub, metric, KEY_TITLES.get(key, key), METHOD_COLOURS)
+    _legend_below(fig, axes)
+    fig.suptitle("Sensitivity to the values the paper leaves open: one row per key, the default value excluded; "
+                 "mean and 95% bootstrap CI over evaluation episodes", fontsize=10)
     _save(fig, out, "sensitivity")
     return True
 

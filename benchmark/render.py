@@ -27,9 +27,12 @@ class Renderer:
 
         self.env = env
         self._plt = plt
-        self.fig, self.axes = plt.subplots(1, 2, figsize=(9.6, 4.8), dpi=80)
+        self.fig, self.axes = plt.subplots(1, 2, figsize=(9.6, 5.4), dpi=80)
+        self.fig.subplots_adjust(left=0.06, right=0.93, bottom=0.16, top=0.88, wspace=0.3)
         self.canvas = FigureCanvasAgg(self.fig)
         self._window = None
+        self._images = [None, None]
+        self._legend_drawn = False
 
     def draw(self) -> np.ndarray:
         env, cfg = self.env, self.env.cfg
@@ -40,23 +43,41 @@ class Renderer:
         targets = env.target_positions()
         adj = env.neighbour_matrix()
         extent = (0, cfg.area_width, 0, cfg.area_height)
-        for ax, image, title, cmap in (
-            (self.axes[0], tpm, "fleet target probability", "magma"),
+        from matplotlib.lines import Line2D
+
+        for i, (ax, image, title, cmap) in enumerate((
+            (self.axes[0], tpm, "fleet target probability (TPM)", "magma"),
             (self.axes[1], unc, "fleet uncertainty", "viridis"),
-        ):
+        )):
             ax.clear()
-            ax.imshow(image, origin="lower", extent=extent, vmin=0, vmax=1, cmap=cmap, interpolation="nearest")
+            self._images[i] = ax.imshow(image, origin="lower", extent=extent, vmin=0, vmax=1, cmap=cmap,
+                                        interpolation="nearest")
+            if not self._legend_drawn:  # colour bars once: the maps share [0, 1] for the whole episode
+                self.fig.colorbar(self._images[i], ax=ax, fraction=0.046, pad=0.03)
             for j, k in zip(*np.nonzero(np.triu(adj))):
                 ax.plot(pos[[j, k], 0], pos[[j, k], 1], color="white", lw=0.6, alpha=0.6)
             for p in pos:
                 ax.add_patch(self._plt.Circle(p, cfg.sonar_radius, fill=False, color="cyan", lw=0.8, alpha=0.8))
             ax.quiver(pos[:, 0], pos[:, 1], np.cos(heading), np.sin(heading), color="cyan", scale=25, width=0.006)
-            ax.scatter(targets[:, 0], targets[:, 1], marker="x", color="red", s=40, label="targets (truth)")
+            ax.scatter(targets[:, 0], targets[:, 1], marker="x", color="red", s=40)
             ax.set_xlim(0, cfg.area_width)
             ax.set_ylim(0, cfg.area_height)
             ax.set_title(title, fontsize=10)
-            ax.set_xticks([])
-            ax.set_yticks([])
+            ax.set_xticks([0, cfg.area_width])
+            ax.set_yticks([0, cfg.area_height])
+            ax.tick_params(labelsize=7)
+            ax.set_xlabel("x (m)", fontsize=7, labelpad=-6)
+            ax.set_ylabel("y (m)", fontsize=7, labelpad=-12)
+        if not self._legend_drawn:
+            handles = [Line2D([], [], marker=">", color="cyan", ls="", label="AUV (arrow: heading)"),
+                       Line2D([], [], marker="o", mfc="none", color="cyan", ls="", ms=10,
+                              label=f"sonar footprint (R_s = {cfg.sonar_radius:g} m)"),
+                       Line2D([], [], color="white", mec="grey", lw=1.2, label="communication link"),
+                       Line2D([], [], marker="x", color="red", ls="", label="target (true position)")]
+            leg = self.fig.legend(handles=handles, loc="lower center", ncol=4, fontsize=8, frameon=True,
+                                  bbox_to_anchor=(0.47, 0.0))
+            leg.get_frame().set_facecolor("0.85")
+            self._legend_drawn = True
         m = env.metrics()
         self.fig.suptitle(
             f"t = {env.t}   exploration {m['exploration_rate']:.3f}   uncertainty {m['uncertainty']:.1f}   "
