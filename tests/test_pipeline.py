@@ -28,7 +28,10 @@ def test_committed_schema_matches_the_python_configs():
 @pytest.mark.parametrize("path", CONFIGS)
 def test_shipped_configs_are_valid_in_both_validators(path):
     values = yaml.safe_load((ROOT / path).read_text())
-    validate(dict(values), str(SCHEMA_PATH))
+    # as the Snakefile validates: set_default=True would write every schema default into the
+    # nested dicts it shares with `values` (a sweep_learner of 25 episodes would gain the
+    # default warm-up of 100)
+    validate(dict(values), str(SCHEMA_PATH), set_default=False)
     PipelineConfig.from_mapping(values)
 
 
