@@ -1,0 +1,139 @@
+"""``auv_search_v0`` as a BenchMARL task, so BenchMARL's algorithms (MAPPO, IPPO, MADDPG,
+MASAC, ...) train on it through TorchRL: an independent implementation beside ours.
+
+Optional: ``pip install -e '.[benchmarl]'`` (BenchMARL, TorchRL, TensorDict; the CPU torch
+stays). Usage::
+
+    from benchmarl.algorithms import MaddpgConfig
+    from benchmarl.experiment import Experiment, ExperimentConfig
+    from benchmarl.models.mlp import MlpConfig
+    from runner.benchmarl_task import AUVSearchTask
+
+    task = AUVSearchTask.AUV_SEARCH.get_task({"n_agents": 6})   # any EnvConfig keys
+    Experiment(task=task, algorithm_config=MaddpgConfig.get_from_yaml(),
+               model_config=MlpConfig.get_from_yaml(), critic_model_config=MlpConfig.get_from_yaml(),
+               seed=0, config=ExperimentConfig.get_from_yaml()).run()
+
+The env is ours unchanged but for one wrapper: BenchMARL's MLPs read flat vectors, so
+each AUV's ``(C, L_o, L_o)`` observation and the ``(4, H, W)`` global state (which
+BenchMARL's centralised critics read, as ours do) are flattened. All AUVs form one group,
+``auv``. The task's config is a mapping of EnvConfig keys, validated as everywhere else.
+"""
+
+from __future__ import annotations
+
+import copy
+from typing import Callable
+
+import numpy as np
+from gymnasium import spaces
+from pettingzoo.utils.wrappers import BaseParallelWrapper
+
+from benchmark.config import EnvConfig
+from benchmark.env import AUVSearchEnv
+
+try:  # the optional extra
+    from benchmarl.environments.common import Task, TaskClass
+    from torchrl.envs import EnvBase, PettingZooWrapper
+except ImportError as err:  # pragma: no cover - exercised only without the extra
+    raise ImportError("runner.benchmarl_task needs BenchMARL: pip install -e '.[benchmarl]'") from err
+
+
+class FlatObservations(BaseParallelWrapper):
+    """Observations and the global state as flat float32 vectors."""
+
+    def __init__(self, env: AUVSearchEnv):
+        super().__init__(env)
+        shape = env.observation_space(env.possible_agents[0]).shape
+        self._obs = spaces.Box(0.0, 1.0, shape=(int(np.prod(shape)),), dtype=np.float32)
+        self.state_space = spaces.Box(0.0, 1.0, shape=(int(np.prod(env.state_space.shape)),), dtype=np.float32)
+        low = env.observation_space(env.possible_agents[0]).low.min()
+        if low < 0:  # pose planes hold cos/sin in [-1, 1]
+            self._obs = spaces.Box(-1.0, 1.0, shape=self._obs.shape, dtype=np.float32)
+
+    def observation_space(self, agent):
+        return self._obs
+
+    def _flat(self, obs: dict) -> dict:
+        return {a: np.asarray(o, dtype=np.float32).reshape(-1) for a, o in obs.items()}
+
+    @staticmethod
+    def _numeric(infos: dict) -> dict:
+        """TorchRL wants flat numeric infos: the fleet's metrics, None (undefined yet) as NaN."""
+        return {a: {k: np.float32(np.nan if v is None else v) for k, v in info.get("metrics", {}).items()}
+                for a, info in infos.items()}
+
+    def reset(self, seed=None, options=None):
+        obs, infos = self.env.reset(seed=seed, options=options)
+        return self._flat(obs), self._numeric(infos)
+
+    def step(self, actions):
+        obs, rewards, terms, truncs, infos = self.env.step(actions)
+        return self._flat(obs), rewards, terms, truncs, self._numeric(infos)
+
+    def state(self) -> np.ndarray:
+        return self.env.state().reshape(-1).astype(np.float32)
+
+
+class AUVSearchClass(TaskClass):
+    """The BenchMARL task class of ``auv_search_v0``; ``config`` holds EnvConfig keys."""
+
+    def get_env_fun(self, num_envs: int, continuous_actions: bool, seed: int | None,
+                    device) -> Callable[[], EnvBase]:
+        cfg = EnvConfig.from_mapping(copy.deepcopy(dict(self.config)))
+        return lambda: PettingZooWrapper(env=FlatObservations(AUVSearchEnv(cfg)), categorical_actions=True,
+                                         device=device, seed=seed, return_state=True, use_mask=False)
+
+    def supports_continuous_actions(self) -> bool:
+        return True
+
+    def supports_discrete_actions(self) -> bool:
+        return False
+
+    def has_render(self, env: EnvBase) -> bool:
+        return False
+
+    def max_steps(self, env: EnvBase) -> int:
+        return EnvConfig.from_mapping(dict(self.config)).max_cycles
+
+    def group_map(self, env: EnvBase) -> dict[str, list[str]]:
+        return env.group_map
+
+    def state_spec(self, env: EnvBase):
+        from torchrl.data import Composite
+
+        return Composite({"state": env.observation_spec["state"].clone()}) if "state" in env.observation_spec \
+            else None
+
+    def action_mask_spec(self, env: EnvBase):
+        return None
+
+    def observation_spec(self, env: EnvBase):
+        spec = env.observation_spec.clone()
+        for group in self.group_map(env):
+            for key in list(spec[group].keys()):
+                if key != "observation":
+                    del spec[group][key]
+        if "state" in spec.keys():
+            del spec["state"]
+        return spec
+
+    def info_spec(self, env: EnvBase):
+        return None
+
+    def action_spec(self, env: EnvBase):
+        return env.full_action_spec
+
+    @staticmethod
+    def env_name() -> str:
+        return "auv_search"
+
+
+class AUVSearchTask(Task):
+    """BenchMARL's enum of this environment's tasks (one, configured by EnvConfig keys)."""
+
+    AUV_SEARCH = None
+
+    @staticmethod
+    def associated_class():
+        return AUVSearchClass
