@@ -13,7 +13,9 @@ Usage (as root, on a machine of this kind; the cluster from ``scripts/local_slur
 2. Faults, on a copy whose training is long enough to interrupt (``config`` below):
    a training job killed by ``scancel`` mid-run is resubmitted (the profile's ``retries``)
    and resumes from its checkpoint; a job over its ``runtime`` and one over its ``mem_mb``
-   fail, and Snakemake's log says which SLURM state ended them (TIMEOUT, OUT_OF_MEMORY).
+   fail: Snakemake names the SLURM state (TIMEOUT; FAILED for memory, as this cluster has
+   no cgroups, so slurmstepd kills the job itself) and the job's SLURM log, which says
+   "Exceeded job memory limit".
 
 Prints each step's wall time; exits non-zero on the first check that fails.
 """
@@ -22,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import filecmp
+import re
 import shutil
 import subprocess
 import sys
@@ -73,9 +76,12 @@ def same_tables(a: Path, b: Path) -> None:
 def fault_config(where: Path) -> Path:
     """tiny, one learner, training long enough to interrupt (checkpoints every episode)."""
     cfg = yaml.safe_load((where / "config/tiny.yaml").read_text())
+    # --configfile merges over config/config.yaml key by key: restate every nested key
     cfg.update(name="faults", methods=["maddpg", "greedy"], train_seeds=[0], batch_seeds=False, gif=False,
-               sweeps={"n_agents": [6]}, sensitivity={}, scenario={"max_cycles": 200})
-    cfg["learner"] = {**cfg["learner"], "episodes": 40, "warmup_episodes": 1}
+               sweeps={"n_agents": [6], "auv_speed": [2.0], "sonar_radius": [200.0]},
+               sensitivity={"methods": [], "sweeps": []}, scenario={"max_cycles": 200})
+    cfg["learner"] = {**cfg["learner"], "episodes": 80, "warmup_episodes": 1}
+    cfg["sweep_learner"] = {"episodes": 80}
     path = where / "config/faults.yaml"
     path.write_text(yaml.safe_dump(cfg))
     return path
@@ -120,8 +126,9 @@ def faults(tmp: Path) -> None:
     print(f"(a) scancel: resubmitted and resumed from its checkpoint ({time.time() - started:.0f} s)")
 
     # (b) over runtime, (c) over mem_mb: SLURM ends the job, Snakemake says how
-    for tag, resource, state in (("timeout", "train_maddpg_family:runtime=1", "TIMEOUT"),
-                                 ("memory", "train_maddpg_family:mem_mb=60", "OUT_OF_MEMORY")):
+    for tag, resource, state, in_slurm_log in (
+            ("timeout", "train_maddpg_family:runtime=1", "TIMEOUT", "DUE TO TIME LIMIT"),
+            ("memory", "train_maddpg_family:mem_mb=60", "FAILED", "Exceeded job memory limit")):
         shutil.rmtree(where / "results/faults/train", ignore_errors=True)
         shutil.rmtree(ckpts, ignore_errors=True)
         started = time.time()
@@ -131,21 +138,30 @@ def faults(tmp: Path) -> None:
                          "train_maddpg_family", "--",
                          "results/faults/train/method~maddpg/scenario~default/seed~0/policy.pt", check=False, log=log)
         text = log.read_text()
-        if proc.returncode == 0 or state not in text:
+        if proc.returncode == 0 or f"SLURM status is: '{state}'" not in text:
             raise SystemExit(f"({tag}) expected a failure naming {state}; see {log}")
+        slurm_log = Path(re.search(r"(/\S+/slurm_logs/\S+\.log)", text).group(1))
+        if in_slurm_log not in slurm_log.read_text():
+            raise SystemExit(f"({tag}) the job's SLURM log does not say {in_slurm_log!r}: {slurm_log}")
         line = next(l for l in text.splitlines() if state in l)
-        print(f"({tag}) failed as it must ({time.time() - started:.0f} s): {line.strip()[:160]}")
+        print(f"({tag}) failed as it must ({time.time() - started:.0f} s): {line.strip()[:110]}; "
+              f"its SLURM log: {in_slurm_log!r}")
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--skip-faults", action="store_true")
+    parser.add_argument("--faults-only", action="store_true")
     parser.add_argument("--keep", action="store_true", help="keep the temp folder")
     args = parser.parse_args()
     if subprocess.run(["sinfo", "-h"], capture_output=True).returncode != 0:
         raise SystemExit("no SLURM cluster answers (sinfo); start one: sudo scripts/local_slurm.sh up")
     tmp = Path(tempfile.mkdtemp(prefix="slurm_e2e_"))
     try:
+        if args.faults_only:
+            faults(tmp)
+            print("slurm faults ok")
+            return
         local, slurm = copy_tree(tmp / "local"), copy_tree(tmp / "slurm")
         started = time.time()
         snakemake(local, "--cores", "2", "--configfile", "config/tiny.yaml")

@@ -1,7 +1,7 @@
 """CI smoke run: the whole pipeline on config/tiny.yaml, then checks that the report holds
 what it must (every table with a row per method and sweep value, every figure, the report).
 
-Usage: ``python scripts/smoke_pipeline.py`` (from the repository root; about 2 minutes).
+Usage: ``python scripts/smoke_pipeline.py`` (from the repository root; a few minutes, README).
 """
 
 from __future__ import annotations
