@@ -6,7 +6,7 @@ name: paper
 methods: [maddpg, cmaddpg, per_cmaddpg, per_maddpg, ps_ppo, lawnmower, formation, greedy, random]
 train_seeds: [0, 1, 2, 3, 4]
 eval_episodes: 20
-threads: 2
+threads: 1            # two threads per process measured slower per core (scripts/bench_seeds.py)
 checkpoint_every: 50
 gif: true
 scenario: {}

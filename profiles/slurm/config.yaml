@@ -1,31 +1,50 @@
 # Snakemake profile for a SLURM cluster (snakemake-executor-plugin-slurm).
 #   snakemake --profile profiles/slurm --configfile config/paper.yaml
-# Set slurm_partition (and slurm_account if your site needs one) for your cluster.
+# Set slurm_partition (and slurm_account, or pass --slurm-no-account) for your cluster; on a
+# cluster without job accounting (no slurmdbd) add --slurm-status-command squeue.
+# Tested end to end against a live single-node cluster: scripts/local_slurm.sh, scripts/slurm_e2e.py.
+#
+# Resources come from the measured `benchmark:` files of the default run of 2026-12-13
+# (results/default/benchmarks/, config/config.yaml at commit c58c463, one thread per job):
+#   training, MADDPG family: max_rss 1.41 GB with a replay of 1e5 transitions (6 AUVs); the
+#     paper's 5e5 holds about 5x the frames: about 6 GB for 6 AUVs, 8.5 GB for 9 -> 12000 MB.
+#     Time: the report projects 20-45 core-hours per 6-AUV run at the paper's budget and
+#     about 80 for 9 AUVs (an upper bound). A run over `runtime` is ended by SLURM (TIMEOUT)
+#     and resubmitted (`retries`), resuming from its checkpoint, so 48 h with 2 retries covers
+#     the longest run. One thread: two threads per process measured slower per core
+#     (scripts/bench_seeds.py: 0.76x), so cpus_per_task is 1.
+#   training, PS-PPO: 148 s and 390 MB for 100 episodes -> about 25 min for the paper's 1000.
+#   evaluation: at most 18 s and 368 MB for 10 episodes -> 20 episodes in well under 10 min.
 executor: slurm
 jobs: 200
 latency-wait: 60
-retries: 1
+retries: 2
 rerun-incomplete: true
 default-resources:
   slurm_partition: "compute"
-  runtime: 60          # minutes
+  runtime: 30          # minutes
   mem_mb: 2000
   cpus_per_task: 1
 set-resources:
   train_maddpg_family:
-    runtime: 2880      # paper budget: 1000 x 500 steps; see README for measured ms/step
-    mem_mb: 12000      # replay of 5e5 transitions (about 3 GiB for 6 AUVs) plus checkpoints
-    cpus_per_task: 2
+    runtime: 2880
+    mem_mb: 12000
+    cpus_per_task: 1
+  train_maddpg_family_seeds:   # batch_seeds: true (all seeds in one job)
+    runtime: 2880
+    mem_mb: 36000
+    cpus_per_task: 1
   train_ps_ppo:
-    runtime: 720
-    mem_mb: 4000
-    cpus_per_task: 2
-  evaluate_learned:
-    runtime: 60
+    runtime: 120
     mem_mb: 2000
+    cpus_per_task: 1
+  evaluate_learned:
+    runtime: 10
+    mem_mb: 1000
   evaluate_heuristic:
-    runtime: 30
+    runtime: 10
     mem_mb: 1000
 set-threads:
-  train_maddpg_family: 2
-  train_ps_ppo: 2
+  train_maddpg_family: 1
+  train_maddpg_family_seeds: 1
+  train_ps_ppo: 1
