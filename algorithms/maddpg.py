@@ -173,10 +173,15 @@ class MADDPG:
     def ready(self) -> bool:
         return all(len(b) >= self.cfg.batch_size for b in self.buffers)
 
-    def update(self, progress: float) -> dict[str, float] | list[dict[str, float]]:
-        """One update of every agent (of every seed) on its own minibatch; ``progress`` in
-        [0, 1] anneals beta. Diagnostics as :meth:`update_on_batch`'s, one dict per seed
-        when there are several."""
+    def update(self, progress: float) -> dict[str, float]:
+        """:meth:`update_seeds` of a learner of one seed: its diagnostics."""
+        if self.n_seeds != 1:
+            raise ValueError("update is for a learner of one seed; a learner of several seeds uses update_seeds")
+        return self.update_seeds(progress)[0]
+
+    def update_seeds(self, progress: float) -> list[dict[str, float]]:
+        """One update of every agent of every seed on its own minibatch; ``progress`` in
+        [0, 1] anneals beta. One dict of diagnostics (as :meth:`update_on_batch`'s) per seed."""
         cfg = self.cfg
         beta = cfg.per_beta0 + (1.0 - cfg.per_beta0) * min(max(progress, 0.0), 1.0)
         batches = [buf.sample(rng, cfg.batch_size, beta=beta, shared=cfg.shared_minibatch)
@@ -185,7 +190,7 @@ class MADDPG:
         n = self.spec.n_agents
         for k, (buf, b) in enumerate(zip(self.buffers, batches)):
             buf.update_priorities(b.slots, td[k * n:(k + 1) * n])
-        return losses[0] if self.n_seeds == 1 else losses
+        return losses
 
     def _tensor(self, x: np.ndarray | None) -> torch.Tensor | None:
         """The array as a tensor without a copy where its strides allow (the replay hands
@@ -201,7 +206,7 @@ class MADDPG:
         the diagnostics (losses, mean |Q|, mean |pre-tanh|, share of saturated actions) and
         the TD errors."""
         if self.n_seeds != 1:
-            raise ValueError("update_on_batch takes one seed's minibatches; a learner of several seeds uses update")
+            raise ValueError("update_on_batch takes one seed's minibatches; a learner of several seeds uses update_seeds")
         losses, td = self._update(batch)
         return losses[0], td
 

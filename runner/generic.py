@@ -83,8 +83,9 @@ def play_episodes(envs: list, learner: MADDPG, seeds: list[int], warm: bool, to_
     losses: list[list[dict[str, float]]] = [[] for _ in envs]
     t = 0
     while envs[0].agents:
-        a = learner.random_actions() if warm else learner.act(o if len(envs) > 1 else o[0], explore=True)
-        a = a.reshape(len(envs), len(names), -1)
+        # (S, A, act) for the (S, A, *obs) joint observations; a one-seed learner's random
+        # actions come as (A, act)
+        a = (learner.random_actions() if warm else learner.act(o, explore=True)).reshape(len(envs), len(names), -1)
         for k, (env, buf) in enumerate(zip(envs, learner.buffers)):
             obs, rewards, terms, _, _ = env.step({n: to_env(a[k, i]) for i, n in enumerate(names)})
             if len(env.agents) != (len(names) if envs[0].agents else 0):

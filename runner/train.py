@@ -189,8 +189,7 @@ def train_learners(
         def learn(t: int) -> list[dict[str, float]] | None:
             if t % cfg.update_every or not learner.ready():
                 return None
-            out = learner.update(progress=((ep - cfg.warmup_episodes) * steps + t) / learn_steps)
-            return [out] if len(seeds) == 1 else out
+            return learner.update_seeds(progress=((ep - cfg.warmup_episodes) * steps + t) / learn_steps)
 
         warm = ep < cfg.warmup_episodes
         started = time.perf_counter()

@@ -87,14 +87,14 @@ def update_gflops(method: str, config: Path, n_seeds: int, threads: int) -> tupl
             obs, r, *_ = env.step({n: a[i] for i, n in enumerate(env.possible_agents)})
             buf.add(a, np.array(list(r.values())), False, stack_obs(env, obs), env.state())
     for _ in range(3):
-        learner.update(0.5)
+        learner.update_seeds(0.5)
     with FlopCounterMode(display=False, custom_mapping={torch.ops.aten.convolution_backward: _conv_backward_flops}) \
             as counter:
-        learner.update(0.5)
+        learner.update_seeds(0.5)
     flops = counter.get_total_flops()
     started = time.perf_counter()
     for _ in range(10):
-        learner.update(0.5)
+        learner.update_seeds(0.5)
     per_update = (time.perf_counter() - started) / 10
     return flops / 1e9, flops / per_update / 1e9
 
