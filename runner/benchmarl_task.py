@@ -102,6 +102,8 @@ class AUVSearchClass(TaskClass):
     def state_spec(self, env: EnvBase):
         from torchrl.data import Composite
 
+        if self.name == "AUV_SEARCH_NO_STATE":
+            return None
         return Composite({"state": env.observation_spec["state"].clone()}) if "state" in env.observation_spec \
             else None
 
@@ -130,9 +132,15 @@ class AUVSearchClass(TaskClass):
 
 
 class AUVSearchTask(Task):
-    """BenchMARL's enum of this environment's tasks (one, configured by EnvConfig keys)."""
+    """BenchMARL's enum of this environment's tasks, each configured by EnvConfig keys.
+
+    ``AUV_SEARCH``: centralised critics read the global state (BenchMARL's choice when a
+    task has one). ``AUV_SEARCH_NO_STATE``: the same env without a state, so they read every
+    agent's observation, as the MADDPG paper's critic and ours (``encoder=mlp``) do.
+    """
 
     AUV_SEARCH = None
+    AUV_SEARCH_NO_STATE = None
 
     @staticmethod
     def associated_class():

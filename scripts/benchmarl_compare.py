@@ -16,13 +16,18 @@ random policy. Its observations and state are ours, flattened (runner.benchmarl_
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import tempfile
 import time
 
 import numpy as np
 import torch
+from benchmarl.algorithms import MaddpgConfig
 
-FIGURES = ["exploration_rate", "uncertainty", "targets_detected", "team_return", "auv_coverage_min"]
+from runner.benchmarl_maddpg import RegularisedMaddpgConfig
+
+FIGURES = ["exploration_rate", "uncertainty", "targets_detected", "team_return", "auv_coverage_min",
+           "turn_limit_share"]
 
 
 class BenchMARLPolicy:
@@ -48,13 +53,28 @@ class BenchMARLPolicy:
         return {n: a[i] for i, n in enumerate(names)}
 
 
-def train(seed: int, episodes: int, warmup: int, steps: int, folder: str):
-    from benchmarl.algorithms import MaddpgConfig
+# Each preset adds to the one before it; matched_state is matched with one thing taken back.
+PRESETS = {
+    "benchmarl": "BenchMARL's defaults (lr 5e-5, tau 0.005, noise 0.8 annealed to 0.01 over a third of the "
+                 "frames, shared 256x256 tanh MLPs, one critic on the global state)",
+    "ours": "+ our lr 1e-3, tau 0.01, gradient-norm clip 0.5 and constant noise 0.5 x the turn limit",
+    "ours_reg": "+ our actor regulariser (policy_reg 1e-2, absent from BenchMARL)",
+    "matched": "+ our networks: one 64x64 ReLU actor and one critic per AUV, each critic on all AUVs' "
+               "observations and actions (no global state)",
+    "matched_state": "matched, but each critic on the global state and all actions (BenchMARL's critic "
+                     "input when a task has a state)",
+}
+
+
+def train(seed: int, episodes: int, warmup: int, steps: int, folder: str, preset: str, high: float):
     from benchmarl.experiment import Experiment, ExperimentConfig
     from benchmarl.models.mlp import MlpConfig
 
+    from algorithms.config import LearnerConfig
     from runner.benchmarl_task import AUVSearchTask
 
+    level = min(list(PRESETS).index(preset), 3)
+    learner = LearnerConfig()
     exp = ExperimentConfig.get_from_yaml()
     exp.sampling_device = exp.train_device = exp.buffer_device = "cpu"
     exp.off_policy_collected_frames_per_batch = steps  # one episode per iteration
@@ -71,9 +91,32 @@ def train(seed: int, episodes: int, warmup: int, steps: int, folder: str):
     exp.checkpoint_interval = 0
     exp.render = False
     exp.save_folder = folder
-    experiment = Experiment(task=AUVSearchTask.AUV_SEARCH.get_task({}), algorithm_config=MaddpgConfig.get_from_yaml(),
-                            model_config=MlpConfig.get_from_yaml(), critic_model_config=MlpConfig.get_from_yaml(),
+    algorithm = MaddpgConfig.get_from_yaml()
+    model, critic = MlpConfig.get_from_yaml(), MlpConfig.get_from_yaml()
+    task = AUVSearchTask.AUV_SEARCH.get_task({})
+    if level >= 1:
+        exp.lr = learner.actor_lr  # = critic_lr; BenchMARL has one rate
+        exp.polyak_tau = learner.tau
+        exp.gamma = learner.gamma
+        exp.clip_grad_val = learner.grad_clip
+        exp.exploration_eps_init = exp.exploration_eps_end = learner.noise_std * high  # constant, as ours
+    if level >= 2:
+        algorithm = RegularisedMaddpgConfig(**dataclasses.asdict(algorithm), policy_reg=learner.policy_reg)
+    if level >= 3:
+        exp.share_policy_params = False
+        algorithm.share_param_critic = False
+        for m in (model, critic):
+            m.num_cells, m.activation_class = [learner.hidden, learner.hidden], torch.nn.ReLU
+        if preset == "matched":
+            task = AUVSearchTask.AUV_SEARCH_NO_STATE.get_task({})
+    experiment = Experiment(task=task, algorithm_config=algorithm, model_config=model, critic_model_config=critic,
                             seed=seed, config=exp)
+    loss = experiment.losses["auv"]
+    sizes = {name: sum(p.numel() for p in params.values(True, True))
+             for name, params in (("actor", loss.actor_network_params), ("critic", loss.value_network_params))}
+    print(f"{preset} seed {seed}: actor parameters {sizes['actor']}, critic parameters {sizes['critic']}; "
+          f"critic reads {'all observations' if task.name == 'AUV_SEARCH_NO_STATE' else 'the global state'}",
+          flush=True)
     experiment.run()
     return experiment
 
@@ -85,30 +128,57 @@ def main() -> None:
     parser.add_argument("--warmup", type=int, default=5)
     parser.add_argument("--eval-episodes", type=int, default=10)
     parser.add_argument("--threads", type=int, default=1)
+    parser.add_argument("--preset", choices=list(PRESETS), default="benchmarl",
+                        help="; ".join(f"{k}: {v}" for k, v in PRESETS.items()))
+    parser.add_argument("--out", default="reports/benchmarl_compare",
+                        help="folder of the tidy per-episode table and its provenance")
+    parser.add_argument("--ours", default="reports/default/summary.csv",
+                        help="our report's summary, whose default-scenario rows are printed beside")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
+
+    from pathlib import Path
 
     import pandas as pd
 
     from baselines.heuristics import LawnmowerPolicy, RandomPolicy
     from benchmark.config import EnvConfig
-    from runner.benchmarl_task import FlatObservations  # noqa: F401 - the task's import check
+    from benchmark.env import AUVSearchEnv
     from runner.evaluate import evaluate_policy, evaluation_seeds
+    from runner.files import write_json, write_table
+    from runner.provenance import provenance
 
     cfg, seeds = EnvConfig(), evaluation_seeds(args.eval_episodes)
-    rows = []
+    env = AUVSearchEnv(cfg)
+    high = float(env.action_space(env.possible_agents[0]).high[0])
+    method = f"benchmarl_maddpg_{args.preset}"
+    episodes, rows = [], []
     for seed in args.seeds:
         started = time.perf_counter()
-        experiment = train(seed, args.episodes, args.warmup, cfg.max_cycles, tempfile.mkdtemp())
+        experiment = train(seed, args.episodes, args.warmup, cfg.max_cycles, tempfile.mkdtemp(), args.preset, high)
         minutes = (time.perf_counter() - started) / 60
-        ep, _ = evaluate_policy(BenchMARLPolicy(experiment), cfg, seeds, {})
-        rows.append({"method": f"benchmarl maddpg seed {seed}", "train_min": round(minutes, 1),
+        ep, _ = evaluate_policy(BenchMARLPolicy(experiment), cfg, seeds, {"method": method, "seed": seed})
+        ep["train_min"] = minutes
+        episodes.append(ep)
+        rows.append({"method": f"{method} seed {seed}", "train_min": round(minutes, 1),
                      **ep[FIGURES].mean().to_dict()})
         print(rows[-1], flush=True)
     for name, policy in (("lawnmower", LawnmowerPolicy()), ("random", RandomPolicy())):
-        ep, _ = evaluate_policy(policy, cfg, seeds, {})
+        ep, _ = evaluate_policy(policy, cfg, seeds, {"method": name, "seed": 0})
+        episodes.append(ep)
         rows.append({"method": name, **ep[FIGURES].mean().to_dict()})
+    out = Path(args.out)
+    tag = f"{args.preset}_seeds{'-'.join(map(str, args.seeds))}"
+    write_table(out / f"episodes_{tag}.csv", pd.concat(episodes, ignore_index=True))
+    write_json(out / f"provenance_{tag}.json", provenance(
+        {"env": dataclasses.asdict(cfg), "preset": args.preset,
+         "episodes": args.episodes, "warmup": args.warmup, "eval_seeds": seeds}, None, args.threads))
     print(pd.DataFrame(rows).set_index("method").round(3).to_markdown())
+    if Path(args.ours).exists():
+        ours = pd.read_csv(args.ours)
+        ours = ours[(ours.scenario == "default") & ours.metric.isin(FIGURES)]
+        print("\nour report (default scenario; learners: mean over training seeds):")
+        print(ours.pivot(index="method", columns="metric", values="mean").round(3).to_markdown())
 
 
 if __name__ == "__main__":

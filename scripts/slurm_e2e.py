@@ -105,7 +105,7 @@ def faults(tmp: Path) -> None:
     where = copy_tree(tmp / "faults")
     fault_config(where)
     ckpts = where / "checkpoints/faults"
-    # (a) scancel mid-training: resubmitted (retries: 1) and resumed from the checkpoint
+    # (a) scancel mid-training: resubmitted (the profile's retries) and resumed from the checkpoint
     started = time.time()
     log = where / "scancel.out"
     proc = subprocess.Popen([sys.executable, "-m", "snakemake", *SLURM, "--configfile", "config/faults.yaml",

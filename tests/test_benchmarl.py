@@ -52,3 +52,68 @@ def test_the_task_refuses_a_bad_env_key():
     task = AUVSearchTask.AUV_SEARCH.get_task({"n_agentz": 2})
     with pytest.raises(ValueError, match="n_agentz"):
         task.get_env_fun(1, True, 0, "cpu")
+
+
+def _regularised_experiment(tmp_path, task, policy_reg):
+    import dataclasses
+
+    import torch
+    from benchmarl.algorithms import MaddpgConfig
+    from benchmarl.experiment import Experiment
+    from benchmarl.models.mlp import MlpConfig
+
+    from runner.benchmarl_maddpg import RegularisedMaddpgConfig
+
+    torch.set_num_threads(1)
+    algorithm = RegularisedMaddpgConfig(**dataclasses.asdict(MaddpgConfig.get_from_yaml()), policy_reg=policy_reg)
+    return Experiment(task=task, algorithm_config=algorithm, model_config=MlpConfig.get_from_yaml(),
+                      critic_model_config=MlpConfig.get_from_yaml(), seed=0, config=_experiment_config(tmp_path))
+
+
+def test_the_regularised_maddpg_adds_exactly_its_term_to_benchmarls_actor_loss(tmp_path):
+    import torch
+    from torchrl.objectives import DDPGLoss
+
+    from runner.benchmarl_maddpg import RegularisedDDPGLoss
+    from runner.benchmarl_task import AUVSearchTask
+
+    task = AUVSearchTask.AUV_SEARCH.get_task({"n_agents": 2, "max_cycles": 20})
+    experiment = _regularised_experiment(tmp_path, task, policy_reg=0.5)
+    experiment.run()
+    loss = experiment.losses["auv"]
+    assert isinstance(loss, RegularisedDDPGLoss) and experiment.n_iters_performed == 2
+    batch = experiment.replay_buffers["auv"].sample().to_tensordict()
+    batch = experiment.algorithm.process_batch("auv", batch)
+    plain = DDPGLoss.loss_actor(loss, batch)[0]  # TorchRL's own actor loss on the same modules
+    with loss.actor_network_params.to_module(loss.actor_network):
+        param = loss.actor_network(batch.select(*loss.actor_in_keys, strict=False).detach())["auv", "param"]
+    torch.testing.assert_close(loss.loss_actor(batch)[0], plain + 0.5 * param.pow(2).mean())
+    loss.policy_reg = 0.0
+    torch.testing.assert_close(loss.loss_actor(batch)[0], plain)
+
+
+def test_the_stateless_task_gives_maddpg_a_critic_on_the_observations(tmp_path):
+    from runner.benchmarl_task import AUVSearchTask
+
+    cfg = {"n_agents": 2, "max_cycles": 20}
+    sizes = {}
+    for name in ("AUV_SEARCH", "AUV_SEARCH_NO_STATE"):
+        (tmp_path / name).mkdir()
+        experiment = _regularised_experiment(tmp_path / name, getattr(AUVSearchTask, name).get_task(cfg), 0.0)
+        params = experiment.losses["auv"].value_network_params
+        sizes[name] = (experiment.algorithm.state_spec is None, sum(p.numel() for p in params.values(True, True)))
+    # a 256-unit first layer on (obs + action) x 2 AUVs against one on the (4, 10, 10) state + 2 actions
+    obs = 8 * 7 * 7
+    assert sizes["AUV_SEARCH_NO_STATE"][0] and not sizes["AUV_SEARCH"][0]
+    assert sizes["AUV_SEARCH_NO_STATE"][1] - sizes["AUV_SEARCH"][1] == 256 * (2 * (obs + 1) - (400 + 2))
+
+
+def test_a_negative_policy_reg_is_refused():
+    import dataclasses
+
+    from benchmarl.algorithms import MaddpgConfig
+
+    from runner.benchmarl_maddpg import RegularisedMaddpgConfig
+
+    with pytest.raises(ValueError, match="policy_reg"):
+        RegularisedMaddpgConfig(**dataclasses.asdict(MaddpgConfig.get_from_yaml()), policy_reg=-1.0)
