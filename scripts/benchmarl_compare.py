@@ -2,15 +2,19 @@
 
 Usage::
 
-    python scripts/benchmarl_compare.py [--seeds 0] [--episodes 40] [--eval-episodes 10]
+    python scripts/benchmarl_compare.py --preset benchmarl --seeds 0 1 2   # or any other --preset
+    python scripts/benchmarl_compare.py --summarise                        # reports/benchmarl_compare/summary.md
 
 An independent MADDPG (BenchMARL 1.5 on TorchRL: its own networks, replay, exploration and
 update loop) trained at the default config's budget for our MADDPG: ``--episodes`` episodes
 of 500 steps, the first 5 with random actions, 100 optimiser steps of batch 128 after each
 episode (our update every 5 steps), then evaluated deterministically on our fixed
-evaluation seeds with our evaluator (the same rows ``auv-evaluate`` writes). Prints f1, f2,
-targets found and team return per seed, beside the same figures of the lawnmower and the
-random policy. Its observations and state are ours, flattened (runner.benchmarl_task).
+evaluation seeds with our evaluator (the same rows ``auv-evaluate`` writes). The presets
+(``--help``) walk from BenchMARL's defaults to our design choices one group at a time, so
+the comparison says which of them makes MADDPG learn this task. Each run writes a tidy
+per-episode table and its provenance to ``--out``; ``--summarise`` tabulates them per
+training seed beside our MADDPG's runs from the committed report (its marl_eval.json).
+Observations and state are ours, flattened (runner.benchmarl_task).
 """
 
 from __future__ import annotations
@@ -19,6 +23,7 @@ import argparse
 import dataclasses
 import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 import torch
@@ -53,7 +58,7 @@ class BenchMARLPolicy:
         return {n: a[i] for i, n in enumerate(names)}
 
 
-# Each preset adds to the one before it; matched_state is matched with one thing taken back.
+# The first four add to the one before them; the last two change one thing of another.
 PRESETS = {
     "benchmarl": "BenchMARL's defaults (lr 5e-5, tau 0.005, noise 0.8 annealed to 0.01 over a third of the "
                  "frames, shared 256x256 tanh MLPs, one critic on the global state)",
@@ -63,7 +68,15 @@ PRESETS = {
                "observations and actions (no global state)",
     "matched_state": "matched, but each critic on the global state and all actions (BenchMARL's critic "
                      "input when a task has a state)",
+    "benchmarl_no_state": "benchmarl (all BenchMARL's defaults), but its one shared critic on all AUVs' "
+                          "observations and actions (the AUV_SEARCH_NO_STATE task)",
+    "ours_reg_no_state": "ours_reg (BenchMARL's shared 256x256 tanh networks), its one shared critic on all "
+                         "AUVs' observations and actions",
 }
+# preset: (how many of the first four groups of changes it makes, whether its critics read the observations)
+LEVELS = {"benchmarl": (0, False), "ours": (1, False), "ours_reg": (2, False), "matched": (3, True),
+          "matched_state": (3, False), "benchmarl_no_state": (0, True),
+          "ours_reg_no_state": (2, True)}
 
 
 def train(seed: int, episodes: int, warmup: int, steps: int, folder: str, preset: str, high: float):
@@ -73,7 +86,7 @@ def train(seed: int, episodes: int, warmup: int, steps: int, folder: str, preset
     from algorithms.config import LearnerConfig
     from runner.benchmarl_task import AUVSearchTask
 
-    level = min(list(PRESETS).index(preset), 3)
+    level, no_state = LEVELS[preset]
     learner = LearnerConfig()
     exp = ExperimentConfig.get_from_yaml()
     exp.sampling_device = exp.train_device = exp.buffer_device = "cpu"
@@ -107,8 +120,8 @@ def train(seed: int, episodes: int, warmup: int, steps: int, folder: str, preset
         algorithm.share_param_critic = False
         for m in (model, critic):
             m.num_cells, m.activation_class = [learner.hidden, learner.hidden], torch.nn.ReLU
-        if preset == "matched":
-            task = AUVSearchTask.AUV_SEARCH_NO_STATE.get_task({})
+    if no_state:
+        task = AUVSearchTask.AUV_SEARCH_NO_STATE.get_task({})
     experiment = Experiment(task=task, algorithm_config=algorithm, model_config=model, critic_model_config=critic,
                             seed=seed, config=exp)
     loss = experiment.losses["auv"]
@@ -119,6 +132,51 @@ def train(seed: int, episodes: int, warmup: int, steps: int, folder: str, preset
           flush=True)
     experiment.run()
     return experiment
+
+
+def summarise(out, ours: str) -> None:
+    """One row per method x training seed (its evaluation means), then each method's mean over
+    seeds, from every ``episodes_*.csv`` under ``out`` and our MADDPG's runs in ``ours``
+    (the report's marl_eval.json); written to ``out/summary.md``."""
+    import json
+    from pathlib import Path
+
+    import pandas as pd
+
+    from runner.files import atomic_write_bytes
+
+    out = Path(out)
+    rows = pd.concat([pd.read_csv(f) for f in sorted(out.glob("episodes_*.csv"))], ignore_index=True)
+    learned = rows[rows.method.str.startswith("benchmarl")]
+    heuristics = rows[~rows.method.str.startswith("benchmarl")].drop_duplicates(["method", "episode"])
+    parts = [learned, heuristics]
+    if Path(ours).exists():
+        runs = json.loads(Path(ours).read_text())["auv_search"]["default"]["maddpg"]
+        for run, data in sorted(runs.items()):
+            m = data["absolute_metrics"]
+            parts.append(pd.DataFrame({"method": "ours: maddpg (committed report)", "seed": int(run.split("_")[1]),
+                                       **{k: m[k] for k in ("exploration_rate", "uncertainty", "targets_detected")},
+                                       "team_return": m["return"]}))
+    rows = pd.concat(parts, ignore_index=True)
+    order = [f"benchmarl_maddpg_{p}" for p in PRESETS] + ["ours: maddpg (committed report)", "lawnmower", "random"]
+    rows = rows.sort_values("method", key=lambda m: m.map(order.index), kind="stable")
+    cols = [c for c in ["exploration_rate", "uncertainty", "targets_detected", "team_return", "turn_limit_share",
+                        "train_min"] if c in rows]
+    per_seed = rows.groupby(["method", "seed"], sort=False)[cols].mean()
+    overall = per_seed.groupby(level="method", sort=False).agg(["mean", "min", "max"])
+    table = pd.DataFrame({
+        "seeds": per_seed.groupby(level="method", sort=False).size(),
+        **{f"{c}": overall[c]["mean"].round(3) for c in cols},
+        "f1 per seed": per_seed["exploration_rate"].groupby(level="method", sort=False).apply(
+            lambda x: ", ".join(f"{v:.3f}" for v in x)),
+    })
+    text = ("BenchMARL's MADDPG on the default scenario, 40 episodes, evaluated on our 10 fixed seeds "
+            "(`python scripts/benchmarl_compare.py --summarise`; presets in the script's `--help`). "
+            "f1 = exploration_rate, f2 = uncertainty; learners: mean over training seeds of each seed's "
+            "evaluation mean; heuristics: over episodes. train_min: wall minutes of training, on a 2-core "
+            "machine shared by two such runs.\n\n" + table.to_markdown() + "\n")
+    atomic_write_bytes(out / "summary.md", text.encode())
+    print(text)
 
 
 def main() -> None:
@@ -134,10 +192,12 @@ def main() -> None:
                         help="folder of the tidy per-episode table and its provenance")
     parser.add_argument("--ours", default="reports/default/summary.csv",
                         help="our report's summary, whose default-scenario rows are printed beside")
+    parser.add_argument("--summarise", action="store_true",
+                        help="train nothing: write OUT/summary.md from the tables already in OUT")
     args = parser.parse_args()
+    if args.summarise:
+        return summarise(args.out, str(Path(args.ours).with_name("marl_eval.json")))
     torch.set_num_threads(args.threads)
-
-    from pathlib import Path
 
     import pandas as pd
 
