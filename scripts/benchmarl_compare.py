@@ -21,15 +21,19 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import os
 import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
-import torch
-from benchmarl.algorithms import MaddpgConfig
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):  # BLAS pools: one thread (torch: --threads)
+    os.environ.setdefault(_var, "1")
 
-from runner.benchmarl_maddpg import RegularisedMaddpgConfig
+import numpy as np  # noqa: E402
+import torch  # noqa: E402
+from benchmarl.algorithms import MaddpgConfig  # noqa: E402
+
+from runner.benchmarl_maddpg import RegularisedMaddpgConfig  # noqa: E402
 
 FIGURES = ["exploration_rate", "uncertainty", "targets_detected", "team_return", "auv_coverage_min",
            "turn_limit_share"]
