@@ -62,7 +62,7 @@ class BenchMARLPolicy:
         return {n: a[i] for i, n in enumerate(names)}
 
 
-# The first four add to the one before them; the last two change one thing of another.
+# The first four add to the one before them; each of the others changes one thing of one of them.
 PRESETS = {
     "benchmarl": "BenchMARL's defaults (lr 5e-5, tau 0.005, noise 0.8 annealed to 0.01 over a third of the "
                  "frames, shared 256x256 tanh MLPs, one critic on the global state)",
@@ -76,11 +76,18 @@ PRESETS = {
                           "observations and actions (the AUV_SEARCH_NO_STATE task)",
     "ours_reg_no_state": "ours_reg (BenchMARL's shared 256x256 tanh networks), its one shared critic on all "
                          "AUVs' observations and actions",
+    "matched_every5": "matched, on our schedule: one optimiser step after every 5 env steps instead of 100 "
+                      "after each episode (the same number of updates)",
+    "matched_own_q": "matched, with openai/maddpg's actor objective (ours): each AUV ascends its own critic, "
+                     "the others' actions from the replay (BenchMARL: the mean of every critic, every action "
+                     "from the current policies)",
 }
 # preset: (how many of the first four groups of changes it makes, whether its critics read the observations)
 LEVELS = {"benchmarl": (0, False), "ours": (1, False), "ours_reg": (2, False), "matched": (3, True),
           "matched_state": (3, False), "benchmarl_no_state": (0, True),
-          "ours_reg_no_state": (2, True)}
+          "ours_reg_no_state": (2, True), "matched_every5": (3, True), "matched_own_q": (3, True)}
+EVERY5 = {"matched_every5"}  # presets that update on our schedule
+OWN_Q = {"matched_own_q"}  # presets with openai/maddpg's actor objective
 
 
 def train(seed: int, episodes: int, warmup: int, steps: int, folder: str, preset: str, high: float):
@@ -118,7 +125,8 @@ def train(seed: int, episodes: int, warmup: int, steps: int, folder: str, preset
         exp.clip_grad_val = learner.grad_clip
         exp.exploration_eps_init = exp.exploration_eps_end = learner.noise_std * high  # constant, as ours
     if level >= 2:
-        algorithm = RegularisedMaddpgConfig(**dataclasses.asdict(algorithm), policy_reg=learner.policy_reg)
+        algorithm = RegularisedMaddpgConfig(**dataclasses.asdict(algorithm), policy_reg=learner.policy_reg,
+                                            own_q=preset in OWN_Q)
     if level >= 3:
         exp.share_policy_params = False
         algorithm.share_param_critic = False
@@ -126,6 +134,8 @@ def train(seed: int, episodes: int, warmup: int, steps: int, folder: str, preset
             m.num_cells, m.activation_class = [learner.hidden, learner.hidden], torch.nn.ReLU
     if no_state:
         task = AUVSearchTask.AUV_SEARCH_NO_STATE.get_task({})
+    if preset in EVERY5:
+        exp.off_policy_collected_frames_per_batch, exp.off_policy_n_optimizer_steps = 5, 1
     experiment = Experiment(task=task, algorithm_config=algorithm, model_config=model, critic_model_config=critic,
                             seed=seed, config=exp)
     loss = experiment.losses["auv"]

@@ -108,6 +108,47 @@ def test_the_stateless_task_gives_maddpg_a_critic_on_the_observations(tmp_path):
     assert sizes["AUV_SEARCH_NO_STATE"][1] - sizes["AUV_SEARCH"][1] == 256 * (2 * (obs + 1) - (400 + 2))
 
 
+def test_own_q_ascends_each_agents_own_critic_with_the_others_replayed_actions(tmp_path):
+    """openai/maddpg's actor objective, checked against a loop over agents."""
+    import dataclasses
+
+    import torch
+    from benchmarl.algorithms import MaddpgConfig
+    from benchmarl.experiment import Experiment
+    from benchmarl.models.mlp import MlpConfig
+
+    from runner.benchmarl_maddpg import RegularisedMaddpgConfig
+    from runner.benchmarl_task import AUVSearchTask
+
+    torch.set_num_threads(1)
+    exp = _experiment_config(tmp_path)
+    exp.share_policy_params = False
+    algorithm = RegularisedMaddpgConfig(**{**dataclasses.asdict(MaddpgConfig.get_from_yaml()),
+                                           "share_param_critic": False}, policy_reg=0.0, own_q=True)
+    task = AUVSearchTask.AUV_SEARCH_NO_STATE.get_task({"n_agents": 3, "max_cycles": 20})
+    experiment = Experiment(task=task, algorithm_config=algorithm, model_config=MlpConfig.get_from_yaml(),
+                            critic_model_config=MlpConfig.get_from_yaml(), seed=0, config=exp)
+    experiment.run()
+    loss = experiment.losses["auv"]
+    batch = experiment.algorithm.process_batch("auv", experiment.replay_buffers["auv"].sample().to_tensordict())
+    with loss.actor_network_params.to_module(loss.actor_network):
+        current = loss.actor_network(batch.select(*loss.actor_in_keys, strict=False).detach())["auv", "action"]
+    replayed = batch["auv", "action"]
+    assert not torch.allclose(current, replayed)
+    own = []
+    for i in range(3):
+        joint = replayed.clone()
+        joint[:, i] = current[:, i]
+        td = batch.select(("auv", "observation")).clone()
+        td["auv", "action"] = joint
+        with loss.value_network_params.to_module(loss.value_network):
+            own.append(loss.value_network(td)["auv", "state_action_value"][:, i, 0])
+    expected = -torch.stack(own, dim=1).mean()
+    torch.testing.assert_close(loss.loss_actor(batch)[0], expected)
+    loss.own_q = False  # BenchMARL's objective: every action current, the mean of every Q
+    assert not torch.allclose(loss.loss_actor(batch)[0], expected)
+
+
 def test_a_negative_policy_reg_is_refused():
     import dataclasses
 
