@@ -10,6 +10,8 @@ needs the one stabiliser BenchMARL lacks. Nothing else changes::
 
 The term is taken on the pre-tanh output, the ``param`` that BenchMARL's ``TanhDelta``
 squashes into the action box (``use_tanh_mapping``, BenchMARL's default), as ours is.
+``own_q=True`` also swaps BenchMARL's actor objective for openai/maddpg's (and ours), so the
+comparison can tell the two apart (docs/model.md, "An independent MADDPG").
 Optional, like runner.benchmarl_task: it needs the ``[benchmarl]`` extra.
 """
 

@@ -148,10 +148,14 @@ def train(seed: int, episodes: int, warmup: int, steps: int, folder: str, preset
     return experiment
 
 
+OURS_HERE = "ours: maddpg (auv-train, auv-evaluate)"
+
+
 def summarise(out, ours: str) -> None:
     """One row per method x training seed (its evaluation means), then each method's mean over
-    seeds, from every ``episodes_*.csv`` under ``out`` and our MADDPG's runs in ``ours``
-    (the report's marl_eval.json); written to ``out/summary.md``."""
+    seeds, from every ``episodes_*.csv`` under ``out`` (``auv-evaluate``'s ``episodes.csv`` of
+    our own runs too: method ``maddpg``) and our MADDPG's runs in ``ours`` (the report's
+    marl_eval.json); written to ``out/summary.md``."""
     import json
     from pathlib import Path
 
@@ -161,8 +165,8 @@ def summarise(out, ours: str) -> None:
 
     out = Path(out)
     rows = pd.concat([pd.read_csv(f) for f in sorted(out.glob("episodes_*.csv"))], ignore_index=True)
-    learned = rows[rows.method.str.startswith("benchmarl")]
-    heuristics = rows[~rows.method.str.startswith("benchmarl")].drop_duplicates(["method", "episode"])
+    scripted = rows.method.isin(["lawnmower", "random"])  # every run evaluates them again: keep one copy
+    learned, heuristics = rows[~scripted], rows[scripted].drop_duplicates(["method", "episode"])
     parts = [learned, heuristics]
     if Path(ours).exists():
         runs = json.loads(Path(ours).read_text())["auv_search"]["default"]["maddpg"]
@@ -171,8 +175,9 @@ def summarise(out, ours: str) -> None:
             parts.append(pd.DataFrame({"method": "ours: maddpg (committed report)", "seed": int(run.split("_")[1]),
                                        **{k: m[k] for k in ("exploration_rate", "uncertainty", "targets_detected")},
                                        "team_return": m["return"]}))
-    rows = pd.concat(parts, ignore_index=True)
-    order = [f"benchmarl_maddpg_{p}" for p in PRESETS] + ["ours: maddpg (committed report)", "lawnmower", "random"]
+    rows = pd.concat(parts, ignore_index=True).replace({"method": {"maddpg": OURS_HERE}})
+    order = [f"benchmarl_maddpg_{p}" for p in PRESETS] + ["ours: maddpg (committed report)", OURS_HERE,
+                                                           "lawnmower", "random"]
     rows = rows.sort_values("method", key=lambda m: m.map(order.index), kind="stable")
     cols = [c for c in ["exploration_rate", "uncertainty", "targets_detected", "team_return", "turn_limit_share",
                         "train_min"] if c in rows]
