@@ -43,7 +43,6 @@ class RegularisedDDPGLoss(DDPGLoss):
     def loss_actor(self, tensordict):
         # DDPGLoss.loss_actor with its "mean" reduction; BenchMARL's MADDPG samples uniformly,
         # so there are no priority weights to apply
-        replayed = tensordict.get(self.action_key).detach()
         td = tensordict.select(*self.actor_in_keys, *self.value_exclusive_keys, strict=False).detach()
         with self.actor_network_params.to_module(self.actor_network):
             td = self.actor_network(td)
@@ -53,7 +52,7 @@ class RegularisedDDPGLoss(DDPGLoss):
                 td = self.value_network(td)
             return -td.get(self.tensor_keys.state_action_value).squeeze(-1).mean() + reg, {}
         # agent i's loss is -Q_i with its own current action and the others' replayed ones
-        current = td.get(self.action_key)  # (*B, n, act)
+        current, replayed = td.get(self.action_key), tensordict.get(self.action_key).detach()  # (*B, n, act)
         n = current.shape[-2]
         own = torch.eye(n, dtype=current.dtype, device=current.device).view(n, *[1] * (current.dim() - 2), n, 1)
         variants = td.exclude(self.action_key).expand(n, *td.batch_size).clone()

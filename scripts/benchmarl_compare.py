@@ -25,6 +25,7 @@ import os
 import tempfile
 import time
 from pathlib import Path
+from typing import NamedTuple
 
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):  # BLAS pools: one thread (torch: --threads)
     os.environ.setdefault(_var, "1")
@@ -62,32 +63,36 @@ class BenchMARLPolicy:
         return {n: a[i] for i, n in enumerate(names)}
 
 
-# The first four add to the one before them; each of the others changes one thing of one of them.
+class Preset(NamedTuple):
+    """One step of the walk from BenchMARL's defaults to our design choices."""
+
+    description: str
+    level: int  # how many of the groups ours, ours_reg, matched it takes (each adds to the one before)
+    obs_critics: bool = False  # critics read every AUV's observation (AUV_SEARCH_NO_STATE), not the state
+    every5: bool = False  # one optimiser step after every 5 env steps (ours), not 100 after each episode
+    own_q: bool = False  # openai/maddpg's actor objective (ours), not BenchMARL's
+
+
 PRESETS = {
-    "benchmarl": "BenchMARL's defaults (lr 5e-5, tau 0.005, noise 0.8 annealed to 0.01 over a third of the "
-                 "frames, shared 256x256 tanh MLPs, one critic on the global state)",
-    "ours": "+ our lr 1e-3, tau 0.01, gradient-norm clip 0.5 and constant noise 0.5 x the turn limit",
-    "ours_reg": "+ our actor regulariser (policy_reg 1e-2, absent from BenchMARL)",
-    "matched": "+ our networks: one 64x64 ReLU actor and one critic per AUV, each critic on all AUVs' "
-               "observations and actions (no global state)",
-    "matched_state": "matched, but each critic on the global state and all actions (BenchMARL's critic "
-                     "input when a task has a state)",
-    "benchmarl_no_state": "benchmarl (all BenchMARL's defaults), but its one shared critic on all AUVs' "
-                          "observations and actions (the AUV_SEARCH_NO_STATE task)",
-    "ours_reg_no_state": "ours_reg (BenchMARL's shared 256x256 tanh networks), its one shared critic on all "
-                         "AUVs' observations and actions",
-    "matched_every5": "matched, on our schedule: one optimiser step after every 5 env steps instead of 100 "
-                      "after each episode (the same number of updates)",
-    "matched_own_q": "matched, with openai/maddpg's actor objective (ours): each AUV ascends its own critic, "
-                     "the others' actions from the replay (BenchMARL: the mean of every critic, every action "
-                     "from the current policies)",
+    "benchmarl": Preset("BenchMARL's defaults (lr 5e-5, tau 0.005, noise 0.8 annealed to 0.01 over a third of "
+                        "the frames, shared 256x256 tanh MLPs, one critic on the global state)", 0),
+    "ours": Preset("+ our lr 1e-3, tau 0.01, gradient-norm clip 0.5 and constant noise 0.5 x the turn limit", 1),
+    "ours_reg": Preset("+ our actor regulariser (policy_reg 1e-2, absent from BenchMARL)", 2),
+    "matched": Preset("+ our networks: one 64x64 ReLU actor and one critic per AUV, each critic on all AUVs' "
+                      "observations and actions (no global state)", 3, obs_critics=True),
+    "matched_state": Preset("matched, but each critic on the global state and all actions (BenchMARL's critic "
+                            "input when a task has a state)", 3),
+    "benchmarl_no_state": Preset("benchmarl (all BenchMARL's defaults), but its one shared critic on all AUVs' "
+                                 "observations and actions (the AUV_SEARCH_NO_STATE task)", 0, obs_critics=True),
+    "ours_reg_no_state": Preset("ours_reg (BenchMARL's shared 256x256 tanh networks), its one shared critic on "
+                                "all AUVs' observations and actions", 2, obs_critics=True),
+    "matched_every5": Preset("matched, on our schedule: one optimiser step after every 5 env steps instead of "
+                             "100 after each episode (the same number of updates)", 3, obs_critics=True,
+                             every5=True),
+    "matched_own_q": Preset("matched, with openai/maddpg's actor objective (ours): each AUV ascends its own "
+                            "critic, the others' actions from the replay (BenchMARL: the mean of every critic, "
+                            "every action from the current policies)", 3, obs_critics=True, own_q=True),
 }
-# preset: (how many of the first four groups of changes it makes, whether its critics read the observations)
-LEVELS = {"benchmarl": (0, False), "ours": (1, False), "ours_reg": (2, False), "matched": (3, True),
-          "matched_state": (3, False), "benchmarl_no_state": (0, True),
-          "ours_reg_no_state": (2, True), "matched_every5": (3, True), "matched_own_q": (3, True)}
-EVERY5 = {"matched_every5"}  # presets that update on our schedule
-OWN_Q = {"matched_own_q"}  # presets with openai/maddpg's actor objective
 
 
 def train(seed: int, episodes: int, warmup: int, steps: int, folder: str, preset: str, high: float):
@@ -97,7 +102,8 @@ def train(seed: int, episodes: int, warmup: int, steps: int, folder: str, preset
     from algorithms.config import LearnerConfig
     from runner.benchmarl_task import AUVSearchTask
 
-    level, no_state = LEVELS[preset]
+    setting = PRESETS[preset]
+    level = setting.level
     learner = LearnerConfig()
     exp = ExperimentConfig.get_from_yaml()
     exp.sampling_device = exp.train_device = exp.buffer_device = "cpu"
@@ -117,7 +123,7 @@ def train(seed: int, episodes: int, warmup: int, steps: int, folder: str, preset
     exp.save_folder = folder
     algorithm = MaddpgConfig.get_from_yaml()
     model, critic = MlpConfig.get_from_yaml(), MlpConfig.get_from_yaml()
-    task = AUVSearchTask.AUV_SEARCH.get_task({})
+    task = (AUVSearchTask.AUV_SEARCH_NO_STATE if setting.obs_critics else AUVSearchTask.AUV_SEARCH).get_task({})
     if level >= 1:
         exp.lr = learner.actor_lr  # = critic_lr; BenchMARL has one rate
         exp.polyak_tau = learner.tau
@@ -126,15 +132,13 @@ def train(seed: int, episodes: int, warmup: int, steps: int, folder: str, preset
         exp.exploration_eps_init = exp.exploration_eps_end = learner.noise_std * high  # constant, as ours
     if level >= 2:
         algorithm = RegularisedMaddpgConfig(**dataclasses.asdict(algorithm), policy_reg=learner.policy_reg,
-                                            own_q=preset in OWN_Q)
+                                            own_q=setting.own_q)
     if level >= 3:
         exp.share_policy_params = False
         algorithm.share_param_critic = False
         for m in (model, critic):
             m.num_cells, m.activation_class = [learner.hidden, learner.hidden], torch.nn.ReLU
-    if no_state:
-        task = AUVSearchTask.AUV_SEARCH_NO_STATE.get_task({})
-    if preset in EVERY5:
+    if setting.every5:
         exp.off_policy_collected_frames_per_batch, exp.off_policy_n_optimizer_steps = 5, 1
     experiment = Experiment(task=task, algorithm_config=algorithm, model_config=model, critic_model_config=critic,
                             seed=seed, config=exp)
@@ -157,7 +161,6 @@ def summarise(out, ours: str) -> None:
     our own runs too: method ``maddpg``) and our MADDPG's runs in ``ours`` (the report's
     marl_eval.json); written to ``out/summary.md``."""
     import json
-    from pathlib import Path
 
     import pandas as pd
 
@@ -182,10 +185,10 @@ def summarise(out, ours: str) -> None:
     cols = [c for c in ["exploration_rate", "uncertainty", "targets_detected", "team_return", "turn_limit_share",
                         "train_min"] if c in rows]
     per_seed = rows.groupby(["method", "seed"], sort=False)[cols].mean()
-    overall = per_seed.groupby(level="method", sort=False).agg(["mean", "min", "max"])
+    by_method = per_seed.groupby(level="method", sort=False)
     table = pd.DataFrame({
-        "seeds": per_seed.groupby(level="method", sort=False).size(),
-        **{f"{c}": overall[c]["mean"].round(3) for c in cols},
+        "seeds": by_method.size(),
+        **by_method.mean().round(3),
         "f1 per seed": per_seed["exploration_rate"].groupby(level="method", sort=False).apply(
             lambda x: ", ".join(f"{v:.3f}" for v in x)),
     })
@@ -206,7 +209,7 @@ def main() -> None:
     parser.add_argument("--eval-episodes", type=int, default=10)
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--preset", choices=list(PRESETS), default="benchmarl",
-                        help="; ".join(f"{k}: {v}" for k, v in PRESETS.items()))
+                        help="; ".join(f"{k}: {v.description}" for k, v in PRESETS.items()))
     parser.add_argument("--out", default="reports/benchmarl_compare",
                         help="folder of the tidy per-episode table and its provenance")
     parser.add_argument("--ours", default="reports/default/summary.csv",
