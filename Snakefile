@@ -56,9 +56,13 @@ def pairs(mapping, extra=None):
                     for k, v in items.items())
 
 
+BEST = Paramspace(JOBS[JOBS.method.isin(LEARNERS)][["method", "scenario", "seed"]]) if PC.evaluate_best else None
+
+
 rule all:
     input:
         f"{REP}/report.md",
+        [f"{REP}/budget.md"] if PC.evaluate_best else [],
 
 
 rule resolved_config:
@@ -206,6 +210,34 @@ rule evaluate_learned:
         " --episodes {params.episodes} --out {params.out} > {log} 2>&1"
 
 
+rule evaluate_learned_best:
+    input:
+        scenario=f"{RES}/scenarios/{{scenario}}.yaml",
+        policy=f"{RES}/train/method~{{method}}/scenario~{{scenario}}/seed~{{seed}}/policy.pt",
+    output:
+        episodes=f"{RES}/eval_best/method~{{method}}/scenario~{{scenario}}/seed~{{seed}}/episodes.csv",
+        series=f"{RES}/eval_best/method~{{method}}/scenario~{{scenario}}/seed~{{seed}}/series.csv.gz",
+    wildcard_constraints:
+        method=LEARNED_RE,
+    log:
+        f"logs/{NAME}/eval_best/{{method}}/{{scenario}}/seed{{seed}}.log",
+    benchmark:
+        f"{RES}/benchmarks/eval_best/{{method}}/{{scenario}}/seed{{seed}}.tsv"
+    threads: 1
+    resources:
+        runtime=60,
+        mem_mb=2000,
+        cpus_per_task=1,
+    params:
+        out=lambda w, output: str(output.episodes).rsplit("/", 1)[0],
+        best=lambda w, input: str(input.policy).removesuffix("policy.pt") + "policy_best.pt",
+        episodes=PC.eval_episodes,
+    shell:
+        "{PY} -m runner.cli evaluate --method {wildcards.method} --policy {params.best}"
+        " --scenario {input.scenario} --scenario-name {wildcards.scenario} --seed {wildcards.seed}"
+        " --episodes {params.episodes} --out {params.out} > {log} 2>&1"
+
+
 rule evaluate_heuristic:
     input:
         scenario=f"{RES}/scenarios/{{scenario}}.yaml",
@@ -281,3 +313,23 @@ rule report:
         f"{RES}/benchmarks/report.tsv"
     shell:
         "{PY} -m analysis.report --config {input.config} --results {RES} --reports {REP} > {log} 2>&1"
+
+
+if PC.evaluate_best:
+
+    rule budget_report:
+        input:
+            episodes=rules.aggregate.output.episodes,
+            curves=rules.aggregate.output.curves,
+            best=expand(f"{RES}/eval_best/{BEST.wildcard_pattern}/episodes.csv", zip,
+                        **BEST.dataframe.to_dict("list")),
+            config=f"{RES}/pipeline_config.yaml",
+        output:
+            report=f"{REP}/budget.md",
+            stability=f"{REP}/budget_stability.csv",
+        log:
+            f"logs/{NAME}/budget_report.log",
+        benchmark:
+            f"{RES}/benchmarks/budget_report.tsv"
+        shell:
+            "{PY} -m analysis.budget --config {input.config} --results {RES} --reports {REP} > {log} 2>&1"

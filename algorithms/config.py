@@ -48,6 +48,19 @@ class LearnerConfig(fieldspec.Config):
     noise_std: float = spec(0.5, "Gaussian exploration noise, as a fraction of the largest action (MODEL.md's "
                                  "0.1 cannot move an actor off the turn limit; see docs/model.md)",
                             source="ours", minimum=0)
+    noise_final: float = spec(1.0, "exploration noise at the end of training as a fraction of noise_std, reached "
+                                   "linearly over the learning steps (1 keeps it constant)", source="ours",
+                              minimum=0, maximum=1)
+    lr_final: float = spec(1.0, "actor and critic learning rates at the end of training as a fraction of actor_lr "
+                                "and critic_lr, reached linearly over the learning steps (1 keeps them constant)",
+                           source="ours", exclusive_minimum=0, maximum=1)
+    target_noise: float = spec(0.0, "target policy smoothing (TD3, Fujimoto et al. 2018): Gaussian noise on the "
+                                    "target actors' actions in the critic's target, as a fraction of the largest "
+                                    "action; 0 disables", source="ours", minimum=0)
+    target_noise_clip: float = spec(0.5, "bound on the target policy smoothing noise, as a fraction of the largest "
+                                         "action", source="ours", minimum=0)
+    critic_loss: str = spec("mse", "the critic's regression loss on the TD error: squared (the paper's) or Huber "
+                                   "(quadratic within 1, linear beyond)", source="ours", enum=("mse", "huber"))
     update_every: int = spec(1, "env steps between updates (Algorithm 1 updates at every step)",
                              source="ours", minimum=1)
     shared_minibatch: bool = spec(False, "one minibatch for all agents instead of one per agent (faster; "
@@ -65,6 +78,14 @@ class LearnerConfig(fieldspec.Config):
     critic_reads_obs: bool = spec(True, "the CNN critic also reads all agents' observations, flattened, beside "
                                         "the global state (section 4.6); without them it cannot tell whose "
                                         "action is whose (the MLP critic always reads them)", source="ours")
+    critic_obs: str = spec("all", "what the CNN critic reads of the agents' observations with critic_reads_obs: "
+                                  "all of them, flattened, or only each agent's pose (the observation's constant "
+                                  "pose planes as numbers: enough to tell whose action is whose, 25x fewer inputs)",
+                           source="ours", enum=("all", "pose"))
+    pose_input: str = spec("planes", "how the networks read the pose planes of an observation (AgentSpec."
+                                     "pose_channels): as planes through the encoder, or as numbers joining the "
+                                     "head after it (and stored once per frame, not once per cell, in the replay)",
+                           source="ours", enum=("planes", "vector"))
     eval_interval: int = spec(10, "training episodes between noise-free evaluations on fixed seeds; 0 disables",
                               source="ours", minimum=0)
     eval_episodes: int = spec(2, "episodes of each periodic evaluation (fixed seeds, no exploration noise)",

@@ -26,6 +26,8 @@ from typing import Sequence
 import numpy as np
 import torch
 
+from torch.profiler import record_function
+
 from algorithms.allocator import keep_freed_memory
 from algorithms.config import LearnerConfig
 from algorithms.networks import BatchedActor, BatchedCritic
@@ -45,6 +47,10 @@ class AgentSpec:
     act_dim: int
     act_high: float
     state_shape: tuple[int, ...] | None = None  # needed by the CNN critic
+    # trailing channels of an image observation that are constant planes (the env's pose):
+    # the networks may read them as numbers (LearnerConfig.pose_input) and the replay stores
+    # them once per frame
+    pose_channels: int = 0
 
 
 def resolve_device(name: str) -> torch.device:
@@ -83,7 +89,14 @@ class MADDPG:
         torch.set_num_threads(cfg.threads)
         if cfg.keep_freed_memory:
             keep_freed_memory()
+        if (cfg.pose_input == "vector" or (cfg.critic_obs == "pose" and cfg.critic_reads_obs
+                                           and cfg.encoder == "cnn")) and spec.pose_channels <= 0:
+            raise ValueError("LearnerConfig.pose_input 'vector' and critic_obs 'pose' need observations with pose "
+                             "channels (EnvConfig.obs_pose)")
         self.cfg, self.spec = cfg, spec
+        self.pose_dim = spec.pose_channels if cfg.pose_input == "vector" else 0  # poses read as numbers
+        self.map_shape = ((spec.obs_shape[0] - self.pose_dim, *spec.obs_shape[1:]) if self.pose_dim
+                          else tuple(spec.obs_shape))
         self.device = resolve_device(cfg.device)
         self.n_seeds, n = len(self.seeds), spec.n_agents
         self.groups = g = self.n_seeds * n  # group (s, i): seed s's agent i
@@ -110,23 +123,51 @@ class MADDPG:
             cfg.buffer_capacity, n, spec.obs_shape, spec.act_dim,
             spec.state_shape if cfg.encoder == "cnn" else None, groups=n,
             prioritized=cfg.replay == "prioritized", alpha=cfg.per_alpha, eps=cfg.per_eps,
+            pose_channels=self.pose_dim,
         ) for _ in self.seeds]
         self.buffer = self.buffers[0]
         own = torch.arange(g, device=self.device) % n
         self._own = own  # the agent slot each group's actor and reward belong to
         self._mask = (torch.arange(n, device=self.device)[None, :] == own[:, None]).float()[:, None, :, None]
         self.updates = 0
+        self.progress = 0.0  # share of the learning steps done (the schedules' clock), set by update_seeds
 
     def _actor(self, groups: int) -> BatchedActor:
         cfg, spec = self.cfg, self.spec
         return self._small_last_layer(BatchedActor(groups, cfg.encoder, spec.obs_shape, spec.act_dim, cfg.hidden,
-                                                   spec.act_high, cfg.channels_last).to(self.device))
+                                                   spec.act_high, cfg.channels_last,
+                                                   pose_dim=self.pose_dim).to(self.device))
+
+    def critic_extra_width(self) -> int:
+        """Numbers the critic reads beside its encoder's features (:meth:`_critic_extra`)."""
+        cfg, spec, n = self.cfg, self.spec, self.spec.n_agents
+        if cfg.encoder == "mlp":
+            return n * self.pose_dim
+        if not cfg.critic_reads_obs:
+            return 0
+        if cfg.critic_obs == "pose":
+            return n * spec.pose_channels
+        return n * (int(np.prod(self.map_shape)) + self.pose_dim)
 
     def _critic(self, groups: int) -> BatchedCritic:
         cfg, spec = self.cfg, self.spec
         return self._small_last_layer(BatchedCritic(
-            groups, cfg.encoder, spec.n_agents, spec.obs_shape, spec.state_shape, spec.act_dim, cfg.hidden,
-            cfg.channels_last, cfg.compile_pooling, cfg.critic_reads_obs).to(self.device))
+            groups, cfg.encoder, spec.n_agents, self.map_shape, spec.state_shape, spec.act_dim, cfg.hidden,
+            cfg.channels_last, cfg.compile_pooling, self.critic_extra_width()).to(self.device))
+
+    def _critic_extra(self, obs: torch.Tensor, pose: torch.Tensor | None) -> torch.Tensor | None:
+        """What the critic reads beside its encoder's features, ``(G, B, extra)``, from the
+        joint observations ``(G, B, A, *maps)`` and, with vector poses, poses ``(G, B, A, k)``."""
+        cfg = self.cfg
+        if cfg.encoder == "mlp":
+            return pose.flatten(2) if self.pose_dim else None
+        if not cfg.critic_reads_obs:
+            return None
+        if cfg.critic_obs == "pose":
+            if pose is None:  # planes: each plane is constant, any cell holds the pose
+                pose = obs[..., -self.spec.pose_channels:, 0, 0]
+            return pose.flatten(2)
+        return obs.flatten(2) if pose is None else torch.cat([obs.flatten(2), pose.flatten(2)], dim=-1)
 
     @torch.no_grad()
     def _small_last_layer(self, module):
@@ -155,10 +196,11 @@ class MADDPG:
         single = obs.ndim == 1 + len(self.spec.obs_shape)
         x = torch.as_tensor(obs, dtype=torch.float32, device=self.device).reshape(self.groups, 1, *self.spec.obs_shape)
         a = self.actor(x)[:, 0].cpu().numpy().astype(np.float64).reshape(self.n_seeds, self.spec.n_agents, -1)
-        if explore and self.cfg.noise_std > 0:
+        std = self.noise_std()
+        if explore and std > 0:
             high = self.spec.act_high
             for k, rng in enumerate(self.rngs):
-                a[k] = np.clip(a[k] + rng.normal(0.0, self.cfg.noise_std * high, a[k].shape), -high, high)
+                a[k] = np.clip(a[k] + rng.normal(0.0, std * high, a[k].shape), -high, high)
         return a[0] if single else a
 
     def random_actions(self) -> np.ndarray:
@@ -167,6 +209,22 @@ class MADDPG:
         high = self.spec.act_high
         a = [rng.uniform(-high, high, (self.spec.n_agents, self.spec.act_dim)) for rng in self.rngs]
         return a[0] if self.n_seeds == 1 else np.stack(a)
+
+    # -- schedules -------------------------------------------------------------------------
+
+    def _schedule(self, final: float) -> float:
+        """A factor falling linearly from 1 to ``final`` as ``progress`` goes from 0 to 1."""
+        return 1.0 - (1.0 - final) * min(max(self.progress, 0.0), 1.0)
+
+    def noise_std(self) -> float:
+        """The exploration noise in force, as a fraction of the largest action."""
+        return self.cfg.noise_std * self._schedule(self.cfg.noise_final)
+
+    def _set_learning_rates(self) -> None:
+        factor = self._schedule(self.cfg.lr_final)
+        for opt, base in ((self.actor_opt, self.cfg.actor_lr), (self.critic_opt, self.cfg.critic_lr)):
+            for group in opt.param_groups:
+                group["lr"] = base * factor
 
     # -- learning --------------------------------------------------------------------------
 
@@ -183,13 +241,19 @@ class MADDPG:
         """One update of every agent of every seed on its own minibatch; ``progress`` in
         [0, 1] anneals beta. One dict of diagnostics (as :meth:`update_on_batch`'s) per seed."""
         cfg = self.cfg
+        self.progress = float(progress)
+        if cfg.lr_final < 1.0:
+            self._set_learning_rates()
         beta = cfg.per_beta0 + (1.0 - cfg.per_beta0) * min(max(progress, 0.0), 1.0)
-        batches = [buf.sample(rng, cfg.batch_size, beta=beta, shared=cfg.shared_minibatch)
-                   for buf, rng in zip(self.buffers, self.rngs)]
-        losses, td = self._update(batches[0] if self.n_seeds == 1 else Batch.concat(batches))
+        with record_function("replay_gather"):
+            batches = [buf.sample(rng, cfg.batch_size, beta=beta, shared=cfg.shared_minibatch)
+                       for buf, rng in zip(self.buffers, self.rngs)]
+            batch = batches[0] if self.n_seeds == 1 else Batch.concat(batches)
+        losses, td = self._update(batch)
         n = self.spec.n_agents
-        for k, (buf, b) in enumerate(zip(self.buffers, batches)):
-            buf.update_priorities(b.slots, td[k * n:(k + 1) * n])
+        with record_function("priorities"):
+            for k, (buf, b) in enumerate(zip(self.buffers, batches)):
+                buf.update_priorities(b.slots, td[k * n:(k + 1) * n])
         return losses
 
     def _tensor(self, x: np.ndarray | None) -> torch.Tensor | None:
@@ -217,43 +281,59 @@ class MADDPG:
         not_done = 1.0 - self._tensor(batch.terminated).float()
         weights = self._tensor(batch.weights)
         groups = torch.arange(g, device=self.device)
+        pose, next_pose = self._tensor(batch.pose), self._tensor(batch.next_pose)  # (G, B, A, k) or None
         critic_in = self._tensor(batch.state) if cfg.encoder == "cnn" else obs
         next_critic_in = self._tensor(batch.next_state) if cfg.encoder == "cnn" else next_obs
+        extra, next_extra = self._critic_extra(obs, pose), self._critic_extra(next_obs, next_pose)
 
         with torch.no_grad():
-            next_joint = self._target_actions(next_obs)
-            q_next = self.target_critic(next_critic_in, next_joint, next_obs)
+            with record_function("target_actors"):
+                next_joint = self._target_actions(next_obs, next_pose)
+                if cfg.target_noise > 0:
+                    next_joint = self._smoothed(next_joint)
+            with record_function("target_critic"):
+                q_next = self.target_critic(next_critic_in, next_joint, next_extra)
             y = rewards[groups, :, self._own] + cfg.gamma * not_done * q_next
 
-        q = self.critic(critic_in, actions, obs)
+        with record_function("critic_forward"):
+            q = self.critic(critic_in, actions, extra)
         td = y - q
-        critic_per_group = (weights * td.pow(2)).mean(dim=1)
+        if cfg.critic_loss == "huber":
+            fit = torch.nn.functional.huber_loss(q, y, reduction="none", delta=1.0)
+        else:
+            fit = td.pow(2)
+        critic_per_group = (weights * fit).mean(dim=1)
         critic_loss = critic_per_group.sum()
         self.critic_opt.zero_grad(set_to_none=True)
-        critic_loss.backward()
-        self._clip(self.critic)
-        self.critic_opt.step()
+        with record_function("critic_backward"):
+            critic_loss.backward()
+        with record_function("critic_optimiser"):
+            self._clip(self.critic)
+            self.critic_opt.step()
 
-        if s == 1:
-            own_obs = torch.diagonal(obs, dim1=0, dim2=2).movedim(-1, 0)  # (G, B, *obs), a view
-        else:  # group (k, i) reads agent i's slot of its own minibatches
-            own_obs = torch.diagonal(obs.unflatten(0, (s, n)), dim1=1, dim2=3).movedim(-1, 1).flatten(0, 1)
-        pre = self.actor.pre_activation(own_obs)  # (G, B, act)
+        own_obs = self._own_slot(obs)
+        own_pose = self._own_slot(pose) if pose is not None else None
+        with record_function("actor_forward"):
+            pre = self.actor.pre_activation(own_obs, own_pose)  # (G, B, act)
         mine = torch.tanh(pre) * self.actor.high
         mask = self._mask  # agent g's own slot in minibatch g
         joint = actions * (1 - mask) + mine[:, :, None, :] * mask
         self.critic.requires_grad_(False)
-        q_pi = self.critic(critic_in, joint, obs)
+        with record_function("actor_loss_critic"):
+            q_pi = self.critic(critic_in, joint, extra)
         # openai/maddpg's policy loss: -Q plus a small penalty on the pre-tanh output
         actor_per_group = -q_pi.mean(dim=1) + cfg.policy_reg * pre.pow(2).mean(dim=(1, 2))
         actor_loss = actor_per_group.sum()
         self.actor_opt.zero_grad(set_to_none=True)
-        actor_loss.backward()
+        with record_function("actor_backward"):
+            actor_loss.backward()
         self.critic.requires_grad_(True)
-        self._clip(self.actor)
-        self.actor_opt.step()
+        with record_function("actor_optimiser"):
+            self._clip(self.actor)
+            self.actor_opt.step()
 
-        self._soft_update()
+        with record_function("soft_update"):
+            self._soft_update()
         self.updates += 1
         with torch.no_grad():
             per_seed = {
@@ -266,7 +346,15 @@ class MADDPG:
             values = {k: v.tolist() for k, v in per_seed.items()}
         return [{k: v[i] for k, v in values.items()} for i in range(s)], td.detach().cpu().numpy()
 
-    def _target_actions(self, next_obs: torch.Tensor) -> torch.Tensor:
+    def _own_slot(self, x: torch.Tensor) -> torch.Tensor:
+        """Group ``g``'s own agent's slot of its minibatch: ``(G, B, A, ...) -> (G, B, ...)``, a view."""
+        s, n = self.n_seeds, self.spec.n_agents
+        if s == 1:
+            return torch.diagonal(x, dim1=0, dim2=2).movedim(-1, 0)
+        # group (k, i) reads agent i's slot of its own minibatches
+        return torch.diagonal(x.unflatten(0, (s, n)), dim1=1, dim2=3).movedim(-1, 1).flatten(0, 1)
+
+    def _target_actions(self, next_obs: torch.Tensor, next_pose: torch.Tensor | None = None) -> torch.Tensor:
         """``mu'_j(o'_j)`` for every agent ``j`` of every minibatch: ``(G, B, A, act)``.
 
         Target actor ``j`` runs on agent ``j``'s next observations of all ``G`` minibatches at
@@ -279,13 +367,50 @@ class MADDPG:
         g, b = next_obs.shape[:2]
         s, n = self.n_seeds, self.spec.n_agents
         if self.cfg.shared_minibatch:  # one minibatch, repeated: run it once
-            acts = self.target_actor(next_obs[0].transpose(0, 1))  # (A, B, act)
+            acts = self.target_actor(next_obs[0].transpose(0, 1),
+                                     None if next_pose is None else next_pose[0].transpose(0, 1))  # (A, B, act)
             return acts.transpose(0, 1)[None].expand(g, -1, -1, -1)
-        # actor (k, j) reads agent j's next observations in all n minibatches of seed k
-        per_actor = next_obs.unflatten(0, (s, n)).movedim(3, 1).reshape(g, n * b, *next_obs.shape[3:])
+
+        def per_actor(x: torch.Tensor) -> torch.Tensor:
+            # actor (k, j) reads agent j's next observations in all n minibatches of seed k
+            return x.unflatten(0, (s, n)).movedim(3, 1).reshape(g, n * b, *x.shape[3:])
+
         rows = max(1, self.cfg.forward_chunk // n)  # per actor, as many as one seed alone would take
-        acts = torch.cat([self.target_actor(c) for c in per_actor.split(rows, dim=1)], dim=1)
+        chunks = per_actor(next_obs).split(rows, dim=1)
+        poses = per_actor(next_pose).split(rows, dim=1) if next_pose is not None else [None] * len(chunks)
+        acts = torch.cat([self.target_actor(c, p) for c, p in zip(chunks, poses)], dim=1)
         return acts.reshape(s, n, n, b, -1).permute(0, 2, 3, 1, 4).reshape(g, b, n, -1)
+
+    def _smoothed(self, joint: torch.Tensor) -> torch.Tensor:
+        """TD3's target policy smoothing: clipped Gaussian noise on the target actions,
+        drawn from each seed's own RNG (so a batched seed draws what it draws alone)."""
+        cfg, high, n = self.cfg, self.spec.act_high, self.spec.n_agents
+        per_seed = joint.shape[0] // self.n_seeds
+        noise = np.concatenate([rng.normal(0.0, cfg.target_noise * high, (per_seed, *joint.shape[1:]))
+                                for rng in self.rngs])
+        bound = cfg.target_noise_clip * high
+        noise = torch.as_tensor(np.clip(noise, -bound, bound), dtype=joint.dtype, device=joint.device)
+        return (joint + noise).clamp(-high, high)
+
+    @torch.no_grad()
+    def critic_values(self, k: int, slots: np.ndarray) -> np.ndarray:
+        """Seed ``k``'s critics on the transitions of its replay's ``slots`` (in order):
+        ``(A, T)`` values of ``Q_i(s_t, a_t)``, what the overestimation diagnostic compares
+        with the returns the same steps collected."""
+        g, buf = self.groups, self.buffers[k]
+
+        def rep(x):
+            if x is None:
+                return None
+            t = torch.as_tensor(np.ascontiguousarray(x), dtype=torch.float32, device=self.device)
+            return t[None].expand(g, *t.shape)
+
+        obs = rep(buf.obs[slots])
+        pose = rep(buf.pose[slots]) if buf.pose is not None else None
+        critic_in = rep(buf.state[slots]) if self.cfg.encoder == "cnn" else obs
+        q = self.critic(critic_in, rep(buf.actions[slots]), self._critic_extra(obs, pose))  # (G, T)
+        n = self.spec.n_agents
+        return q[k * n:(k + 1) * n].cpu().numpy()
 
     def _clip(self, module: torch.nn.Module) -> None:
         """Per-agent gradient-norm clipping (each agent's slice of the stacked parameters)."""
@@ -321,6 +446,7 @@ class MADDPG:
             "rngs": [r.bit_generator.state for r in self.rngs],
             "torch_rng": torch.get_rng_state(),
             "updates": self.updates,
+            "progress": self.progress,
         }
 
     def load_state_dict(self, d: dict) -> None:
@@ -338,6 +464,9 @@ class MADDPG:
             rng.bit_generator.state = state
         torch.set_rng_state(d["torch_rng"])
         self.updates = d["updates"]
+        self.progress = d.get("progress", 0.0)
+        if self.cfg.lr_final < 1.0:
+            self._set_learning_rates()
 
     def policy_state_dict(self, k: int = 0) -> dict:
         """Just what acting needs (for evaluation checkpoints): seed ``k``'s actors, in the

@@ -89,23 +89,41 @@ class Critic(nn.Module):
         return self.head(torch.cat([*parts, joint_action.flatten(1)], dim=1)).squeeze(-1)
 
 
+def split_pose(obs: torch.Tensor, pose_dim: int) -> tuple[torch.Tensor, torch.Tensor]:
+    """An image observation ``(..., C, H, W)`` whose last ``pose_dim`` channels are constant
+    planes, as its maps ``(..., C - pose_dim, H, W)`` and the planes' values ``(..., pose_dim)``
+    (both views, no copy)."""
+    return obs[..., :-pose_dim, :, :], obs[..., -pose_dim:, 0, 0]
+
+
 class BatchedActor(nn.Module):
-    """``G`` actors: ``(G, N, *obs_shape) -> (G, N, act_dim)``."""
+    """``G`` actors: ``(G, N, *obs_shape) -> (G, N, act_dim)``.
+
+    With ``pose_dim`` > 0 the observation's last ``pose_dim`` channels are constant planes
+    (the AUV's pose) and the actor reads them as ``pose_dim`` numbers joining the head after
+    the encoder, not as planes through it (``LearnerConfig.pose_input: vector``); ``forward``
+    takes either the whole observation or its maps and pose apart."""
 
     def __init__(self, groups: int, encoder: str, obs_shape, act_dim: int, hidden: int, high: float,
-                 channels_last: bool = True, compiled: bool = False):
+                 channels_last: bool = True, compiled: bool = False, pose_dim: int = 0):
         super().__init__()
-        self.high = high
-        self.cnn, feat = _encoder(encoder, obs_shape, obs_shape, groups, channels_last, compiled)
-        self.feature_shape = cnn_feature_shape(*obs_shape[1:]) if self.cnn is not None else None
-        self.head = BatchedMLP(groups, [feat, hidden, hidden, act_dim])
+        self.high, self.pose_dim = high, pose_dim
+        maps = (obs_shape[0] - pose_dim, *obs_shape[1:]) if pose_dim else tuple(obs_shape)
+        self.cnn, feat = _encoder(encoder, maps, maps, groups, channels_last, compiled)
+        self.feature_shape = cnn_feature_shape(*maps[1:]) if self.cnn is not None else None
+        self.head = BatchedMLP(groups, [feat + pose_dim, hidden, hidden, act_dim])
 
-    def pre_activation(self, obs: torch.Tensor) -> torch.Tensor:
+    def pre_activation(self, obs: torch.Tensor, pose: torch.Tensor | None = None) -> torch.Tensor:
         """``(G, N, act_dim)`` before ``tanh``."""
-        return self.head(self.cnn(obs) if self.cnn is not None else obs.flatten(2))
+        if self.pose_dim and pose is None:
+            obs, pose = split_pose(obs, self.pose_dim)
+        x = self.cnn(obs) if self.cnn is not None else obs.flatten(2)
+        if self.pose_dim:
+            x = torch.cat([x, pose], dim=-1)
+        return self.head(x)
 
-    def forward(self, obs: torch.Tensor) -> torch.Tensor:
-        return torch.tanh(self.pre_activation(obs)) * self.high
+    def forward(self, obs: torch.Tensor, pose: torch.Tensor | None = None) -> torch.Tensor:
+        return torch.tanh(self.pre_activation(obs, pose)) * self.high
 
     def load_agents(self, actors: Sequence[Actor]) -> None:
         self.head.load_agents([a.head for a in actors])
@@ -115,23 +133,24 @@ class BatchedActor(nn.Module):
 
 
 class BatchedCritic(nn.Module):
-    """``G`` critics: ``(G, N, *input), (G, N, A, act_dim) -> (G, N)``; with ``reads_obs``
-    (CNN only) also ``(G, N, A, *obs_shape)`` observations, as :class:`Critic`."""
+    """``G`` critics: ``(G, N, *input), (G, N, A, act_dim) -> (G, N)``; with ``extra`` > 0
+    also ``(G, N, extra)`` numbers beside the encoder's features (for the CNN critic, what it
+    reads of the agents' observations: all of them flattened, as :class:`Critic`, or each
+    agent's pose; for the MLP critic with vector poses, the poses beside the maps)."""
 
     def __init__(self, groups: int, encoder: str, n_agents: int, obs_shape, state_shape, act_dim: int,
-                 hidden: int, channels_last: bool = True, compiled: bool = False, reads_obs: bool = False):
+                 hidden: int, channels_last: bool = True, compiled: bool = False, extra: int = 0):
         super().__init__()
         self.cnn, feat = _encoder(encoder, state_shape, (n_agents, *obs_shape), groups, channels_last, compiled)
         self.feature_shape = cnn_feature_shape(*state_shape[1:]) if self.cnn is not None else None
-        self.reads_obs = reads_obs and self.cnn is not None
-        extra = n_agents * _flat(obs_shape) if self.reads_obs else 0
+        self.extra = extra
         self.head = BatchedMLP(groups, [feat + extra + n_agents * act_dim, hidden, hidden, 1])
 
     def forward(self, critic_input: torch.Tensor, joint_action: torch.Tensor,
-                obs: torch.Tensor | None = None) -> torch.Tensor:
+                extra: torch.Tensor | None = None) -> torch.Tensor:
         x = self.cnn(critic_input) if self.cnn is not None else critic_input.flatten(2)
-        if self.reads_obs:
-            x = torch.cat([x, obs.flatten(2)], dim=-1)
+        if self.extra:
+            x = torch.cat([x, extra], dim=-1)
         # The first layer on [x, a] as W_x x + W_a a: the same function as on the joined input,
         # without the join's copy, and the actor's loss backpropagates only into the actions'
         # columns, not into the frozen encoder's.

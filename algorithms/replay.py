@@ -35,6 +35,8 @@ class Batch(NamedTuple):
     next_obs: np.ndarray
     next_state: np.ndarray | None
     weights: np.ndarray  # (G, B) importance weights (ones for uniform replay)
+    pose: np.ndarray | None = None  # (G, B, A, k): the pose channels' values, when stored apart
+    next_pose: np.ndarray | None = None
 
     @classmethod
     def concat(cls, batches: "list[Batch]") -> "Batch":
@@ -67,14 +69,20 @@ class ReplayBuffer:
         prioritized: bool = False,
         alpha: float = 0.6,
         eps: float = 1e-6,
+        pose_channels: int = 0,
     ):
+        """With ``pose_channels`` = k > 0 the observations' last k channels are constant
+        planes: each frame stores its maps and the k values, not k planes of H x W copies."""
         # one extra slot per episode holds its final observation; +2 keeps the ring safe
         self.capacity = capacity + 2
         self.groups = groups
         self.alpha = alpha
         self.eps = eps
         cap = self.capacity
-        self._obs, self.obs = _frames(cap, (n_agents, *obs_shape))  # raw storage, logical view
+        self.pose_channels = k = pose_channels
+        maps = (obs_shape[0] - k, *obs_shape[1:]) if k else tuple(obs_shape)
+        self._obs, self.obs = _frames(cap, (n_agents, *maps))  # raw storage, logical view
+        self.pose = np.zeros((cap, n_agents, k), dtype=np.float32) if k else None
         self._state, self.state = _frames(cap, state_shape) if state_shape is not None else (None, None)
         self.actions = np.zeros((cap, n_agents, act_dim), dtype=np.float32)
         self.rewards = np.zeros((cap, n_agents), dtype=np.float32)
@@ -92,6 +100,8 @@ class ReplayBuffer:
 
     def nbytes(self) -> int:
         arrays = [self._obs, self.actions, self.rewards, self.terminated, self.valid]
+        if self.pose is not None:
+            arrays.append(self.pose)
         if self._state is not None:
             arrays.append(self._state)
         total = sum(a.nbytes for a in arrays)
@@ -99,7 +109,12 @@ class ReplayBuffer:
 
     def _write_frame(self, obs: np.ndarray, state: np.ndarray | None) -> int:
         k = self.cursor
-        self.obs[k] = obs
+        if self.pose is not None:
+            c = self.pose_channels
+            self.obs[k] = obs[:, :-c]
+            self.pose[k] = obs[:, -c:, 0, 0]
+        else:
+            self.obs[k] = obs
         if self.state is not None:
             self.state[k] = state
         self.n_valid -= int(self.valid[k])
@@ -168,6 +183,8 @@ class ReplayBuffer:
             next_obs=_gather(self._obs, nxt),
             next_state=_gather(self._state, nxt) if self._state is not None else None,
             weights=weights.astype(np.float32),
+            pose=self.pose[slots] if self.pose is not None else None,
+            next_pose=self.pose[nxt] if self.pose is not None else None,
         )
 
     def update_priorities(self, slots: np.ndarray, td_errors: np.ndarray) -> None:
@@ -198,6 +215,8 @@ class ReplayBuffer:
         }
         if self.state is not None:
             out["state"] = self.state[:n].copy()
+        if self.pose is not None:
+            out["pose"] = self.pose[:n].copy()
         if self.trees is not None:
             out["priorities"] = self.trees.leaves()[:, :n].copy()
         return out
@@ -212,6 +231,8 @@ class ReplayBuffer:
         self.max_priority = np.asarray(d["max_priority"], dtype=np.float64).copy()
         if self.state is not None:
             self.state[:n] = d["state"]
+        if self.pose is not None:
+            self.pose[:n] = d["pose"]
         if self.trees is not None:
             self.trees.nodes[:] = 0.0
             self.trees.update(np.arange(n), d["priorities"])

@@ -73,6 +73,12 @@ properties:
       (tensorboard --logdir logs/<name>/tensorboard)
     type: boolean
     default: false
+  evaluate_best:
+    description: 'MADDPG-family runs also evaluate their best-on-validation policy (policy_best.pt, chosen
+      on the periodic evaluation''s validation seeds) on the test seeds, beside the final policy, and
+      the report adds the budget study: final against best per learner and seed (config/budget.yaml)'
+    type: boolean
+    default: false
   scenario:
     type: object
     additionalProperties: false
@@ -377,6 +383,39 @@ properties:
         type: number
         minimum: 0
         default: 0.5
+      noise_final:
+        description: exploration noise at the end of training as a fraction of noise_std, reached linearly
+          over the learning steps (1 keeps it constant)
+        type: number
+        minimum: 0
+        maximum: 1
+        default: 1.0
+      lr_final:
+        description: actor and critic learning rates at the end of training as a fraction of actor_lr
+          and critic_lr, reached linearly over the learning steps (1 keeps them constant)
+        type: number
+        maximum: 1
+        exclusiveMinimum: 0
+        default: 1.0
+      target_noise:
+        description: 'target policy smoothing (TD3, Fujimoto et al. 2018): Gaussian noise on the target
+          actors'' actions in the critic''s target, as a fraction of the largest action; 0 disables'
+        type: number
+        minimum: 0
+        default: 0.0
+      target_noise_clip:
+        description: bound on the target policy smoothing noise, as a fraction of the largest action
+        type: number
+        minimum: 0
+        default: 0.5
+      critic_loss:
+        description: 'the critic''s regression loss on the TD error: squared (the paper''s) or Huber (quadratic
+          within 1, linear beyond)'
+        type: string
+        enum: &id001
+        - mse
+        - huber
+        default: mse
       update_every:
         description: env steps between updates (Algorithm 1 updates at every step)
         type: integer
@@ -413,6 +452,24 @@ properties:
           reads them)
         type: boolean
         default: true
+      critic_obs:
+        description: 'what the CNN critic reads of the agents'' observations with critic_reads_obs: all
+          of them, flattened, or only each agent''s pose (the observation''s constant pose planes as numbers:
+          enough to tell whose action is whose, 25x fewer inputs)'
+        type: string
+        enum: &id002
+        - all
+        - pose
+        default: all
+      pose_input:
+        description: 'how the networks read the pose planes of an observation (AgentSpec.pose_channels):
+          as planes through the encoder, or as numbers joining the head after it (and stored once per
+          frame, not once per cell, in the replay)'
+        type: string
+        enum: &id003
+        - planes
+        - vector
+        default: planes
       eval_interval:
         description: training episodes between noise-free evaluations on fixed seeds; 0 disables
         type: integer
@@ -447,7 +504,7 @@ properties:
       device:
         description: 'torch device: cpu, or cuda when asked and available'
         type: string
-        enum: &id001
+        enum: &id004
         - cpu
         - cuda
         default: cpu
@@ -531,6 +588,37 @@ properties:
         type: number
         minimum: 0
         default: 0.5
+      noise_final:
+        description: exploration noise at the end of training as a fraction of noise_std, reached linearly
+          over the learning steps (1 keeps it constant)
+        type: number
+        minimum: 0
+        maximum: 1
+        default: 1.0
+      lr_final:
+        description: actor and critic learning rates at the end of training as a fraction of actor_lr
+          and critic_lr, reached linearly over the learning steps (1 keeps them constant)
+        type: number
+        maximum: 1
+        exclusiveMinimum: 0
+        default: 1.0
+      target_noise:
+        description: 'target policy smoothing (TD3, Fujimoto et al. 2018): Gaussian noise on the target
+          actors'' actions in the critic''s target, as a fraction of the largest action; 0 disables'
+        type: number
+        minimum: 0
+        default: 0.0
+      target_noise_clip:
+        description: bound on the target policy smoothing noise, as a fraction of the largest action
+        type: number
+        minimum: 0
+        default: 0.5
+      critic_loss:
+        description: 'the critic''s regression loss on the TD error: squared (the paper''s) or Huber (quadratic
+          within 1, linear beyond)'
+        type: string
+        enum: *id001
+        default: mse
       update_every:
         description: env steps between updates (Algorithm 1 updates at every step)
         type: integer
@@ -567,6 +655,20 @@ properties:
           reads them)
         type: boolean
         default: true
+      critic_obs:
+        description: 'what the CNN critic reads of the agents'' observations with critic_reads_obs: all
+          of them, flattened, or only each agent''s pose (the observation''s constant pose planes as numbers:
+          enough to tell whose action is whose, 25x fewer inputs)'
+        type: string
+        enum: *id002
+        default: all
+      pose_input:
+        description: 'how the networks read the pose planes of an observation (AgentSpec.pose_channels):
+          as planes through the encoder, or as numbers joining the head after it (and stored once per
+          frame, not once per cell, in the replay)'
+        type: string
+        enum: *id003
+        default: planes
       eval_interval:
         description: training episodes between noise-free evaluations on fixed seeds; 0 disables
         type: integer
@@ -601,7 +703,7 @@ properties:
       device:
         description: 'torch device: cpu, or cuda when asked and available'
         type: string
-        enum: *id001
+        enum: *id004
         default: cpu
       channels_last:
         description: channels-last layout for the batched convolutions

@@ -13,12 +13,25 @@ from benchmark.config import EnvConfig
 from benchmark.env import AUVSearchEnv
 from benchmark.metrics import METRIC_NAMES
 
-EVAL_SEED_BASE = 1_000_000  # evaluation seeds never coincide with training episode seeds
+# Two disjoint ranges of episode seeds, neither of which a training episode uses (those come
+# from SeedSequence hashes, runner.generic.episode_seed). Test seeds score the report and are
+# never used for a choice; validation seeds serve the periodic evaluation during training,
+# model selection (the best-on-validation policy) and any tuning.
+EVAL_SEED_BASE = 1_000_000  # test seeds: auv-evaluate and the report
+VALIDATION_SEED_BASE = 2_000_000  # validation seeds: periodic evaluation, selection, tuning
+SEED_RANGE = 1_000_000  # each range holds this many seeds
 
 
 def evaluation_seeds(n_episodes: int, base: int = EVAL_SEED_BASE) -> list[int]:
-    """The seeds of evaluation episodes ``0..n-1``: the same for every method."""
+    """The seeds of test episodes ``0..n-1``: the same for every method."""
+    if n_episodes > SEED_RANGE:
+        raise ValueError(f"episodes: at most {SEED_RANGE} evaluation episodes (the seed range), got {n_episodes}")
     return [base + k for k in range(n_episodes)]
+
+
+def validation_seeds(n_episodes: int) -> list[int]:
+    """The seeds of validation episodes ``0..n-1`` (disjoint from the test seeds)."""
+    return evaluation_seeds(n_episodes, VALIDATION_SEED_BASE)
 
 
 def evaluate_policy(

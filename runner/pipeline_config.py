@@ -50,6 +50,10 @@ class PipelineConfig(fieldspec.Config):
     gif: bool = spec(True, "render one seeded episode per method at the default scenario")
     tensorboard: bool = spec(False, "training jobs also log their curves to TensorBoard under "
                                     "logs/<name>/tensorboard/<scenario>/ (tensorboard --logdir logs/<name>/tensorboard)")
+    evaluate_best: bool = spec(False, "MADDPG-family runs also evaluate their best-on-validation policy "
+                                      "(policy_best.pt, chosen on the periodic evaluation's validation seeds) on "
+                                      "the test seeds, beside the final policy, and the report adds the budget "
+                                      "study: final against best per learner and seed (config/budget.yaml)")
     scenario: dict = spec({}, "EnvConfig keys common to every scenario")
     sweeps: dict = spec({"n_agents": [3, 6, 9], "auv_speed": [1.0, 2.0, 3.0], "sonar_radius": [100.0, 200.0, 300.0]},
                         "one-factor-at-a-time sweeps around the scenario (Tables 3-5)")

@@ -22,7 +22,7 @@ from algorithms.config import LearnerConfig
 from algorithms.maddpg import MADDPG, AgentSpec
 from algorithms.networks import BatchedActor
 from benchmark.config import EnvConfig
-from benchmark.env import AUVSearchEnv
+from benchmark.env import POSE_CHANNELS, AUVSearchEnv
 from benchmark.metrics import METRIC_NAMES
 from runner.files import load_checkpoint, save_checkpoint, write_json, write_table
 from runner.generic import episode_seed, play_episodes, stack_obs
@@ -32,6 +32,11 @@ from runner.provenance import provenance
 # Per-episode means of the update's diagnostics (MADDPG.update_on_batch): losses, the share
 # of the actor's actions within 10% of the turn limit, its mean |pre-tanh| output, mean |Q|.
 DIAGNOSTICS = ("critic_loss", "actor_loss", "saturation", "preact_abs", "q_abs")
+# Overestimation check per training episode (after the warm-up): the critics' mean Q(s_t, a_t)
+# over the episode's first half and the mean discounted return actually observed from the
+# same steps (truncated at the episode's end, which the first half keeps below gamma^(T/2)).
+VALUE_COLUMNS = ("q_episode", "return_episode", "q_bias")
+SELECTION_METRIC = "exploration_rate"  # the best-on-validation policy maximises the evaluated f1
 # The periodic evaluation's columns in curve.csv (NaN on episodes without one).
 EVAL_COLUMNS = ("team_return", "exploration_rate", "uncertainty", "detected_cells", "targets_detected",
                 "auv_coverage_min", "auv_coverage_mean", "turn_limit_share")
@@ -48,12 +53,35 @@ def due_for_evaluation(episode: int, cfg: LearnerConfig) -> bool:
 
 
 def periodic_evaluation(policy: "LearnedPolicy", env_cfg: EnvConfig, episodes: int) -> dict[str, float]:
-    """The noise-free policy on the first ``episodes`` fixed evaluation seeds (those of
-    ``auv-evaluate``, so the last one is comparable with the final evaluation)."""
-    from runner.evaluate import evaluate_policy, evaluation_seeds
+    """The noise-free policy on the first ``episodes`` validation seeds (never the test seeds
+    of ``auv-evaluate``: the periodic curve also selects the best policy)."""
+    from runner.evaluate import evaluate_policy, validation_seeds
 
-    rows, _ = evaluate_policy(policy, env_cfg, evaluation_seeds(episodes), {})
+    rows, _ = evaluate_policy(policy, env_cfg, validation_seeds(episodes), {})
     return {f"eval_{c}": float(rows[c].mean()) for c in EVAL_COLUMNS}
+
+
+def discounted_returns(rewards: np.ndarray, gamma: float) -> np.ndarray:
+    """``G_t = sum_u gamma^(u-t) r_u`` to the end of the sequence, along axis 0."""
+    out = np.zeros_like(rewards, dtype=np.float64)
+    running = np.zeros(rewards.shape[1:])
+    for t in range(len(rewards) - 1, -1, -1):
+        running = rewards[t] + gamma * running
+        out[t] = running
+    return out
+
+
+def value_diagnostics(learner: MADDPG, k: int, start: int, steps: int) -> dict[str, float]:
+    """Seed ``k``'s critics against the returns its last episode (``steps`` transitions from
+    replay slot ``start``) actually collected: the mean of Q, of the discounted return, and
+    their difference, over the episode's first half."""
+    buf = learner.buffers[k]
+    slots = (start + np.arange(steps)) % buf.capacity
+    returns = discounted_returns(buf.rewards[slots].astype(np.float64), learner.cfg.gamma)  # (T, A)
+    half = slots[: max(1, steps // 2)]
+    q = learner.critic_values(k, half)  # (A, T/2)
+    q_mean, g_mean = float(q.mean()), float(returns[: len(half)].mean())
+    return {"q_episode": q_mean, "return_episode": g_mean, "q_bias": q_mean - g_mean}
 
 
 def warn_if_saturated(row: dict, method: str, seed: int) -> None:
@@ -72,6 +100,7 @@ def agent_spec(env: AUVSearchEnv) -> AgentSpec:
         act_dim=int(np.prod(env.action_space(agent).shape)),
         act_high=float(env.action_space(agent).high.max()),
         state_shape=tuple(env.state_space.shape),
+        pose_channels=len(POSE_CHANNELS) if env.cfg.obs_pose else 0,
     )
 
 
@@ -183,6 +212,8 @@ def train_learners(
     names = envs[0].possible_agents
     end = cfg.episodes if stop_after is None else min(cfg.episodes, start_episode + stop_after)
     policies = [LearnedPolicy.from_learner(learner, method, k) for k in range(len(seeds))]
+    best = ckpt["best"] if checkpoint_path.exists() and "best" in ckpt else [
+        {"episode": -1, "score": -np.inf, "actor": None} for _ in seeds]
     writers = _tensorboard_writers(tensorboard, method, seeds)
     for ep in range(start_episode, end):
 
@@ -193,6 +224,7 @@ def train_learners(
 
         warm = ep < cfg.warmup_episodes
         started = time.perf_counter()
+        starts = [buf.cursor for buf in learner.buffers]  # where this episode's first frame goes
         returns, losses = play_episodes(envs, learner, [episode_seed(s, ep) for s in seeds], warm, lambda a: a, learn)
         evaluate = due_for_evaluation(ep, cfg)
         for k, (seed, env) in enumerate(zip(seeds, envs)):
@@ -202,8 +234,14 @@ def train_learners(
                    **{f"return_{n}": float(returns[k, i]) for i, n in enumerate(names)},
                    **{d: (float(np.mean([l[d] for l in losses[k]])) if losses[k] else np.nan) for d in DIAGNOSTICS},
                    **{m: (np.nan if final[m] is None else final[m]) for m in METRIC_NAMES}}
+            row["noise_std"] = learner.noise_std()
+            row.update(dict.fromkeys(VALUE_COLUMNS, np.nan) if warm else
+                       value_diagnostics(learner, k, starts[k], envs[k].t))
             if evaluate:
                 row.update(periodic_evaluation(policies[k].refreshed(), env_cfg, cfg.eval_episodes))
+                score = row[f"eval_{SELECTION_METRIC}"]
+                if score > best[k]["score"]:  # the earliest evaluation wins a tie
+                    best[k] = {"episode": ep, "score": score, "actor": {n: t.detach().clone() for n, t in learner.policy_state_dict(k)["actor"].items()}}
             row["wall_s"] = (time.perf_counter() - started) / len(seeds)  # each seed's share of the step
             curves[k].append(row)
             if writers:
@@ -214,7 +252,7 @@ def train_learners(
             save_checkpoint(checkpoint_path, {
                 "method": method, "seed": identity_seed, "episode": ep + 1, "curves": curves,
                 "learner": fieldspec.to_dict(learner_cfg), "env": fieldspec.to_dict(env_cfg),
-                "learner_state": learner.state_dict(),
+                "learner_state": learner.state_dict(), "best": best,
             })
     progress.close()
     for w in writers:
@@ -230,7 +268,14 @@ def train_learners(
         config = {"method": method, "env": fieldspec.to_dict(env_cfg), "learner": fieldspec.to_dict(learner_cfg)}
         for k, (seed, out_dir) in enumerate(zip(seeds, out_dirs)):
             save_checkpoint(out_dir / "policy.pt", {"kind": "maddpg", **config, "seed": seed, "spec": spec.__dict__,
-                                                   "policy": learner.policy_state_dict(k)})
+                                                   "policy": learner.policy_state_dict(k),
+                                                   "episode": cfg.episodes - 1})
+            if best[k]["actor"] is not None:  # the best policy on the validation seeds' periodic evaluation
+                save_checkpoint(out_dir / "policy_best.pt", {
+                    "kind": "maddpg", **config, "seed": seed, "spec": spec.__dict__,
+                    "policy": {"actor": best[k]["actor"]}, "episode": best[k]["episode"],
+                    "selection": {"metric": SELECTION_METRIC, "validation_score": best[k]["score"],
+                                  "validation_episodes": cfg.eval_episodes}})
             write_table(out_dir / "curve.csv", frames[k])
             prov = provenance(config, seed, learner_cfg.threads)
             if len(seeds) > 1:
@@ -265,7 +310,8 @@ class LearnedPolicy:
                                           "threads": threads, "device": "cpu"})
         torch.set_num_threads(threads)
         self.actor = BatchedActor(self.spec.n_agents, cfg.encoder, self.spec.obs_shape, self.spec.act_dim,
-                                  cfg.hidden, self.spec.act_high, cfg.channels_last)
+                                  cfg.hidden, self.spec.act_high, cfg.channels_last,
+                                  pose_dim=self.spec.pose_channels if cfg.pose_input == "vector" else 0)
         self.actor.load_state_dict(payload["policy"]["actor"])
         self.env_cfg = payload["env"]
 

@@ -1,0 +1,188 @@
+"""The budget study's report: does each learner keep what it learned over the budget?
+
+Reads the pipeline's result files only: the training curves (periodic noise-free
+evaluations on the validation seeds), the final policies' evaluations on the test seeds
+(``eval/``) and the best-on-validation policies' evaluations on the same test seeds
+(``eval_best/``). Writes ``budget.md``, ``budget_stability.csv`` (one row per learner and
+seed), ``budget_test.csv`` and the figure ``budget_curves.png``.
+
+The stability bar (issue 20): for every learner, the mean over seeds of the evaluated f1 at
+the last evaluation is at least ``STABILITY_BAR`` of the mean over seeds of each seed's best
+evaluation over the run.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from analysis.aggregate import read_result  # noqa: E402
+from analysis.figures import _save  # noqa: E402
+from analysis.report import wall_time  # noqa: E402
+from analysis.schema import EPISODE_COLUMNS  # noqa: E402
+from analysis.stats import bootstrap_ci  # noqa: E402
+from runner.files import atomic_write_bytes, write_table  # noqa: E402
+from runner.pipeline_config import LEARNERS, PipelineConfig, load  # noqa: E402
+
+STABILITY_BAR = 0.95
+TEST_METRICS = {"exploration_rate": "f1", "uncertainty": "f2", "targets_detected": "targets found"}
+
+
+def stability_table(curves: pd.DataFrame) -> pd.DataFrame:
+    """Per learner and seed: the best periodic evaluation (validation seeds), where it fell,
+    and the last one."""
+    ev = curves[curves.scenario == "default"].dropna(subset=["eval_exploration_rate"])
+    rows = []
+    for (method, seed), g in ev.groupby(["method", "seed"], sort=True):
+        g = g.sort_values("episode")
+        best = g.loc[g.eval_exploration_rate.idxmax()]
+        last = g.iloc[-1]
+        rows.append({"method": method, "seed": int(seed), "evaluations": len(g),
+                     "best_f1": float(best.eval_exploration_rate), "best_episode": int(best.episode) + 1,
+                     "last_f1": float(last.eval_exploration_rate), "last_episode": int(last.episode) + 1,
+                     "last_over_best": float(last.eval_exploration_rate / best.eval_exploration_rate)})
+    return pd.DataFrame(rows)
+
+
+def stability_summary(table: pd.DataFrame) -> pd.DataFrame:
+    out = table.groupby("method", sort=False).agg(seeds=("seed", "nunique"), best_f1=("best_f1", "mean"),
+                                                  last_f1=("last_f1", "mean")).reset_index()
+    out["ratio"] = out.last_f1 / out.best_f1
+    out["holds"] = out.ratio >= STABILITY_BAR
+    return out
+
+
+def test_table(final: pd.DataFrame, best: pd.DataFrame) -> pd.DataFrame:
+    """Mean and bootstrap 95% CI over seeds (heuristics: over episodes) of each test metric,
+    for the final and the best-on-validation policies."""
+    rows = []
+    for policy, df in (("final", final), ("best on validation", best)):
+        for method, g in df.groupby("method", sort=False):
+            if policy != "final" and method not in LEARNERS:
+                continue
+            row = {"method": method, "policy": policy if method in LEARNERS else "(heuristic)"}
+            for metric in TEST_METRICS:
+                x = (g.groupby("seed")[metric].mean() if method in LEARNERS else g[metric]).to_numpy(float)
+                lo, hi = bootstrap_ci(x)
+                row.update({metric: float(x.mean()), f"{metric}_lo": lo, f"{metric}_hi": hi})
+            row["n"] = int(g.seed.nunique()) if method in LEARNERS else len(g)
+            row["unit"] = "seeds" if method in LEARNERS else "episodes"
+            rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def curves_figure(curves: pd.DataFrame, final: pd.DataFrame, out: Path) -> Path:
+    """Evaluated f1 and f2 over the whole budget, per learner: the seeds' mean and their
+    range; heuristic levels from the test seeds."""
+    ev = curves[curves.scenario == "default"].dropna(subset=["eval_exploration_rate"])
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.2))
+    for ax, metric, label in ((axes[0], "exploration_rate", "evaluated f1 (exploration rate)"),
+                              (axes[1], "uncertainty", "evaluated f2 (uncertainty)")):
+        for method, g in ev.groupby("method", sort=True):
+            by_ep = g.groupby("episode")[f"eval_{metric}"]
+            x = by_ep.mean().index + 1
+            line, = ax.plot(x, by_ep.mean().to_numpy(), marker="o", ms=3, label=f"{method} (mean of seeds)")
+            ax.fill_between(x, by_ep.min().to_numpy(), by_ep.max().to_numpy(), color=line.get_color(), alpha=0.15)
+        for k, (method, g) in enumerate(final[~final.method.isin(LEARNERS)].groupby("method", sort=True)):
+            ax.axhline(g[metric].mean(), ls=("--", ":", "-.")[k % 3], color="grey", lw=1,
+                       label=f"{method} (test seeds)")
+        ax.set_xlabel("training episode")
+        ax.set_ylabel(label)
+    axes[0].set_title("validation seeds, noise-free; band: range over seeds", fontsize=10)
+    axes[1].set_title("lower is better", fontsize=10)
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=3, fontsize=8, bbox_to_anchor=(0.5, -0.02))
+    fig.tight_layout(rect=(0, 0.12, 1, 1))
+    return _save(fig, out, "budget_curves")[0]
+
+
+def _ci(row: pd.Series, metric: str) -> str:
+    lo, hi = row[f"{metric}_lo"], row[f"{metric}_hi"]
+    spread = f" [{lo:.3f}, {hi:.3f}]" if np.isfinite(lo) else ""
+    return f"{row[metric]:.3f}{spread}"
+
+
+def render(cfg: PipelineConfig, stab: pd.DataFrame, summary: pd.DataFrame, test: pd.DataFrame,
+           wall: tuple[float, float], episodes: int) -> str:
+    lines = [f"# Budget study: `{cfg.name}`", "",
+             f"Every MADDPG-family learner on the default scenario, {len(cfg.train_seeds)} training seeds "
+             f"({', '.join(map(str, cfg.train_seeds))}), {episodes} training episodes each (the same for every "
+             f"learner). Periodic noise-free evaluation every {cfg.learner.get('eval_interval', 10)} episodes on "
+             f"{cfg.learner.get('eval_episodes', 2)} **validation** seeds; the final policy and the best policy on "
+             f"those validation evaluations are then scored on {cfg.eval_episodes} **test** seeds, used for no "
+             "choice (runner.evaluate: validation seeds from 2,000,000, test seeds from 1,000,000).", ""]
+    if np.isfinite(wall[0]):
+        lines += [f"Measured: {wall[0] / 3600:.2f} h wall from the first job's start to the last job's end, "
+                  f"{wall[1] / 3600:.2f} h of job time summed (Snakemake `benchmark:` files; a run resumed "
+                  "across sessions counts the gaps between them in the wall time).", ""]
+    lines += ["## Does each learner keep what it learned? (validation seeds)", "",
+              f"Bar: the mean over seeds of the last evaluation's f1 is at least {STABILITY_BAR:.2f} of the mean "
+              "over seeds of each seed's best evaluation.", "",
+              "| method | seeds | mean best f1 | mean last f1 | last / best | bar |", "|---|---|---|---|---|---|"]
+    for _, r in summary.iterrows():
+        lines.append(f"| {r.method} | {r.seeds} | {r.best_f1:.3f} | {r.last_f1:.3f} | {r.ratio:.3f} | "
+                     f"{'holds' if r.holds else 'fails'} |")
+    lines += ["", "Per seed:", "", "| method | seed | best f1 (episode) | last f1 (episode) | last / best |",
+              "|---|---|---|---|---|"]
+    for _, r in stab.iterrows():
+        lines.append(f"| {r.method} | {r.seed} | {r.best_f1:.3f} ({r.best_episode}) | {r.last_f1:.3f} "
+                     f"({r.last_episode}) | {r.last_over_best:.3f} |")
+    lines += ["", "## Final and best-on-validation policies on the test seeds", "",
+              "Mean and bootstrap 95% interval over training seeds (heuristics: over evaluation episodes).", "",
+              "| method | policy | f1 | f2 | targets found | n |", "|---|---|---|---|---|---|"]
+    for _, r in test.iterrows():
+        lines.append(f"| {r.method} | {r.policy} | {_ci(r, 'exploration_rate')} | {_ci(r, 'uncertainty')} | "
+                     f"{_ci(r, 'targets_detected')} | {r.n} {r.unit} |")
+    mower = test[test.method == "lawnmower"]
+    per = test[(test.method == "per_cmaddpg") & (test.policy == "final")]
+    if len(mower) and len(per):
+        m, p = mower.iloc[0], per.iloc[0]
+        f1_ok, f2_ok = p.exploration_rate >= m.exploration_rate, p.uncertainty <= m.uncertainty
+        lines += ["", f"PER-CMADDPG's final policy against the lawnmower on the test seeds: f1 "
+                      f"{p.exploration_rate:.3f} {'>=' if f1_ok else '<'} {m.exploration_rate:.3f}, f2 "
+                      f"{p.uncertainty:.2f} {'<=' if f2_ok else '>'} {m.uncertainty:.2f}: the bar "
+                      f"{'holds' if f1_ok and f2_ok else 'fails'}."]
+    lines += ["", "![evaluated curves](budget_curves.png)", "",
+              "Files: `budget_stability.csv` (per learner and seed), `budget_test.csv` (test-seed table).", ""]
+    return "\n".join(lines)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--config", required=True, type=Path)
+    parser.add_argument("--results", required=True, type=Path)
+    parser.add_argument("--reports", required=True, type=Path)
+    args = parser.parse_args()
+    cfg = load(args.config)
+    args.reports.mkdir(parents=True, exist_ok=True)
+    curves = pd.read_csv(args.results / "aggregate" / "curves.csv")
+    final = pd.read_csv(args.results / "aggregate" / "episodes.csv")
+    final = final[final.scenario == "default"]
+    best = []
+    for job in cfg.jobs():
+        if job["method"] in LEARNERS and job["scenario"] == "default":
+            folder = (args.results / "eval_best" / f"method~{job['method']}" / f"scenario~{job['scenario']}"
+                      / f"seed~{job['seed']}")
+            best.append(read_result(folder / "episodes.csv", EPISODE_COLUMNS, cfg.eval_episodes, job))
+    best_df = pd.concat(best, ignore_index=True)
+    stab = stability_table(curves)
+    summary = stability_summary(stab)
+    test = test_table(final, best_df)
+    write_table(args.reports / "budget_stability.csv", stab)
+    write_table(args.reports / "budget_test.csv", test)
+    curves_figure(curves, final, args.reports)
+    episodes = int(curves[curves.scenario == "default"].episode.max()) + 1
+    text = render(cfg, stab, summary, test, wall_time(args.results / "benchmarks"), episodes)
+    atomic_write_bytes(args.reports / "budget.md", text.encode())
+    print(text)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,39 @@
+# The budget study (issue 20): every MADDPG-family learner on the default scenario only, a
+# long budget, periodic noise-free evaluation on validation seeds, and both the final and the
+# best-on-validation policy scored on the test seeds (reports/budget/budget.md), beside the
+# lawnmower and random on the same test seeds.
+#
+#   snakemake --cores 2 --configfile config/budget.yaml
+#
+# `--configfile` merges over config/config.yaml (nested dicts key by key, lists replace), so
+# this file restates every key config.yaml sets: sweep lists hold only the centre value (no
+# sweep scenario) and the sensitivity study is emptied.
+name: budget
+methods: [maddpg, cmaddpg, per_cmaddpg, per_maddpg, lawnmower, random]
+train_seeds: [0, 1, 2]
+eval_episodes: 20
+threads: 1
+checkpoint_every: 5
+batch_seeds: false
+gif: false
+evaluate_best: true
+scenario: {}
+sweep_learners: [per_cmaddpg]
+sweeps:
+  n_agents: [6]
+  auv_speed: [2.0]
+  sonar_radius: [200.0]
+learner:
+  episodes: 200
+  warmup_episodes: 5
+  batch_size: 128
+  update_every: 5
+  buffer_capacity: 100000
+  eval_interval: 10
+  eval_episodes: 5
+sweep_learner: {}
+ppo:
+  episodes: 1
+sensitivity:
+  methods: []
+  sweeps: []
