@@ -137,7 +137,12 @@ def build_ppo(vec, cfg: PPOConfig):
     )
 
 
-META = "auv_search.json"  # the suite's member of a policy zip: configs and the weights' hash
+META = "auv_search.json"  # the suite's member of a policy zip: configs and the hash of configs and weights
+
+
+def _content_hash(weights: bytes, config: dict) -> str:
+    """SHA-256 over the weights and the configs they are loaded with, so neither can change alone."""
+    return hashlib.sha256(weights + json.dumps(config, sort_keys=True).encode()).hexdigest()
 
 
 class PolicyFileError(RuntimeError):
@@ -151,8 +156,7 @@ def policy_zip(model, config: dict) -> bytes:
     with zipfile.ZipFile(buf) as z:
         weights = z.read("policy.pth")
     with zipfile.ZipFile(buf, "a") as z:
-        z.writestr(META, json.dumps({**config, "policy_sha256": hashlib.sha256(weights).hexdigest()},
-                                    sort_keys=True))
+        z.writestr(META, json.dumps({**config, "content_sha256": _content_hash(weights, config)}, sort_keys=True))
     return buf.getvalue()
 
 
@@ -172,16 +176,25 @@ def load_ppo(path: str | Path):
             meta, weights = json.loads(z.read(META)), z.read("policy.pth")
     except (zipfile.BadZipFile, OSError, ValueError) as err:  # zip CRC errors are BadZipFile
         raise PolicyFileError(f"policy {path} is unreadable (truncated or corrupt: {err}); train again") from err
-    if hashlib.sha256(weights).hexdigest() != meta.get("policy_sha256"):
-        raise PolicyFileError(f"policy {path} is corrupt: its weights do not match their hash; train again")
+    if not isinstance(meta, dict) or "content_sha256" not in meta:
+        raise PolicyFileError(f"policy {path} has no content hash over its configs and weights (an older "
+                              "version of the suite wrote it, or another program); train again")
+    digest = meta.pop("content_sha256")
+    if _content_hash(weights, meta) != digest:
+        raise PolicyFileError(f"policy {path} is corrupt: its configs ({META}) or weights do not match their "
+                              "hash; train again")
     try:
         state = torch.load(io.BytesIO(weights), map_location="cpu", weights_only=True)
-    except Exception as err:  # noqa: BLE001 - pickle.UnpicklingError for anything but tensors
-        raise PolicyFileError(f"policy {path} is refused: its weights hold objects that loading would have to "
-                              f"run as code ({err})") from err
-    env_cfg = _EnvConfig.from_mapping(meta["env"])
-    model = build_ppo(make_vec_env(env_cfg, 0), PPOConfig.from_mapping(meta["ppo"]))
-    model.policy.load_state_dict(state)
+    except Exception:  # noqa: BLE001 - pickle.UnpicklingError for anything but tensors
+        raise PolicyFileError(f"policy {path} is refused: its weights hold code or objects this suite never "
+                              "writes") from None
+    try:
+        env_cfg = _EnvConfig.from_mapping(meta["env"])
+        model = build_ppo(make_vec_env(env_cfg, 0), PPOConfig.from_mapping(meta["ppo"]))
+        model.policy.load_state_dict(state)
+    except (KeyError, ValueError, RuntimeError) as err:
+        raise PolicyFileError(f"policy {path}: its weights do not fit the network its configs describe "
+                              f"({type(err).__name__}); train again") from None
     return model, env_cfg
 
 

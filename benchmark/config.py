@@ -100,6 +100,13 @@ class EnvConfig(fieldspec.Config):
             raise ValueError(f"EnvConfig.obs_size: must be odd so the crop centres on the AUV, got {self.obs_size}")
 
 
+    def memory_estimate(self) -> int:
+        """Bytes one env holds at its peak step: the pairwise AUV arrays (distances, the
+        communication and safety graphs, the fusion's weights: about four ``A x A`` float64s)
+        and the per-AUV maps (beliefs, uncertainty, exploration, footprints, observation crops)."""
+        a, c = self.n_agents, self.n_cells
+        return 4 * 8 * a * a + 10 * 8 * a * c + 8 * 4 * a * self.obs_size**2
+
     @property
     def cell_width(self) -> float:
         return self.area_width / self.grid_x

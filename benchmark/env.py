@@ -32,6 +32,21 @@ REWARD_TERMS = ("uncertainty", "exploration", "detection", "collision", "boundar
 _ACTION_TOLERANCE = 1e-6
 
 
+def _check_fits_in_memory(cfg: EnvConfig) -> None:
+    """Refuse, before allocating, a scenario whose arrays cannot fit in this machine's memory."""
+    need = cfg.memory_estimate()
+    try:
+        import psutil
+
+        available = psutil.virtual_memory().available
+    except ImportError:  # psutil is pinned, but the env must not need it
+        return
+    if need > available:
+        raise ValueError(f"EnvConfig.n_agents: {cfg.n_agents} AUVs on {cfg.n_cells} cells need about "
+                         f"{need / 2**30:.1f} GiB (pairwise AUV arrays and per-AUV maps), more than the "
+                         f"{available / 2**30:.1f} GiB available")
+
+
 class AUVSearchEnv(ParallelEnv):
     """Cooperative search for moving targets by a fleet of AUVs (PER-CMADDPG paper model).
 
@@ -52,6 +67,7 @@ class AUVSearchEnv(ParallelEnv):
         self.cfg = config if config is not None else EnvConfig.from_mapping(kwargs)
         self.render_mode = render_mode
         cfg = self.cfg
+        _check_fits_in_memory(cfg)
         self.grid = build_grid(cfg)
         self.max_cycles = cfg.max_cycles
         self.possible_agents = [f"auv_{i}" for i in range(cfg.n_agents)]

@@ -6,6 +6,7 @@ properties:
     description: 'run name: results/<name>/ and reports/<name>/'
     type: string
     default: default
+    pattern: ^(?!\.\.?$)[A-Za-z0-9_.-]+$
   methods:
     description: methods to train and evaluate
     items:
@@ -32,6 +33,7 @@ properties:
     - formation
     - greedy
     - random
+    uniqueItems: true
   train_seeds:
     description: training seeds of learned methods
     items:
@@ -43,6 +45,7 @@ properties:
     - 0
     - 1
     - 2
+    uniqueItems: true
   eval_episodes:
     description: evaluation episodes per method, scenario and seed (seeds shared)
     type: integer
@@ -296,18 +299,21 @@ properties:
         items:
           type: integer
           minimum: 1
+        uniqueItems: true
       auv_speed:
         type: array
         minItems: 1
         items:
           type: number
           exclusiveMinimum: 0
+        uniqueItems: true
       sonar_radius:
         type: array
         minItems: 1
         items:
           type: number
           exclusiveMinimum: 0
+        uniqueItems: true
   sweep_learners:
     description: learned methods also trained on the sweep scenarios (heuristics run on every scenario);
       the paper tabulates PER-CMADDPG alone over the sweeps
@@ -326,6 +332,7 @@ properties:
     - per_cmaddpg
     - per_maddpg
     - ps_ppo
+    uniqueItems: true
   learner:
     type: object
     additionalProperties: false
@@ -810,6 +817,7 @@ properties:
           - formation
           - greedy
           - random
+        uniqueItems: true
       sweeps:
         type: array
         items:
@@ -836,5 +844,6 @@ properties:
               minItems: 1
               items:
                 type: number
+              uniqueItems: true
 $schema: https://json-schema.org/draft/2020-12/schema
 description: Config of the multi-AUV search benchmark pipeline (generated; do not edit).

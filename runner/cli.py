@@ -29,29 +29,76 @@ LEARNED = tuple(METHODS) + ("ps_ppo",)
 ALL_METHODS = LEARNED + tuple(HEURISTICS)
 
 
+SEED_MAX = 2**32 - 1  # numpy's and torch's seeds both take it
+
+
+def seed_arg(flag: str):
+    """An argparse type: a seed in [0, SEED_MAX], the error naming the flag."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{flag}: expected a whole number, got {text!r}") from None
+        if not 0 <= value <= SEED_MAX:
+            raise argparse.ArgumentTypeError(f"{flag}: must lie in [0, {SEED_MAX}], got {value}")
+        return value
+
+    parse.__name__ = "seed"
+    return parse
+
+
 def parse_pairs(pairs: list[str] | None, what: str) -> dict[str, Any]:
-    out = {}
+    """``key=value`` words (values in YAML syntax) as a dict; repeated flags are one list
+    (argparse ``extend``), and a key given twice with two values is refused."""
+    out: dict[str, Any] = {}
     for pair in pairs or []:
         if "=" not in pair:
             raise SystemExit(f"--{what}: expected key=value, got {pair!r}")
         key, value = pair.split("=", 1)
-        parsed = yaml.safe_load(value)
+        try:
+            parsed = yaml.safe_load(value)
+        except yaml.YAMLError:
+            raise SystemExit(f"--{what} {pair}: the value is not valid YAML") from None
         if isinstance(parsed, str):  # YAML 1.1 reads 1e-4 (no dot) as a string
             try:
                 parsed = float(parsed)
             except ValueError:
                 pass
-        out[key.strip()] = parsed
+        key = key.strip()
+        if key in out and out[key] != parsed:
+            raise SystemExit(f"--{what}: {key} is given twice, as {out[key]!r} and {parsed!r}; give it once")
+        out[key] = parsed
     return out
+
+
+def read_yaml_mapping(path: str | Path, flag: str) -> dict[str, Any]:
+    """A YAML file of config keys, every failure one line naming the flag and the file."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except IsADirectoryError:
+        raise ValueError(f"{flag} {path}: is a folder; give a YAML file") from None
+    except UnicodeDecodeError:
+        raise ValueError(f"{flag} {path}: not a text file (not UTF-8); give a YAML file") from None
+    except FileNotFoundError:
+        raise ValueError(f"{flag} {path}: no such file") from None
+    except OSError as err:
+        raise ValueError(f"{flag} {path}: cannot be read ({err.strerror})") from None
+    try:
+        loaded = yaml.safe_load(text) or {}
+    except yaml.YAMLError as err:
+        mark = getattr(err, "problem_mark", None)
+        where = f" at line {mark.line + 1}" if mark is not None else ""
+        raise ValueError(f"{flag} {path}: not valid YAML{where}") from None
+    if not isinstance(loaded, dict):
+        raise ValueError(f"{flag} {path}: expected a mapping of EnvConfig keys")
+    return loaded
 
 
 def load_scenario(path: str | None, pairs: list[str] | None) -> EnvConfig:
     values: dict[str, Any] = {}
     if path:
-        loaded = yaml.safe_load(Path(path).read_text()) or {}
-        if not isinstance(loaded, dict):
-            raise SystemExit(f"--scenario {path}: expected a mapping of EnvConfig keys")
-        values.update(loaded)
+        values.update(read_yaml_mapping(path, "--scenario"))
     values.update(parse_pairs(pairs, "env"))
     return EnvConfig.from_mapping(values)
 
@@ -79,7 +126,7 @@ def writable_folder(path: Path, flag: str = "--out") -> None:
         raise ValueError(f"{flag} {path}: not writable ({err.strerror}); choose a folder you can write to") from None
 
 
-def run_command(prog: str, body) -> None:
+def run_command(prog: str, body, interrupted: str | None = None) -> None:
     """Run a command's body; every expected failure ends in one line naming what to fix."""
     from baselines.ppo import PolicyFileError
     from runner.files import CheckpointError
@@ -87,8 +134,8 @@ def run_command(prog: str, body) -> None:
     try:
         body()
     except KeyboardInterrupt:
-        raise SystemExit(f"{prog}: interrupted; checkpoints written so far are kept, and the same command "
-                         "resumes from the last one") from None
+        raise SystemExit(f"{prog}: interrupted; " + (interrupted or "checkpoints written so far are kept, and the "
+                                                     "same command resumes from the last one")) from None
     except (ValueError, CheckpointError, PolicyFileError) as err:
         raise SystemExit(f"{prog}: {err}") from None
     except FileNotFoundError as err:
@@ -102,9 +149,10 @@ def run_command(prog: str, body) -> None:
 def _common(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--method", required=True, choices=ALL_METHODS)
     parser.add_argument("--scenario", help="YAML file of EnvConfig keys")
-    parser.add_argument("--env", nargs="*", metavar="KEY=VALUE", help="EnvConfig overrides")
-    parser.add_argument("--seed", type=int, default=0, help="training seed; for evaluation only a label of the "
-                        "rows (evaluation episodes always use the shared fixed seeds)")
+    parser.add_argument("--env", nargs="*", action="extend", metavar="KEY=VALUE",
+                        help="EnvConfig overrides (the flag may repeat; a key given twice with two values is refused)")
+    parser.add_argument("--seed", type=seed_arg("--seed"), default=0, help="training seed; for evaluation only a "
+                        "label of the rows (evaluation episodes always use the shared fixed test seeds)")
     parser.add_argument("--out", required=True, type=Path, help="output folder")
 
 
@@ -124,13 +172,15 @@ def train_main(argv: list[str] | None = None) -> None:
                                      formatter_class=argparse.RawDescriptionHelpFormatter,
                                      epilog=keys_help(learners=True))
     _common(parser)
-    parser.add_argument("--learner", nargs="*", metavar="KEY=VALUE", help="learner config overrides")
+    parser.add_argument("--learner", nargs="*", action="extend", metavar="KEY=VALUE",
+                        help="learner config overrides (the flag may repeat; a key given twice with two values is "
+                             "refused)")
     where = parser.add_mutually_exclusive_group()
     where.add_argument("--checkpoint", type=Path, help="checkpoint file (default: OUT/checkpoint.pt); a run "
                        "refuses one that belongs to another run")
     where.add_argument("--checkpoint-dir", type=Path, help="folder of checkpoints keyed by the run's identity "
                        "(method, seed, resolved configs): the same run resumes, a changed one starts afresh")
-    parser.add_argument("--seeds", type=int, nargs="+", metavar="SEED",
+    parser.add_argument("--seeds", type=seed_arg("--seeds"), nargs="+", metavar="SEED",
                         help="MADDPG family: train these seeds at once in one learner (one grouped computation); "
                              "--out must then contain {seed}, each seed's folder")
     parser.add_argument("--tensorboard", type=Path, metavar="DIR",
@@ -154,12 +204,30 @@ def _train(args: argparse.Namespace) -> None:
             raise ValueError("--out: with --seeds it must contain {seed} (each seed's output folder)")
         if len(set(args.seeds)) != len(args.seeds):
             raise ValueError(f"--seeds: seeds must be distinct, got {args.seeds}")
-        for seed in args.seeds:
-            writable_folder(Path(str(args.out).replace("{seed}", str(seed))))
+        outs = [Path(str(args.out).replace("{seed}", str(seed))) for seed in args.seeds]
     else:
-        writable_folder(args.out)
+        outs = [args.out]
+    for out in outs:
+        writable_folder(out)
+    if args.checkpoint_dir is not None:
+        writable_folder(args.checkpoint_dir, "--checkpoint-dir")
+    elif args.checkpoint is not None:
+        writable_folder(args.checkpoint.parent, "--checkpoint")
     if args.method in HEURISTICS:
         raise ValueError(f"method {args.method!r} needs no training; evaluate it directly")
+    from contextlib import ExitStack
+
+    from runner.files import OutputLock
+
+    with ExitStack() as locks:  # each output folder is this run's alone until it ends
+        for seed, out in zip(args.seeds or [args.seed], outs):
+            locks.enter_context(OutputLock(out, {"command": "auv-train", "method": args.method, "seed": seed}))
+        _train_locked(args, env_cfg, overrides, outs)
+
+
+def _train_locked(args: argparse.Namespace, env_cfg: EnvConfig, overrides: dict, outs: list[Path]) -> None:
+    from runner.files import remove_stale_temporaries
+
     if args.method == "ps_ppo":
         from baselines.ppo import PPOConfig
         from runner.train_ppo import train_ppo
@@ -168,6 +236,7 @@ def _train(args: argparse.Namespace) -> None:
             overrides = {**overrides, "checkpoint_every": args.checkpoint_every}
         cfg = PPOConfig.from_mapping(overrides)
         ckpt = keyed_checkpoint(args, "ps_ppo", env_cfg, cfg, ".pt")
+        remove_stale_temporaries(ckpt or args.out / "checkpoint.pt")
         train_ppo(env_cfg, cfg, args.seed, args.out, ckpt, tensorboard=args.tensorboard)
     else:
         from runner.train import train_learner
@@ -177,12 +246,12 @@ def _train(args: argparse.Namespace) -> None:
         if every < 1:
             raise ValueError("--checkpoint-every: must be >= 1")
         ckpt = keyed_checkpoint(args, args.method, env_cfg, cfg, ".pt")
+        remove_stale_temporaries(ckpt or outs[0] / "checkpoint.pt")
         if args.seeds is None:
             train_learner(args.method, env_cfg, cfg, args.seed, args.out, ckpt, every, tensorboard=args.tensorboard)
         else:
             from runner.train import train_learners
 
-            outs = [Path(str(args.out).replace("{seed}", str(s))) for s in args.seeds]
             train_learners(args.method, env_cfg, cfg, list(args.seeds), outs, ckpt or outs[0] / "checkpoint.pt", every,
                            tensorboard=args.tensorboard)
 
@@ -211,11 +280,12 @@ def evaluate_main(argv: list[str] | None = None) -> None:
                                      epilog=keys_help(learners=False))
     _common(parser)
     parser.add_argument("--policy", type=Path, help="trained policy (policy.pt or policy.zip) for learned methods")
-    parser.add_argument("--episodes", type=int, default=20)
+    parser.add_argument("--episodes", type=int, default=20, help="evaluation episodes, one per test seed")
     parser.add_argument("--scenario-name", default="custom", help="label of the scenario in the tables")
     parser.add_argument("--threads", type=int, default=1)
     args = parser.parse_args(argv)
-    run_command("auv-evaluate", lambda: _evaluate(args))
+    run_command("auv-evaluate", lambda: _evaluate(args), interrupted="evaluation writes no checkpoint; the same "
+                "command starts it again from its first episode")
 
 
 def _evaluate(args: argparse.Namespace) -> None:
@@ -224,15 +294,24 @@ def _evaluate(args: argparse.Namespace) -> None:
     import torch
 
     torch.set_num_threads(args.threads)
+    from runner.evaluate import SEED_RANGE
+    from runner.files import OutputLock
+
+    if not 1 <= args.episodes <= SEED_RANGE:
+        raise ValueError(f"--episodes: must lie in [1, {SEED_RANGE}] (one test seed each), got {args.episodes}")
+    env_cfg = load_scenario(args.scenario, args.env)
+    writable_folder(args.out)
+    policy = make_policy(args.method, args.policy, args.threads)
+    run = {"command": "auv-evaluate", "method": args.method, "scenario": args.scenario_name, "seed": args.seed}
+    with OutputLock(args.out, run):
+        _evaluate_locked(args, env_cfg, policy)
+
+
+def _evaluate_locked(args: argparse.Namespace, env_cfg: EnvConfig, policy) -> None:
     from runner.evaluate import evaluate_policy, evaluation_seeds
     from runner.files import write_json, write_table
     from runner.provenance import provenance
 
-    if args.episodes < 1:
-        raise ValueError("--episodes: must be >= 1")
-    env_cfg = load_scenario(args.scenario, args.env)
-    writable_folder(args.out)
-    policy = make_policy(args.method, args.policy, args.threads)
     labels = {"method": args.method, "scenario": args.scenario_name, "seed": args.seed}
 
     def report(k, n, row):

@@ -41,10 +41,114 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
             os.fsync(f.fileno())
         os.chmod(tmp, 0o644)
         os.replace(tmp, path)
+    except OSError as err:
+        Path(tmp).unlink(missing_ok=True)
+        if err.filename is None:  # a failed write (a full disk) names no file: name the one we were writing
+            raise OSError(err.errno, err.strerror, str(path)) from None
+        raise
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
     return path
+
+
+def remove_stale_temporaries(path: str | Path) -> list[Path]:
+    """Remove the temporaries an interrupted :func:`atomic_write_bytes` of ``path`` left
+    behind (a SIGKILL between the write and the rename); call it only while holding the
+    folder's :class:`OutputLock`, so no live writer of the same file is racing."""
+    path = Path(path)
+    stale = list(path.parent.glob(f".{path.name}.*.tmp")) if path.parent.is_dir() else []
+    for tmp in stale:
+        tmp.unlink(missing_ok=True)
+    return stale
+
+
+class OutputLock:
+    """One run owns an output folder: a lock file holding the owner's host, pid and run,
+    created exclusively, removed on exit. A lock whose process is gone (same host) is stale
+    and taken over; a live one is refused. The folder's ``run.json`` names the run whose
+    results it holds, and a different run (another method or seed) is refused too."""
+
+    NAME = ".lock"
+    RUN = "run.json"
+
+    def __init__(self, folder: str | Path, run: dict, flag: str = "--out"):
+        self.folder, self.run, self.flag = Path(folder), run, flag
+        self.path = self.folder / self.NAME
+        self.held = False
+
+    def _holder(self) -> dict | None:
+        try:
+            return json.loads(self.path.read_text())
+        except (OSError, ValueError):
+            return None
+
+    def acquire(self) -> "OutputLock":
+        import socket
+
+        me = {"host": socket.gethostname(), "pid": os.getpid(), "run": self.run}
+        owner = self.folder / self.RUN
+        if owner.is_file():
+            try:
+                previous = json.loads(owner.read_text())
+            except (OSError, ValueError):
+                previous = None
+            if previous is not None and previous != self.run:
+                raise ValueError(f"{self.flag} {self.folder}: holds the results of another run ({_describe(previous)}"
+                                 f"), not of this one ({_describe(self.run)}); choose another folder or remove it")
+        for _ in range(2):
+            try:
+                fd = os.open(self.path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
+            except FileExistsError:
+                holder = self._holder()
+                if holder is not None and holder.get("host") == me["host"] and _alive(holder.get("pid")):
+                    raise ValueError(f"{self.flag} {self.folder}: in use by another run (pid {holder['pid']}, "
+                                     f"{_describe(holder.get('run', {}))}); wait for it, or choose another "
+                                     "folder") from None
+                if holder is not None and holder.get("host") != me["host"]:
+                    raise ValueError(f"{self.flag} {self.folder}: locked by a run on host {holder.get('host')} "
+                                     f"(pid {holder.get('pid')}); if that run is gone, remove {self.path}") from None
+                self.path.unlink(missing_ok=True)  # stale: its process is gone
+                continue
+            with os.fdopen(fd, "w") as f:
+                json.dump(me, f)
+            self.held = True
+            try:
+                write_json(owner, self.run)
+            except BaseException:
+                self.release()
+                raise
+            return self
+        raise ValueError(f"{self.flag} {self.folder}: could not take the lock {self.path}")
+
+    def release(self) -> None:
+        if self.held:
+            holder = self._holder()
+            if holder is None or holder.get("pid") == os.getpid():
+                self.path.unlink(missing_ok=True)
+            self.held = False
+
+    def __enter__(self) -> "OutputLock":
+        return self.acquire()
+
+    def __exit__(self, *exc) -> None:
+        self.release()
+
+
+def _alive(pid: Any) -> bool:
+    if not isinstance(pid, int) or pid <= 0:
+        return False
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's live process
+        return True
+    return True
+
+
+def _describe(run: dict) -> str:
+    return ", ".join(f"{k} {v}" for k, v in run.items())
 
 
 def run_key(identity: dict) -> str:
@@ -150,9 +254,9 @@ def load_checkpoint(path: str | Path) -> dict:
                               "not match); train again or restore the file")
     try:
         payload = _from_plain(torch.load(io.BytesIO(body), map_location="cpu", weights_only=True))
-    except pickle.UnpicklingError as err:
-        raise CheckpointError(f"checkpoint {path} is refused: it holds objects other than tensors and plain "
-                              f"data, which loading would have to run as code ({err})") from err
+    except pickle.UnpicklingError:
+        raise CheckpointError(f"checkpoint {path} is refused: it holds code or objects this suite never writes "
+                              "(only tensors and plain data)") from None
     except Exception as err:  # noqa: BLE001 - a body that hashes right yet does not load
         raise CheckpointError(f"checkpoint {path} is unreadable: {err}") from err
     if not isinstance(payload, dict) or payload.get("format") != CHECKPOINT_FORMAT:

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import copy
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
@@ -34,6 +35,19 @@ SWEEP_KEYS = ("n_agents", "auv_speed", "sonar_radius")
 SENSITIVITY_KEYS = ("eta", "xi", "obs_size", "start_margin", "w_uncertainty", "w_exploration", "w_detection",
                     "w_collision", "w_boundary")
 SCHEMA_PATH = Path(__file__).resolve().parents[1] / "config" / "schema.yaml"
+
+
+NAME_RE = re.compile(r"[A-Za-z0-9_.-]+")
+
+
+def _unique(where: str, values: list) -> None:
+    seen, repeated = set(), []
+    for v in values:
+        if v in seen and v not in repeated:
+            repeated.append(v)
+        seen.add(v)
+    if repeated:
+        raise ValueError(f"{where}: each entry must appear once; repeated: {repeated}")
 
 
 @dataclass(frozen=True)
@@ -67,6 +81,19 @@ class PipelineConfig(fieldspec.Config):
     sensitivity: dict = spec({}, "optional: {methods: [...], sweeps: [{key, values}]} over keys MODEL.md marks ours")
 
     def check(self) -> None:
+        if not NAME_RE.fullmatch(self.name) or self.name in (".", ".."):
+            raise ValueError(f"PipelineConfig.name: must be one path component of letters, digits, '.', '_' or "
+                             f"'-' (it names results/<name>/ and reports/<name>/), got {self.name!r}")
+        for field in ("methods", "train_seeds", "sweep_learners"):
+            _unique(f"PipelineConfig.{field}", list(getattr(self, field)))
+        for key, values in self.sweeps.items():
+            if isinstance(values, list):
+                _unique(f"PipelineConfig.sweeps.{key}", values)
+        if self.sensitivity:
+            _unique("PipelineConfig.sensitivity.methods", list(self.sensitivity.get("methods", [])))
+            for i, entry in enumerate(self.sensitivity.get("sweeps", [])):
+                if isinstance(entry, dict) and isinstance(entry.get("values"), list):
+                    _unique(f"PipelineConfig.sensitivity.sweeps[{i}].values", entry["values"])
         EnvConfig.from_mapping(self.scenario)
         for key, values in self.sweeps.items():
             if key not in SWEEP_KEYS:
@@ -175,6 +202,15 @@ def json_schema() -> dict[str, Any]:
                                "values": {"type": "array", "minItems": 1, "items": {"type": "number"}}}}},
         },
     }
+    # the Python checks' rules on names and lists, so `snakemake -n` refuses them too
+    props["name"]["pattern"] = rf"^(?!\.\.?$){NAME_RE.pattern}$"
+    for key in ("methods", "train_seeds", "sweep_learners"):
+        props[key]["uniqueItems"] = True
+    for axis in props["sweeps"]["properties"].values():
+        axis["uniqueItems"] = True
+    sens = props["sensitivity"]["properties"]
+    sens["methods"]["uniqueItems"] = True
+    sens["sweeps"]["items"]["properties"]["values"]["uniqueItems"] = True
     schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"
     schema["description"] = "Config of the multi-AUV search benchmark pipeline (generated; do not edit)."
     return schema

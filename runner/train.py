@@ -198,6 +198,9 @@ def train_learners(
     label = f"{method} seed {seeds[0]}" if len(seeds) == 1 else f"{method} seeds {','.join(map(str, seeds))}"
     if checkpoint_path.exists():
         ckpt = load_checkpoint(checkpoint_path)
+        if "learner_state" not in ckpt:
+            raise ValueError(f"checkpoint {checkpoint_path} is a policy file (what evaluation reads), not a training "
+                             "checkpoint; give a checkpoint.pt, or none to start afresh")
         if ckpt["method"] != method or ckpt["seed"] != identity_seed \
                 or ckpt["learner"] != fieldspec.to_dict(learner_cfg) or ckpt["env"] != fieldspec.to_dict(env_cfg):
             raise ValueError(f"checkpoint {checkpoint_path} belongs to a different run; remove it to start afresh")
@@ -213,7 +216,7 @@ def train_learners(
     end = cfg.episodes if stop_after is None else min(cfg.episodes, start_episode + stop_after)
     policies = [LearnedPolicy.from_learner(learner, method, k) for k in range(len(seeds))]
     best = ckpt["best"] if checkpoint_path.exists() and "best" in ckpt else [
-        {"episode": -1, "score": -np.inf, "actor": None} for _ in seeds]
+        {"episode": -1, "score": None, "actor": None} for _ in seeds]
     writers = _tensorboard_writers(tensorboard, method, seeds)
     for ep in range(start_episode, end):
 
@@ -240,7 +243,7 @@ def train_learners(
             if evaluate:
                 row.update(periodic_evaluation(policies[k].refreshed(), env_cfg, cfg.eval_episodes))
                 score = row[f"eval_{SELECTION_METRIC}"]
-                if score > best[k]["score"]:  # the earliest evaluation wins a tie
+                if best[k]["score"] is None or score > best[k]["score"]:  # the earliest evaluation wins a tie
                     best[k] = {"episode": ep, "score": score, "actor": {n: t.detach().clone() for n, t in learner.policy_state_dict(k)["actor"].items()}}
             row["wall_s"] = (time.perf_counter() - started) / len(seeds)  # each seed's share of the step
             curves[k].append(row)
@@ -304,6 +307,10 @@ class LearnedPolicy:
 
     def __init__(self, path: str | Path, threads: int = 1):
         payload = load_checkpoint(path)
+        if "spec" not in payload or "policy" not in payload:
+            what = "a training checkpoint" if "learner_state" in payload else "not a policy file"
+            raise ValueError(f"--policy {path} is {what}; give the policy.pt (or policy_best.pt) a training run "
+                             "wrote")
         self.method = payload["method"]
         self.spec = AgentSpec(**{k: (tuple(v) if isinstance(v, list) else v) for k, v in payload["spec"].items()})
         cfg = LearnerConfig.from_mapping({**payload["learner"], "buffer_capacity": payload["learner"]["batch_size"],

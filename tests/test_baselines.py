@@ -154,10 +154,23 @@ def test_ppo_policy_files_that_are_corrupt_foreign_or_would_run_code_are_refused
 
     evil = io.BytesIO()
     torch.save({"x": Payload()}, evil)
+    from baselines.ppo import _content_hash
+
     with zipfile.ZipFile(io.BytesIO(good)) as z:
         meta = json.loads(z.read("auv_search.json"))
-    meta["policy_sha256"] = hashlib.sha256(evil.getvalue()).hexdigest()  # hash matches: only weights_only stands
-    rewrite("evil.zip", {"policy.pth": evil.getvalue(), "auv_search.json": json.dumps(meta).encode()})
+    config = {k: v for k, v in meta.items() if k != "content_sha256"}
+    # hash matches: only weights_only stands
+    evil_meta = {**config, "content_sha256": _content_hash(evil.getvalue(), config)}
+    rewrite("evil.zip", {"policy.pth": evil.getvalue(), "auv_search.json": json.dumps(evil_meta).encode()})
+    # the configs changed alone (another fleet size): the hash covers them too
+    other = {**meta, "env": {**meta["env"], "n_agents": meta["env"]["n_agents"] + 1}}
+    rewrite("edited_meta.zip", {"auv_search.json": json.dumps(other).encode()})
+    # configs and hash rewritten together, so the hash matches but the weights do not fit
+    fitted = {**config, "env": {**config["env"], "obs_size": 5}}
+    with zipfile.ZipFile(io.BytesIO(good)) as z:
+        weights = z.read("policy.pth")
+    rewrite("misfit.zip", {"auv_search.json": json.dumps({**fitted, "content_sha256": _content_hash(
+        weights, fitted)}).encode()})
     # SB3's PPO.load would unpickle a data member like this one: ours never reads it
     import base64
     import cloudpickle
@@ -170,10 +183,12 @@ def test_ppo_policy_files_that_are_corrupt_foreign_or_would_run_code_are_refused
     flipped = bytearray(good)
     flipped[len(flipped) // 3: len(flipped) // 3 + 32] = b"\x5a" * 32
     (tmp_path / "garbage.zip").write_bytes(bytes(flipped))
-    for name, msg in [("evil.zip", "run as code"), ("foreign.zip", "not written by this suite"),
-                      ("garbage.zip", "corrupt"), ("missing.zip", "no such file")]:
-        with pytest.raises(PolicyFileError, match=msg):
+    for name, msg in [("evil.zip", "never writes"), ("foreign.zip", "not written by this suite"),
+                      ("garbage.zip", "corrupt"), ("missing.zip", "no such file"),
+                      ("edited_meta.zip", "do not match their hash"), ("misfit.zip", "do not fit")]:
+        with pytest.raises(PolicyFileError, match=msg) as info:
             PPOPolicy(tmp_path / name)
+        assert "weights_only" not in str(info.value) and "\n" not in str(info.value)
     PPOPolicy(tmp_path / "evil_data.zip")  # loads: the pickled data member is never read
     assert not marker.exists()
     with pytest.raises(ValueError, match="trained on observations"):
