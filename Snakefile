@@ -19,7 +19,10 @@ import yaml
 from snakemake.utils import Paramspace, validate
 
 from baselines.heuristics import HEURISTICS
+from algorithms.config import LearnerConfig
+from benchmark.config import EnvConfig
 from runner.pipeline_config import LEARNERS, PipelineConfig
+from runner.resources import train_mem_mb, train_runtime_min
 
 configfile: "config/config.yaml"
 # JSON Schema: types, bounds, unknown keys. Defaults are not written into `config`, so a
@@ -47,6 +50,21 @@ wildcard_constraints:
 
 
 TB = (lambda w: f"--tensorboard logs/{NAME}/tensorboard/{w.scenario}") if PC.tensorboard else (lambda w: "")
+
+
+def _train_configs(w):
+    env = EnvConfig.from_mapping(SCENARIOS[w.scenario]["env"])
+    return env, LearnerConfig.for_method(w.method, **PC.learner_for(w.scenario))
+
+
+def train_mem(w, seeds=1):
+    """Memory of a training job, from its replay's size (runner/resources.py)."""
+    return train_mem_mb(*_train_configs(w), seeds)
+
+
+def train_runtime(w, seeds=1):
+    """Minutes of a training job, from its episodes and measured step costs (runner/resources.py)."""
+    return train_runtime_min(*_train_configs(w), seeds)
 
 
 def pairs(mapping, extra=None):
@@ -103,8 +121,8 @@ if not PC.batch_seeds:
             f"{RES}/benchmarks/train/{{method}}/{{scenario}}/seed{{seed}}.tsv"
         threads: PC.threads
         resources:
-            runtime=720,
-            mem_mb=6000,
+            runtime=train_runtime,
+            mem_mb=train_mem,
             cpus_per_task=PC.threads,
         params:
             out=lambda w, output: str(output.policy).rsplit("/", 1)[0],
@@ -133,8 +151,8 @@ else:  # batch_seeds: one job, one learner of every training seed (runner.train.
             f"{RES}/benchmarks/train/{{method}}/{{scenario}}/seeds.tsv"
         threads: PC.threads
         resources:
-            runtime=720 * len(PC.train_seeds),
-            mem_mb=6000 * len(PC.train_seeds),
+            runtime=lambda w: train_runtime(w, len(PC.train_seeds)),
+            mem_mb=lambda w: train_mem(w, len(PC.train_seeds)),
             cpus_per_task=PC.threads,
         params:
             out=lambda w: shlex.quote(f"{RES}/train/method~{w.method}/scenario~{w.scenario}/seed~{{seed}}"),

@@ -4,15 +4,16 @@
 # cluster without job accounting (no slurmdbd) add --slurm-status-command squeue.
 # Tested end to end against a live single-node cluster: scripts/local_slurm.sh, scripts/slurm_e2e.py.
 #
-# Resources come from the measured `benchmark:` files of the default run of 2026-12-13
-# (results/default/benchmarks/, config/config.yaml at commit c58c463, one thread per job):
-#   training, MADDPG family: max_rss 1.41 GB with a replay of 1e5 transitions (6 AUVs); the
-#     paper's 5e5 holds about 5x the frames: about 6 GB for 6 AUVs, 8.5 GB for 9 -> 12000 MB.
-#     Time: the report projects 20-45 core-hours per 6-AUV run at the paper's budget and
-#     about 80 for 9 AUVs (an upper bound). A run over `runtime` is ended by SLURM (TIMEOUT)
-#     and resubmitted (`retries`), resuming from its checkpoint, so 48 h with 2 retries covers
-#     the longest run. One thread: two threads per process measured slower per core
+# Resources:
+#   training, MADDPG family: not set here; each job's mem_mb and runtime are computed from its
+#     own config by the Snakefile (runner/resources.py: the replay's frames at its capacity x
+#     the seeds of the job, plus a measured base; episodes x steps x measured step and update
+#     costs), so the tiny config asks for little and config/paper.yaml for what it needs. A
+#     run over `runtime` is ended by SLURM (TIMEOUT) and resubmitted (`retries`), resuming
+#     from its checkpoint. One thread: two threads per process measured slower per core
 #     (scripts/bench_seeds.py: 0.76x), so cpus_per_task is 1.
+# The others come from the measured `benchmark:` files of the default run of 2026-12-13
+# (results/default/benchmarks/, config/config.yaml at commit c58c463, one thread per job):
 #   training, PS-PPO: 148 s and 390 MB for 100 episodes -> about 25 min for the paper's 1000.
 #   evaluation: at most 18 s and 368 MB for 10 episodes -> 20 episodes in well under 10 min.
 executor: slurm
@@ -26,14 +27,6 @@ default-resources:
   mem_mb: 2000
   cpus_per_task: 1
 set-resources:
-  train_maddpg_family:
-    runtime: 2880
-    mem_mb: 12000
-    cpus_per_task: 1
-  train_maddpg_family_seeds:   # batch_seeds: true (all seeds in one job)
-    runtime: 2880
-    mem_mb: 36000
-    cpus_per_task: 1
   train_ps_ppo:
     runtime: 120
     mem_mb: 2000
