@@ -3,7 +3,7 @@
 Usage::
 
     python scripts/benchmarl_compare.py --preset benchmarl --seeds 0 1 2   # or any other --preset
-    python scripts/benchmarl_compare.py --summarise                        # reports/benchmarl_compare/summary.md
+    python scripts/benchmarl_compare.py --summarise                        # reports/reference/benchmarl_compare/summary.md
 
 An independent MADDPG (BenchMARL 1.5 on TorchRL: its own networks, replay, exploration and
 update loop) trained at the default config's budget for our MADDPG: ``--episodes`` episodes
@@ -210,9 +210,9 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--preset", choices=list(PRESETS), default="benchmarl",
                         help="; ".join(f"{k}: {v.description}" for k, v in PRESETS.items()))
-    parser.add_argument("--out", default="reports/benchmarl_compare",
+    parser.add_argument("--out", default="reports/reference/benchmarl_compare",
                         help="folder of the tidy per-episode table and its provenance")
-    parser.add_argument("--ours", default="reports/default/summary.csv",
+    parser.add_argument("--ours", default="reports/reference/default/summary.csv",
                         help="our report's summary, whose default-scenario rows are printed beside")
     parser.add_argument("--summarise", action="store_true",
                         help="train nothing: write OUT/summary.md from the tables already in OUT")
