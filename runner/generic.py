@@ -61,6 +61,31 @@ def stack_obs(env, obs: dict) -> np.ndarray:
     return np.stack([obs[a] for a in env.possible_agents]).astype(np.float32, copy=False)
 
 
+def learning_progress(cfg: LearnerConfig, episode: int, t: int, steps: int) -> float:
+    """Share of the learning steps done after step ``t`` (1-based) of ``episode``: the clock of
+    PER's beta annealing and of the noise and learning-rate schedules."""
+    learn_steps = max(1, (cfg.episodes - cfg.warmup_episodes) * steps)
+    return ((episode - cfg.warmup_episodes) * steps + t) / learn_steps
+
+
+def learn_step(learner: MADDPG, cfg: LearnerConfig, episode: int, t: int, steps: int) -> list[dict] | None:
+    """Algorithm 1's update after step ``t`` of an episode of ``steps`` steps: every
+    ``update_every`` steps once the replay holds a minibatch. The one schedule of every
+    training loop of the suite (:func:`train_parallel_env` and :mod:`runner.train`)."""
+    if t % cfg.update_every or not learner.ready():
+        return None
+    return learner.update_seeds(progress=learning_progress(cfg, episode, t, steps))
+
+
+def episode_steps(env) -> int:
+    """The fixed episode length of a PettingZoo env (``max_cycles``, as MPE and ours name it)."""
+    for holder in (env, getattr(env, "unwrapped", env), getattr(env, "aec_env", env)):
+        steps = getattr(holder, "max_cycles", None)
+        if isinstance(steps, int) and steps > 0:
+            return steps
+    raise ValueError("the env needs a fixed episode length (a max_cycles attribute) for the learner's schedules")
+
+
 def play_episodes(envs: list, learner: MADDPG, seeds: list[int], warm: bool, to_env: Callable[[np.ndarray], Any],
                   learn: Callable[[int], list[dict[str, float]] | None]) -> tuple[np.ndarray, list[list[dict]]]:
     """One episode of Algorithm 1 in each of the learner's seeds' envs, in lockstep: act
@@ -122,16 +147,12 @@ def train_parallel_env(env, cfg: LearnerConfig, seed: int) -> tuple[MADDPG, list
     spec, actions = spec_of(env, cfg.encoder)
     learner = MADDPG(cfg, spec, seed)
     rows: list[dict[str, Any]] = []
-    total_steps = 0
-    learn_episodes = max(1, cfg.episodes - cfg.warmup_episodes)
+    steps = episode_steps(env)
     for ep in range(cfg.episodes):
 
         def learn(t: int) -> dict[str, float] | None:
-            nonlocal total_steps
-            total_steps += 1
-            if total_steps % cfg.update_every or not learner.ready():
-                return None
-            return learner.update(progress=(ep - cfg.warmup_episodes) / learn_episodes)  # anneals PER's beta
+            out = learn_step(learner, cfg, ep, t, steps)
+            return None if out is None else out[0]
 
         warm = ep < cfg.warmup_episodes
         returns, losses = play_episode(env, learner, episode_seed(seed, ep), warm, actions.to_env, learn)

@@ -25,7 +25,7 @@ from benchmark.config import EnvConfig
 from benchmark.env import POSE_CHANNELS, AUVSearchEnv
 from benchmark.metrics import METRIC_NAMES
 from runner.files import load_checkpoint, save_checkpoint, write_json, write_table
-from runner.generic import episode_seed, play_episodes, stack_obs
+from runner.generic import episode_seed, learn_step, play_episodes, stack_obs
 from runner.provenance import provenance
 
 
@@ -210,7 +210,6 @@ def train_learners(
 
     cfg = learner_cfg
     steps = env_cfg.max_cycles
-    learn_steps = max(1, (cfg.episodes - cfg.warmup_episodes) * steps)
     progress = Progress(cfg.episodes, start_episode, label)
     names = envs[0].possible_agents
     end = cfg.episodes if stop_after is None else min(cfg.episodes, start_episode + stop_after)
@@ -221,9 +220,7 @@ def train_learners(
     for ep in range(start_episode, end):
 
         def learn(t: int) -> list[dict[str, float]] | None:
-            if t % cfg.update_every or not learner.ready():
-                return None
-            return learner.update_seeds(progress=((ep - cfg.warmup_episodes) * steps + t) / learn_steps)
+            return learn_step(learner, cfg, ep, t, steps)
 
         warm = ep < cfg.warmup_episodes
         started = time.perf_counter()
