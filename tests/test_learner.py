@@ -53,7 +53,7 @@ def test_batched_learner_matches_per_agent_reference(encoder, tuned):
         assert torch.allclose(out[i], ref.actors[i](own[i]), atol=1e-6)
     # gradients of one critic loss agree
     critic_in = torch.as_tensor(batch.state if encoder == "cnn" else batch.obs)
-    q = learner.critic(critic_in, torch.as_tensor(batch.actions), obs)
+    q = learner.critic(critic_in, torch.as_tensor(batch.actions), learner._critic_extra(obs, None))
     q.sum().backward()
     for i in range(n):
         qi = ref.critics[i](critic_in[i], torch.as_tensor(batch.actions[i]), obs[i])
@@ -313,3 +313,93 @@ def test_final_layer_init_bounds_the_output_layers_of_actor_and_critic(encoder):
     assert np.abs(learner.act(obs, explore=False)).max() < 0.05  # every actor starts near a zero turn
     default = MADDPG(cfg.replace(final_layer_init=0.0), _spec(3), seed=0)
     assert default.actor.head.layers[-1].weight.abs().max() > 3e-3  # torch's default initialisation
+
+
+# -- the stability options and the compact inputs -------------------------------------------
+
+POSE_OBS = (8, 7, 7)  # four maps, then four constant pose planes (EnvConfig.obs_pose)
+
+
+def _pose_learner(method="per_cmaddpg", n=3, steps=60, **overrides):
+    spec = AgentSpec(n_agents=n, obs_shape=POSE_OBS, act_dim=1, act_high=np.pi / 6, state_shape=STATE,
+                     pose_channels=4)
+    cfg = LearnerConfig.for_method(method, batch_size=16, buffer_capacity=500, threads=1, episodes=2,
+                                   warmup_episodes=0, **overrides)
+    learner = MADDPG(cfg, spec, 0)
+    rng = np.random.default_rng(0)
+
+    def frame():
+        obs = rng.random((n, *POSE_OBS), dtype=np.float32)
+        obs[:, 4:] = rng.random((n, 4, 1, 1), dtype=np.float32)  # constant planes
+        return obs
+
+    learner.buffer.start_episode(frame(), rng.random(STATE, dtype=np.float32))
+    frames = []
+    for _ in range(steps):
+        frames.append(frame())
+        learner.buffer.add(rng.uniform(-0.5, 0.5, (n, 1)), rng.normal(size=n), False, frames[-1],
+                           rng.random(STATE, dtype=np.float32))
+    return learner, frames
+
+
+def test_noise_and_learning_rate_fall_linearly_to_their_final_fractions():
+    learner = _filled_learner("maddpg", noise_std=0.5, noise_final=0.2, lr_final=0.1, actor_lr=1e-3,
+                              critic_lr=2e-3)
+    assert learner.noise_std() == pytest.approx(0.5)
+    learner.update_seeds(progress=0.5)
+    assert learner.noise_std() == pytest.approx(0.5 * 0.6)
+    assert learner.actor_opt.param_groups[0]["lr"] == pytest.approx(1e-3 * 0.55)
+    assert learner.critic_opt.param_groups[0]["lr"] == pytest.approx(2e-3 * 0.55)
+    learner.update_seeds(progress=1.5)  # past the end: held at the final values
+    assert learner.noise_std() == pytest.approx(0.1)
+    resumed = _filled_learner("maddpg", noise_std=0.5, noise_final=0.2, lr_final=0.1, actor_lr=1e-3, critic_lr=2e-3)
+    resumed.load_state_dict(learner.state_dict())
+    assert resumed.noise_std() == pytest.approx(0.1)
+    assert resumed.actor_opt.param_groups[0]["lr"] == pytest.approx(1e-4)
+
+
+@pytest.mark.parametrize("option", [{"target_noise": 0.2}, {"critic_loss": "huber"}])
+def test_target_smoothing_and_huber_loss_change_the_update_and_stay_finite(option):
+    plain, changed = _filled_learner("cmaddpg"), _filled_learner("cmaddpg", **option)
+    batch = plain.buffer.sample(np.random.default_rng(3), 16)
+    a, td_a = plain.update_on_batch(batch)
+    b, td_b = changed.update_on_batch(batch)
+    assert np.isfinite(td_b).all() and np.isfinite(b["critic_loss"])
+    assert a["critic_loss"] != pytest.approx(b["critic_loss"])
+
+
+def test_the_replay_stores_pose_planes_as_numbers_and_the_actor_reads_them_either_way():
+    learner, frames = _pose_learner(pose_input="vector")
+    buf = learner.buffer
+    assert buf.obs.shape[1:] == (3, 4, 7, 7) and buf.pose.shape[1:] == (3, 4)
+    full = _pose_learner()[0].buffer  # planes: the whole observation is stored
+    assert buf.nbytes() < full.nbytes()
+    np.testing.assert_array_equal(buf.obs[1], frames[0][:, :4])
+    np.testing.assert_array_equal(buf.pose[1], frames[0][:, 4:, 0, 0])
+    x = torch.as_tensor(frames[3])[:, None]  # (A, 1, 8, 7, 7): acting reads the whole observation
+    split = learner.actor(x[:, :, :4], x[:, :, 4:, 0, 0])
+    torch.testing.assert_close(learner.actor(x), split)
+    batch = buf.sample(np.random.default_rng(0), 16)
+    assert batch.pose.shape == (3, 16, 3, 4) and batch.next_pose.shape == (3, 16, 3, 4)
+    losses, td = learner.update_on_batch(batch)
+    assert np.isfinite(td).all()
+
+
+@pytest.mark.parametrize("keys, width", [({}, 3 * 8 * 49), ({"critic_obs": "pose"}, 3 * 4),
+                                         ({"pose_input": "vector"}, 3 * (4 * 49 + 4)),
+                                         ({"pose_input": "vector", "critic_obs": "pose"}, 3 * 4),
+                                         ({"critic_reads_obs": False}, 0)])
+def test_what_the_cnn_critic_reads_beside_the_state(keys, width):
+    learner, _ = _pose_learner(**keys)
+    assert learner.critic_extra_width() == width
+    batch = learner.buffer.sample(np.random.default_rng(0), 16)
+    _, td = learner.update_on_batch(batch)  # the critic's input has that width
+    assert np.isfinite(td).all()
+    if keys.get("critic_obs") == "pose" and "pose_input" not in keys:  # planes: the pose read off any cell
+        extra = learner._critic_extra(torch.as_tensor(batch.obs), None)
+        np.testing.assert_array_equal(extra.numpy(), batch.obs[..., 4:, 0, 0].reshape(3, 16, -1))
+
+
+def test_compact_inputs_need_pose_channels():
+    with pytest.raises(ValueError, match="pose channels"):
+        MADDPG(LearnerConfig.for_method("cmaddpg", pose_input="vector", threads=1), _spec(2), 0)
