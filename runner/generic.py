@@ -141,9 +141,12 @@ def play_episode(env, learner: MADDPG, seed: int, warm: bool, to_env: Callable[[
     return returns[0], losses[0]
 
 
-def train_parallel_env(env, cfg: LearnerConfig, seed: int) -> tuple[MADDPG, list[dict[str, Any]]]:
+def train_parallel_env(env, cfg: LearnerConfig, seed: int,
+                       after_episode: Callable[[int, MADDPG], dict[str, Any] | None] | None = None,
+                       ) -> tuple[MADDPG, list[dict[str, Any]]]:
     """Algorithm 1 on ``env`` for ``cfg.episodes`` episodes; returns the learner and one row
-    per episode (team return and mean critic loss)."""
+    per episode (team return, mean critic loss and mean |Q|), with whatever
+    ``after_episode(episode, learner)`` returns (a periodic evaluation, say) merged in."""
     spec, actions = spec_of(env, cfg.encoder)
     learner = MADDPG(cfg, spec, seed)
     rows: list[dict[str, Any]] = []
@@ -156,8 +159,12 @@ def train_parallel_env(env, cfg: LearnerConfig, seed: int) -> tuple[MADDPG, list
 
         warm = ep < cfg.warmup_episodes
         returns, losses = play_episode(env, learner, episode_seed(seed, ep), warm, actions.to_env, learn)
-        rows.append({"episode": ep, "warmup": warm, "team_return": float(returns.sum()),
-                     "critic_loss": float(np.mean([l["critic_loss"] for l in losses])) if losses else float("nan")})
+        row = {"episode": ep, "warmup": warm, "team_return": float(returns.sum()),
+               **{k: float(np.mean([l[k] for l in losses])) if losses else float("nan")
+                  for k in ("critic_loss", "q_abs")}}
+        if after_episode is not None:
+            row.update(after_episode(ep, learner) or {})
+        rows.append(row)
     return learner, rows
 
 

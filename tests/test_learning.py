@@ -58,3 +58,44 @@ def test_a_run_that_made_no_update_writes_no_policy(tmp_path):
     else:
         raise AssertionError("a run without a single update wrote a policy")
     assert not (tmp_path / "policy.pt").exists()
+
+
+def _toy_run(tmp_seed: int = 0, episodes: int = 240, every: int = 20, **keys):
+    """MADDPG on the toy task past its peak, evaluated noise-free every ``every`` episodes."""
+    torch.set_num_threads(1)
+    env, probe = ToyReach(), ToyReach()
+    cfg = LearnerConfig.for_method("maddpg", episodes=episodes, warmup_episodes=10, batch_size=64,
+                                   buffer_capacity=20_000, threads=1, eval_interval=0, **keys)
+
+    def evaluate(ep, learner):
+        if (ep + 1) % every == 0:
+            return {"evaluated": evaluate_parallel_env(probe, learner, 10, 20_000)}
+        return None
+
+    learner, rows = train_parallel_env(env, cfg, seed=tmp_seed, after_episode=evaluate)
+    return env, learner, pd.DataFrame(rows)
+
+
+def test_learning_holds_past_its_peak_on_the_toy_task():
+    """Trained well past the point where it first nears the optimum, the final policy keeps
+    what the best periodic evaluation had: at least 90% of its gain over the random floor."""
+    env, _, rows = _toy_run(noise_final=0.2)
+    floor = mean_team_return(env, random_policy(), 10, 20_000)
+    evaluated = rows.dropna(subset=["evaluated"]).evaluated.to_numpy()
+    best, last = evaluated.max(), evaluated[-1]
+    assert last - floor >= 0.9 * (best - floor), (floor, evaluated.round(2).tolist())
+
+
+def test_critic_values_stay_within_the_returns_scale():
+    """Q divergence shows as |Q| far beyond anything the rewards can add up to: at most
+    max|r| / (1 - gamma) (the toy's reward lies in [-sqrt(2), 0] per step)."""
+    _, learner, rows = _toy_run(episodes=120, every=1000)
+    bound = np.sqrt(2.0) / (1.0 - learner.cfg.gamma)
+    learning = rows[~rows.warmup]
+    assert np.isfinite(learning.q_abs).all()
+    assert learning.q_abs.max() <= bound, (learning.q_abs.max(), bound)
+    # and the check is not vacuous: an undiscounted critic without a slow target network
+    # (bootstrapping from itself) runs away past it
+    _, _, runaway = _toy_run(episodes=40, every=1000, gamma=1.0, tau=1.0, critic_lr=0.01)
+    values = runaway[~runaway.warmup].q_abs
+    assert not (np.isfinite(values).all() and values.max() <= bound), values.max()
