@@ -29,6 +29,37 @@ def git_commit() -> str:
         return "unknown"
 
 
+# Environment variables that change which float kernels run (and so the last bits of a
+# training run): torch's dispatch level, MKL's conditional numerical reproducibility,
+# oneDNN's ISA cap, OpenBLAS's core type.
+NUMERICS_ENV = ("ATEN_CPU_CAPABILITY", "MKL_CBWR", "ONEDNN_MAX_CPU_ISA", "DNNL_MAX_CPU_ISA", "OPENBLAS_CORETYPE",
+                "OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS")
+
+
+def cpu_model() -> str:
+    """The CPU's model name (``/proc/cpuinfo``; ``platform.processor()`` elsewhere)."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
+
+
+def numerics() -> dict[str, Any]:
+    """What decides the float kernels a run uses: results are bit-identical only where all
+    of this (and the thread count) matches."""
+    import os
+
+    return {
+        "cpu_model": cpu_model(),
+        "torch_cpu_capability": torch.backends.cpu.get_cpu_capability(),
+        "mkldnn_enabled": torch.backends.mkldnn.is_available(),
+        "env": {k: os.environ.get(k) for k in NUMERICS_ENV if os.environ.get(k) is not None},
+    }
+
+
 def provenance(config: dict[str, Any], seed: int | None, threads: int) -> dict[str, Any]:
     versions = {}
     for name in PACKAGES:
@@ -44,5 +75,6 @@ def provenance(config: dict[str, Any], seed: int | None, threads: int) -> dict[s
         "versions": {"python": sys.version.split()[0], **versions},
         "git_commit": git_commit(),
         "platform": platform.platform(),
+        "numerics": numerics(),
         "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
     }
