@@ -113,9 +113,7 @@ def budget_lines(cfg: PipelineConfig) -> list[str]:
     """The budget table: the paper's, the default scenario's, and the sweeps' where they differ."""
     env = EnvConfig.from_mapping(cfg.scenario)
     defaults = LearnerConfig()
-    columns = {"default scenario": cfg.learner_for("default")}
-    if cfg.sweep_learner:
-        columns["sweep scenarios"] = cfg.learner_for("sweep")
+    columns = {"every scenario": cfg.learner_for("default")}
     lines = ["| setting | paper | " + " | ".join(columns) + " |", "|---" * (2 + len(columns)) + "|"]
     for key, paper in PAPER_BUDGET.items():
         ours = [env.max_cycles if key == "max_cycles" else c.get(key, getattr(defaults, key)) for c in columns.values()]

@@ -32,7 +32,6 @@ learner:
   eval_interval: 10
   eval_episodes: 10     # periodic evaluation on 10 validation seeds: the best-of-20 is less inflated by noise
   noise_final: 0.2      # exploration noise 0.5 -> 0.1 of the turn limit over training (docs/model.md)
-sweep_learner: {}
 ppo:
   episodes: 1
 sensitivity:

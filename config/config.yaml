@@ -5,7 +5,7 @@
 # where the budget differs from the paper's (config/paper.yaml).
 name: default
 methods: [maddpg, cmaddpg, per_cmaddpg, per_maddpg, ps_ppo, lawnmower, formation, greedy, random]
-train_seeds: [0, 1, 2]
+train_seeds: [0, 1, 2, 3, 4]   # five seeds: rliable's IQM and probability of improvement need them
 eval_episodes: 10
 threads: 1
 checkpoint_every: 5
@@ -23,8 +23,6 @@ learner:              # every MADDPG-family method on the default scenario (Fig.
   update_every: 5
   buffer_capacity: 100000
   eval_interval: 5
-sweep_learner:        # PER-CMADDPG on the sweep scenarios (Tables 3-5): a smaller budget
-  episodes: 25
 ppo:
   episodes: 100
   n_steps: 500

@@ -22,8 +22,6 @@ learner:
   buffer_capacity: 500000
   update_every: 1
   eval_interval: 10
-sweep_learner:        # restated: --configfile merges over config/config.yaml key by key
-  episodes: 1000
 ppo:
   episodes: 1000
 sensitivity:

@@ -419,7 +419,7 @@ properties:
         description: 'the critic''s regression loss on the TD error: squared (the paper''s) or Huber (quadratic
           within 1, linear beyond)'
         type: string
-        enum: &id001
+        enum:
         - mse
         - huber
         default: mse
@@ -464,7 +464,7 @@ properties:
           of them, flattened, or only each agent''s pose (the observation''s constant pose planes as numbers:
           enough to tell whose action is whose, 25x fewer inputs)'
         type: string
-        enum: &id002
+        enum:
         - all
         - pose
         default: all
@@ -473,7 +473,7 @@ properties:
           as planes through the encoder, or as numbers joining the head after it (and stored once per
           frame, not once per cell, in the replay)'
         type: string
-        enum: &id003
+        enum:
         - planes
         - vector
         default: planes
@@ -511,7 +511,7 @@ properties:
       device:
         description: 'torch device: cpu, or cuda when asked and available'
         type: string
-        enum: &id004
+        enum:
         - cpu
         - cuda
         default: cpu
@@ -537,204 +537,6 @@ properties:
         minimum: 1
         default: 6144
     description: LearnerConfig keys for every MADDPG-family method (the training budget)
-    default: {}
-  sweep_learner:
-    type: object
-    additionalProperties: false
-    properties:
-      episodes:
-        description: training episodes N1
-        type: integer
-        minimum: 1
-        default: 1000
-      warmup_episodes:
-        description: initial episodes with uniformly random actions
-        type: integer
-        minimum: 0
-        default: 100
-      buffer_capacity:
-        description: replay capacity (transitions)
-        type: integer
-        minimum: 1
-        default: 500000
-      batch_size:
-        description: minibatch size per agent
-        type: integer
-        minimum: 1
-        default: 256
-      gamma:
-        description: discount factor
-        type: number
-        minimum: 0
-        maximum: 1
-        default: 0.99
-      tau:
-        description: soft target update rate (every update)
-        type: number
-        maximum: 1
-        exclusiveMinimum: 0
-        default: 0.01
-      actor_lr:
-        description: actor learning rate (Adam)
-        type: number
-        exclusiveMinimum: 0
-        default: 0.001
-      critic_lr:
-        description: critic learning rate (Adam)
-        type: number
-        exclusiveMinimum: 0
-        default: 0.001
-      hidden:
-        description: units of each hidden fully connected layer
-        type: integer
-        minimum: 1
-        default: 64
-      noise_std:
-        description: Gaussian exploration noise, as a fraction of the largest action (MODEL.md's 0.1 cannot
-          move an actor off the turn limit; see docs/model.md)
-        type: number
-        minimum: 0
-        default: 0.5
-      noise_final:
-        description: exploration noise at the end of training as a fraction of noise_std, reached linearly
-          over the learning steps (1 keeps it constant)
-        type: number
-        minimum: 0
-        maximum: 1
-        default: 1.0
-      lr_final:
-        description: actor and critic learning rates at the end of training as a fraction of actor_lr
-          and critic_lr, reached linearly over the learning steps (1 keeps them constant)
-        type: number
-        maximum: 1
-        exclusiveMinimum: 0
-        default: 1.0
-      target_noise:
-        description: 'target policy smoothing (TD3, Fujimoto et al. 2018): Gaussian noise on the target
-          actors'' actions in the critic''s target, as a fraction of the largest action; 0 disables'
-        type: number
-        minimum: 0
-        default: 0.0
-      target_noise_clip:
-        description: bound on the target policy smoothing noise, as a fraction of the largest action
-        type: number
-        minimum: 0
-        default: 0.5
-      critic_loss:
-        description: 'the critic''s regression loss on the TD error: squared (the paper''s) or Huber (quadratic
-          within 1, linear beyond)'
-        type: string
-        enum: *id001
-        default: mse
-      update_every:
-        description: env steps between updates (Algorithm 1 updates at every step)
-        type: integer
-        minimum: 1
-        default: 1
-      shared_minibatch:
-        description: one minibatch for all agents instead of one per agent (faster; not the paper's Algorithm
-          1)
-        type: boolean
-        default: false
-      grad_clip:
-        description: max gradient norm per agent's network (actor and critic), as openai/maddpg's grad_norm_clipping;
-          0 disables
-        type: number
-        minimum: 0
-        default: 0.5
-      policy_reg:
-        description: 'weight of mean(pre-tanh action^2) in the actor''s loss (openai/maddpg''s p_reg,
-          there 1e-3, which here leaves most actions at the turn limit): keeps tanh out of saturation,
-          where the actor''s gradient vanishes'
-        type: number
-        minimum: 0
-        default: 0.01
-      final_layer_init:
-        description: 'the actor''s and critic''s last layers start uniform in [-x, x] (DDPG, Lillicrap
-          et al. 2016, sec. 7: 3e-3), so every actor starts near a zero turn; 0 keeps torch''s default
-          (3e-3 did not help PER-CMADDPG''s seed 0: docs/model.md)'
-        type: number
-        minimum: 0
-        default: 0.0
-      critic_reads_obs:
-        description: the CNN critic also reads all agents' observations, flattened, beside the global
-          state (section 4.6); without them it cannot tell whose action is whose (the MLP critic always
-          reads them)
-        type: boolean
-        default: true
-      critic_obs:
-        description: 'what the CNN critic reads of the agents'' observations with critic_reads_obs: all
-          of them, flattened, or only each agent''s pose (the observation''s constant pose planes as numbers:
-          enough to tell whose action is whose, 25x fewer inputs)'
-        type: string
-        enum: *id002
-        default: all
-      pose_input:
-        description: 'how the networks read the pose planes of an observation (AgentSpec.pose_channels):
-          as planes through the encoder, or as numbers joining the head after it (and stored once per
-          frame, not once per cell, in the replay)'
-        type: string
-        enum: *id003
-        default: planes
-      eval_interval:
-        description: training episodes between noise-free evaluations on fixed seeds; 0 disables
-        type: integer
-        minimum: 0
-        default: 10
-      eval_episodes:
-        description: episodes of each periodic evaluation (fixed seeds, no exploration noise)
-        type: integer
-        minimum: 1
-        default: 2
-      per_alpha:
-        description: prioritization exponent alpha
-        type: number
-        minimum: 0
-        default: 0.6
-      per_beta0:
-        description: initial importance-sampling exponent beta (annealed to 1)
-        type: number
-        minimum: 0
-        maximum: 1
-        default: 0.4
-      per_eps:
-        description: priority offset eps
-        type: number
-        exclusiveMinimum: 0
-        default: 1.0e-06
-      threads:
-        description: torch intra-op threads (results are bit-identical only at a fixed count)
-        type: integer
-        minimum: 1
-        default: 2
-      device:
-        description: 'torch device: cpu, or cuda when asked and available'
-        type: string
-        enum: *id004
-        default: cpu
-      channels_last:
-        description: channels-last layout for the batched convolutions
-        type: boolean
-        default: true
-      compile_pooling:
-        description: 'torch.compile the pooling, ReLU and flatten of the update''s passes that need no
-          gradient (exact operations: the numbers equal eager ones; eager, with a warning, where compiling
-          fails)'
-        type: boolean
-        default: true
-      keep_freed_memory:
-        description: glibc keeps freed large blocks for reuse instead of returning them to the OS (process-wide;
-          speed only)
-        type: boolean
-        default: true
-      forward_chunk:
-        description: samples, summed over agents, in one chunk of the target-actor pass (bounds the fresh
-          memory one pass faults in; the result does not depend on it)
-        type: integer
-        minimum: 1
-        default: 6144
-    description: LearnerConfig keys that override `learner` on the sweep scenarios (Tables 3-5), so the
-      default scenario (Fig. 5) may get a larger budget
     default: {}
   ppo:
     type: object

@@ -23,8 +23,6 @@ learner:
   buffer_capacity: 1000
   update_every: 4
   eval_interval: 1
-sweep_learner:
-  episodes: 2
 ppo:
   episodes: 2
   n_steps: 40

@@ -52,8 +52,14 @@ def spec_of(env, encoder: str) -> tuple[AgentSpec, BoxActions]:
 
 
 def episode_seed(seed: int, episode: int) -> int:
-    """Independent, reproducible env seeds per training episode."""
-    return int(np.random.SeedSequence([seed, episode]).generate_state(1)[0])
+    """Independent, reproducible env seeds per training episode, never one of the test or
+    validation seeds (a 32-bit hash lands in their 2e6 seeds about once in 2,000 episodes;
+    such a seed moves up past them)."""
+    from runner.evaluate import EVAL_SEED_BASE, SEED_RANGE, VALIDATION_SEED_BASE
+
+    value = int(np.random.SeedSequence([seed, episode]).generate_state(1)[0])
+    low, high = min(EVAL_SEED_BASE, VALIDATION_SEED_BASE), max(EVAL_SEED_BASE, VALIDATION_SEED_BASE) + SEED_RANGE
+    return value + (high - low) if low <= value < high else value
 
 
 def stack_obs(env, obs: dict) -> np.ndarray:

@@ -75,8 +75,6 @@ class PipelineConfig(fieldspec.Config):
         LEARNED, "learned methods also trained on the sweep scenarios (heuristics run on every "
         "scenario); the paper tabulates PER-CMADDPG alone over the sweeps", enum=LEARNED)
     learner: dict = spec({}, "LearnerConfig keys for every MADDPG-family method (the training budget)")
-    sweep_learner: dict = spec({}, "LearnerConfig keys that override `learner` on the sweep scenarios (Tables "
-                                   "3-5), so the default scenario (Fig. 5) may get a larger budget")
     ppo: dict = spec({}, "PPOConfig keys for ps_ppo (its training budget)")
     sensitivity: dict = spec({}, "optional: {methods: [...], sweeps: [{key, values}]} over keys MODEL.md marks ours")
 
@@ -103,8 +101,6 @@ class PipelineConfig(fieldspec.Config):
             for v in values:
                 EnvConfig.from_mapping({**self.scenario, key: v})  # each value must make a valid scenario
         LearnerConfig.from_mapping({"episodes": max(1, self.learner.get("episodes", 1)), **self.learner})
-        swept = {**self.learner, **self.sweep_learner}
-        LearnerConfig.from_mapping({"episodes": max(1, swept.get("episodes", 1)), **swept})
         PPOConfig.from_mapping(self.ppo)
         if self.sensitivity:
             unknown = set(self.sensitivity) - {"methods", "sweeps"}
@@ -150,9 +146,9 @@ class PipelineConfig(fieldspec.Config):
         return {**self.scenarios(), **self.sensitivity_scenarios()}
 
     def learner_for(self, scenario_id: str) -> dict:
-        """The LearnerConfig keys of a scenario's runs: ``learner``, with ``sweep_learner``
-        over it on every scenario but the default one."""
-        return dict(self.learner) if scenario_id == "default" else {**self.learner, **self.sweep_learner}
+        """The LearnerConfig keys of a scenario's runs: ``learner`` on every scenario, so every
+        point of a sweep (its centre, the default scenario, included) has the same budget."""
+        return dict(self.learner)
 
     def jobs(self) -> list[dict[str, Any]]:
         """One row per evaluation job: method, scenario, seed (heuristics: seed 0 only)."""
@@ -177,7 +173,7 @@ def json_schema() -> dict[str, Any]:
     props = schema["properties"]
     props["scenario"] = {**fieldspec.json_schema(EnvConfig), "description": props["scenario"]["description"],
                          "default": {}}
-    for key in ("learner", "sweep_learner", "ppo"):
+    for key in ("learner", "ppo"):
         cls = PPOConfig if key == "ppo" else LearnerConfig
         sub = fieldspec.json_schema(cls)
         sub["properties"].pop("encoder", None)  # fixed by the method name

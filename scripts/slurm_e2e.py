@@ -81,7 +81,6 @@ def fault_config(where: Path) -> Path:
                sweeps={"n_agents": [6], "auv_speed": [2.0], "sonar_radius": [200.0]},
                sensitivity={"methods": [], "sweeps": []}, scenario={"max_cycles": 200})
     cfg["learner"] = {**cfg["learner"], "episodes": 80, "warmup_episodes": 1}
-    cfg["sweep_learner"] = {"episodes": 80}
     path = where / "config/faults.yaml"
     path.write_text(yaml.safe_dump(cfg))
     return path

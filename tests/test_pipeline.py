@@ -29,7 +29,7 @@ def test_committed_schema_matches_the_python_configs():
 def test_shipped_configs_are_valid_in_both_validators(path):
     values = yaml.safe_load((ROOT / path).read_text())
     # as the Snakefile validates: set_default=True would write every schema default into the
-    # nested dicts it shares with `values` (a sweep_learner of 25 episodes would gain the
+    # nested dicts it shares with `values` (a learner block of 25 episodes would gain the
     # default warm-up of 100)
     validate(dict(values), str(SCHEMA_PATH), set_default=False)
     PipelineConfig.from_mapping(values)
@@ -195,3 +195,42 @@ def test_marl_eval_export_has_marl_evals_layout():
                                        "uncertainty": [50.0], "detected_cells": [0.0], "targets_detected": [1.0]}
     greedy = data["auv_search"]["default"]["greedy"]
     assert list(greedy) == ["run_0"] and list(greedy["run_0"]) == ["absolute_metrics"]
+
+
+@pytest.mark.parametrize("path", CONFIGS + ["config/budget.yaml"])
+def test_every_point_of_a_sweep_trains_at_the_same_budget(path):
+    """The centre of each sweep is the default scenario's runs; every point, centre included,
+    must have the same LearnerConfig, or a trend is the budget's."""
+    cfg = PipelineConfig.from_mapping(yaml.safe_load((ROOT / path).read_text()))
+    scenarios = cfg.scenarios()
+    for sweep in {s["sweep"] for s in scenarios.values()} - {"default"}:
+        points = ["default"] + [k for k, s in scenarios.items() if s["sweep"] == sweep]
+        budgets = {k: cfg.learner_for(k) for k in points}
+        assert len({yaml.safe_dump(b, sort_keys=True) for b in budgets.values()}) == 1, budgets
+
+
+def test_a_sweep_learner_block_is_refused():
+    """The key that once gave the sweeps a budget of their own no longer exists."""
+    with pytest.raises(ValueError, match="sweep_learner"):
+        PipelineConfig.from_mapping({"sweep_learner": {"episodes": 25}})
+
+
+def test_validation_and_test_seeds_are_disjoint_ranges():
+    from runner.evaluate import SEED_RANGE, evaluation_seeds, validation_seeds
+    from runner.generic import episode_seed
+
+    test, validation = set(evaluation_seeds(SEED_RANGE)), set(validation_seeds(SEED_RANGE))
+    assert not test & validation
+    training = {episode_seed(s, e) for s in range(5) for e in range(1000)}
+    assert not training & (test | validation)
+
+
+@pytest.mark.parametrize("config, needle", [
+    ({"name": "../../escaped"}, "name"), ({"name": ".."}, "name"), ({"train_seeds": [0, 0]}, "train_seeds"),
+    ({"methods": ["greedy", "greedy"]}, "methods"), ({"sweeps": {"n_agents": [3, 3]}}, "n_agents"),
+])
+def test_names_and_repeated_entries_are_refused_by_both_validators(config, needle):
+    with pytest.raises(ValueError, match=needle):
+        PipelineConfig.from_mapping(config)
+    with pytest.raises(Exception):
+        validate(dict(config), str(SCHEMA_PATH), set_default=False)
