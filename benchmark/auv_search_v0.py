@@ -1,32 +1,12 @@
-"""Public, versioned face of the task (PettingZoo convention).
+"""``auv_search_v0``: superseded by :mod:`benchmark.auv_search_v1` (see its docstring for what
+changed, and the keys that give v0's task).
 
-``v0``: the model of MODEL.md as first implemented. Any change of behaviour (dynamics,
-rewards, observations, metrics) bumps the suffix so that published numbers stay tied to
-the code that produced them.
+Importing this module raises, as PettingZoo's deprecated environment versions do, so that
+no result is silently produced by another version's behaviour than the one it names.
 """
 
-from __future__ import annotations
-
-from typing import Any
-
-from pettingzoo.utils import parallel_to_aec, wrappers
-
-from benchmark.config import EnvConfig
-from benchmark.env import AUVSearchEnv
-
-__all__ = ["EnvConfig", "env", "parallel_env", "raw_env"]
-
-
-def parallel_env(**kwargs: Any) -> AUVSearchEnv:
-    """The task as a ``ParallelEnv``; keywords are :class:`EnvConfig` fields plus ``render_mode``."""
-    return AUVSearchEnv(**kwargs)
-
-
-def raw_env(**kwargs: Any):
-    """The task as an AEC env, for tools that want PettingZoo's turn-based API."""
-    return parallel_to_aec(parallel_env(**kwargs))
-
-
-def env(**kwargs: Any):
-    """The AEC env with PettingZoo's standard input checks."""
-    return wrappers.OrderEnforcingWrapper(raw_env(**kwargs))
+raise ImportError(
+    "auv_search_v0 is superseded by auv_search_v1 (pose planes, start margin, constant sonar, penalty weights: "
+    "see benchmark.auv_search_v1's docstring); v0's task is auv_search_v1.parallel_env(obs_pose=False, "
+    "start_margin=0.0, sensor_model='exponential', w_collision=5.0, w_boundary=5.0)"
+)

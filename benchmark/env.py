@@ -57,7 +57,7 @@ class AUVSearchEnv(ParallelEnv):
     :meth:`metric_history`; each AUV's maps in :meth:`agent_maps`.
     """
 
-    metadata = {"name": "auv_search_v0", "render_modes": ["rgb_array", "human"], "render_fps": 10}
+    metadata = {"name": "auv_search_v1", "render_modes": ["rgb_array", "human"], "render_fps": 10}
 
     def __init__(self, config: EnvConfig | None = None, render_mode: str | None = None, **kwargs: Any):
         if config is not None and kwargs:

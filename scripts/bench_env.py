@@ -44,12 +44,12 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=20000)
     args = parser.parse_args()
 
-    from benchmark import auv_search_v0
+    from benchmark import auv_search_v1
 
     results = {}
     for n in (3, 6, 9):
-        results[n] = steps_per_second(auv_search_v0.parallel_env(n_agents=n), args.steps)
-        print(f"auv_search_v0      N_A={n}: {results[n]:9.0f} steps/s")
+        results[n] = steps_per_second(auv_search_v1.parallel_env(n_agents=n), args.steps)
+        print(f"auv_search_v1      N_A={n}: {results[n]:9.0f} steps/s")
     try:
         from mpe2 import simple_spread_v3
     except ImportError:
@@ -57,7 +57,7 @@ def main() -> None:
         return
     ref = steps_per_second(simple_spread_v3.parallel_env(N=6, continuous_actions=True, max_cycles=500), args.steps)
     print(f"mpe2 simple_spread_v3 N=6: {ref:9.0f} steps/s (reference, continuous actions)")
-    print(f"ratio auv_search_v0 N_A=6 / reference: {results[6] / ref:.2f}x")
+    print(f"ratio auv_search_v1 N_A=6 / reference: {results[6] / ref:.2f}x")
 
 
 if __name__ == "__main__":

@@ -85,3 +85,17 @@ def test_several_seeds_train_in_one_learner_each_into_its_own_folder(tmp_path):
            "--out", "{seed}")
     _fails(train_main, ["--method", "ps_ppo", "--seeds", "1", "2", "--out", out, *TINY], "--seeds", "ps_ppo")
     _fails(train_main, ["--method", "maddpg", "--seeds", "1", "1", "--out", out, *TINY], "--seeds", "distinct")
+
+
+def test_results_load_into_one_tidy_frame(tmp_path):
+    from analysis.load import load_results
+
+    train_main(["--method", "maddpg", "--out", str(tmp_path / "run"), *TINY, "--learner", "episodes=2",
+                "warmup_episodes=1", "batch_size=4", "buffer_capacity=50", "threads=1"])
+    evaluate_main(["--method", "maddpg", "--policy", str(tmp_path / "run/policy.pt"), *TINY, "--episodes", "2",
+                   "--out", str(tmp_path / "e")])
+    episodes = load_results(tmp_path / "e")
+    assert len(episodes) == 2 and {"method", "seed", "episode", "exploration_rate"} <= set(episodes.columns)
+    assert len(load_results(tmp_path / "run", kind="curves")) == 2
+    with pytest.raises(FileNotFoundError, match="holds no"):
+        load_results(tmp_path)
