@@ -149,17 +149,16 @@ class BatchedCritic(nn.Module):
     def forward(self, critic_input: torch.Tensor, joint_action: torch.Tensor,
                 extra: torch.Tensor | None = None) -> torch.Tensor:
         x = self.cnn(critic_input) if self.cnn is not None else critic_input.flatten(2)
-        # The first layer on [x, e, a] as W_x x + W_e e + W_a a: the same function as on the
-        # joined input, without the join's copy; the extra inputs (observations, which need no
-        # gradient) get no input gradient, and the actor's loss backpropagates only into the
-        # actions' columns, not into the frozen encoder's.
-        first = self.head.layers[0]
-        widths = [x.shape[-1], self.extra, first.weight.shape[1] - x.shape[-1] - self.extra]
-        w_x, w_e, w_a = first.weight.split(widths, dim=1)
-        h = torch.baddbmm(first.bias, joint_action.flatten(2), w_a)
         if self.extra:
-            h = torch.baddbmm(h, extra, w_e)
-        h = torch.baddbmm(h, x, w_x)
+            x = torch.cat([x, extra], dim=-1)
+        # The first layer on [x, a] as W_x x + W_a a: the same function as on the joined input,
+        # without the join's copy, and the actor's loss backpropagates only into the actions'
+        # columns, not into the frozen encoder's. (Splitting W_x further, so the extra inputs
+        # get no input gradient, changed the summation order enough that a batched seed drifted
+        # 0.2% from its single-seed run within 5 episodes: tests/test_training.py.)
+        first = self.head.layers[0]
+        w_x, w_a = first.weight.split([x.shape[-1], first.weight.shape[1] - x.shape[-1]], dim=1)
+        h = torch.baddbmm(torch.baddbmm(first.bias, joint_action.flatten(2), w_a), x, w_x)
         return self.head(h, start=1).squeeze(-1)
 
     def load_agents(self, critics: Sequence[Critic]) -> None:
