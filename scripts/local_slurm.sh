@@ -2,16 +2,22 @@
 # A single-node SLURM cluster on this machine, from Debian's packages, for testing the
 # pipeline's SLURM profile against a live slurmctld (not a dry run).
 #
-#   sudo scripts/local_slurm.sh up      # install (once) and start munge, slurmctld, slurmd
-#   sudo scripts/local_slurm.sh status  # sinfo and squeue
-#   sudo scripts/local_slurm.sh down    # cancel every job, stop the daemons
+# As root (this project's machines run as root and have no sudo; elsewhere prefix sudo):
+#   scripts/local_slurm.sh up      # install (once) and start munge, slurmctld, slurmd
+#   scripts/local_slurm.sh status  # sinfo and squeue
+#   scripts/local_slurm.sh down    # cancel this cluster's jobs, stop the daemons this script started
+#   scripts/local_slurm.sh purge   # down, then remove its config, munge key, spool and logs
 #
 # What it installs (apt-get, Debian 12 "bookworm"): slurmctld, slurmd, slurm-client (sbatch,
 # squeue, scancel, sacct, ...) and munge (authentication), without recommends. No slurmdbd
 # and no database: there is no job accounting, so `sacct` has nothing to report and the
-# Snakemake SLURM plugin must query job status with `squeue` (profiles/slurm-local sets
-# `slurm-status-command: squeue`); `MinJobAge` is raised so that a finished job stays
-# visible to squeue long enough for the plugin to see how it ended.
+# Snakemake SLURM plugin must query job status with `squeue` (scripts/slurm_e2e.py passes
+# `--slurm-status-command squeue` beside profiles/slurm); `MinJobAge` is raised so that a
+# finished job stays visible to squeue long enough for the plugin to see how it ended.
+#
+# The daemons' pids are kept in $STATE_DIR; `down` stops those pids only, never another
+# user's slurmd or munged on a shared host. `down` leaves the config, key, spool and logs
+# in place (the next `up` reuses them); `purge` removes them.
 #
 # The generated /etc/slurm/slurm.conf: one node with this machine's cores and 90% of its
 # memory, one partition `compute` (the profile's default), time limits enforced, memory
@@ -21,6 +27,7 @@ set -euo pipefail
 
 CONF_DIR=/etc/slurm
 LOG_DIR=/var/log/slurm
+STATE_DIR=/run/local_slurm  # pids of the daemons this script started
 NODE=$(hostname -s)
 
 need_root() {
@@ -90,9 +97,19 @@ start() {
   fi
   chown -R munge:munge /etc/munge /run/munge /var/lib/munge /var/log/munge 2>/dev/null || true
   chmod 0400 /etc/munge/munge.key
-  pgrep -x munged >/dev/null || su -s /bin/sh munge -c "/usr/sbin/munged"
-  pgrep -x slurmctld >/dev/null || slurmctld
-  pgrep -x slurmd >/dev/null || slurmd
+  mkdir -p "$STATE_DIR"
+  if ! pgrep -x munged >/dev/null; then
+    su -s /bin/sh munge -c "/usr/sbin/munged"
+    pgrep -n -x munged > "$STATE_DIR/munged.pid"
+  fi
+  if ! pgrep -x slurmctld >/dev/null; then
+    slurmctld
+    cp /run/slurmctld.pid "$STATE_DIR/slurmctld.pid" 2>/dev/null || pgrep -n -x slurmctld > "$STATE_DIR/slurmctld.pid"
+  fi
+  if ! pgrep -x slurmd >/dev/null; then
+    slurmd
+    cp /run/slurmd.pid "$STATE_DIR/slurmd.pid" 2>/dev/null || pgrep -n -x slurmd > "$STATE_DIR/slurmd.pid"
+  fi
   for _ in $(seq 60); do
     if sinfo -h -o '%T' 2>/dev/null | grep -Eq '^(idle|mixed|allocated)'; then
       sinfo
@@ -107,16 +124,32 @@ start() {
 
 stop() {
   need_root
-  scancel --user=root 2>/dev/null || true
-  pkill -x slurmd 2>/dev/null || true
-  pkill -x slurmctld 2>/dev/null || true
-  pkill -x munged 2>/dev/null || true
-  echo "stopped slurmd, slurmctld, munged"
+  if [ -f "$STATE_DIR/slurmctld.pid" ]; then
+    scancel --user=root 2>/dev/null || true  # this cluster's jobs (it runs them as root)
+  fi
+  local name pid stopped=""
+  for name in slurmd slurmctld munged; do
+    if [ -f "$STATE_DIR/$name.pid" ]; then
+      pid=$(cat "$STATE_DIR/$name.pid")
+      if [ -n "$pid" ] && [ "$(cat "/proc/$pid/comm" 2>/dev/null)" = "$name" ]; then
+        kill "$pid" && stopped="$stopped $name($pid)"
+      fi
+      rm -f "$STATE_DIR/$name.pid"
+    fi
+  done
+  echo "stopped:${stopped:- nothing this script started}; config, key, spool and logs kept (purge removes them)"
+}
+
+purge() {
+  stop
+  rm -rf "$CONF_DIR/slurm.conf" /etc/munge/munge.key /var/spool/slurmctld /var/spool/slurmd "$LOG_DIR" "$STATE_DIR"
+  echo "removed $CONF_DIR/slurm.conf, /etc/munge/munge.key, the spool folders and $LOG_DIR (packages stay installed)"
 }
 
 case "${1:-}" in
   up) start ;;
   down) stop ;;
+  purge) purge ;;
   status) sinfo; squeue ;;
-  *) echo "usage: $0 up|status|down" >&2; exit 2 ;;
+  *) echo "usage: $0 up|status|down|purge" >&2; exit 2 ;;
 esac

@@ -2,9 +2,9 @@
 
 Usage (as root, on a machine of this kind; the cluster from ``scripts/local_slurm.sh``)::
 
-    sudo scripts/local_slurm.sh up
+    scripts/local_slurm.sh up
     python scripts/slurm_e2e.py [--skip-faults]
-    sudo scripts/local_slurm.sh down
+    scripts/local_slurm.sh down
 
 1. Copies the working tree twice into a temp folder; runs ``config/tiny.yaml`` in one with
    ``snakemake --cores 2`` and in the other with ``snakemake --profile profiles/slurm``
@@ -154,7 +154,7 @@ def main() -> None:
     parser.add_argument("--keep", action="store_true", help="keep the temp folder")
     args = parser.parse_args()
     if subprocess.run(["sinfo", "-h"], capture_output=True).returncode != 0:
-        raise SystemExit("no SLURM cluster answers (sinfo); start one: sudo scripts/local_slurm.sh up")
+        raise SystemExit("no SLURM cluster answers (sinfo); start one: scripts/local_slurm.sh up")
     tmp = Path(tempfile.mkdtemp(prefix="slurm_e2e_"))
     try:
         if args.faults_only:
