@@ -39,9 +39,10 @@ PY = shlex.quote(sys.executable)
 SCENARIOS = PC.all_scenarios()
 JOBS = pd.DataFrame(PC.jobs())
 EVAL = Paramspace(JOBS[["method", "scenario", "seed"]])
-TRAIN = Paramspace(JOBS[JOBS.method.isin(LEARNERS + ("ps_ppo",))][["method", "scenario", "seed"]])
+VARIANTS = tuple(PC.variants())  # ablation variants: trained and evaluated like methods
+TRAIN = Paramspace(JOBS[JOBS.method.isin(LEARNERS + ("ps_ppo",) + VARIANTS)][["method", "scenario", "seed"]])
 GIF_METHODS = list(PC.methods) if PC.gif else []
-LEARNED_RE = "|".join(LEARNERS)
+LEARNED_RE = "|".join(LEARNERS + VARIANTS)
 HEURISTIC_RE = "|".join(HEURISTICS)
 
 wildcard_constraints:
@@ -53,8 +54,14 @@ TB = (lambda w: f"--tensorboard logs/{NAME}/tensorboard/{w.scenario}") if PC.ten
 
 
 def _train_configs(w):
-    env = EnvConfig.from_mapping(SCENARIOS[w.scenario]["env"])
-    return env, LearnerConfig.for_method(w.method, **PC.learner_for(w.scenario))
+    env = EnvConfig.from_mapping({**SCENARIOS[w.scenario]["env"], **PC.variant_env(w.method)})
+    return env, LearnerConfig.for_method(PC.base_method(w.method), **PC.learner_for(w.scenario, w.method))
+
+
+def variant_env(w):
+    """`--env` words of an ablation variant's keys over the scenario file (none for a method)."""
+    keys = PC.variant_env(w.method)
+    return f"--env {pairs(keys)}" if keys else ""
 
 
 def train_mem(w, seeds=1):
@@ -74,7 +81,7 @@ def pairs(mapping, extra=None):
                     for k, v in items.items())
 
 
-BEST = Paramspace(JOBS[JOBS.method.isin(LEARNERS)][["method", "scenario", "seed"]]) if PC.evaluate_best else None
+BEST = Paramspace(JOBS[JOBS.method.isin(LEARNERS + VARIANTS)][["method", "scenario", "seed"]]) if PC.evaluate_best else None
 
 
 rule all:
@@ -127,11 +134,13 @@ if not PC.batch_seeds:
         params:
             out=lambda w, output: str(output.policy).rsplit("/", 1)[0],
             ckpt=lambda w: f"{CKPT}/{w.method}/{w.scenario}/seed{w.seed}",
-            learner=lambda w: pairs(PC.learner_for(w.scenario), {"threads": PC.threads}),
+            learner=lambda w: pairs(PC.learner_for(w.scenario, w.method), {"threads": PC.threads}),
             every=PC.checkpoint_every,
             tb=TB,
+            base=lambda w: PC.base_method(w.method),
+            env=variant_env,
         shell:
-            "{PY} -m runner.cli train --method {wildcards.method} --scenario {input.scenario} --seed {wildcards.seed}"
+            "{PY} -m runner.cli train --method {params.base} --scenario {input.scenario} {params.env} --seed {wildcards.seed}"
             " --out {params.out} --checkpoint-dir {params.ckpt} --checkpoint-every {params.every} {params.tb}"
             " --learner {params.learner} > {log} 2>&1"
 
@@ -158,11 +167,13 @@ else:  # batch_seeds: one job, one learner of every training seed (runner.train.
             out=lambda w: shlex.quote(f"{RES}/train/method~{w.method}/scenario~{w.scenario}/seed~{{seed}}"),
             seeds=" ".join(map(str, PC.train_seeds)),
             ckpt=lambda w: f"{CKPT}/{w.method}/{w.scenario}/seeds",
-            learner=lambda w: pairs(PC.learner_for(w.scenario), {"threads": PC.threads}),
+            learner=lambda w: pairs(PC.learner_for(w.scenario, w.method), {"threads": PC.threads}),
             every=PC.checkpoint_every,
             tb=TB,
+            base=lambda w: PC.base_method(w.method),
+            env=variant_env,
         shell:
-            "{PY} -m runner.cli train --method {wildcards.method} --scenario {input.scenario} --seeds {params.seeds}"
+            "{PY} -m runner.cli train --method {params.base} --scenario {input.scenario} {params.env} --seeds {params.seeds}"
             " --out {params.out} --checkpoint-dir {params.ckpt} --checkpoint-every {params.every} {params.tb}"
             " --learner {params.learner} > {log} 2>&1"
 
@@ -222,8 +233,11 @@ rule evaluate_learned:
     params:
         out=lambda w, output: str(output.episodes).rsplit("/", 1)[0],
         episodes=PC.eval_episodes,
+        base=lambda w: PC.base_method(w.method),
+        env=variant_env,
     shell:
-        "{PY} -m runner.cli evaluate --method {wildcards.method} --policy {input.policy}"
+        "{PY} -m runner.cli evaluate --method {params.base} --method-name {wildcards.method} --policy {input.policy}"
+        " {params.env}"
         " --scenario {input.scenario} --scenario-name {wildcards.scenario} --seed {wildcards.seed}"
         " --episodes {params.episodes} --out {params.out} > {log} 2>&1"
 
@@ -250,8 +264,11 @@ rule evaluate_learned_best:
         out=lambda w, output: str(output.episodes).rsplit("/", 1)[0],
         best=lambda w, input: str(input.policy).removesuffix("policy.pt") + "policy_best.pt",
         episodes=PC.eval_episodes,
+        base=lambda w: PC.base_method(w.method),
+        env=variant_env,
     shell:
-        "{PY} -m runner.cli evaluate --method {wildcards.method} --policy {params.best}"
+        "{PY} -m runner.cli evaluate --method {params.base} --method-name {wildcards.method} --policy {params.best}"
+        " {params.env}"
         " --scenario {input.scenario} --scenario-name {wildcards.scenario} --seed {wildcards.seed}"
         " --episodes {params.episodes} --out {params.out} > {log} 2>&1"
 

@@ -52,6 +52,7 @@ def aggregate(cfg: PipelineConfig, results: Path) -> tuple[pd.DataFrame, pd.Data
         if job["method"] not in HEURISTICS:
             folder = results / "train" / f"method~{job['method']}" / f"scenario~{job['scenario']}" / f"seed~{job['seed']}"
             curve = read_result(folder / "curve.csv", CURVE_REQUIRED)
+            curve["method"] = job["method"]  # an ablation variant's curve names its base method
             curve["scenario"] = job["scenario"]
             curves.append(curve)
     episodes_df = pd.concat(episodes, ignore_index=True)

@@ -18,7 +18,17 @@ from benchmark.metrics import PAPER_METRICS  # noqa: E402
 from runner.cli import ALL_METHODS  # noqa: E402
 
 # One colour per method in every figure (tab10 has one for each of the suite's methods).
-METHOD_COLOURS = dict(zip(ALL_METHODS, sns.color_palette("tab10")))
+class _Colours(dict):
+    """Each method's colour; labels beyond the suite's methods (ablation variants, plug-ins)
+    take the next colours of a wider palette, the same for the same label in every figure."""
+
+    def __missing__(self, label: str):
+        extra = sns.color_palette("tab20b", 20)
+        self[label] = extra[sum(map(ord, label)) % len(extra)]
+        return self[label]
+
+
+METHOD_COLOURS = _Colours(zip(ALL_METHODS, sns.color_palette("tab10")))
 
 SWEEP_TITLES = {"n_agents": "fleet size N_A (AUVs)", "auv_speed": "AUV speed (m/s)",
                 "sonar_radius": "sonar radius R_s (m)"}
@@ -94,11 +104,11 @@ def figure5(curves: pd.DataFrame, out: Path, paper: dict[str, int]) -> pd.DataFr
         lambda x: smooth(x.to_numpy(), window))
     evaluated = df.dropna(subset=["eval_exploration_rate"]) if "eval_exploration_rate" in df else df.iloc[:0]
     fig, (ax_eval, ax_ret) = plt.subplots(1, 2, figsize=(12, 4.2))
-    palette = METHOD_COLOURS
+    palette = {m: METHOD_COLOURS[m] for m in df.method.unique()}  # seaborn wants every hue level's key
     if not evaluated.empty:
         sns.lineplot(evaluated, x="episode", y="eval_exploration_rate", hue="method", palette=palette,
                      errorbar=("ci", 95), marker="o", ax=ax_eval, legend=False)
-    ax_eval.set_title("evaluated exploration rate f1 (noise-free, fixed seeds)")
+    ax_eval.set_title("evaluated exploration rate f1 (noise-free, validation seeds)")
     ax_eval.set_ylabel(METRIC_AXES["exploration_rate"])
     sns.lineplot(df, x="episode", y="smoothed_return", hue="method", palette=palette, errorbar=("ci", 95),
                  ax=ax_ret)

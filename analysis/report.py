@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from analysis import aggregates, cost, export, figures, stats, tables
+from analysis import ablation, aggregates, cost, export, figures, stats, tables
 from analysis.schema import LOWER_IS_BETTER, PAPER_CONVERGENCE
 from algorithms.config import LearnerConfig
 from baselines.heuristics import HEURISTICS
@@ -173,6 +173,9 @@ def main() -> None:
     figures.sweep_figures(summary, centres, out)
     has_sensitivity = figures.sensitivity_figure(summary, out)
     stat_lines = aggregate_statistics(episodes, cfg, out)
+    ablations = ablation.ablation_table(episodes, cfg.variants())
+    if cfg.ablations:
+        write_table(out / "ablations.csv", ablations)
     steps = {k: EnvConfig.from_mapping(v["env"]).max_cycles for k, v in cfg.all_scenarios().items()}
     export.write_marl_eval_json(out / "marl_eval.json", episodes, curves, steps)
 
@@ -180,7 +183,9 @@ def main() -> None:
     prov = provenance(json.loads(json.dumps(cfg.__dict__, default=list)), None, cfg.threads)
     md = [f"# Multi-AUV cooperative search benchmark: `{cfg.name}`", ""]
     md += ["## What was run", "",
-           f"- methods: {', '.join(cfg.methods)}",
+           f"- methods: {', '.join(cfg.methods)}"
+           + ("; ablation variants: " + ", ".join(f"{k} ({v['method']})" for k, v in cfg.variants().items())
+              if cfg.ablations else ""),
            f"- scenarios: {', '.join(cfg.all_scenarios())} (one factor at a time around the default,"
            " as the paper's Tables 3-5)",
            f"- training seeds: {list(cfg.train_seeds)}; evaluation: {cfg.eval_episodes} episodes on fixed seeds"
@@ -236,6 +241,7 @@ def main() -> None:
     if has_sensitivity:
         md += ["## Sensitivity to the values the paper leaves open", "", "![sensitivity](sensitivity.png)", ""]
     md += stat_lines
+    md += ablation.ablation_lines(ablations)
     gifs = sorted((out / "gifs").glob("*.gif"))
     if gifs:
         md += ["## One seeded episode per method (default scenario)", "",

@@ -85,7 +85,7 @@ properties:
   scenario:
     type: object
     additionalProperties: false
-    properties:
+    properties: &id003
       n_agents:
         description: fleet size N_A
         type: integer
@@ -274,7 +274,7 @@ properties:
         type: number
         default: 1.0
     description: EnvConfig keys common to every scenario
-    default: {}
+    default: &id004 {}
   sweeps:
     type: object
     additionalProperties: false
@@ -336,7 +336,7 @@ properties:
   learner:
     type: object
     additionalProperties: false
-    properties:
+    properties: &id001
       episodes:
         description: training episodes N1
         type: integer
@@ -537,7 +537,7 @@ properties:
         minimum: 1
         default: 6144
     description: LearnerConfig keys for every MADDPG-family method (the training budget)
-    default: {}
+    default: &id002 {}
   ppo:
     type: object
     additionalProperties: false
@@ -647,5 +647,60 @@ properties:
               items:
                 type: number
               uniqueItems: true
+  ablations:
+    type: array
+    description: 'learner and env variants, each {name, method, learner: {...}, env: {...}}: trained and
+      evaluated like methods on the default scenario (same seeds, budget, tables), and set against their
+      base method'
+    default: []
+    items:
+      type: object
+      additionalProperties: false
+      required:
+      - name
+      - method
+      anyOf:
+      - required:
+        - learner
+        properties:
+          learner:
+            minProperties: 1
+      - required:
+        - env
+        properties:
+          env:
+            minProperties: 1
+      properties:
+        name:
+          type: string
+          pattern: ^(?!\.\.?$)[A-Za-z0-9_.-]+$
+          not:
+            enum:
+            - maddpg
+            - cmaddpg
+            - per_cmaddpg
+            - per_maddpg
+            - ps_ppo
+            - lawnmower
+            - formation
+            - greedy
+            - random
+        method:
+          type: string
+          enum:
+          - maddpg
+          - cmaddpg
+          - per_cmaddpg
+          - per_maddpg
+        learner:
+          type: object
+          additionalProperties: false
+          properties: *id001
+          default: *id002
+        env:
+          type: object
+          additionalProperties: false
+          properties: *id003
+          default: *id004
 $schema: https://json-schema.org/draft/2020-12/schema
 description: Config of the multi-AUV search benchmark pipeline (generated; do not edit).

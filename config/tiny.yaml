@@ -32,3 +32,5 @@ sensitivity:
   methods: [greedy]
   sweeps:
     - {key: eta, values: [0.9]}
+ablations:            # one variant, so CI covers the ablation path
+  - {name: state_critic, method: per_cmaddpg, learner: {critic_reads_obs: false}}

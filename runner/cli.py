@@ -282,6 +282,8 @@ def evaluate_main(argv: list[str] | None = None) -> None:
     parser.add_argument("--policy", type=Path, help="trained policy (policy.pt or policy.zip) for learned methods")
     parser.add_argument("--episodes", type=int, default=20, help="evaluation episodes, one per test seed")
     parser.add_argument("--scenario-name", default="custom", help="label of the scenario in the tables")
+    parser.add_argument("--method-name", help="label of the method in the tables (default: --method; the pipeline "
+                        "labels an ablation variant's rows with its name)")
     parser.add_argument("--threads", type=int, default=1)
     args = parser.parse_args(argv)
     run_command("auv-evaluate", lambda: _evaluate(args), interrupted="evaluation writes no checkpoint; the same "
@@ -302,7 +304,8 @@ def _evaluate(args: argparse.Namespace) -> None:
     env_cfg = load_scenario(args.scenario, args.env)
     writable_folder(args.out)
     policy = make_policy(args.method, args.policy, args.threads)
-    run = {"command": "auv-evaluate", "method": args.method, "scenario": args.scenario_name, "seed": args.seed}
+    run = {"command": "auv-evaluate", "method": args.method_name or args.method, "scenario": args.scenario_name,
+           "seed": args.seed}
     with OutputLock(args.out, run):
         _evaluate_locked(args, env_cfg, policy)
 
@@ -312,7 +315,7 @@ def _evaluate_locked(args: argparse.Namespace, env_cfg: EnvConfig, policy) -> No
     from runner.files import write_json, write_table
     from runner.provenance import provenance
 
-    labels = {"method": args.method, "scenario": args.scenario_name, "seed": args.seed}
+    labels = {"method": args.method_name or args.method, "scenario": args.scenario_name, "seed": args.seed}
 
     def report(k, n, row):
         print(f"[eval {args.method} {args.scenario_name} seed {args.seed}] episode {k}/{n}  "

@@ -38,6 +38,26 @@ SCHEMA_PATH = Path(__file__).resolve().parents[1] / "config" / "schema.yaml"
 
 
 NAME_RE = re.compile(r"[A-Za-z0-9_.-]+")
+ABLATION_KEYS = ("name", "method", "learner", "env")
+# Keys that change what the paper's method is (its networks' inputs, its loss, its sampling)
+# rather than a setting the paper leaves open; an ablation setting one is labelled so.
+METHOD_KEYS = frozenset({"critic_reads_obs", "critic_obs", "pose_input", "target_noise", "critic_loss",
+                         "shared_minibatch"})
+# Env keys that change what the agents observe, rather than the scenario.
+OBSERVATION_KEYS = frozenset({"obs_pose", "obs_size"})
+
+
+def change_kind(learner: Mapping[str, Any], env: Mapping[str, Any]) -> str:
+    """How an ablation departs from the paper: 'method' (the networks' inputs, the loss,
+    the sampling), 'observation' (what the agents see), 'task' (other env keys), else
+    'setting' (a value the paper leaves open)."""
+    if set(learner) & METHOD_KEYS:
+        return "method"
+    if set(env) & OBSERVATION_KEYS:
+        return "observation"
+    if env:
+        return "task"
+    return "setting"
 
 
 def _unique(where: str, values: list) -> None:
@@ -77,6 +97,9 @@ class PipelineConfig(fieldspec.Config):
     learner: dict = spec({}, "LearnerConfig keys for every MADDPG-family method (the training budget)")
     ppo: dict = spec({}, "PPOConfig keys for ps_ppo (its training budget)")
     sensitivity: dict = spec({}, "optional: {methods: [...], sweeps: [{key, values}]} over keys MODEL.md marks ours")
+    ablations: tuple[dict, ...] = spec((), "learner and env variants, each {name, method, learner: {...}, env: "
+                                           "{...}}: trained and evaluated like methods on the default scenario "
+                                           "(same seeds, budget, tables), and set against their base method")
 
     def check(self) -> None:
         if not NAME_RE.fullmatch(self.name) or self.name in (".", ".."):
@@ -93,6 +116,7 @@ class PipelineConfig(fieldspec.Config):
                 if isinstance(entry, dict) and isinstance(entry.get("values"), list):
                     _unique(f"PipelineConfig.sensitivity.sweeps[{i}].values", entry["values"])
         EnvConfig.from_mapping(self.scenario)
+        self._check_ablations()
         for key, values in self.sweeps.items():
             if key not in SWEEP_KEYS:
                 raise ValueError(f"PipelineConfig.sweeps.{key}: not a sweep axis; use one of {list(SWEEP_KEYS)}")
@@ -100,7 +124,7 @@ class PipelineConfig(fieldspec.Config):
                 raise ValueError(f"PipelineConfig.sweeps.{key}: needs a non-empty list of values")
             for v in values:
                 EnvConfig.from_mapping({**self.scenario, key: v})  # each value must make a valid scenario
-        LearnerConfig.from_mapping({"episodes": max(1, self.learner.get("episodes", 1)), **self.learner})
+        LearnerConfig.from_mapping(self.learner)
         PPOConfig.from_mapping(self.ppo)
         if self.sensitivity:
             unknown = set(self.sensitivity) - {"methods", "sweeps"}
@@ -120,6 +144,53 @@ class PipelineConfig(fieldspec.Config):
                 for v in entry["values"]:
                     EnvConfig.from_mapping({**self.scenario, entry["key"]: v})
 
+
+    def _check_ablations(self) -> None:
+        names = [a.get("name") if isinstance(a, dict) else None for a in self.ablations]
+        _unique("PipelineConfig.ablations[].name", [n for n in names if n is not None])
+        for i, variant in enumerate(self.ablations):
+            where = f"PipelineConfig.ablations[{i}]"
+            unknown = set(variant) - set(ABLATION_KEYS)
+            if unknown:
+                raise ValueError(f"{where}: unknown key(s) {sorted(unknown)}; known: {list(ABLATION_KEYS)}")
+            name, method = variant.get("name"), variant.get("method")
+            if not isinstance(name, str) or not NAME_RE.fullmatch(name) or name in (".", ".."):
+                raise ValueError(f"{where}.name: one path component of letters, digits, '.', '_' or '-', got {name!r}")
+            if name in ALL_METHODS:
+                raise ValueError(f"{where}.name: {name!r} is a method's name; give the variant its own")
+            if method not in LEARNERS:
+                raise ValueError(f"{where}.method: one of the MADDPG family {list(LEARNERS)}, got {method!r}")
+            if method not in self.methods:
+                raise ValueError(f"{where}.method: {method!r} is not among methods, so there is no base to compare with")
+            for part in ("learner", "env"):
+                if not isinstance(variant.get(part, {}), dict):
+                    raise ValueError(f"{where}.{part}: expected a mapping of keys")
+            clash = set(variant.get("learner", {})) & {"encoder", "replay"}
+            if clash:
+                raise ValueError(f"{where}.learner: {sorted(clash)} are fixed by the method; choose another method")
+            try:
+                LearnerConfig.for_method(method, **{**self.learner, **variant.get("learner", {})})
+                EnvConfig.from_mapping({**self.scenario, **variant.get("env", {})})
+            except ValueError as err:
+                raise ValueError(f"{where}: {err}") from None
+            if not variant.get("learner") and not variant.get("env"):
+                raise ValueError(f"{where}: changes nothing (no learner or env keys)")
+
+    # -- ablations ------------------------------------------------------------------------
+
+    def variants(self) -> dict[str, dict[str, Any]]:
+        """Variant name -> ``{"method", "learner", "env", "changes"}``: its base method, the keys
+        it sets over the pipeline's, and what kind of change it is (see :func:`change_kind`)."""
+        return {a["name"]: {"method": a["method"], "learner": dict(a.get("learner", {})), "env": dict(a.get("env", {})),
+                            "changes": change_kind(a.get("learner", {}), a.get("env", {}))} for a in self.ablations}
+
+    def base_method(self, label: str) -> str:
+        """The method a label trains: itself, or an ablation variant's base method."""
+        return self.variants()[label]["method"] if label in self.variants() else label
+
+    def variant_env(self, label: str) -> dict:
+        """EnvConfig keys a variant sets over the scenario's (none for a method)."""
+        return self.variants().get(label, {}).get("env", {})
 
     # -- the grid ----------------------------------------------------------------------
 
@@ -145,10 +216,11 @@ class PipelineConfig(fieldspec.Config):
     def all_scenarios(self) -> dict[str, dict[str, Any]]:
         return {**self.scenarios(), **self.sensitivity_scenarios()}
 
-    def learner_for(self, scenario_id: str) -> dict:
+    def learner_for(self, scenario_id: str, label: str | None = None) -> dict:
         """The LearnerConfig keys of a scenario's runs: ``learner`` on every scenario, so every
-        point of a sweep (its centre, the default scenario, included) has the same budget."""
-        return dict(self.learner)
+        point of a sweep (its centre, the default scenario, included) has the same budget; an
+        ablation variant's keys over them."""
+        return {**self.learner, **self.variants().get(label, {}).get("learner", {})}
 
     def jobs(self) -> list[dict[str, Any]]:
         """One row per evaluation job: method, scenario, seed (heuristics: seed 0 only)."""
@@ -164,6 +236,8 @@ class PipelineConfig(fieldspec.Config):
                     continue
                 seeds = self.train_seeds if method not in HEURISTICS else (0,)
                 rows += [{"method": method, "scenario": scen_id, "seed": s} for s in seeds]
+        for name in self.variants():  # ablation variants: the default scenario, every training seed
+            rows += [{"method": name, "scenario": "default", "seed": s} for s in self.train_seeds]
         return rows
 
 
@@ -207,6 +281,19 @@ def json_schema() -> dict[str, Any]:
     sens = props["sensitivity"]["properties"]
     sens["methods"]["uniqueItems"] = True
     sens["sweeps"]["items"]["properties"]["values"]["uniqueItems"] = True
+    learner_schema = {k: v for k, v in props["learner"].items() if k != "description"}
+    props["ablations"] = {
+        "type": "array", "description": props["ablations"]["description"], "default": [],
+        "items": {"type": "object", "additionalProperties": False, "required": ["name", "method"],
+                  # a variant must change something: learner keys or env keys
+                  "anyOf": [{"required": [part], "properties": {part: {"minProperties": 1}}}
+                            for part in ("learner", "env")],
+                  "properties": {"name": {"type": "string", "pattern": props["name"]["pattern"],
+                                          "not": {"enum": list(ALL_METHODS)}},
+                                 "method": {"type": "string", "enum": list(LEARNERS)},
+                                 "learner": learner_schema,
+                                 "env": {k: v for k, v in props["scenario"].items() if k != "description"}}},
+    }
     schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"
     schema["description"] = "Config of the multi-AUV search benchmark pipeline (generated; do not edit)."
     return schema

@@ -39,7 +39,9 @@ def main() -> None:
     swept_learned = [m for m in learned if m in cfg.get("sweep_learners", learned)]
     heuristics = [m for m in cfg["methods"] if m in HEURISTICS]
     sens = sum(len(s["values"]) for s in cfg["sensitivity"]["sweeps"]) * len(cfg["sensitivity"]["methods"])
+    variants = cfg.get("ablations", [])
     runs = (len(learned) * n_learned + len(heuristics)) + swept * (len(swept_learned) * n_learned + len(heuristics))
+    runs += len(variants) * n_learned  # ablation variants: the default scenario, every seed
     expected = (runs + sens) * cfg["eval_episodes"]
     assert len(episodes) == expected, f"aggregate has {len(episodes)} rows, expected {expected}"
     table = pd.read_csv(reports / "table3_fleet_size.csv")
@@ -49,6 +51,10 @@ def main() -> None:
             assert len(rows) > 0, f"table3 has no row for {method} at n_agents={value}"
     for method in cfg["methods"]:
         assert (reports / "gifs" / f"{method}.gif").exists(), f"missing GIF of {method}"
+    if variants:
+        ablations = pd.read_csv(reports / "ablations.csv")
+        assert set(ablations.variant) == {v["name"] for v in variants}, "ablations.csv misses a variant"
+        assert "## Ablations" in (reports / "report.md").read_text(), "the report has no ablation section"
     print(f"smoke pipeline ok: {len(episodes)} episode rows, report at {reports / 'report.md'}")
 
 

@@ -18,7 +18,7 @@ from analysis.stats import bootstrap_ci
 from runner.pipeline_config import SCHEMA_PATH, PipelineConfig, schema_text
 
 ROOT = Path(__file__).resolve().parents[1]
-CONFIGS = ["config/config.yaml", "config/tiny.yaml", "config/paper.yaml"]
+CONFIGS = ["config/config.yaml", "config/tiny.yaml", "config/paper.yaml", "config/budget.yaml", "config/ablations.yaml"]
 
 
 def test_committed_schema_matches_the_python_configs():
@@ -197,7 +197,7 @@ def test_marl_eval_export_has_marl_evals_layout():
     assert list(greedy) == ["run_0"] and list(greedy["run_0"]) == ["absolute_metrics"]
 
 
-@pytest.mark.parametrize("path", CONFIGS + ["config/budget.yaml"])
+@pytest.mark.parametrize("path", CONFIGS)
 def test_every_point_of_a_sweep_trains_at_the_same_budget(path):
     """The centre of each sweep is the default scenario's runs; every point, centre included,
     must have the same LearnerConfig, or a trend is the budget's."""
@@ -234,3 +234,55 @@ def test_names_and_repeated_entries_are_refused_by_both_validators(config, needl
         PipelineConfig.from_mapping(config)
     with pytest.raises(Exception):
         validate(dict(config), str(SCHEMA_PATH), set_default=False)
+
+
+ABLATED = {"learner": {"episodes": 3, "warmup_episodes": 1},
+           "ablations": [{"name": "no_pose", "method": "per_cmaddpg", "env": {"obs_pose": False}},
+                         {"name": "state_critic", "method": "per_cmaddpg", "learner": {"critic_reads_obs": False}}]}
+
+
+def test_ablation_variants_resolve_to_jobs_of_their_own_with_only_their_keys_changed():
+    cfg = PipelineConfig.from_mapping({**ABLATED, "train_seeds": [0, 1]})
+    jobs = pd.DataFrame(cfg.jobs())
+    for name in ("no_pose", "state_critic"):
+        mine = jobs[jobs.method == name]
+        assert set(mine.scenario) == {"default"} and sorted(mine.seed) == [0, 1]
+        assert cfg.base_method(name) == "per_cmaddpg"
+    base = cfg.learner_for("default", "per_cmaddpg")
+    assert cfg.learner_for("default", "state_critic") == {**base, "critic_reads_obs": False}
+    assert cfg.learner_for("default", "no_pose") == base and cfg.variant_env("no_pose") == {"obs_pose": False}
+    kinds = {k: v["changes"] for k, v in cfg.variants().items()}
+    assert kinds == {"no_pose": "observation", "state_critic": "method"}
+
+
+@pytest.mark.parametrize("variant, needle", [
+    ({"name": "x", "method": "per_cmaddpg", "learner": {"tauu": 0.1}}, "tauu"),
+    ({"name": "x", "method": "per_cmaddpg", "env": {"n_agentz": 3}}, "n_agentz"),
+    ({"name": "x", "method": "greedy", "learner": {"tau": 0.1}}, "method"),
+    ({"name": "maddpg", "method": "per_cmaddpg", "learner": {"tau": 0.1}}, "name"),
+    ({"name": "x", "method": "per_cmaddpg"}, "changes nothing"),
+    ({"name": "x", "method": "per_cmaddpg", "learner": {"tau": 0.1}, "extra": 1}, "extra"),
+])
+def test_bad_ablations_are_refused_by_name(variant, needle):
+    with pytest.raises(ValueError, match=needle):
+        PipelineConfig.from_mapping({"ablations": [variant]})
+    with pytest.raises(Exception):
+        validate({"ablations": [variant]}, str(SCHEMA_PATH), set_default=False)
+
+
+def test_the_paired_difference_on_known_numbers():
+    from analysis.ablation import ablation_table, paired_difference
+
+    v = pd.Series({0: 0.9, 1: 0.7, 2: 0.8})
+    b = pd.Series({0: 0.8, 1: 0.6, 2: 0.8, 3: 0.5})  # seed 3 has no pair
+    mean, lo, hi, pairs = paired_difference(v, b)
+    assert pairs == 3 and mean == pytest.approx(0.2 / 3) and lo <= mean <= hi and lo >= 0.0 and hi <= 0.1 + 1e-12
+    rows = []
+    for method, values in (("per_cmaddpg", b.iloc[:3]), ("no_pose", v)):
+        for seed, x in values.items():
+            rows.append({"method": method, "scenario": "default", "seed": seed, "episode": 0,
+                         "exploration_rate": x, "uncertainty": 50.0 - 10 * x, "targets_detected": 3.0})
+    table = ablation_table(pd.DataFrame(rows), PipelineConfig.from_mapping(ABLATED).variants())
+    f1 = table[table.metric == "exploration_rate"].iloc[0]
+    assert f1.difference == pytest.approx(0.2 / 3) and f1.p_improvement == pytest.approx((5 + 0.5 * 2) / 9)
+    assert set(table.variant) == {"no_pose"}  # state_critic has no rows here: skipped, not invented
