@@ -44,6 +44,7 @@ TRAIN = Paramspace(JOBS[JOBS.method.isin(LEARNERS + ("ps_ppo",) + VARIANTS)][["m
 GIF_METHODS = list(PC.methods) if PC.gif else []
 LEARNED_RE = "|".join(LEARNERS + VARIANTS)
 HEURISTIC_RE = "|".join(HEURISTICS)
+PLUGINS = PC.plugin_policies()  # your own evaluation policies, by import path
 
 wildcard_constraints:
     scenario="[A-Za-z0-9_.=+-]+",
@@ -297,6 +298,35 @@ rule evaluate_heuristic:
         "{PY} -m runner.cli evaluate --method {wildcards.method}"
         " --scenario {input.scenario} --scenario-name {wildcards.scenario} --seed {wildcards.seed}"
         " --episodes {params.episodes} --out {params.out} > {log} 2>&1"
+
+
+if PLUGINS:
+
+    rule evaluate_plugin:
+        input:
+            scenario=f"{RES}/scenarios/{{scenario}}.yaml",
+        output:
+            episodes=f"{RES}/eval/method~{{method}}/scenario~{{scenario}}/seed~{{seed}}/episodes.csv",
+            series=f"{RES}/eval/method~{{method}}/scenario~{{scenario}}/seed~{{seed}}/series.csv.gz",
+        wildcard_constraints:
+            method="|".join(PLUGINS),
+        log:
+            f"logs/{NAME}/eval/{{method}}/{{scenario}}/seed{{seed}}.log",
+        benchmark:
+            f"{RES}/benchmarks/eval/{{method}}/{{scenario}}/seed{{seed}}.tsv"
+        threads: 1
+        resources:
+            runtime=60,
+            mem_mb=2000,
+            cpus_per_task=1,
+        params:
+            out=lambda w, output: str(output.episodes).rsplit("/", 1)[0],
+            policy=lambda w: shlex.quote(PLUGINS[w.method]),
+            episodes=PC.eval_episodes,
+        shell:
+            "{PY} -m runner.cli evaluate --method {params.policy} --method-name {wildcards.method}"
+            " --scenario {input.scenario} --scenario-name {wildcards.scenario} --seed {wildcards.seed}"
+            " --episodes {params.episodes} --out {params.out} > {log} 2>&1"
 
 
 rule aggregate:

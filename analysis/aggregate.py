@@ -49,7 +49,7 @@ def aggregate(cfg: PipelineConfig, results: Path) -> tuple[pd.DataFrame, pd.Data
         episodes.append(ep[list(EPISODE_COLUMNS)])
         series.append(se.groupby(["method", "scenario", "step"], as_index=False)[list(METRIC_NAMES)].mean())
         steps = int(ep.steps.iloc[0]) if steps is None else steps
-        if job["method"] not in HEURISTICS:
+        if job["method"] not in HEURISTICS and job["method"] not in cfg.plugin_policies():  # trained: a curve
             folder = results / "train" / f"method~{job['method']}" / f"scenario~{job['scenario']}" / f"seed~{job['seed']}"
             curve = read_result(folder / "curve.csv", CURVE_REQUIRED)
             curve["method"] = job["method"]  # an ablation variant's curve names its base method

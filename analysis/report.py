@@ -42,29 +42,44 @@ def aggregate_statistics(episodes: pd.DataFrame, cfg: PipelineConfig, out: Path)
     """rliable's aggregates over scenarios, probabilities of improvement among learners, and
     performance profiles (analysis.aggregates); the report's lines about them."""
     grid = [s for s in cfg.scenarios() if s in set(episodes.scenario)]  # no sensitivity points
+    untrained = set(HEURISTICS) | set(cfg.plugin_policies())  # runs: evaluation episodes
     tasks = {m: [s for s in grid if ((episodes.method == m) & (episodes.scenario == s)).any()]
-             for m in cfg.methods if m in set(episodes.method)}
+             for m in [*cfg.methods, *cfg.plugin_policies()] if m in set(episodes.method)}
     tasks = {m: t for m, t in tasks.items() if t}
     metrics = {"exploration_rate": False, "uncertainty": True}
-    agg = aggregates.aggregate_table(episodes, tasks, metrics)
+    # methods are compared only over the same task set: the scenarios every method ran, and
+    # separately the whole grid for the methods that ran all of it
+    common = [s for s in grid if all(s in t for t in tasks.values())]
+    panels = {f"every method, over the {len(common)} scenario(s) all of them ran ({', '.join(common)})":
+              {m: common for m in tasks}}
+    full = {m: t for m, t in tasks.items() if len(t) == len(grid)}
+    if len(grid) > len(common) and len(full) > 1:
+        panels[f"the methods that ran every scenario of the grid ({len(grid)})"] = full
+    frames = []
+    for title, panel in panels.items():
+        frames.append(aggregates.aggregate_table(episodes, panel, metrics).assign(panel=title))
+    agg = pd.concat(frames, ignore_index=True)
     write_table(out / "aggregate_iqm.csv", agg)
-    learners = [m for m in tasks if m not in HEURISTICS]
+    learners = [m for m in tasks if m not in untrained]
     lines = ["## Aggregates over scenarios (rliable)", "",
-             "Interquartile mean (IQM) and mean of each method's runs over every scenario of the grid it ran"
-             " (tasks), with 95% stratified bootstrap CIs (runs resampled within each scenario), after Agarwal et"
-             " al. (2021). A learner's runs are its training seeds (each seed's evaluation mean); a heuristic's,"
-             " its evaluation episodes: the two units are never pooled, so read the two groups apart. Full"
-             " table: `aggregate_iqm.csv`.", ""]
-    view = agg.assign(**{"IQM [95% CI]": [f"{r.iqm:.3f} [{r.iqm_low:.3f}, {r.iqm_high:.3f}]" for r in agg.itertuples()]})
-    table = view.pivot(index=["unit", "method", "runs", "tasks"], columns="metric", values="IQM [95% CI]")
-    lines += [table.sort_index(level=["unit", "method"], ascending=[False, True]).reset_index()
-              .rename(columns={"exploration_rate": "f1 exploration", "uncertainty": "f2 uncertainty"})
-              .to_markdown(index=False), ""]
-    few = [m for m in learners if agg[(agg.method == m)].runs.max() <= aggregates.FEW_SEEDS]
+             "Interquartile mean (IQM) and mean of each method's runs over a set of scenarios (tasks), with 95%"
+             " stratified bootstrap CIs (runs resampled within each scenario), after Agarwal et al. (2021). Each"
+             " table compares methods over one and the same task set, named above it. A learner's runs are its"
+             " training seeds (each seed's evaluation mean); a heuristic's or plug-in's, its evaluation episodes:"
+             " the two units are never pooled, so read the two groups apart. Full table: `aggregate_iqm.csv`.", ""]
+    for title, g in agg.groupby("panel", sort=False):
+        view = g.assign(**{"IQM [95% CI]": [f"{r.iqm:.3f} [{r.iqm_low:.3f}, {r.iqm_high:.3f}]"
+                                            for r in g.itertuples()]})
+        table = view.pivot(index=["unit", "method", "runs", "tasks"], columns="metric", values="IQM [95% CI]")
+        lines += [f"### {title[0].upper()}{title[1:]}", "",
+                  table.sort_index(level=["unit", "method"], ascending=[False, True]).reset_index()
+                  .rename(columns={"exploration_rate": "f1 exploration", "uncertainty": "f2 uncertainty"})
+                  .to_markdown(index=False), ""]
+    few = [m for m in learners if agg[(agg.method == m)].runs.max() < aggregates.FEW_SEEDS]
     if few:
-        lines += [f"**Few seeds:** {', '.join(few)} ran {aggregates.FEW_SEEDS} or fewer training seeds: with so few"
+        lines += [f"**Few seeds:** {', '.join(few)} ran fewer than {aggregates.FEW_SEEDS} training seeds: with so few"
                   " runs a bootstrap CI is little more than the range of the seeds and a probability of improvement"
-                  " takes only a handful of values; read them as descriptions, not as tests.", ""]
+                  " takes only a handful of values: the intervals here carry no weight.", ""]
     reference = "per_cmaddpg" if "per_cmaddpg" in learners else (learners[0] if learners else None)
     if reference and len(learners) > 1:
         poi = aggregates.improvement_table(episodes, reference, [m for m in learners if m != reference], "default",
@@ -77,8 +92,8 @@ def aggregate_statistics(episodes: pd.DataFrame, cfg: PipelineConfig, out: Path)
                   " Learners only: heuristics have no training seeds to compare with.", "",
                   poi.pivot(index="other", columns="metric", values="value").to_markdown(), ""]
     taus = np.linspace(0.0, 1.0, 101)
-    groups = {"learners (runs: training seeds)": [m for m in tasks if m not in HEURISTICS],
-              "heuristics (runs: evaluation episodes)": [m for m in tasks if m in HEURISTICS]}
+    groups = {"learners (runs: training seeds)": [m for m in tasks if m not in untrained],
+              "heuristics and plug-ins (runs: evaluation episodes)": [m for m in tasks if m in untrained]}
     profiles = {title: {m: aggregates.performance_profile(
         aggregates.score_matrix(episodes, m, "exploration_rate", tasks[m]), taus) for m in ms}
         for title, ms in groups.items()}

@@ -647,6 +647,36 @@ properties:
               items:
                 type: number
               uniqueItems: true
+  plugins:
+    type: array
+    description: 'your own evaluation policies, each {name, policy: ''package.module:Class'' or ''path/to/file.py:Class''}
+      (runner/plugins.py): evaluated on every scenario on the same test seeds, in every table, as a heuristic
+      is'
+    default: []
+    items:
+      type: object
+      additionalProperties: false
+      required:
+      - name
+      - policy
+      properties:
+        name:
+          type: string
+          pattern: ^(?!\.\.?$)[A-Za-z0-9_.-]+$
+          not:
+            enum:
+            - maddpg
+            - cmaddpg
+            - per_cmaddpg
+            - per_maddpg
+            - ps_ppo
+            - lawnmower
+            - formation
+            - greedy
+            - random
+        policy:
+          type: string
+          pattern: ':'
   ablations:
     type: array
     description: 'learner and env variants, each {name, method, learner: {...}, env: {...}}: trained and

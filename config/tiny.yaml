@@ -34,3 +34,5 @@ sensitivity:
     - {key: eta, values: [0.9]}
 ablations:            # one variant, so CI covers the ablation path
   - {name: state_critic, method: per_cmaddpg, learner: {critic_reads_obs: false}}
+plugins:              # a policy from outside the package, by file path (runner/plugins.py)
+  - {name: spiral, policy: "tests/plugin_policy.py:SpiralPolicy"}

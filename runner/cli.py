@@ -146,8 +146,18 @@ def run_command(prog: str, body, interrupted: str | None = None) -> None:
                          "--out") from None
 
 
+def method_arg(text: str) -> str:
+    """A suite method, or a plug-in policy given as ``module:Class`` / ``file.py:Class``."""
+    if text in ALL_METHODS or ":" in text:
+        return text
+    raise argparse.ArgumentTypeError(f"--method: one of {', '.join(ALL_METHODS)}, or a plug-in policy as "
+                                     f"package.module:Class or path/to/file.py:Class; got {text!r}")
+
+
 def _common(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--method", required=True, choices=ALL_METHODS)
+    parser.add_argument("--method", required=True, type=method_arg, metavar="METHOD",
+                        help=f"one of {', '.join(ALL_METHODS)}; auv-evaluate also takes a plug-in policy, "
+                             "package.module:Class or path/to/file.py:Class (runner/plugins.py)")
     parser.add_argument("--scenario", help="YAML file of EnvConfig keys")
     parser.add_argument("--env", nargs="*", action="extend", metavar="KEY=VALUE",
                         help="EnvConfig overrides (the flag may repeat; a key given twice with two values is refused)")
@@ -213,8 +223,8 @@ def _train(args: argparse.Namespace) -> None:
         writable_folder(args.checkpoint_dir, "--checkpoint-dir")
     elif args.checkpoint is not None:
         writable_folder(args.checkpoint.parent, "--checkpoint")
-    if args.method in HEURISTICS:
-        raise ValueError(f"method {args.method!r} needs no training; evaluate it directly")
+    if args.method in HEURISTICS or ":" in args.method:
+        raise ValueError(f"method {args.method!r} needs no training; evaluate it directly (auv-evaluate)")
     from contextlib import ExitStack
 
     from runner.files import OutputLock
@@ -260,6 +270,10 @@ def make_policy(method: str, policy_path: Path | None, threads: int = 1):
     """An evaluation policy for any method of the suite."""
     if method in HEURISTICS:
         return HEURISTICS[method]()
+    from runner.plugins import is_plugin, load_plugin
+
+    if is_plugin(method):
+        return load_plugin(method)
     if policy_path is None:
         raise ValueError(f"method {method!r} is learned: pass --policy with its trained policy file")
     if method == "ps_ppo":
@@ -318,7 +332,7 @@ def _evaluate_locked(args: argparse.Namespace, env_cfg: EnvConfig, policy) -> No
     labels = {"method": args.method_name or args.method, "scenario": args.scenario_name, "seed": args.seed}
 
     def report(k, n, row):
-        print(f"[eval {args.method} {args.scenario_name} seed {args.seed}] episode {k}/{n}  "
+        print(f"[eval {labels['method']} {args.scenario_name} seed {args.seed}] episode {k}/{n}  "
               f"targets {row['targets_detected']:.0f}  explore {row['exploration_rate']:.3f}  "
               f"uncertainty {row['uncertainty']:.1f}", flush=True)
 

@@ -97,6 +97,9 @@ class PipelineConfig(fieldspec.Config):
     learner: dict = spec({}, "LearnerConfig keys for every MADDPG-family method (the training budget)")
     ppo: dict = spec({}, "PPOConfig keys for ps_ppo (its training budget)")
     sensitivity: dict = spec({}, "optional: {methods: [...], sweeps: [{key, values}]} over keys MODEL.md marks ours")
+    plugins: tuple[dict, ...] = spec((), "your own evaluation policies, each {name, policy: 'package.module:Class' "
+                                         "or 'path/to/file.py:Class'} (runner/plugins.py): evaluated on every "
+                                         "scenario on the same test seeds, in every table, as a heuristic is")
     ablations: tuple[dict, ...] = spec((), "learner and env variants, each {name, method, learner: {...}, env: "
                                            "{...}}: trained and evaluated like methods on the default scenario "
                                            "(same seeds, budget, tables), and set against their base method")
@@ -117,6 +120,7 @@ class PipelineConfig(fieldspec.Config):
                     _unique(f"PipelineConfig.sensitivity.sweeps[{i}].values", entry["values"])
         EnvConfig.from_mapping(self.scenario)
         self._check_ablations()
+        self._check_plugins()
         for key, values in self.sweeps.items():
             if key not in SWEEP_KEYS:
                 raise ValueError(f"PipelineConfig.sweeps.{key}: not a sweep axis; use one of {list(SWEEP_KEYS)}")
@@ -175,6 +179,24 @@ class PipelineConfig(fieldspec.Config):
                 raise ValueError(f"{where}: {err}") from None
             if not variant.get("learner") and not variant.get("env"):
                 raise ValueError(f"{where}: changes nothing (no learner or env keys)")
+
+    def _check_plugins(self) -> None:
+        taken = set(ALL_METHODS) | {a.get("name") for a in self.ablations if isinstance(a, dict)}
+        names = [p.get("name") if isinstance(p, dict) else None for p in self.plugins]
+        _unique("PipelineConfig.plugins[].name", [n for n in names if n is not None])
+        for i, plugin in enumerate(self.plugins):
+            where = f"PipelineConfig.plugins[{i}]"
+            if not isinstance(plugin, dict) or set(plugin) != {"name", "policy"}:
+                raise ValueError(f"{where}: expected {{name: ..., policy: 'package.module:Class'}}, got {plugin!r}")
+            name, policy = plugin["name"], plugin["policy"]
+            if not isinstance(name, str) or not NAME_RE.fullmatch(name) or name in (".", "..") or name in taken:
+                raise ValueError(f"{where}.name: one path component, not a method's or variant's name, got {name!r}")
+            if not isinstance(policy, str) or ":" not in policy:
+                raise ValueError(f"{where}.policy: package.module:Class or path/to/file.py:Class, got {policy!r}")
+
+    def plugin_policies(self) -> dict[str, str]:
+        """Plug-in name -> its import path."""
+        return {p["name"]: p["policy"] for p in self.plugins}
 
     # -- ablations ------------------------------------------------------------------------
 
@@ -236,6 +258,8 @@ class PipelineConfig(fieldspec.Config):
                     continue
                 seeds = self.train_seeds if method not in HEURISTICS else (0,)
                 rows += [{"method": method, "scenario": scen_id, "seed": s} for s in seeds]
+        for name in self.plugin_policies():  # plug-ins: every non-sensitivity scenario, as a heuristic
+            rows += [{"method": name, "scenario": s, "seed": 0} for s in self.scenarios()]
         for name in self.variants():  # ablation variants: the default scenario, every training seed
             rows += [{"method": name, "scenario": "default", "seed": s} for s in self.train_seeds]
         return rows
@@ -281,6 +305,13 @@ def json_schema() -> dict[str, Any]:
     sens = props["sensitivity"]["properties"]
     sens["methods"]["uniqueItems"] = True
     sens["sweeps"]["items"]["properties"]["values"]["uniqueItems"] = True
+    props["plugins"] = {
+        "type": "array", "description": props["plugins"]["description"], "default": [],
+        "items": {"type": "object", "additionalProperties": False, "required": ["name", "policy"],
+                  "properties": {"name": {"type": "string", "pattern": props["name"]["pattern"],
+                                          "not": {"enum": list(ALL_METHODS)}},
+                                 "policy": {"type": "string", "pattern": ":"}}},
+    }
     learner_schema = {k: v for k, v in props["learner"].items() if k != "description"}
     props["ablations"] = {
         "type": "array", "description": props["ablations"]["description"], "default": [],

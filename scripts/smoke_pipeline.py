@@ -42,6 +42,8 @@ def main() -> None:
     variants = cfg.get("ablations", [])
     runs = (len(learned) * n_learned + len(heuristics)) + swept * (len(swept_learned) * n_learned + len(heuristics))
     runs += len(variants) * n_learned  # ablation variants: the default scenario, every seed
+    plugins = cfg.get("plugins", [])
+    runs += len(plugins) * (1 + swept)  # plug-ins: every scenario but the sensitivity points, as heuristics
     expected = (runs + sens) * cfg["eval_episodes"]
     assert len(episodes) == expected, f"aggregate has {len(episodes)} rows, expected {expected}"
     table = pd.read_csv(reports / "table3_fleet_size.csv")
@@ -51,6 +53,9 @@ def main() -> None:
             assert len(rows) > 0, f"table3 has no row for {method} at n_agents={value}"
     for method in cfg["methods"]:
         assert (reports / "gifs" / f"{method}.gif").exists(), f"missing GIF of {method}"
+    summary = pd.read_csv(reports / "summary.csv")
+    for plugin in plugins:
+        assert plugin["name"] in set(summary.method), f"the summary has no row of plug-in {plugin['name']}"
     if variants:
         ablations = pd.read_csv(reports / "ablations.csv")
         assert set(ablations.variant) == {v["name"] for v in variants}, "ablations.csv misses a variant"

@@ -99,3 +99,18 @@ def test_results_load_into_one_tidy_frame(tmp_path):
     assert len(load_results(tmp_path / "run", kind="curves")) == 2
     with pytest.raises(FileNotFoundError, match="holds no"):
         load_results(tmp_path)
+
+
+def test_a_plugin_policy_from_outside_the_package_is_evaluated_on_the_test_seeds(tmp_path):
+    from pathlib import Path
+
+    plugin = Path(__file__).with_name("plugin_policy.py")
+    evaluate_main(["--method", f"{plugin}:SpiralPolicy", "--method-name", "spiral", *TINY, "--episodes", "2",
+                   "--out", str(tmp_path / "e")])
+    import pandas as pd
+
+    rows = pd.read_csv(tmp_path / "e/episodes.csv")
+    assert list(rows.method.unique()) == ["spiral"] and list(rows.eval_seed) == [1_000_000, 1_000_001]
+    _fails(evaluate_main, ["--method", f"{plugin}:Nope", "--out", str(tmp_path / "x")], "has no 'Nope'")
+    _fails(evaluate_main, ["--method", "no_such_module:X", "--out", str(tmp_path / "x")], "cannot import")
+    _fails(train_main, ["--method", f"{plugin}:SpiralPolicy", "--out", str(tmp_path / "t")], "needs no training")

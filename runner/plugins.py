@@ -1,0 +1,56 @@
+"""Your own method in the benchmark: an evaluation policy given by import path.
+
+A plug-in is any class with the suite's policy protocol (:mod:`baselines`): constructed
+with no arguments, ``reset(env, seed)`` at the start of each episode (``env`` is the
+PettingZoo ``ParallelEnv``, ``seed`` the episode's test seed) and ``act(obs) -> {agent:
+action}``. Name it as ``package.module:Class`` (importable from the working directory) or
+``path/to/file.py:Class`` (a file anywhere). ``auv-evaluate --method SPEC`` evaluates it on
+the same test seeds as every method; the pipeline's ``plugins: [{name, policy: SPEC}]`` puts
+it in every table, statistic and figure under ``name``, as a heuristic is (it needs no
+training: its runs are the evaluation episodes).
+"""
+
+from __future__ import annotations
+
+import importlib
+import importlib.util
+import sys
+from pathlib import Path
+from typing import Any
+
+
+def is_plugin(method: str) -> bool:
+    """Whether a ``--method`` names a plug-in (``module:Class``) rather than a suite method."""
+    return ":" in method
+
+
+def load_plugin(spec: str) -> Any:
+    """An instance of the plug-in class ``spec`` names, checked for the policy protocol."""
+    target, _, attr = spec.rpartition(":")
+    if not target or not attr:
+        raise ValueError(f"--method {spec!r}: a plug-in is given as package.module:Class or path/to/file.py:Class")
+    try:
+        if target.endswith(".py"):
+            path = Path(target)
+            if not path.is_file():
+                raise ValueError(f"--method {spec}: {path}: no such file")
+            name = f"auv_plugin_{path.stem}"
+            module_spec = importlib.util.spec_from_file_location(name, path)
+            module = importlib.util.module_from_spec(module_spec)
+            sys.modules[name] = module
+            module_spec.loader.exec_module(module)
+        else:
+            module = importlib.import_module(target)
+    except ImportError as err:
+        raise ValueError(f"--method {spec}: cannot import {target!r} ({err})") from None
+    cls = getattr(module, attr, None)
+    if cls is None:
+        raise ValueError(f"--method {spec}: {target!r} has no {attr!r}")
+    try:
+        policy = cls()
+    except TypeError as err:
+        raise ValueError(f"--method {spec}: the class must be constructible with no arguments ({err})") from None
+    missing = [m for m in ("reset", "act") if not callable(getattr(policy, m, None))]
+    if missing:
+        raise ValueError(f"--method {spec}: the policy lacks {missing} (the protocol: reset(env, seed), act(obs))")
+    return policy
