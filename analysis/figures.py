@@ -68,24 +68,35 @@ def smooth(values: np.ndarray, window: int) -> np.ndarray:
     return pd.Series(values).rolling(window, min_periods=1).mean().to_numpy()
 
 
-def convergence_episode(curve: np.ndarray, tolerance: float = 0.05) -> int:
-    """First episode after which the smoothed mean curve stays within ``tolerance`` of the
-    curve's total rise of its final level (the mean of its last 10%).
+CONVERGENCE_TOLERANCE = 0.05  # f1, absolute
+CONVERGENCE_FINAL = 3  # evaluations averaged as a seed's final level
+CONVERGENCE_AFTER = 3  # evaluations that must lie inside the band, from the converged one on
 
-    The curve is smoothed with a trailing moving average over 10% of the episodes.
+
+def seed_convergence(evaluated: pd.DataFrame, value: str = "eval_exploration_rate") -> tuple[int | None, str]:
+    """The convergence rule on the evaluated curves, over seeds.
+
+    A seed has converged at its first evaluation after which every evaluation lies within
+    ``CONVERGENCE_TOLERANCE`` (f1) of its final level (the mean of its last
+    ``CONVERGENCE_FINAL`` evaluations), provided at least ``CONVERGENCE_AFTER`` evaluations
+    lie in that stretch. A method has converged when every seed has, at the latest seed's
+    episode; else it has not converged within its budget. Returns the episode (1-based, or
+    None) and the sentence the report prints.
     """
-    n = len(curve)
-    if n == 0:
-        return -1
-    window = max(1, n // 10)
-    s = smooth(curve, window)
-    final = s[-window:].mean()
-    rise = abs(final - s[0])
-    if rise == 0:
-        return 0
-    inside = np.abs(s - final) <= tolerance * rise
-    outside = np.flatnonzero(~inside)
-    return int(outside[-1] + 1) if len(outside) else 0
+    last = int(evaluated.episode.max()) + 1 if len(evaluated) else 0
+    episodes = []
+    for _, g in evaluated.groupby("seed"):
+        g = g.sort_values("episode")
+        y = g[value].to_numpy(dtype=float)
+        final = y[-CONVERGENCE_FINAL:].mean()
+        outside = np.flatnonzero(np.abs(y - final) > CONVERGENCE_TOLERANCE)
+        start = int(outside[-1] + 1) if len(outside) else 0
+        if len(y) - start < CONVERGENCE_AFTER:
+            return None, f"not converged within {last} episodes"
+        episodes.append(int(g.episode.iloc[start]) + 1)
+    if not episodes:
+        return None, "no periodic evaluation"
+    return max(episodes), f"converged by episode {max(episodes)} (every seed)"
 
 
 def figure5(curves: pd.DataFrame, out: Path, paper: dict[str, int]) -> pd.DataFrame:
@@ -114,16 +125,13 @@ def figure5(curves: pd.DataFrame, out: Path, paper: dict[str, int]) -> pd.DataFr
                  ax=ax_ret)
     for method, g in df.groupby("method"):
         ev = evaluated[evaluated.method == method]
-        if not ev.empty:
-            mean = ev.groupby("episode").eval_exploration_rate.mean()
-            conv, on = int(mean.index[convergence_episode(mean.to_numpy())]), "evaluated f1"
+        conv, verdict = seed_convergence(ev)
+        if conv is not None:
             ax_eval.axvline(conv, ls=":", lw=1, color=palette[method])
-        else:
-            conv, on = convergence_episode(g.groupby("episode").team_return.mean().to_numpy()), "training return"
-            ax_ret.axvline(conv, ls=":", lw=1, color=palette[method])
-        last = int(ev.episode.max()) if not ev.empty else int(g.episode.max())
-        rows.append({"method": method, "convergence_on": on, "convergence_episode": conv,
-                     "converged": conv < last,  # still changing at its last point: not converged in budget
+        rows.append({"method": method, "convergence_on": "evaluated f1, every seed" if not ev.empty else "-",
+                     "convergence_episode": conv, "converged": conv is not None, "verdict": verdict,
+                     "seeds": int(g.seed.nunique()), "evaluations_per_seed": int(ev.groupby("seed").size().min())
+                     if not ev.empty else 0,
                      "paper_convergence_episode": paper.get(method), "episodes": int(g.episode.nunique())})
     ax_ret.set_title("training team return" + (f" (moving average over {window} episodes)" if window > 1 else ""))
     ax_ret.set_ylabel("team return")
@@ -131,7 +139,8 @@ def figure5(curves: pd.DataFrame, out: Path, paper: dict[str, int]) -> pd.DataFr
         ax.set_xlabel("training episode")
         ax.xaxis.get_major_locator().set_params(integer=True)
     sns.move_legend(ax_ret, "upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8)
-    fig.suptitle("Default scenario: mean and 95% CI over training seeds; dotted lines: convergence episodes",
+    fig.suptitle("Default scenario: mean and 95% CI over training seeds; dotted lines: convergence episodes "
+                 "(where every seed converged)",
                  fontsize=10)
     _save(fig, out, "fig5_training_curves")
     return pd.DataFrame(rows)

@@ -241,12 +241,13 @@ def main() -> None:
            "Left: the noise-free evaluated exploration rate f1 at the periodic evaluations during training"
            " (`eval_interval`; the first point is the untrained actor at the end of the warm-up), mean and 95%"
            " CI over training seeds. Right: the training team return (with exploration noise), smoothed by a"
-           " trailing moving average where the run is long enough. Dotted lines: convergence episodes, the"
-           " first episode after which the seed-mean curve (evaluated f1 where there is one, else the training"
-           " return), smoothed over 10% of its points, stays within 5% of its total rise of its final level"
-           " (the mean of its last 10%); the paper reports 400 / 690 / 750 episodes (PER-CMADDPG / CMADDPG /"
-           " MADDPG) at its budget. `converged` is false where the curve was still moving at its last point:"
-           " then the budget ended before convergence and the episode says nothing more.", ""]
+           " trailing moving average where the run is long enough. Convergence is judged on the evaluated"
+           f" curves of every seed: a seed has converged at its first evaluation after which every evaluation"
+           f" lies within {figures.CONVERGENCE_TOLERANCE} (f1) of its final level (the mean of its last"
+           f" {figures.CONVERGENCE_FINAL} evaluations), with at least {figures.CONVERGENCE_AFTER} evaluations in"
+           " that stretch; a method has converged when every seed has (dotted lines, at the latest seed's"
+           " episode), else the table says it has not converged within its budget (the paper's episodes"
+           " beside, at its own budget).", ""]
     if not conv.empty:
         md += [conv.to_markdown(index=False), ""]
     md += ["## Figures 6-8: metrics against fleet size, speed and sonar radius", ""]

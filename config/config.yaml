@@ -1,8 +1,10 @@
 # The default run of `snakemake --cores 2`: every learner on the default scenario (the
 # paper's Figure 5), PER-CMADDPG alone on the sweeps (its Tables 3-5), every heuristic on
-# every scenario, at a reduced training budget that fits in under 2 hours on 2 cores, the
-# larger share of it to the learners on the default scenario. The report states plainly
-# where the budget differs from the paper's (config/paper.yaml).
+# every scenario, at a reduced training budget, the same on every scenario (every point of
+# a sweep, its centre included) and the same environment steps for every learned method
+# (PS-PPO too). Periodic evaluations run on validation seeds; the report's numbers come from
+# the test seeds. The report states plainly where the budget differs from the paper's
+# (config/paper.yaml).
 name: default
 methods: [maddpg, cmaddpg, per_cmaddpg, per_maddpg, ps_ppo, lawnmower, formation, greedy, random]
 train_seeds: [0, 1, 2, 3, 4]   # five seeds: rliable's IQM and probability of improvement need them
@@ -16,15 +18,16 @@ sweeps:
   n_agents: [3, 6, 9]
   auv_speed: [1.0, 2.0, 3.0]
   sonar_radius: [100.0, 200.0, 300.0]
-learner:              # every MADDPG-family method on the default scenario (Fig. 5)
+learner:              # every MADDPG-family method, on every scenario
   episodes: 40
   warmup_episodes: 5
   batch_size: 128       # 64 left PER-CMADDPG seed 0 at f1 0.37, 128 took it to 0.76 (docs/model.md)
   update_every: 5
   buffer_capacity: 100000
   eval_interval: 5
+  eval_episodes: 5      # each periodic evaluation: 5 validation episodes
 ppo:
-  episodes: 100
+  episodes: 40          # the learners' environment steps (40 x 500)
   n_steps: 500
   batch_size: 500
   n_epochs: 5

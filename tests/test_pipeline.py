@@ -286,3 +286,19 @@ def test_the_paired_difference_on_known_numbers():
     f1 = table[table.metric == "exploration_rate"].iloc[0]
     assert f1.difference == pytest.approx(0.2 / 3) and f1.p_improvement == pytest.approx((5 + 0.5 * 2) / 9)
     assert set(table.variant) == {"no_pose"}  # state_critic has no rows here: skipped, not invented
+
+
+def test_a_learner_is_converged_only_when_every_seed_has_settled():
+    from analysis.figures import seed_convergence
+
+    def curves(*per_seed):
+        return pd.DataFrame([{"seed": s, "episode": 10 * k + 4, "eval_exploration_rate": v}
+                             for s, values in enumerate(per_seed) for k, v in enumerate(values)])
+
+    settled = [0.3, 0.5, 0.70, 0.72, 0.71, 0.70, 0.72]
+    late = [0.3, 0.4, 0.5, 0.6, 0.70, 0.72, 0.71]
+    rising = [0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9]
+    assert seed_convergence(curves(settled, settled)) == (25, "converged by episode 25 (every seed)")
+    assert seed_convergence(curves(settled, late))[0] == 45  # the latest seed decides
+    episode, verdict = seed_convergence(curves(settled, rising))  # one seed still rises at its last point
+    assert episode is None and verdict == "not converged within 65 episodes"
