@@ -10,7 +10,8 @@ import numpy as np
 import pandas as pd
 
 from analysis import ablation, aggregates, cost, export, figures, stats, tables
-from analysis.schema import LOWER_IS_BETTER, PAPER_CONVERGENCE
+from analysis.schema import LOWER_IS_BETTER, PAPER_CONVERGENCE, PAPER_LITERAL
+import fieldspec
 from algorithms.config import LearnerConfig
 from baselines.heuristics import HEURISTICS
 from benchmark.config import EnvConfig
@@ -139,6 +140,19 @@ def budget_lines(cfg: PipelineConfig) -> list[str]:
     return lines
 
 
+def model_difference_lines(cfg: PipelineConfig) -> list[str]:
+    """Every key of this run's model that differs from the paper's literal one (PAPER_LITERAL)."""
+    env = fieldspec.to_dict(EnvConfig.from_mapping(cfg.scenario))
+    learner = fieldspec.to_dict(LearnerConfig.from_mapping(cfg.learner_for("default")))
+    values = {**{f"env.{k}": v for k, v in env.items()}, **{f"learner.{k}": v for k, v in learner.items()}}
+    rows = [f"| `{key}` | {values[key]} | {paper} ({meaning}) |" for key, (paper, meaning) in PAPER_LITERAL.items()
+            if key in values and values[key] != paper]
+    if not rows:
+        return []
+    return ["Where this run's model differs from the paper's text, beside the budget (each choice and its reason"
+            " in docs/model.md):", "", "| key | this run | the paper |", "|---|---|---|", *rows, ""]
+
+
 def paper_cost_lines(curves: pd.DataFrame, cfg: PipelineConfig, benchmarks: Path) -> list[str]:
     """The cost of ``config/paper.yaml``, projected from this run's measured times."""
     paper_path = Path(__file__).resolve().parents[1] / "config" / "paper.yaml"
@@ -222,7 +236,7 @@ def main() -> None:
                " evaluation mean), heuristics over evaluation episodes. The two units are not pooled; with"
                " 2-3 seeds a learner's CI is wide and means little.", "",
                headline.to_markdown(index=False), "", *what_f1_f2_reward(summary), ""]
-    md += ["## Budget against the paper's", "", *budget_lines(cfg), ""]
+    md += ["## Budget and model against the paper's", "", *budget_lines(cfg), "", *model_difference_lines(cfg)]
     learner_eps = cfg.learner.get("episodes", LearnerConfig().episodes)
     if learner_eps < PAPER_BUDGET["episodes"]:
         md += [f"The learners here trained for **{learner_eps} episodes instead of the paper's {PAPER_BUDGET['episodes']}**"

@@ -27,3 +27,21 @@ PAPER_TABLE = {
     ("sonar_radius", 300.0): (5.8, 0.9205, 44.0516),
 }
 PAPER_CONVERGENCE = {"per_cmaddpg": 400, "cmaddpg": 690, "maddpg": 750}  # episodes, Figure 5
+
+# The paper's literal model where ours differs (MODEL.md and the paper's text): key ->
+# (the paper's value, what it means). The report lists every key whose value in the run
+# differs, beside the paper's rows, so that no difference hides behind "the budget".
+PAPER_LITERAL = {
+    "env.sensor_model": ("exponential", "the true sonar of Eq. 6, P_D(d) = exp(-d / R_s)"),
+    "env.obs_pose": (False, "an observation of the four maps only"),
+    "env.start_margin": (0.0, "AUVs start on the area's edge"),
+    "env.w_collision": (5.0, "MODEL.md's penalty weight w4"),
+    "env.w_boundary": (5.0, "MODEL.md's penalty weight w5"),
+    "learner.noise_std": (0.1, "MODEL.md's exploration noise, 0.1 of the turn limit"),
+    "learner.noise_final": (1.0, "constant exploration noise"),
+    "learner.critic_reads_obs": (False, "the CNN critic on the global state alone"),
+    "learner.policy_reg": (0.0, "no policy regulariser"),
+    "learner.grad_clip": (0.0, "no gradient clipping"),
+    "learner.update_every": (1, "an update at every step (Algorithm 1)"),
+}
+

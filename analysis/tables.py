@@ -15,7 +15,7 @@ COLUMN_TITLES = {
     "detected_cells": "f3 detected cells",
     "exploration_rate": "f1 exploration",
     "uncertainty": "f2 uncertainty",
-    "targets_detected": "targets detected (truth)",
+    "targets_detected": "targets found (truth; the paper's 'detected targets')",
     "detection_recall": "recall (truth)",
     "false_positive_cells": "false-positive cells",
     "first_detection_step": "first detection (step, truth)",
@@ -68,12 +68,14 @@ def sweep_table(summary: pd.DataFrame, key: str, centre: float) -> tuple[pd.Data
     for value in sorted(numeric.value.unique()):
         paper = PAPER_TABLE.get((key, float(value) if key != "n_agents" else int(value)))
         if paper is not None:
-            f3, f1, f2 = paper
+            # the paper's "detected targets" never exceed N_T = 6: distinct targets found, which
+            # is our targets_detected, not Eq. 24's literal f3 (cells at TPM >= xi; docs/model.md)
+            targets, f1, f2 = paper
             display.append({key: value, "method": PAPER_METHOD, "n": "5 scenarios",
-                            COLUMN_TITLES["detected_cells"]: f"{f3:.1f}",
+                            **{COLUMN_TITLES[m]: "not reported" for m in TABLE_METRICS},
+                            COLUMN_TITLES["targets_detected"]: f"{targets:.1f}",
                             COLUMN_TITLES["exploration_rate"]: f"{f1:.4f}",
-                            COLUMN_TITLES["uncertainty"]: f"{f2:.2f}",
-                            **{COLUMN_TITLES[m]: "not reported" for m in TABLE_METRICS[3:]}})
+                            COLUMN_TITLES["uncertainty"]: f"{f2:.2f}"})
     table = pd.DataFrame(display).sort_values([key, "method"], kind="stable").reset_index(drop=True)
     return table, numeric
 
