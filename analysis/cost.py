@@ -106,3 +106,32 @@ def paper_projection(curves: pd.DataFrame, cfg: PipelineConfig, paper: PipelineC
             continue
         total += base * scale
     return measured, total, runs
+
+
+def quiet_projection(record: dict, paper: PipelineConfig) -> tuple[pd.DataFrame, float, int]:
+    """The paper grid's MADDPG-family training cost from a quiet benchmark record
+    (``scripts/bench_learner.py --record``: ms per full training step of PER-CMADDPG at the
+    paper's batch, one update per step, per fleet size, on a named machine). One run costs
+    ``episodes x steps x ms(n_agents)``; sweep values other than the fleet size are taken at
+    their fleet size's cost (speed and sonar radius change the env's work little). PS-PPO is
+    not in the record and not counted here."""
+    defaults = LearnerConfig()
+    episodes = paper.learner.get("episodes", defaults.episodes)
+    per_agents = {int(k): v["batched_ms_per_step"] for k, v in record.get("agents", {}).items()}
+    rows, total, runs = [], 0.0, 0
+    scenarios = paper.all_scenarios()
+    for job in paper.jobs():
+        if job["method"] not in LEARNERS:
+            continue
+        env = EnvConfig.from_mapping(scenarios[job["scenario"]]["env"])
+        ms = per_agents.get(env.n_agents)
+        if ms is None:
+            continue
+        hours = episodes * env.max_cycles * ms / 3.6e6
+        total += hours
+        runs += 1
+        rows.append({"method": job["method"], "scenario": job["scenario"], "n_agents": env.n_agents,
+                     "ms_per_step": ms, "core_hours_per_run": hours})
+    table = pd.DataFrame(rows).drop_duplicates(["method", "scenario"]) if rows else pd.DataFrame(rows)
+    return table, total, runs
+

@@ -118,10 +118,11 @@ def what_f1_f2_reward(summary: pd.DataFrame) -> list[str]:
     if found is not None and found.max() > 0:
         text += f"; the most targets found, {found.idxmax()}'s ({found.max():.1f})"
     text += "."
-    if "formation" in f1.index:
-        text += (" The formation baseline spreads the fleet and loiters, with no search at all: f1 and f2"
-                 " reward holding footprints over a spread, so a method's f1 / f2 beside the formation's says"
-                 " how much of it is search.")
+    if "formation" in f1.index and len(f1) > 1:
+        r1 = int((f1 > f1["formation"]).sum()) + 1
+        r2 = int((f2 < f2["formation"]).sum()) + 1
+        text += (f" The spread-and-loiter formation, which does not search, ranks {r1} of {len(f1)} in f1 and"
+                 f" {r2} of {len(f2)} in f2.")
     return [text]
 
 
@@ -159,14 +160,34 @@ def paper_cost_lines(curves: pd.DataFrame, cfg: PipelineConfig, benchmarks: Path
     if not paper_path.exists():
         return []
     paper = load(paper_path)
+    lines = []
+    record_path = Path(__file__).resolve().parents[1] / "reports" / "reference" / "bench_learner.json"
+    if record_path.exists():
+        record = json.loads(record_path.read_text())
+        quiet, quiet_total, quiet_runs = cost.quiet_projection(record, paper)
+        if not quiet.empty:
+            machine = record.get("machine", {})
+            per_n = quiet.groupby("n_agents").core_hours_per_run.first()
+            lines += ["## What the paper's budget costs (config/paper.yaml)", "",
+                      f"From a quiet benchmark (`{record.get('script')} --record`, {record.get('date', '?')}, on"
+                      f" {machine.get('cpu_model', '?')} ({machine.get('torch_cpu_capability', '?')}),"
+                      f" {record.get('threads')} thread, nothing else running): a full training step of"
+                      f" {record.get('method')} at batch {record.get('batch_size')}, one update per step, takes "
+                      + ", ".join(f"{record['agents'][str(n)]['batched_ms_per_step']:.0f} ms at {n} AUVs"
+                                  for n in per_n.index)
+                      + f"; one run of the paper's {paper.learner.get('episodes')} episodes then costs "
+                      + ", ".join(f"{h:.1f} core-hours at {n} AUVs" for n, h in per_n.items())
+                      + f". The paper grid's {quiet_runs} MADDPG-family runs: about **{quiet_total:,.0f}"
+                      " core-hours** of training (PS-PPO and evaluations beside). The projection from this run's"
+                      " own, contended jobs follows.", ""]
     measured, total, runs = cost.paper_projection(curves, cfg, paper, benchmarks)
     if measured.empty:
-        return []
+        return lines
     table = measured.assign(env_ms_per_step=measured.get("env_s_per_step", pd.Series(dtype=float)) * 1e3,
                             update_ms=measured.get("update_s", pd.Series(dtype=float)) * 1e3)
     table = table[[c for c in ("method", "scenario", "env_ms_per_step", "update_ms", "batch_size",
                                "ppo_s_per_episode", "paper_core_hours_per_run") if c in table]]
-    return ["## What the paper's budget costs (config/paper.yaml), projected from this run", "",
+    return lines + ["### Projected from this run's own jobs (contended: two jobs per 2 cores)", "",
             "Measured here at one torch thread: a warm-up episode's time per step is the env's cost, a learning"
             " episode's extra time per update the update's cost at this run's batch; the paper's run is"
             f" {paper.learner.get('episodes')} episodes with an update every"
@@ -233,14 +254,21 @@ def main() -> None:
                " ever inside a footprint, and the least-travelled AUV's own coverage (a fleet can hide AUVs"
                " circling on the spot behind a good f1); then the paper's f1-f3 and the team return. Mean"
                " [95% bootstrap CI]; column n gives the unit of a CI: learners over training seeds (each seed's"
-               " evaluation mean), heuristics over evaluation episodes. The two units are not pooled; with"
-               " 2-3 seeds a learner's CI is wide and means little.", "",
+               " evaluation mean), heuristics over evaluation episodes. The two units are not pooled"
+               + (f"; with {len(cfg.train_seeds)} training seeds a learner's CI carries no weight." if
+                  len(cfg.train_seeds) < aggregates.FEW_SEEDS else f"; {len(cfg.train_seeds)} training seeds.")
+               + " Test seeds: every number here is scored on evaluation episodes whose seeds no training,"
+               " periodic evaluation or choice used.", "",
                headline.to_markdown(index=False), "", *what_f1_f2_reward(summary), ""]
     md += ["## Budget and model against the paper's", "", *budget_lines(cfg), "", *model_difference_lines(cfg)]
     learner_eps = cfg.learner.get("episodes", LearnerConfig().episodes)
+    ppo_eps = cfg.ppo.get("episodes") if "ps_ppo" in cfg.methods else None
     if learner_eps < PAPER_BUDGET["episodes"]:
-        md += [f"The learners here trained for **{learner_eps} episodes instead of the paper's {PAPER_BUDGET['episodes']}**"
-               " (see the table): their numbers show what this budget buys, not what the paper's budget would."
+        md += [f"The learners here trained for **{learner_eps} episodes on every scenario instead of the paper's"
+               f" {PAPER_BUDGET['episodes']}**" + (f" (PS-PPO {ppo_eps} episodes" + (", the same environment steps)"
+                                                                                     if ppo_eps == learner_eps
+                                                                                     else ")") if ppo_eps else "")
+               + ": their numbers show what this budget buys, not what the paper's budget would."
                " `config/paper.yaml` runs the paper's budget.", ""]
     md += paper_cost_lines(curves, cfg, args.results / "benchmarks")
     md += ["## Tables 3-5 regenerated", "",
@@ -281,7 +309,7 @@ def main() -> None:
            "- `convergence.csv`, `aggregate_iqm.csv`, `probability_of_improvement.csv` (learners)",
            "- `marl_eval.json`: every evaluation in marl-eval's raw-data format (as BenchMARL writes it): a"
            " learner's runs are its seeds, with its periodic evaluations as steps",
-           f"- per-step metric series (mean over runs) in `{args.results}/aggregate/series_mean.csv`"
+           f"- per-step metric series (mean over runs) in `results/{cfg.name}/aggregate/series_mean.csv`"
            f" ({len(final_steps)} method x scenario pairs)", ""]
     atomic_write_bytes(out / "report.md", "\n".join(md).encode())
     print(f"wrote {out / 'report.md'}")

@@ -113,7 +113,11 @@ def main() -> None:
     parser.add_argument("--method", default="per_cmaddpg")
     parser.add_argument("--learner", nargs="*", metavar="KEY=VALUE",
                         help="LearnerConfig overrides, e.g. forward_chunk=100000000 or keep_freed_memory=false")
+    parser.add_argument("--record", metavar="JSON", help="also write the figures, with the machine and date, to this "
+                        "file (the reports project the paper's cost from reports/reference/bench_learner.json)")
     args = parser.parse_args()
+    record = {"script": "scripts/bench_learner.py", "method": args.method, "threads": args.threads,
+              "steps": args.steps, "rounds": args.rounds, "overrides": None, "agents": {}}
     overrides = parse_pairs(args.learner, "learner")
     torch.set_num_threads(args.threads)
     print(f"{args.method}, batch 256, L_o 7, {args.threads} threads, torch {torch.__version__}, "
@@ -137,9 +141,23 @@ def main() -> None:
         print(f"N_A={n}: per-agent loop with the batched learner's layout and layer order, not batched: "
               f"{ms['tuned loop']:8.1f} ms/step (batching and the other choices: {ms['tuned loop'] / batched:4.2f}x)")
         spec = agent_spec(env)
-        buf = ReplayBuffer(500_000, n, spec.obs_shape, spec.act_dim, spec.state_shape, groups=n, prioritized=True)
+        buf = ReplayBuffer(500_000, n, spec.obs_shape, spec.act_dim, spec.state_shape, groups=n, prioritized=True,
+                           pose_channels=spec.pose_channels if cfg.pose_input == "vector" else 0)
         print(f"N_A={n}: replay buffer at capacity 5e5 (obs stored once, state, priorities): "
               f"{buf.nbytes() / 2**30:.2f} GiB")
+        record["agents"][str(n)] = {"batched_ms_per_step": batched, "reference_ms_per_step": ref,
+                                    "shared_ms_per_step": ms["shared"], "tuned_loop_ms_per_step": ms["tuned loop"],
+                                    "paper_scale_hours": hours, "replay_gib_at_5e5": buf.nbytes() / 2**30}
+    if args.record:
+        from datetime import datetime, timezone
+
+        from runner.files import write_json
+        from runner.provenance import git_commit, numerics
+
+        record.update(overrides=overrides, batch_size=cfg.batch_size, machine=numerics(), git_commit=git_commit(),
+                      date=datetime.now(timezone.utc).isoformat(timespec="seconds"))
+        write_json(args.record, record)
+        print(f"wrote {args.record}")
 
 
 if __name__ == "__main__":
