@@ -82,5 +82,5 @@ def ablation_lines(table: pd.DataFrame) -> list[str]:
                      f"{f1.p_improvement:.2f} [{f1.poi_low:.2f}, {f1.poi_high:.2f}] |")
     pairs = int(table.pairs.min())
     lines += ["", f"Pairs per variant: {pairs} training seed(s)" + (
-        "; with fewer than 5 the intervals carry little weight." if pairs < 5 else "."), ""]
+        "; with fewer than 5 the intervals carry no weight." if pairs < 5 else "."), ""]
     return lines

@@ -13,7 +13,6 @@ evaluation over the run.
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
 import matplotlib
@@ -25,11 +24,11 @@ import pandas as pd  # noqa: E402
 
 from analysis.aggregate import read_result  # noqa: E402
 from analysis.figures import _save  # noqa: E402
-from analysis.report import wall_time  # noqa: E402
+from analysis.report import report_arguments, wall_time  # noqa: E402
 from analysis.schema import EPISODE_COLUMNS  # noqa: E402
 from analysis.stats import bootstrap_ci  # noqa: E402
 from runner.files import atomic_write_bytes, write_table  # noqa: E402
-from runner.pipeline_config import LEARNERS, PipelineConfig, load  # noqa: E402
+from runner.pipeline_config import LEARNERS, PipelineConfig  # noqa: E402
 
 STABILITY_BAR = 0.95
 TEST_METRICS = {"exploration_rate": "f1", "uncertainty": "f2", "targets_detected": "targets found"}
@@ -155,13 +154,7 @@ def render(cfg: PipelineConfig, stab: pd.DataFrame, summary: pd.DataFrame, test:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--config", required=True, type=Path)
-    parser.add_argument("--results", required=True, type=Path)
-    parser.add_argument("--reports", required=True, type=Path)
-    args = parser.parse_args()
-    cfg = load(args.config)
-    args.reports.mkdir(parents=True, exist_ok=True)
+    args, cfg = report_arguments(__doc__.splitlines()[0])
     curves = pd.read_csv(args.results / "aggregate" / "curves.csv")
     final = pd.read_csv(args.results / "aggregate" / "episodes.csv")
     final = final[final.scenario == "default"]

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from analysis import ablation, aggregates, cost, export, figures, stats, tables
+from analysis import ablation, aggregates, cost, export, figures, grid, stats, tables
 from analysis.schema import LOWER_IS_BETTER, PAPER_CONVERGENCE, PAPER_LITERAL
 import fieldspec
 from algorithms.config import LearnerConfig
@@ -200,13 +200,20 @@ def paper_cost_lines(curves: pd.DataFrame, cfg: PipelineConfig, benchmarks: Path
             " scales to that scenario.", ""]
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def report_arguments(description: str) -> tuple[argparse.Namespace, PipelineConfig]:
+    """The command line every report step shares: the resolved config, the run's results
+    folder and the report folder (created)."""
+    parser = argparse.ArgumentParser(description=description)
     parser.add_argument("--config", required=True, type=Path)
     parser.add_argument("--results", required=True, type=Path)
     parser.add_argument("--reports", required=True, type=Path)
     args = parser.parse_args()
-    cfg = load(args.config)
+    args.reports.mkdir(parents=True, exist_ok=True)
+    return args, load(args.config)
+
+
+def main() -> None:
+    args, cfg = report_arguments(__doc__.splitlines()[0])
     out = args.reports
     episodes = pd.read_csv(args.results / "aggregate" / "episodes.csv")
     curves = pd.read_csv(args.results / "aggregate" / "curves.csv")
@@ -299,6 +306,7 @@ def main() -> None:
     if has_sensitivity:
         md += ["## Sensitivity to the values the paper leaves open", "", "![sensitivity](sensitivity.png)", ""]
     md += stat_lines
+    md += grid.grid_lines(summary, cfg, out)
     md += ablation.ablation_lines(ablations)
     gifs = sorted((out / "gifs").glob("*.gif"))
     if gifs:

@@ -85,7 +85,7 @@ properties:
   scenario:
     type: object
     additionalProperties: false
-    properties: &id003
+    properties: &id007
       n_agents:
         description: fleet size N_A
         type: integer
@@ -156,7 +156,7 @@ properties:
       sensor_model:
         description: 'true sonar model: the filter''s constant P_D, or Eq. 6''s P_D(d)=exp(-d/R_s) (exponential)'
         type: string
-        enum:
+        enum: &id001
         - exponential
         - constant
         default: constant
@@ -179,14 +179,14 @@ properties:
       start_layout:
         description: 'AUV start: evenly spaced on the bottom edge heading north, or random'
         type: string
-        enum:
+        enum: &id002
         - bottom_edge
         - random
         default: bottom_edge
       target_policy:
         description: target motion policy
         type: string
-        enum:
+        enum: &id003
         - evasive
         - random
         default: evasive
@@ -228,7 +228,7 @@ properties:
         description: 'the fleet''s log-odds map for f2, f3: the mean of the AUVs'' maps, or per cell the
           map of the AUV most certain about it (largest |Q|)'
         type: string
-        enum:
+        enum: &id004
         - mean
         - most_informed
         default: mean
@@ -274,7 +274,7 @@ properties:
         type: number
         default: 1.0
     description: EnvConfig keys common to every scenario
-    default: &id004 {}
+    default: &id008 {}
   sweeps:
     type: object
     additionalProperties: false
@@ -336,7 +336,7 @@ properties:
   learner:
     type: object
     additionalProperties: false
-    properties: &id001
+    properties: &id005
       episodes:
         description: training episodes N1
         type: integer
@@ -537,7 +537,7 @@ properties:
         minimum: 1
         default: 6144
     description: LearnerConfig keys for every MADDPG-family method (the training budget)
-    default: &id002 {}
+    default: &id006 {}
   ppo:
     type: object
     additionalProperties: false
@@ -647,6 +647,259 @@ properties:
               items:
                 type: number
               uniqueItems: true
+  grid:
+    type: object
+    additionalProperties: false
+    description: 'a factorial grid, {EnvConfig key: [values], ...}: every combination is a scenario (sharing
+      ids with the sweeps'' and the default scenario where they coincide), run by the heuristics and sweep_learners,
+      with a table and heat map per metric and method'
+    default: {}
+    properties:
+      n_agents:
+        type: array
+        minItems: 2
+        uniqueItems: true
+        items:
+          type: integer
+          minimum: 1
+      n_targets:
+        type: array
+        minItems: 2
+        uniqueItems: true
+        items:
+          type: integer
+          minimum: 1
+      area_width:
+        type: array
+        minItems: 2
+        uniqueItems: true
+        items:
+          type: number
+          exclusiveMinimum: 0
+      area_height:
+        type: array
+        minItems: 2
+        uniqueItems: true
+        items:
+          type: number
+          exclusiveMinimum: 0
+      grid_x:
+        type: array
+        minItems: 2
+        uniqueItems: true
+        items:
+          type: integer
+          minimum: 1
+      grid_y:
+        type: array
+        minItems: 2
+        uniqueItems: true
+        items:
+          type: integer
+          minimum: 1
+      auv_speed:
+        type: array
+        minItems: 2
+        uniqueItems: true
+        items:
+          type: number
+          exclusiveMinimum: 0
+      target_speed:
+        type: array
+        minItems: 2
+        uniqueItems: true
+        items:
+          type: number
+          minimum: 0
+      sonar_radius:
+        type: array
+        minItems: 2
+        uniqueItems: true
+        items:
+          type: number
+          exclusiveMinimum: 0
+      comm_radius:
+        type: array
+        minItems: 2
+        uniqueItems: true
+        items:
+          type: number
+          exclusiveMinimum: 0
+      safe_distance:
+        type: array
+        minItems: 2
+        uniqueItems: true
+        items:
+          type: number
+          exclusiveMinimum: 0
+      p_detect:
+        type: array
+        minItems: 2
+        uniqueItems: true
+        items:
+          type: number
+          exclusiveMinimum: 0
+          exclusiveMaximum: 1
+      p_false:
+        type: array
+        minItems: 2
+        uniqueItems: true
+        items:
+          type: number
+          exclusiveMinimum: 0
+          exclusiveMaximum: 1
+      sensor_model:
+        type: array
+        minItems: 2
+        uniqueItems: true
+        items:
+          type: string
+          enum: *id001
+      max_turn:
+        type: array
+        minItems: 2
+        uniqueItems: true
+        items:
+          type: number
+          maximum: 3.141592653589793
+          exclusiveMinimum: 0
+      dt:
+        type: array
+        minItems: 2
+        uniqueItems: true
+        items:
+          type: number
+          exclusiveMinimum: 0
+      max_cycles:
+        type: array
+        minItems: 2
+        uniqueItems: true
+        items:
+          type: integer
+          minimum: 1
+      start_layout:
+        type: array
+        minItems: 2
+        uniqueItems: true
+        items:
+          type: string
+          enum: *id002
+      target_policy:
+        type: array
+        minItems: 2
+        uniqueItems: true
+        items:
+          type: string
+          enum: *id003
+      target_wander:
+        type: array
+        minItems: 2
+        uniqueItems: true
+        items:
+          type: number
+          minimum: 0
+      target_turn_rate:
+        type: array
+        minItems: 2
+        uniqueItems: true
+        items:
+          type: number
+          minimum: 0
+      target_separation:
+        type: array
+        minItems: 2
+        uniqueItems: true
+        items:
+          type: number
+          minimum: 0
+      eta:
+        type: array
+        minItems: 2
+        uniqueItems: true
+        items:
+          type: number
+          maximum: 1
+          exclusiveMinimum: 0
+      xi:
+        type: array
+        minItems: 2
+        uniqueItems: true
+        items:
+          type: number
+          exclusiveMinimum: 0.5
+          exclusiveMaximum: 1
+      fusion_weight:
+        type: array
+        minItems: 2
+        uniqueItems: true
+        items:
+          type: number
+          minimum: 0
+          maximum: 1
+      fleet_map:
+        type: array
+        minItems: 2
+        uniqueItems: true
+        items:
+          type: string
+          enum: *id004
+      q_clip:
+        type: array
+        minItems: 2
+        uniqueItems: true
+        items:
+          type: number
+          exclusiveMinimum: 0
+      obs_pose:
+        type: array
+        minItems: 2
+        uniqueItems: true
+        items:
+          type: boolean
+      start_margin:
+        type: array
+        minItems: 2
+        uniqueItems: true
+        items:
+          type: number
+          minimum: 0
+      obs_size:
+        type: array
+        minItems: 2
+        uniqueItems: true
+        items:
+          type: integer
+          minimum: 1
+      w_uncertainty:
+        type: array
+        minItems: 2
+        uniqueItems: true
+        items:
+          type: number
+      w_exploration:
+        type: array
+        minItems: 2
+        uniqueItems: true
+        items:
+          type: number
+      w_detection:
+        type: array
+        minItems: 2
+        uniqueItems: true
+        items:
+          type: number
+      w_collision:
+        type: array
+        minItems: 2
+        uniqueItems: true
+        items:
+          type: number
+      w_boundary:
+        type: array
+        minItems: 2
+        uniqueItems: true
+        items:
+          type: number
   plugins:
     type: array
     description: 'your own evaluation policies, each {name, policy: ''package.module:Class'' or ''path/to/file.py:Class''}
@@ -725,12 +978,12 @@ properties:
         learner:
           type: object
           additionalProperties: false
-          properties: *id001
-          default: *id002
+          properties: *id005
+          default: *id006
         env:
           type: object
           additionalProperties: false
-          properties: *id003
-          default: *id004
+          properties: *id007
+          default: *id008
 $schema: https://json-schema.org/draft/2020-12/schema
 description: Config of the multi-AUV search benchmark pipeline (generated; do not edit).

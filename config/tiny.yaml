@@ -36,3 +36,6 @@ ablations:            # one variant, so CI covers the ablation path
   - {name: state_critic, method: per_cmaddpg, learner: {critic_reads_obs: false}}
 plugins:              # a policy from outside the package, by file path (runner/plugins.py)
   - {name: spiral, policy: "tests/plugin_policy.py:SpiralPolicy"}
+grid:                 # a 2 x 2 factorial grid, so CI covers the grid path
+  n_agents: [3, 6]
+  sonar_radius: [100.0, 200.0]

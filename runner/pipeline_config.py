@@ -60,6 +60,13 @@ def change_kind(learner: Mapping[str, Any], env: Mapping[str, Any]) -> str:
     return "setting"
 
 
+def json_key(env: Mapping[str, Any]) -> str:
+    """A scenario's identity: its resolved EnvConfig as sorted JSON."""
+    import json
+
+    return json.dumps(fieldspec.to_dict(EnvConfig.from_mapping(dict(env))), sort_keys=True)
+
+
 def _unique(where: str, values: list) -> None:
     seen, repeated = set(), []
     for v in values:
@@ -97,6 +104,9 @@ class PipelineConfig(fieldspec.Config):
     learner: dict = spec({}, "LearnerConfig keys for every MADDPG-family method (the training budget)")
     ppo: dict = spec({}, "PPOConfig keys for ps_ppo (its training budget)")
     sensitivity: dict = spec({}, "optional: {methods: [...], sweeps: [{key, values}]} over keys MODEL.md marks ours")
+    grid: dict = spec({}, "a factorial grid, {EnvConfig key: [values], ...}: every combination is a scenario "
+                          "(sharing ids with the sweeps' and the default scenario where they coincide), run by the "
+                          "heuristics and sweep_learners, with a table and heat map per metric and method")
     plugins: tuple[dict, ...] = spec((), "your own evaluation policies, each {name, policy: 'package.module:Class' "
                                          "or 'path/to/file.py:Class'} (runner/plugins.py): evaluated on every "
                                          "scenario on the same test seeds, in every table, as a heuristic is")
@@ -119,6 +129,7 @@ class PipelineConfig(fieldspec.Config):
                 if isinstance(entry, dict) and isinstance(entry.get("values"), list):
                     _unique(f"PipelineConfig.sensitivity.sweeps[{i}].values", entry["values"])
         EnvConfig.from_mapping(self.scenario)
+        self._check_grid()
         self._check_ablations()
         self._check_plugins()
         for key, values in self.sweeps.items():
@@ -180,6 +191,36 @@ class PipelineConfig(fieldspec.Config):
             if not variant.get("learner") and not variant.get("env"):
                 raise ValueError(f"{where}: changes nothing (no learner or env keys)")
 
+    def _check_grid(self) -> None:
+        for key, values in self.grid.items():
+            where = f"PipelineConfig.grid.{key}"
+            if key not in EnvConfig.__dataclass_fields__:
+                raise ValueError(f"{where}: not an EnvConfig key")
+            if not isinstance(values, list) or len(values) < 2:
+                raise ValueError(f"{where}: needs a list of at least two values")
+            _unique(where, values)
+        if self.grid and len(self.grid) < 2:
+            raise ValueError("PipelineConfig.grid: a factorial grid crosses at least two keys (one key is a sweep)")
+        for cell in self.grid_cells():
+            EnvConfig.from_mapping({**self.scenario, **cell})  # every cell must be a valid scenario
+
+    def grid_cells(self) -> list[dict[str, Any]]:
+        """Every combination of the grid's values, ``{key: value}``, in row-major order."""
+        import itertools
+
+        keys = list(self.grid)
+        return [dict(zip(keys, combo)) for combo in itertools.product(*(self.grid[k] for k in keys))]
+
+    def grid_scenario_ids(self) -> list[str]:
+        """The scenario id of each grid cell (:meth:`grid_cells` order): an existing scenario's
+        (the default, a sweep point) where the cell is the same scenario, else its own."""
+        known = {json_key({**self.scenario, **s["env"]}): sid for sid, s in self._base_scenarios().items()}
+        ids = []
+        for cell in self.grid_cells():
+            env = {**self.scenario, **cell}
+            ids.append(known.get(json_key(env), "grid-" + "+".join(f"{k}-{v:g}" for k, v in cell.items())))
+        return ids
+
     def _check_plugins(self) -> None:
         taken = set(ALL_METHODS) | {a.get("name") for a in self.ablations if isinstance(a, dict)}
         names = [p.get("name") if isinstance(p, dict) else None for p in self.plugins]
@@ -222,11 +263,19 @@ class PipelineConfig(fieldspec.Config):
         return {f"{prefix}{key}-{v:g}": {"sweep": sweep, "value": v, "env": {**self.scenario, key: v}}
                 for v in values if v != centre}
 
-    def scenarios(self) -> dict[str, dict[str, Any]]:
-        """Scenario id -> ``{"sweep", "value", "env"}``; ``default`` is the centre point."""
+    def _base_scenarios(self) -> dict[str, dict[str, Any]]:
         out = {"default": {"sweep": "default", "value": None, "env": dict(self.scenario)}}
         for key, values in self.sweeps.items():
             out.update(self._one_factor(key, values, "", key))
+        return out
+
+    def scenarios(self) -> dict[str, dict[str, Any]]:
+        """Scenario id -> ``{"sweep", "value", "env"}``; ``default`` is the centre point; the
+        grid's own cells (those that are no sweep point) have sweep ``grid``."""
+        out = self._base_scenarios()
+        for cell, sid in zip(self.grid_cells(), self.grid_scenario_ids()):
+            if sid not in out:
+                out[sid] = {"sweep": "grid", "value": None, "env": {**self.scenario, **cell}}
         return out
 
     def sensitivity_scenarios(self) -> dict[str, dict[str, Any]]:
@@ -305,6 +354,12 @@ def json_schema() -> dict[str, Any]:
     sens = props["sensitivity"]["properties"]
     sens["methods"]["uniqueItems"] = True
     sens["sweeps"]["items"]["properties"]["values"]["uniqueItems"] = True
+    props["grid"] = {
+        "type": "object", "additionalProperties": False, "description": props["grid"]["description"], "default": {},
+        "properties": {k: {"type": "array", "minItems": 2, "uniqueItems": True,
+                           "items": {k2: v for k2, v in env_props[k].items() if k2 not in ("description", "default")}}
+                       for k in env_props},
+    }
     props["plugins"] = {
         "type": "array", "description": props["plugins"]["description"], "default": [],
         "items": {"type": "object", "additionalProperties": False, "required": ["name", "policy"],

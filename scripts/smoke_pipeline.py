@@ -42,8 +42,13 @@ def main() -> None:
     variants = cfg.get("ablations", [])
     runs = (len(learned) * n_learned + len(heuristics)) + swept * (len(swept_learned) * n_learned + len(heuristics))
     runs += len(variants) * n_learned  # ablation variants: the default scenario, every seed
+    from runner.pipeline_config import PipelineConfig
+
+    pipeline = PipelineConfig.from_mapping(cfg)
+    grid_only = [s for s, v in pipeline.scenarios().items() if v["sweep"] == "grid"]  # cells that are no sweep point
+    runs += len(grid_only) * (len(swept_learned) * n_learned + len(heuristics))
     plugins = cfg.get("plugins", [])
-    runs += len(plugins) * (1 + swept)  # plug-ins: every scenario but the sensitivity points, as heuristics
+    runs += len(plugins) * (1 + swept + len(grid_only))  # plug-ins: every scenario but the sensitivity points
     expected = (runs + sens) * cfg["eval_episodes"]
     assert len(episodes) == expected, f"aggregate has {len(episodes)} rows, expected {expected}"
     table = pd.read_csv(reports / "table3_fleet_size.csv")
@@ -56,6 +61,10 @@ def main() -> None:
     summary = pd.read_csv(reports / "summary.csv")
     for plugin in plugins:
         assert plugin["name"] in set(summary.method), f"the summary has no row of plug-in {plugin['name']}"
+    if cfg.get("grid"):
+        assert (reports / "grid.csv").exists() and "## Factorial grid" in (reports / "report.md").read_text()
+        for metric in ("exploration_rate", "uncertainty"):
+            assert (reports / f"grid_{metric}.png").exists(), f"missing the grid's heat map of {metric}"
     if variants:
         ablations = pd.read_csv(reports / "ablations.csv")
         assert set(ablations.variant) == {v["name"] for v in variants}, "ablations.csv misses a variant"

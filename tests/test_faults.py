@@ -14,20 +14,11 @@ import yaml
 
 from runner.cli import evaluate_main, train_main
 from runner.files import OutputLock, remove_stale_temporaries, save_checkpoint
+from test_cli import _fails  # one-line failure check, shared
 
 TINY_ENV = ["--env", "n_agents=2", "max_cycles=10"]
 TINY_LEARNER = ["--learner", "episodes=2", "warmup_episodes=1", "batch_size=4", "buffer_capacity=50", "threads=1",
                 "eval_interval=0"]
-
-
-def _fails(main, argv, *needles):
-    with pytest.raises(SystemExit) as info:
-        main(argv)
-    message = str(info.value.code)
-    assert "\n" not in message and "Traceback" not in message, message
-    for needle in needles:
-        assert needle in message, message
-    return message
 
 
 def _argparse_fails(main, argv, capsys, *needles):

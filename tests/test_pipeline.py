@@ -17,6 +17,8 @@ from analysis.schema import EPISODE_COLUMNS, SERIES_COLUMNS
 from analysis.stats import bootstrap_ci
 from runner.pipeline_config import SCHEMA_PATH, PipelineConfig, schema_text
 
+from baselines.heuristics import HEURISTICS as HEURISTIC_METHODS
+
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = ["config/config.yaml", "config/tiny.yaml", "config/paper.yaml", "config/budget.yaml", "config/ablations.yaml"]
 
@@ -302,3 +304,22 @@ def test_a_learner_is_converged_only_when_every_seed_has_settled():
     assert seed_convergence(curves(settled, late))[0] == 45  # the latest seed decides
     episode, verdict = seed_convergence(curves(settled, rising))  # one seed still rises at its last point
     assert episode is None and verdict == "not converged within 65 episodes"
+
+
+def test_a_factorial_grid_resolves_to_every_combination_sharing_existing_scenarios():
+    cfg = PipelineConfig.from_mapping({**ABLATED, "sweeps": {"n_agents": [3, 6]}, "sweep_learners": ["per_cmaddpg"],
+                                       "grid": {"n_agents": [3, 6], "sonar_radius": [100.0, 200.0]}})
+    assert cfg.grid_cells() == [{"n_agents": 3, "sonar_radius": 100.0}, {"n_agents": 3, "sonar_radius": 200.0},
+                                {"n_agents": 6, "sonar_radius": 100.0}, {"n_agents": 6, "sonar_radius": 200.0}]
+    # (3, 200) is the fleet sweep's point and (6, 200) the default scenario: their runs are shared
+    assert cfg.grid_scenario_ids() == ["grid-n_agents-3+sonar_radius-100", "n_agents-3",
+                                       "grid-n_agents-6+sonar_radius-100", "default"]
+    jobs = pd.DataFrame(cfg.jobs())
+    own = jobs[jobs.scenario.str.startswith("grid-")]
+    assert set(own.method) == {"per_cmaddpg", *HEURISTIC_METHODS}  # the heuristics and sweep_learners
+    assert not jobs.duplicated().any()
+    for bad, needle in [({"n_agents": [3, 6]}, "two keys"), ({"n_agents": [3], "sonar_radius": [100.0, 200.0]},
+                                                            "two values"), ({"n_agentz": [1, 2], "eta": [0.9, 0.95]},
+                                                                            "n_agentz")]:
+        with pytest.raises(ValueError, match=needle):
+            PipelineConfig.from_mapping({"learner": ABLATED["learner"], "grid": bad})
