@@ -13,6 +13,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 import seaborn as sns  # noqa: E402
 
+from analysis.schema import PAPER_TABLE  # noqa: E402
 from analysis.tables import COLUMN_TITLES, sweep_rows  # noqa: E402
 from benchmark.metrics import PAPER_METRICS  # noqa: E402
 from runner.cli import ALL_METHODS  # noqa: E402
@@ -35,9 +36,12 @@ SWEEP_TITLES = {"n_agents": "fleet size N_A (AUVs)", "auv_speed": "AUV speed (m/
 # y-axis labels with units (f1 is a share of the area's cells, f2 a sum over cells of an
 # uncertainty in [0, 1], f3 a count of cells)
 METRIC_AXES = {"exploration_rate": "f1 exploration (share of cells)", "uncertainty": "f2 uncertainty (sum over cells)",
-               "detected_cells": "f3 detected cells (cells)"}
+               "detected_cells": "f3 detected cells (cells)", "targets_detected": "targets found (targets)"}
+# Figures 6-8 show what the paper's figures show: targets found (its "detected targets"), f1, f2
+SWEEP_FIGURE_METRICS = ("targets_detected", "exploration_rate", "uncertainty")
+PAPER_MARKER = {"marker": "X", "s": 70, "color": "black", "zorder": 5, "label": "per_cmaddpg (paper, Tables 3-5)"}
 # the sensitivity keys with their units
-KEY_TITLES = {"eta": "eta, detection probability (-)", "xi": "xi, detection threshold (-)",
+KEY_TITLES = {"eta": "eta, log-odds decay of unobserved cells (-)", "xi": "xi, detection threshold (-)",
               "obs_size": "L_o, observation side (cells)", "w_exploration": "w2, exploration weight (-)",
               "w_uncertainty": "w1, uncertainty weight (-)", "w_detection": "w3, detection weight (-)",
               "w_collision": "w4, collision weight (-)", "w_boundary": "w5, boundary weight (-)",
@@ -99,7 +103,8 @@ def seed_convergence(evaluated: pd.DataFrame, value: str = "eval_exploration_rat
     return max(episodes), f"converged by episode {max(episodes)} (every seed)"
 
 
-def figure5(curves: pd.DataFrame, out: Path, paper: dict[str, int]) -> pd.DataFrame:
+def figure5(curves: pd.DataFrame, out: Path, paper: dict[str, int],
+            levels: dict[str, float] | None = None) -> pd.DataFrame:
     """Left: the noise-free evaluated exploration rate f1 at the periodic evaluations (fixed
     seeds, ``eval_exploration_rate`` in ``curve.csv``); right: the training team return.
     Mean and 95% CI over seeds. Convergence episodes are read off the evaluated f1 where a
@@ -119,6 +124,11 @@ def figure5(curves: pd.DataFrame, out: Path, paper: dict[str, int]) -> pd.DataFr
     if not evaluated.empty:
         sns.lineplot(evaluated, x="episode", y="eval_exploration_rate", hue="method", palette=palette,
                      errorbar=("ci", 95), marker="o", ax=ax_eval, legend=False)
+    for k, (method, level) in enumerate(sorted((levels or {}).items())):  # the heuristics' f1, for reference
+        ax_eval.axhline(level, ls=("--", "-.", ":", (0, (1, 3)))[k % 4], lw=1, color=METHOD_COLOURS[method],
+                        label=f"{method} (test seeds)")
+    if levels:
+        ax_eval.legend(fontsize=7, loc="lower right", title="heuristics", title_fontsize=7)
     ax_eval.set_title("evaluated exploration rate f1 (noise-free, validation seeds)")
     ax_eval.set_ylabel(METRIC_AXES["exploration_rate"])
     sns.lineplot(df, x="episode", y="smoothed_return", hue="method", palette=palette, errorbar=("ci", 95),
@@ -179,15 +189,20 @@ def sweep_figures(summary: pd.DataFrame, centres: dict[str, float], out: Path) -
             continue
         fig, axes = plt.subplots(1, 3, figsize=(13, 4.2), layout="constrained")
         palette = METHOD_COLOURS
-        for ax, metric in zip(axes, PAPER_METRICS):
+        paper = {v: vals for (k, v), vals in PAPER_TABLE.items() if k == key}  # (targets, f1, f2) per value
+        for ax, metric in zip(axes, SWEEP_FIGURE_METRICS):
             _metric_lines(ax, rows, metric, SWEEP_TITLES[key], palette)
+            column = {"targets_detected": 0, "exploration_rate": 1, "uncertainty": 2}[metric]
+            ax.scatter(list(paper), [vals[column] for vals in paper.values()], **PAPER_MARKER)
         _legend_below(fig, axes)
         fig.suptitle(f"Paper metrics against {SWEEP_TITLES[key]}: mean and 95% bootstrap CI over runs "
                      "(learners: training seeds; heuristics: evaluation episodes)", fontsize=10)
         _save(fig, out, name)
 
 
-def sensitivity_figure(summary: pd.DataFrame, out: Path) -> bool:
+def sensitivity_figure(summary: pd.DataFrame, out: Path, defaults: dict[str, float] | None = None) -> bool:
+    """One row per sensitivity key: the methods' metrics at each swept value and, where
+    ``defaults`` gives the key's value in the default scenario, at that value too."""
     rows = summary[summary.sweep.str.startswith("sensitivity:") | (summary.sweep == "default")]
     keys = sorted({s.split(":", 1)[1] for s in rows.sweep.unique() if s.startswith("sensitivity:")})
     if not keys:
@@ -195,10 +210,13 @@ def sensitivity_figure(summary: pd.DataFrame, out: Path) -> bool:
     fig, axes = plt.subplots(len(keys), 3, figsize=(13, 3.0 * len(keys) + 0.8), squeeze=False, layout="constrained")
     for i, key in enumerate(keys):
         sub = rows[rows.sweep == f"sensitivity:{key}"]
+        if defaults and key in defaults:  # the default scenario is the key's default point
+            centre = rows[(rows.sweep == "default") & rows.method.isin(sub.method.unique())].copy()
+            sub = pd.concat([sub, centre.assign(value=defaults[key])], ignore_index=True)
         for j, metric in enumerate(PAPER_METRICS):
             _metric_lines(axes[i, j], sub, metric, KEY_TITLES.get(key, key), METHOD_COLOURS)
     _legend_below(fig, axes)
-    fig.suptitle("Sensitivity to the values the paper leaves open: one row per key, the default value excluded; "
+    fig.suptitle("Sensitivity to the values the paper leaves open: one row per key, its default value included; "
                  "mean and 95% bootstrap CI over evaluation episodes", fontsize=10)
     _save(fig, out, "sensitivity")
     return True

@@ -22,7 +22,8 @@ def main() -> None:
     env = AUVSearchEnv(load_scenario(args.scenario, None), render_mode="rgb_array")
     policy = make_policy(args.method, args.policy)
     seed = evaluation_seeds(1)[0]
-    save_gif(env, policy.act, args.out, seed=seed, every=args.every, on_reset=lambda: policy.reset(env, seed=seed))
+    save_gif(env, policy.act, args.out, seed=seed, every=args.every, on_reset=lambda: policy.reset(env, seed=seed),
+             caption=f"{args.method} (test seed {seed})")
     print(f"wrote {args.out}")
 
 

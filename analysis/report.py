@@ -17,7 +17,7 @@ from baselines.heuristics import HEURISTICS
 from benchmark.config import EnvConfig
 from benchmark.metrics import METRIC_NAMES, PAPER_METRICS, PER_AUV_FIGURES
 from runner.files import atomic_write_bytes, write_table
-from runner.pipeline_config import SWEEP_KEYS, PipelineConfig, load
+from runner.pipeline_config import SENSITIVITY_KEYS, SWEEP_KEYS, PipelineConfig, load
 from runner.provenance import git_commit, provenance
 
 PAPER_BUDGET = {"episodes": 1000, "warmup_episodes": 100, "max_cycles": 500, "batch_size": 256,
@@ -225,10 +225,12 @@ def main() -> None:
     summary = stats.summarise(episodes, METRIC_NAMES + ("team_return",) + PER_AUV_FIGURES)
     write_table(out / "summary.csv", summary)
     written = tables.write_sweep_tables(summary, centres, out)
-    conv = figures.figure5(curves, out, PAPER_CONVERGENCE)
+    f1_default = summary[(summary.scenario == "default") & (summary.metric == "exploration_rate")]
+    levels = dict(zip(f1_default.method, f1_default["mean"]))
+    conv = figures.figure5(curves, out, PAPER_CONVERGENCE, {m: v for m, v in levels.items() if m in HEURISTICS})
     write_table(out / "convergence.csv", conv)
     figures.sweep_figures(summary, centres, out)
-    has_sensitivity = figures.sensitivity_figure(summary, out)
+    has_sensitivity = figures.sensitivity_figure(summary, out, {k: getattr(base, k) for k in SENSITIVITY_KEYS})
     stat_lines = aggregate_statistics(episodes, cfg, out)
     ablations = ablation.ablation_table(episodes, cfg.variants())
     if cfg.ablations:

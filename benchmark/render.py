@@ -79,7 +79,9 @@ class Renderer:
             leg.get_frame().set_facecolor("0.85")
             self._legend_drawn = True
         m = env.metrics()
+        caption = getattr(env, "render_caption", None)  # what the frames show, e.g. the method (save_gif)
         self.fig.suptitle(
+            (f"{caption}   " if caption else "") +
             f"t = {env.t}   exploration {m['exploration_rate']:.3f}   uncertainty {m['uncertainty']:.1f}   "
             f"targets detected {int(m['targets_detected'])}/{cfg.n_targets}",
             fontsize=10,
@@ -110,17 +112,20 @@ def save_gif(
     every: int = 5,
     fps: int = 10,
     on_reset: Callable[[], None] | None = None,
+    caption: str | None = None,
 ) -> Path:
     """Run one episode of ``policy`` (observations -> actions) and write every ``every``-th
     frame to an animated GIF at ``path`` (written to a temp file, then renamed).
 
-    ``on_reset`` runs right after ``env.reset``, for policies that read the fresh episode.
+    ``on_reset`` runs right after ``env.reset``, for policies that read the fresh episode;
+    ``caption`` (the method, say) heads every frame.
     """
     from PIL import Image
 
     if env.render_mode != "rgb_array":
         raise ValueError("save_gif needs an env made with render_mode='rgb_array'")
     path = Path(path)
+    env.render_caption = caption
     obs, _ = env.reset(seed=seed)
     if on_reset is not None:
         on_reset()
