@@ -136,20 +136,9 @@ class Progress:
 def _tensorboard_writers(folder: str | Path | None, method: str, seeds: list[int]) -> list:
     if folder is None:
         return []
-    from torch.utils.tensorboard import SummaryWriter
+    from runner.tensorboard import writer
 
-    return [SummaryWriter(log_dir=str(Path(folder) / f"{method}_seed{s}")) for s in seeds]
-
-
-def _log_scalars(writer, row: dict, episode: int) -> None:
-    """Every numeric, finite curve column of one episode (losses, diagnostics, metrics,
-    the periodic evaluation's eval_* columns when there is one)."""
-    for key, value in row.items():
-        if key in ("seed", "episode") or isinstance(value, (bool, np.bool_, str)):
-            continue
-        if isinstance(value, (int, float, np.integer, np.floating)) and np.isfinite(value):
-            tag = ("eval/" + key[5:]) if key.startswith("eval_") else ("train/" + key)
-            writer.add_scalar(tag, float(value), episode)
+    return [writer(folder, f"{method}_seed{s}") for s in seeds]
 
 
 def train_learner(
@@ -244,8 +233,10 @@ def train_learners(
                     best[k] = {"episode": ep, "score": score, "actor": {n: t.detach().clone() for n, t in learner.policy_state_dict(k)["actor"].items()}}
             row["wall_s"] = (time.perf_counter() - started) / len(seeds)  # each seed's share of the step
             curves[k].append(row)
-            if writers:
-                _log_scalars(writers[k], row, ep)
+            if writers:  # the suite's one dialect (runner.tensorboard), against environment steps
+                from runner.tensorboard import log_episode
+
+                log_episode(writers[k], row, (ep + 1) * steps, len(names))
             warn_if_saturated(row, method, seed)
         progress.update(ep, curves[0][-1])
         if (ep + 1) % checkpoint_every == 0 or ep + 1 == cfg.episodes:

@@ -54,7 +54,7 @@ def train_ppo(env_cfg: EnvConfig, cfg: PPOConfig, seed: int, out_dir: str | Path
     """Train PS-PPO; ``stop_after`` ends early, as a kill would, after that many new
     episodes (for tests of resume); ``tensorboard`` also writes SB3's own log there."""
     from stable_baselines3.common.callbacks import BaseCallback
-    from stable_baselines3.common.logger import Logger, configure
+    from stable_baselines3.common.logger import Logger
     from stable_baselines3.common.utils import set_random_seed
 
     torch.set_num_threads(cfg.threads)
@@ -91,6 +91,12 @@ def train_ppo(env_cfg: EnvConfig, cfg: PPOConfig, seed: int, out_dir: str | Path
         def __init__(self) -> None:
             super().__init__()
             self.returns = np.zeros(n_agents)
+            # the suite's TensorBoard dialect (runner.tensorboard): environment steps, shared tags
+            self.tb = None
+            if tensorboard:
+                from runner.tensorboard import writer
+
+                self.tb = writer(tensorboard, f"ps_ppo_seed{seed}")
 
         def _on_rollout_start(self) -> None:
             if self.model.num_timesteps % (steps * n_agents) or not curve:
@@ -99,6 +105,10 @@ def train_ppo(env_cfg: EnvConfig, cfg: PPOConfig, seed: int, out_dir: str | Path
             stats = self.model.logger.name_to_value
             if "train/loss" in stats and "entropy_loss" not in curve[-1]:
                 curve[-1].update({k: float(stats[f"train/{k}"]) for k in SB3_STATS if f"train/{k}" in stats})
+                if self.tb is not None:
+                    for k in SB3_STATS:
+                        if f"train/{k}" in stats:
+                            self.tb.add_scalar(f"train/{k}", float(stats[f"train/{k}"]), done * steps)
             if done > start and done % cfg.checkpoint_every == 0:
                 save_checkpoint(checkpoint_path, {
                     "identity": identity, "episodes": done, "curve": curve,
@@ -114,6 +124,13 @@ def train_ppo(env_cfg: EnvConfig, cfg: PPOConfig, seed: int, out_dir: str | Path
                 curve.append({"method": "ps_ppo", "seed": seed, "episode": episode,
                               "team_return": float(self.returns.sum()),
                               **{f"return_auv_{i}": float(r) for i, r in enumerate(self.returns)}})
+                if self.tb is not None:
+                    from runner.tensorboard import log_episode
+
+                    infos = self.locals.get("infos") or [{}]
+                    final = (infos[0] or {}).get("metrics", {})  # the env's metrics after the episode's last step
+                    log_episode(self.tb, {**curve[-1], **{m: v for m, v in final.items() if v is not None}},
+                                (episode + 1) * steps, n_agents)
                 self.returns[:] = 0.0
                 if (episode + 1) % 10 == 0 or episode + 1 == cfg.episodes:
                     print(f"[ps_ppo seed {seed}] episode {episode + 1}/{cfg.episodes}  "
@@ -124,8 +141,8 @@ def train_ppo(env_cfg: EnvConfig, cfg: PPOConfig, seed: int, out_dir: str | Path
 
     # The curve, SB3's statistics in it and the progress lines are the record; SB3's default
     # logger would leave an empty SB3-<date> folder in the temp dir on every call of learn()
-    model.set_logger(configure(str(Path(tensorboard) / f"ps_ppo_seed{seed}"), ["tensorboard"]) if tensorboard
-                     else Logger(folder=None, output_formats=[]))
+    # (TensorBoard: the Recorder writes SB3's statistics in the suite's dialect, at environment steps)
+    model.set_logger(Logger(folder=None, output_formats=[]))
     remaining = total - model.num_timesteps
     if remaining > 0:
         model.learn(total_timesteps=remaining, callback=Recorder(), reset_num_timesteps=False)

@@ -59,6 +59,13 @@ def main() -> None:
     for method in cfg["methods"]:
         assert (reports / "gifs" / f"{method}.gif").exists(), f"missing GIF of {method}"
     summary = pd.read_csv(reports / "summary.csv")
+    # the report's numbers are an aggregation of the evaluated episodes: recompute every mean
+    for (method, scenario), g in episodes.groupby(["method", "scenario"]):
+        by_run = g.groupby("seed") if g.seed.nunique() > 1 else None
+        for metric in ("exploration_rate", "uncertainty", "targets_detected"):
+            expected = (by_run[metric].mean().mean() if by_run is not None else g[metric].mean())
+            row = summary[(summary.method == method) & (summary.scenario == scenario) & (summary.metric == metric)]
+            assert len(row) == 1 and abs(float(row["mean"].iloc[0]) - expected) < 1e-9, (method, scenario, metric)
     for plugin in plugins:
         assert plugin["name"] in set(summary.method), f"the summary has no row of plug-in {plugin['name']}"
     if cfg.get("grid"):

@@ -175,9 +175,19 @@ def test_tensorboard_logs_every_curve_column_of_both_learner_kinds(tmp_path):
     curve = train_learner("maddpg", ENV, _cfg("maddpg", eval_interval=1), 0, tmp_path / "m", tensorboard=tb)
     events = EventAccumulator(str(tb / "maddpg_seed0")).Reload()
     tags = set(events.Tags()["scalars"])
-    assert {"train/critic_loss", "train/saturation", "train/team_return", "eval/exploration_rate"} <= tags
-    assert [e.value for e in events.Scalars("train/team_return")] == pytest.approx(curve.team_return.tolist())
-    train_ppo(EnvConfig(n_agents=2, max_cycles=20), PPOConfig(episodes=2, n_steps=20, batch_size=20, n_epochs=1,
-                                                              threads=1), 0, tmp_path / "p", tensorboard=tb)
-    ppo_tags = set(EventAccumulator(str(tb / "ps_ppo_seed0")).Reload().Tags()["scalars"])
-    assert {"train/approx_kl", "train/entropy_loss", "train/explained_variance"} <= ppo_tags
+    shared = {"rollout/ep_rew_mean", "rollout/team_return", "episode/exploration_rate", "episode/uncertainty",
+              "episode/targets_detected"}
+    assert shared | {"train/critic_loss", "train/saturation", "eval/exploration_rate"} <= tags
+    team = events.Scalars("rollout/team_return")
+    assert [e.value for e in team] == pytest.approx(curve.team_return.tolist())
+    steps = ENV.max_cycles
+    assert [e.step for e in team] == [steps * (k + 1) for k in range(len(curve))]  # environment steps
+    ppo_env = EnvConfig(n_agents=2, max_cycles=20)
+    ppo_curve = train_ppo(ppo_env, PPOConfig(episodes=2, n_steps=20, batch_size=20, n_epochs=1, threads=1), 0,
+                          tmp_path / "p", tensorboard=tb)
+    ppo = EventAccumulator(str(tb / "ps_ppo_seed0")).Reload()
+    ppo_tags = set(ppo.Tags()["scalars"])
+    assert shared | {"train/approx_kl", "train/entropy_loss", "train/explained_variance"} <= ppo_tags
+    rew = ppo.Scalars("rollout/ep_rew_mean")  # the same tag and axis as the MADDPG family's
+    assert [e.step for e in rew] == [20, 40]
+    assert [e.value for e in rew] == pytest.approx((ppo_curve.team_return / 2).tolist())
