@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -195,8 +196,11 @@ def test_marl_eval_export_has_marl_evals_layout():
     assert runs["run_1"]["absolute_metrics"]["return"] == [3.0, 4.0]
     assert runs["run_0"]["step_0"] == {"step_count": 1000, "return": [7.0], "exploration_rate": [0.4],
                                        "uncertainty": [50.0], "detected_cells": [0.0], "targets_detected": [1.0]}
+    # a heuristic's one run holds its evaluation as a single step at no training, which
+    # marl-eval's plot_single_task needs (a run without step_0 raised KeyError there)
     greedy = data["auv_search"]["default"]["greedy"]
-    assert list(greedy) == ["run_0"] and list(greedy["run_0"]) == ["absolute_metrics"]
+    assert list(greedy) == ["run_0"] and sorted(greedy["run_0"]) == ["absolute_metrics", "step_0"]
+    assert greedy["run_0"]["step_0"]["step_count"] == 0 and greedy["run_0"]["step_0"]["return"] == [5.0, 6.0]
 
 
 @pytest.mark.parametrize("path", CONFIGS)
@@ -323,3 +327,67 @@ def test_a_factorial_grid_resolves_to_every_combination_sharing_existing_scenari
                                                                             "n_agentz")]:
         with pytest.raises(ValueError, match=needle):
             PipelineConfig.from_mapping({"learner": ABLATED["learner"], "grid": bad})
+
+
+def _export_inputs():
+    rows, curves = [], []
+    for method, seeds in (("per_cmaddpg", (0, 1)), ("maddpg", (0, 1)), ("ps_ppo", (0, 1)), ("lawnmower", (0,))):
+        scenarios = ("default", "n_agents-3") if method in ("per_cmaddpg", "lawnmower") else ("default",)
+        for scenario in scenarios:
+            for seed in seeds:
+                for k in range(3):
+                    rows.append({"method": method, "scenario": scenario, "seed": seed, "episode": k,
+                                 "team_return": 100.0 + k, "exploration_rate": 0.5 + 0.01 * k + 0.1 * seed,
+                                 "uncertainty": 50.0 - k, "detected_cells": 3.0, "targets_detected": 2.0})
+                if method == "lawnmower":
+                    continue
+                for ep in range(4):
+                    evaluated = method != "ps_ppo" and ep % 2 == 1
+                    curves.append({"method": method, "scenario": scenario, "seed": seed, "episode": ep,
+                                   "team_return": 90.0 + ep, **{f"eval_{c}": (0.4 + 0.1 * ep if evaluated else np.nan)
+                                                                for c in ("team_return", "exploration_rate",
+                                                                          "uncertainty", "detected_cells",
+                                                                          "targets_detected")}})
+    return pd.DataFrame(rows), pd.DataFrame(curves)
+
+
+def test_each_marl_eval_export_is_a_set_marl_eval_can_compare(tmp_path):
+    """What marl-eval's DiagnoseData checks: in each file every algorithm ran every task, with
+    the same runs and the same number of steps, each step with a step_count."""
+    import json
+
+    from analysis.export import write_marl_eval_json
+
+    episodes, curves = _export_inputs()
+    write_marl_eval_json(tmp_path / "marl_eval.json", episodes, curves, {"default": 500, "n_agents-3": 500})
+    files = sorted(tmp_path.glob("marl_eval_*.json"))
+    assert [f.stem for f in files] == ["marl_eval_learners", "marl_eval_learners_grid", "marl_eval_trained_final",
+                                       "marl_eval_untrained"]
+    for f in files:
+        data = json.loads(f.read_text())["auv_search"]
+        algorithms = {task: sorted(algos) for task, algos in data.items()}
+        assert len({tuple(a) for a in algorithms.values()}) == 1, (f.name, algorithms)
+        shapes = {(len(runs), tuple(len(run) for run in runs.values()))
+                  for algos in data.values() for runs in algos.values()}
+        assert len(shapes) == 1, (f.name, shapes)
+        for algos in data.values():
+            for runs in algos.values():
+                for run in runs.values():
+                    assert all("step_count" in v for k, v in run.items() if k.startswith("step_")), f.name
+    learners = json.loads((tmp_path / "marl_eval_learners.json").read_text())["auv_search"]["default"]
+    assert [s["step_count"] for k, s in learners["maddpg"]["run_0"].items() if k != "absolute_metrics"] == [1000, 2000]
+
+
+@pytest.mark.skipif("AUV_MARL_EVAL_PYTHON" not in os.environ,
+                    reason="set AUV_MARL_EVAL_PYTHON to a python with marl-eval (scripts/marl_eval_check.py)")
+def test_marl_evals_own_pipeline_loads_and_plots_the_exports(tmp_path):
+    import subprocess
+
+    from analysis.export import write_marl_eval_json
+
+    episodes, curves = _export_inputs()
+    write_marl_eval_json(tmp_path / "marl_eval.json", episodes, curves, {"default": 500, "n_agents-3": 500})
+    done = subprocess.run([os.environ["AUV_MARL_EVAL_PYTHON"], str(ROOT / "scripts/marl_eval_check.py"), str(tmp_path)],
+                          capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert done.stdout.count(": ok,") == 4, done.stdout
