@@ -23,6 +23,8 @@ BenchMARL's centralised critics read, as ours do) are flattened. All AUVs form o
 from __future__ import annotations
 
 import copy
+import dataclasses
+from pathlib import Path
 from typing import Callable
 
 import numpy as np
@@ -37,6 +39,9 @@ try:  # the optional extra
     from torchrl.envs import EnvBase, PettingZooWrapper
 except ImportError as err:  # pragma: no cover - exercised only without the extra
     raise ImportError("runner.benchmarl_task needs BenchMARL: pip install -e '.[benchmarl]'") from err
+
+
+CONF_DIR = Path(__file__).resolve().parent / "benchmarl_conf"  # the task's YAML, as BenchMARL's own tasks ship it
 
 
 class FlatObservations(BaseParallelWrapper):
@@ -145,3 +150,43 @@ class AUVSearchTask(Task):
     @staticmethod
     def associated_class():
         return AUVSearchClass
+
+    def get_from_yaml(self, path: str | None = None) -> TaskClass:
+        """The task with the config of its YAML (``runner/benchmarl_conf/task/auv_search/<task>.yaml``,
+        shipped as BenchMARL's own tasks ship theirs), or of ``path``."""
+        from benchmarl.environments.common import _read_yaml_config
+
+        path = path or str(CONF_DIR / "task" / "auv_search" / f"{self.name.lower()}.yaml")
+        config = _read_yaml_config(path)
+        return self.get_task(config=AuvSearchTaskConfig(**config).__dict__)
+
+
+# BenchMARL's TaskConfig of this task: the EnvConfig fields, typed and defaulted as there
+# (BenchMARL type-checks a task's YAML against it and Hydra's ConfigStore holds it).
+AuvSearchTaskConfig = dataclasses.make_dataclass(
+    "AuvSearchTaskConfig",
+    [(f.name, f.type, dataclasses.field(default=f.default)) for f in dataclasses.fields(EnvConfig)],
+)
+
+
+def register() -> None:
+    """Make BenchMARL (its task registry, type checks and Hydra's config store) know the
+    tasks ``auv_search/auv_search`` and ``auv_search/auv_search_no_state``."""
+    import benchmarl.environments as environments
+
+    for task in AUVSearchTask:
+        full = f"auv_search/{task.name.lower()}"
+        environments.task_config_registry[full] = task
+        environments._task_class_registry[full.replace("/", "_")] = AuvSearchTaskConfig
+    try:
+        from hydra.core.config_store import ConfigStore
+
+        store = ConfigStore.instance()
+        for task in AUVSearchTask:
+            store.store(name=f"auv_search_{task.name.lower()}_config", group="task",
+                        node=AuvSearchTaskConfig)
+    except ImportError:  # pragma: no cover - hydra comes with BenchMARL
+        pass
+
+
+register()

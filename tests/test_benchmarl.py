@@ -158,3 +158,43 @@ def test_a_negative_policy_reg_is_refused():
 
     with pytest.raises(ValueError, match="policy_reg"):
         RegularisedMaddpgConfig(**dataclasses.asdict(MaddpgConfig.get_from_yaml()), policy_reg=-1.0)
+
+
+def test_benchmarls_three_entry_points_load_the_task(tmp_path):
+    """get_from_yaml (the YAML shipped as BenchMARL's own tasks ship theirs), Benchmark, and
+    Hydra's `python -m benchmarl.run task=auv_search/auv_search`, each for one tiny iteration."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    import torch
+    from benchmarl.algorithms import MaddpgConfig
+    from benchmarl.benchmark import Benchmark
+    from benchmarl.models.mlp import MlpConfig
+
+    from benchmark.config import EnvConfig
+    from runner.benchmarl_task import AUVSearchTask
+
+    torch.set_num_threads(1)
+    task = AUVSearchTask.AUV_SEARCH.get_from_yaml()
+    assert task.config == {k: getattr(EnvConfig(), k) for k in task.config}  # every key at its default
+    task.config.update(n_agents=2, max_cycles=20)
+    exp = _experiment_config(tmp_path)
+    exp.max_n_iters = 1
+    benchmark = Benchmark(algorithm_configs=[MaddpgConfig.get_from_yaml()], tasks=[task], seeds={0},
+                          model_config=MlpConfig.get_from_yaml(), critic_model_config=MlpConfig.get_from_yaml(),
+                          experiment_config=exp)
+    benchmark.run_sequential()
+    root = Path(__file__).resolve().parents[1]
+    args = ["algorithm=mappo", "task=auv_search/auv_search", "task.n_agents=2", "task.max_cycles=20",
+            "experiment.max_n_iters=1", "experiment.loggers=[]", "experiment.on_policy_collected_frames_per_batch=40",
+            "experiment.on_policy_n_envs_per_worker=1", "experiment.on_policy_minibatch_size=20",
+            "experiment.on_policy_n_minibatch_iters=1", "experiment.evaluation=false",
+            "experiment.checkpoint_at_end=false", "experiment.create_json=false", f"experiment.save_folder={tmp_path}",
+            "experiment.train_device=cpu", "experiment.sampling_device=cpu", "experiment.buffer_device=cpu",
+            f"hydra.run.dir={tmp_path / 'hydra'}"]
+    done = subprocess.run([sys.executable, "-m", "benchmarl.run", *args], cwd=root, capture_output=True, text=True,
+                          env={**os.environ, "OMP_NUM_THREADS": "1"}, timeout=600)
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert "mean return" in done.stderr + done.stdout
