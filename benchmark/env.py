@@ -338,11 +338,16 @@ class AUVSearchEnv(ParallelEnv):
         maps[:, 3, :n_c] = self._p
         # one flat gather: offset of (agent, channel) rows plus each AUV's crop indices
         index = self._row_offsets + self.grid.crop_index[self._cells][:, None, :]
-        lo = self.cfg.obs_size
-        crops = maps.ravel().take(index).reshape(len(self._cells), 4, lo, lo)
+        lo, n = self.cfg.obs_size, len(self._cells)
         if not self.cfg.obs_pose:
-            return crops
+            return maps.ravel().take(index).reshape(n, 4, lo, lo)
+        # one fresh array (observations handed out must not alias the next step's), filled in
+        # place: the crops in its first four channels, the pose planes after (the same values
+        # as joining the two: computed in float64, rounded once to float32)
+        out = np.empty((n, 8, lo, lo), dtype=np.float32)
+        out[:, :4] = maps.ravel().take(index).reshape(n, 4, lo, lo)
         pose = np.stack([np.cos(self._heading), np.sin(self._heading),
-                         self._pos[:, 0] / self.cfg.area_width, self._pos[:, 1] / self.cfg.area_height], axis=1)
-        planes = np.broadcast_to(pose.astype(np.float32)[:, :, None, None], (len(pose), 4, lo, lo))
-        return np.concatenate([crops, planes], axis=1)
+                         self._pos[:, 0] / self.cfg.area_width, self._pos[:, 1] / self.cfg.area_height],
+                        axis=1).astype(np.float32)
+        out[:, 4:] = pose[:, :, None, None]
+        return out
