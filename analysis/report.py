@@ -171,7 +171,8 @@ def paper_cost_lines(curves: pd.DataFrame, cfg: PipelineConfig, benchmarks: Path
             lines += ["## What the paper's budget costs (config/paper.yaml)", "",
                       f"From a quiet benchmark (`{record.get('script')} --record`, {record.get('date', '?')}, on"
                       f" {machine.get('cpu_model', '?')} ({machine.get('torch_cpu_capability', '?')}),"
-                      f" {record.get('threads')} thread, nothing else running): a full training step of"
+                      f" {record.get('threads')} thread; {record.get('conditions', 'conditions not recorded')}):"
+                      " a full training step of"
                       f" {record.get('method')} at batch {record.get('batch_size')}, one update per step, takes "
                       + ", ".join(f"{record['agents'][str(n)]['batched_ms_per_step']:.0f} ms at {n} AUVs"
                                   for n in per_n.index)
