@@ -36,6 +36,7 @@ from benchmark.env import AUVSearchEnv
 
 try:  # the optional extra
     from benchmarl.environments.common import Task, TaskClass
+    from benchmarl.experiment.callback import Callback
     from torchrl.envs import EnvBase, PettingZooWrapper
 except ImportError as err:  # pragma: no cover - exercised only without the extra
     raise ImportError("runner.benchmarl_task needs BenchMARL: pip install -e '.[benchmarl]'") from err
@@ -167,6 +168,38 @@ AuvSearchTaskConfig = dataclasses.make_dataclass(
     "AuvSearchTaskConfig",
     [(f.name, f.type, dataclasses.field(default=f.default)) for f in dataclasses.fields(EnvConfig)],
 )
+
+
+SEARCH_METRICS = ("exploration_rate", "uncertainty", "targets_detected", "detected_cells", "detection_recall")
+
+
+def episode_metrics(rollout, group: str = "auv") -> dict[str, float]:
+    """The fleet's metrics at the end of an evaluation rollout (its first done, or its last
+    step): what the env's info carries, the same for every AUV of the group."""
+    done = rollout.get(("next", "done")).reshape(rollout.batch_size[0], -1).any(-1).nonzero()
+    last = int(done[0, 0]) if done.numel() else rollout.batch_size[0] - 1
+    info = rollout.get(("next", group, "info"))
+    return {k: float(info.get(k)[last].float().mean()) for k in SEARCH_METRICS if k in info.keys()}
+
+
+class SearchMetrics(Callback):
+    """A BenchMARL callback that logs f1, f2, targets found, f3 and recall of every evaluation
+    (``eval/auv/<metric>``, the mean over its rollouts) beside BenchMARL's reward: pass
+    ``callbacks=[SearchMetrics()]`` to ``Experiment``."""
+
+    last: dict[str, float] = {}
+
+    def on_evaluation_end(self, rollouts) -> None:
+        per_rollout = [episode_metrics(r) for r in rollouts]
+        if not per_rollout:
+            return
+        self.last = {f"eval/auv/{k}": float(np.mean([m[k] for m in per_rollout])) for k in per_rollout[0]}
+        self.experiment.logger.log(self.last, step=self.experiment.n_iters_performed)
+
+
+def search_metrics_callback() -> SearchMetrics:
+    """:class:`SearchMetrics`, for ``Experiment(callbacks=[...])``."""
+    return SearchMetrics()
 
 
 def register() -> None:

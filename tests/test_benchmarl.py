@@ -198,3 +198,25 @@ def test_benchmarls_three_entry_points_load_the_task(tmp_path):
                           env={**os.environ, "OMP_NUM_THREADS": "1"}, timeout=600)
     assert done.returncode == 0, done.stderr[-3000:]
     assert "mean return" in done.stderr + done.stdout
+
+
+def test_benchmarls_evaluation_logs_the_search_metrics(tmp_path):
+    import torch
+    from benchmarl.algorithms import MaddpgConfig
+    from benchmarl.experiment import Experiment
+    from benchmarl.models.mlp import MlpConfig
+
+    from runner.benchmarl_task import AUVSearchTask, search_metrics_callback
+
+    torch.set_num_threads(1)
+    exp = _experiment_config(tmp_path)
+    exp.max_n_iters = 1
+    exp.evaluation, exp.evaluation_interval, exp.evaluation_episodes = True, 40, 2
+    exp.loggers = ["csv"]
+    callback = search_metrics_callback()
+    experiment = Experiment(task=AUVSearchTask.AUV_SEARCH.get_task({"n_agents": 2, "max_cycles": 20}),
+                            algorithm_config=MaddpgConfig.get_from_yaml(), model_config=MlpConfig.get_from_yaml(),
+                            critic_model_config=MlpConfig.get_from_yaml(), seed=0, config=exp, callbacks=[callback])
+    experiment.run()
+    assert {"eval/auv/exploration_rate", "eval/auv/uncertainty", "eval/auv/targets_detected"} <= set(callback.last)
+    assert 0.0 < callback.last["eval/auv/exploration_rate"] <= 1.0
