@@ -155,6 +155,7 @@ class _CompiledOnUse:
 
     def __init__(self, fn: Callable[..., torch.Tensor]):
         self.fn, self.compiled, self.failed = fn, None, False
+        self.checked: set = set()  # input signatures whose compiled kernel matched eager
 
     def __call__(self, *args) -> torch.Tensor:
         if not self.failed:
@@ -164,7 +165,22 @@ class _CompiledOnUse:
                 # one grad mode (the passes need none), and room for every shape one process
                 # meets (each fleet size, chunk and pass compiles its own kernel)
                 with torch.no_grad(), torch._dynamo.config.patch(recompile_limit=64):
-                    return self.compiled(*args)
+                    out = self.compiled(*args)
+                key = tuple((tuple(a.shape), tuple(a.stride()), a.dtype) for a in args if isinstance(a, torch.Tensor))
+                if key in self.checked:
+                    return out
+                # each new kernel is checked once against eager: the numbers must be the same
+                # (inductor picks its vector ISA itself, and under ATEN_CPU_CAPABILITY=avx2 on an
+                # AVX-512 machine its kernels returned NaN)
+                eager = self.fn(*(a.clone() if isinstance(a, torch.Tensor) else a for a in args))
+                if torch.equal(torch.nan_to_num(out, nan=1.5e38), torch.nan_to_num(eager, nan=1.5e38)) \
+                        and torch.isnan(out).equal(torch.isnan(eager)):
+                    self.checked.add(key)
+                    return out
+                self.failed = True
+                warnings.warn(f"torch.compile gave other numbers than eager for {self.fn.__name__}; running it "
+                              "eagerly from now on", RuntimeWarning, stacklevel=2)
+                return eager
             except Exception as error:  # noqa: BLE001 - any compiler failure: run eagerly
                 self.failed = True
                 warnings.warn(f"torch.compile failed for {self.fn.__name__}, running it eagerly: {error}",

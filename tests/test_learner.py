@@ -403,3 +403,26 @@ def test_what_the_cnn_critic_reads_beside_the_state(keys, width):
 def test_compact_inputs_need_pose_channels():
     with pytest.raises(ValueError, match="pose channels"):
         MADDPG(LearnerConfig.for_method("cmaddpg", pose_input="vector", threads=1), _spec(2), 0)
+
+
+def test_a_compiled_kernel_that_disagrees_with_eager_is_dropped_for_eager(monkeypatch):
+    """Under ATEN_CPU_CAPABILITY=avx2 on an AVX-512 machine inductor's pooling kernels returned
+    NaN; every new kernel is now checked once against eager and dropped if it differs."""
+    from algorithms import layers
+
+    def fn(x):
+        return torch.relu(x)
+
+    wrong = lambda f, **kw: (lambda x: torch.full_like(x, float("nan")))  # noqa: E731 - a miscompiled kernel
+    monkeypatch.setattr(torch, "compile", wrong)
+    guarded = layers._CompiledOnUse(fn)
+    x = torch.randn(4, 3)
+    with pytest.warns(RuntimeWarning, match="other numbers than eager"):
+        out = guarded(x)
+    assert torch.equal(out, torch.relu(x)) and guarded.failed
+    assert torch.equal(guarded(x), torch.relu(x))  # eager from then on
+
+    right = lambda f, **kw: f  # noqa: E731 - a kernel that agrees
+    monkeypatch.setattr(torch, "compile", right)
+    agreeing = layers._CompiledOnUse(fn)
+    assert torch.equal(agreeing(x), torch.relu(x)) and not agreeing.failed and len(agreeing.checked) == 1
