@@ -82,6 +82,9 @@ class PPOConfig(fieldspec.Config):
     hidden: int = spec(64, "units of the CNN's two FC layers", source="ours", minimum=1)
     threads: int = spec(2, "torch intra-op threads", minimum=1)
     checkpoint_every: int = spec(20, "episodes between checkpoints", source="ours", minimum=1)
+    eval_interval: int = spec(0, "training episodes between noise-free evaluations on the validation seeds (as the "
+                                 "MADDPG family's; 0 disables)", source="ours", minimum=0)
+    eval_episodes: int = spec(5, "episodes of each periodic evaluation", source="ours", minimum=1)
 
 
 class UnitTurnActions(BaseParallelWrapper):

@@ -31,6 +31,8 @@ ppo:
   n_steps: 500
   batch_size: 500
   n_epochs: 5
+  eval_interval: 5      # PS-PPO's periodic evaluation, as the learners' (Figure 5)
+  eval_episodes: 5
 sensitivity:
   methods: [lawnmower, formation, greedy, random]
   sweeps:

@@ -597,6 +597,17 @@ properties:
         type: integer
         minimum: 1
         default: 20
+      eval_interval:
+        description: training episodes between noise-free evaluations on the validation seeds (as the
+          MADDPG family's; 0 disables)
+        type: integer
+        minimum: 0
+        default: 0
+      eval_episodes:
+        description: episodes of each periodic evaluation
+        type: integer
+        minimum: 1
+        default: 5
     description: PPOConfig keys for ps_ppo (its training budget)
     default: {}
   sensitivity:

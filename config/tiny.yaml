@@ -28,6 +28,8 @@ ppo:
   n_steps: 40
   batch_size: 40
   n_epochs: 1
+  eval_interval: 1
+  eval_episodes: 1
 sensitivity:
   methods: [greedy]
   sweeps:

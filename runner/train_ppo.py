@@ -124,6 +124,16 @@ def train_ppo(env_cfg: EnvConfig, cfg: PPOConfig, seed: int, out_dir: str | Path
                 curve.append({"method": "ps_ppo", "seed": seed, "episode": episode,
                               "team_return": float(self.returns.sum()),
                               **{f"return_auv_{i}": float(r) for i, r in enumerate(self.returns)}})
+                done_eps = episode + 1
+                if cfg.eval_interval and (done_eps % cfg.eval_interval == 0 or done_eps == cfg.episodes):
+                    # the deterministic policy on the validation seeds, as the MADDPG family's periodic
+                    # evaluation (predict draws no random numbers, so training is unchanged)
+                    from baselines.ppo import PPOPolicy
+                    from runner.train import periodic_evaluation
+
+                    live = PPOPolicy.__new__(PPOPolicy)
+                    live.model, live.trained_env = self.model, env_cfg
+                    curve[-1].update(periodic_evaluation(live, env_cfg, cfg.eval_episodes))
                 if self.tb is not None:
                     from runner.tensorboard import log_episode
 

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import hashlib
+import io
 import json
 import math
+import zipfile
 
 import numpy as np
 import pandas as pd
@@ -208,3 +210,16 @@ def test_ppo_acts_on_the_unit_interval_scaled_to_the_turn_limit():
     env.step({"auv_0": np.array([1.0]), "auv_1": np.array([-3.0])})  # beyond the box: clipped
     _, heading1 = env.unwrapped.auv_poses()
     assert np.allclose(heading1 - heading0, [np.pi / 6, -np.pi / 6])
+
+
+def test_ppo_evaluates_on_the_validation_seeds_without_changing_its_training(tmp_path):
+    """PS-PPO's periodic evaluation (eval_* columns, as the learners', so Figure 5 draws it)
+    leaves the trained weights bit for bit as they are without it."""
+    import dataclasses
+
+    plain = train_ppo(TINY, TINY_PPO, 0, tmp_path / "a")
+    evaluated = train_ppo(TINY, dataclasses.replace(TINY_PPO, eval_interval=1, eval_episodes=1), 0, tmp_path / "b")
+    assert evaluated.eval_exploration_rate.notna().all() and "eval_exploration_rate" not in plain
+    wa = torch.load(io.BytesIO(zipfile.ZipFile(tmp_path / "a/policy.zip").read("policy.pth")), weights_only=True)
+    wb = torch.load(io.BytesIO(zipfile.ZipFile(tmp_path / "b/policy.zip").read("policy.pth")), weights_only=True)
+    assert all(torch.equal(wa[k], wb[k]) for k in wa)
