@@ -73,6 +73,17 @@ def main() -> None:
         for metric in ("exploration_rate", "uncertainty"):
             assert (reports / f"grid_{metric}.png").exists(), f"missing the grid's heat map of {metric}"
     if variants:
+        import json
+
+        for variant in variants:  # a variant's run differs from its base's in its own keys only
+            def config(method):
+                folder = ROOT / "results" / name / "train" / f"method~{method}" / "scenario~default" / "seed~0"
+                return json.loads((folder / "provenance.json").read_text())["config"]
+
+            mine, base = config(variant["name"]), config(variant["method"])
+            for part in ("learner", "env"):
+                changed = {k for k in mine[part] if mine[part][k] != base[part].get(k)}
+                assert changed == set(variant.get(part, {})), (variant["name"], part, changed)
         ablations = pd.read_csv(reports / "ablations.csv")
         assert set(ablations.variant) == {v["name"] for v in variants}, "ablations.csv misses a variant"
         assert "## Ablations" in (reports / "report.md").read_text(), "the report has no ablation section"
