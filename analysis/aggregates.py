@@ -20,7 +20,7 @@ import numpy as np
 import pandas as pd
 from rliable import metrics as rly
 
-from baselines.heuristics import HEURISTICS
+from analysis.stats import runs_are_episodes
 
 N_BOOTSTRAP = 2000
 FEW_SEEDS = 5  # below this many seeds a CI or a probability of improvement carries no weight; the report says so
@@ -34,7 +34,7 @@ def score_matrix(episodes: pd.DataFrame, method: str, metric: str, scenarios: li
     columns = []
     for scenario in scenarios:
         g = episodes[(episodes.method == method) & (episodes.scenario == scenario)]
-        if method in HEURISTICS or g.seed.nunique() == 1:  # no training seeds: runs are episodes
+        if runs_are_episodes(g):
             col = g.sort_values("episode")[metric].to_numpy(dtype=float)
         else:
             col = g.groupby("seed")[metric].mean().sort_index().to_numpy(dtype=float)
@@ -69,8 +69,8 @@ def aggregate_table(episodes: pd.DataFrame, tasks: dict[str, list[str]], metrics
             sign = -1.0 if lower else 1.0
             iqm_lo, iqm_hi = sorted(sign * v for v in stratified_bootstrap(rly.aggregate_iqm, m))
             mean_lo, mean_hi = sorted(sign * v for v in stratified_bootstrap(rly.aggregate_mean, m))
-            untrained = method in HEURISTICS or episodes[episodes.method == method].seed.nunique() == 1
-            rows.append({"method": method, "metric": metric, "unit": "episodes" if untrained else "seeds",
+            unit = "episodes" if runs_are_episodes(episodes[episodes.method == method]) else "seeds"
+            rows.append({"method": method, "metric": metric, "unit": unit,
                          "runs": m.shape[0], "tasks": m.shape[1], "iqm": sign * rly.aggregate_iqm(m),
                          "iqm_low": iqm_lo, "iqm_high": iqm_hi, "mean": sign * rly.aggregate_mean(m),
                          "mean_low": mean_lo, "mean_high": mean_hi})

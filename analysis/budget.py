@@ -26,7 +26,7 @@ from analysis.aggregate import read_result  # noqa: E402
 from analysis.figures import _save  # noqa: E402
 from analysis.report import report_arguments, wall_time  # noqa: E402
 from analysis.schema import EPISODE_COLUMNS  # noqa: E402
-from analysis.stats import bootstrap_ci  # noqa: E402
+from analysis.stats import bootstrap_ci, run_values  # noqa: E402
 from runner.files import atomic_write_bytes, write_table  # noqa: E402
 from runner.pipeline_config import LEARNERS, PipelineConfig  # noqa: E402
 
@@ -68,11 +68,10 @@ def test_table(final: pd.DataFrame, best: pd.DataFrame) -> pd.DataFrame:
                 continue
             row = {"method": method, "policy": policy if method in LEARNERS else "(heuristic)"}
             for metric in TEST_METRICS:
-                x = (g.groupby("seed")[metric].mean() if method in LEARNERS else g[metric]).to_numpy(float)
+                x, unit = run_values(g, metric)  # the statistics' one rule: seed means, or episodes
                 lo, hi = bootstrap_ci(x)
-                row.update({metric: float(x.mean()), f"{metric}_lo": lo, f"{metric}_hi": hi})
-            row["n"] = int(g.seed.nunique()) if method in LEARNERS else len(g)
-            row["unit"] = "seeds" if method in LEARNERS else "episodes"
+                row.update({metric: float(x.mean()), f"{metric}_lo": lo, f"{metric}_hi": hi, "n": len(x),
+                            "unit": unit})
             rows.append(row)
     return pd.DataFrame(rows)
 

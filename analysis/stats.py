@@ -15,9 +15,15 @@ from baselines.heuristics import HEURISTICS
 N_BOOTSTRAP = 2000
 
 
+def runs_are_episodes(df: pd.DataFrame) -> bool:
+    """Whether one method's runs are its evaluation episodes (a heuristic, a plug-in, anything
+    with a single seed) rather than its training seeds: the one rule every statistic uses."""
+    return df.method.iloc[0] in HEURISTICS or df.seed.nunique() == 1
+
+
 def run_values(df: pd.DataFrame, metric: str) -> tuple[np.ndarray, str]:
     """One value per run of one method and scenario: seed means, or episodes for heuristics."""
-    if df.method.iloc[0] in HEURISTICS or df.seed.nunique() == 1:
+    if runs_are_episodes(df):
         return df[metric].to_numpy(dtype=float), "episodes"
     return df.groupby("seed")[metric].mean().to_numpy(dtype=float), "seeds"
 
