@@ -40,10 +40,9 @@ SCENARIOS = PC.all_scenarios()
 JOBS = pd.DataFrame(PC.jobs())
 EVAL = Paramspace(JOBS[["method", "scenario", "seed"]])
 VARIANTS = tuple(PC.variants())  # ablation variants: trained and evaluated like methods
-TRAIN = Paramspace(JOBS[JOBS.method.isin(LEARNERS + ("ps_ppo",) + VARIANTS)][["method", "scenario", "seed"]])
+TRAIN = Paramspace(JOBS[JOBS.method.isin(PC.trained())][["method", "scenario", "seed"]])
 GIF_METHODS = list(PC.methods) if PC.gif else []
 LEARNED_RE = "|".join(LEARNERS + VARIANTS)
-HEURISTIC_RE = "|".join(HEURISTICS)
 PLUGINS = PC.plugin_policies()  # your own evaluation policies, by import path
 
 wildcard_constraints:
@@ -214,18 +213,21 @@ def policy_file(w):
 
 
 rule evaluate_learned:
+    """A trained policy on the test seeds: the final one (``eval/``), or, with evaluate_best, the
+    best on the validation seeds (``eval_best/``, MADDPG family)."""
     input:
         scenario=f"{RES}/scenarios/{{scenario}}.yaml",
         policy=policy_file,
     output:
-        episodes=f"{RES}/eval/method~{{method}}/scenario~{{scenario}}/seed~{{seed}}/episodes.csv",
-        series=f"{RES}/eval/method~{{method}}/scenario~{{scenario}}/seed~{{seed}}/series.csv.gz",
+        episodes=f"{RES}/{{evaluation}}/method~{{method}}/scenario~{{scenario}}/seed~{{seed}}/episodes.csv",
+        series=f"{RES}/{{evaluation}}/method~{{method}}/scenario~{{scenario}}/seed~{{seed}}/series.csv.gz",
     wildcard_constraints:
         method=LEARNED_RE + "|ps_ppo",
+        evaluation="eval|eval_best",
     log:
-        f"logs/{NAME}/eval/{{method}}/{{scenario}}/seed{{seed}}.log",
+        f"logs/{NAME}/{{evaluation}}/{{method}}/{{scenario}}/seed{{seed}}.log",
     benchmark:
-        f"{RES}/benchmarks/eval/{{method}}/{{scenario}}/seed{{seed}}.tsv"
+        f"{RES}/benchmarks/{{evaluation}}/{{method}}/{{scenario}}/seed{{seed}}.tsv"
     threads: 1
     resources:
         runtime=60,
@@ -233,55 +235,27 @@ rule evaluate_learned:
         cpus_per_task=1,
     params:
         out=lambda w, output: str(output.episodes).rsplit("/", 1)[0],
+        policy=lambda w, input: (str(input.policy).removesuffix("policy.pt") + "policy_best.pt"
+                                 if w.evaluation == "eval_best" else input.policy),
         episodes=PC.eval_episodes,
         base=lambda w: PC.base_method(w.method),
         env=variant_env,
     shell:
-        "{PY} -m runner.cli evaluate --method {params.base} --method-name {wildcards.method} --policy {input.policy}"
-        " {params.env}"
-        " --scenario {input.scenario} --scenario-name {wildcards.scenario} --seed {wildcards.seed}"
-        " --episodes {params.episodes} --out {params.out} > {log} 2>&1"
-
-
-rule evaluate_learned_best:
-    input:
-        scenario=f"{RES}/scenarios/{{scenario}}.yaml",
-        policy=f"{RES}/train/method~{{method}}/scenario~{{scenario}}/seed~{{seed}}/policy.pt",
-    output:
-        episodes=f"{RES}/eval_best/method~{{method}}/scenario~{{scenario}}/seed~{{seed}}/episodes.csv",
-        series=f"{RES}/eval_best/method~{{method}}/scenario~{{scenario}}/seed~{{seed}}/series.csv.gz",
-    wildcard_constraints:
-        method=LEARNED_RE,
-    log:
-        f"logs/{NAME}/eval_best/{{method}}/{{scenario}}/seed{{seed}}.log",
-    benchmark:
-        f"{RES}/benchmarks/eval_best/{{method}}/{{scenario}}/seed{{seed}}.tsv"
-    threads: 1
-    resources:
-        runtime=60,
-        mem_mb=2000,
-        cpus_per_task=1,
-    params:
-        out=lambda w, output: str(output.episodes).rsplit("/", 1)[0],
-        best=lambda w, input: str(input.policy).removesuffix("policy.pt") + "policy_best.pt",
-        episodes=PC.eval_episodes,
-        base=lambda w: PC.base_method(w.method),
-        env=variant_env,
-    shell:
-        "{PY} -m runner.cli evaluate --method {params.base} --method-name {wildcards.method} --policy {params.best}"
+        "{PY} -m runner.cli evaluate --method {params.base} --method-name {wildcards.method} --policy {params.policy}"
         " {params.env}"
         " --scenario {input.scenario} --scenario-name {wildcards.scenario} --seed {wildcards.seed}"
         " --episodes {params.episodes} --out {params.out} > {log} 2>&1"
 
 
 rule evaluate_heuristic:
+    """An untrained policy on the test seeds: a heuristic, or a plug-in given by import path."""
     input:
         scenario=f"{RES}/scenarios/{{scenario}}.yaml",
     output:
         episodes=f"{RES}/eval/method~{{method}}/scenario~{{scenario}}/seed~{{seed}}/episodes.csv",
         series=f"{RES}/eval/method~{{method}}/scenario~{{scenario}}/seed~{{seed}}/series.csv.gz",
     wildcard_constraints:
-        method=HEURISTIC_RE,
+        method="|".join([*HEURISTICS, *PLUGINS]),
     log:
         f"logs/{NAME}/eval/{{method}}/{{scenario}}/seed{{seed}}.log",
     benchmark:
@@ -293,40 +267,12 @@ rule evaluate_heuristic:
         cpus_per_task=1,
     params:
         out=lambda w, output: str(output.episodes).rsplit("/", 1)[0],
+        policy=lambda w: shlex.quote(PLUGINS.get(w.method, w.method)),
         episodes=PC.eval_episodes,
     shell:
-        "{PY} -m runner.cli evaluate --method {wildcards.method}"
+        "{PY} -m runner.cli evaluate --method {params.policy} --method-name {wildcards.method}"
         " --scenario {input.scenario} --scenario-name {wildcards.scenario} --seed {wildcards.seed}"
         " --episodes {params.episodes} --out {params.out} > {log} 2>&1"
-
-
-if PLUGINS:
-
-    rule evaluate_plugin:
-        input:
-            scenario=f"{RES}/scenarios/{{scenario}}.yaml",
-        output:
-            episodes=f"{RES}/eval/method~{{method}}/scenario~{{scenario}}/seed~{{seed}}/episodes.csv",
-            series=f"{RES}/eval/method~{{method}}/scenario~{{scenario}}/seed~{{seed}}/series.csv.gz",
-        wildcard_constraints:
-            method="|".join(PLUGINS),
-        log:
-            f"logs/{NAME}/eval/{{method}}/{{scenario}}/seed{{seed}}.log",
-        benchmark:
-            f"{RES}/benchmarks/eval/{{method}}/{{scenario}}/seed{{seed}}.tsv"
-        threads: 1
-        resources:
-            runtime=60,
-            mem_mb=2000,
-            cpus_per_task=1,
-        params:
-            out=lambda w, output: str(output.episodes).rsplit("/", 1)[0],
-            policy=lambda w: shlex.quote(PLUGINS[w.method]),
-            episodes=PC.eval_episodes,
-        shell:
-            "{PY} -m runner.cli evaluate --method {params.policy} --method-name {wildcards.method}"
-            " --scenario {input.scenario} --scenario-name {wildcards.scenario} --seed {wildcards.seed}"
-            " --episodes {params.episodes} --out {params.out} > {log} 2>&1"
 
 
 rule aggregate:

@@ -9,7 +9,6 @@ from pathlib import Path
 import pandas as pd
 
 from analysis.schema import CURVE_REQUIRED, EPISODE_COLUMNS, SERIES_COLUMNS
-from baselines.heuristics import HEURISTICS
 from benchmark.metrics import METRIC_NAMES
 from runner.files import write_table
 from runner.pipeline_config import PipelineConfig, load
@@ -49,7 +48,7 @@ def aggregate(cfg: PipelineConfig, results: Path) -> tuple[pd.DataFrame, pd.Data
         episodes.append(ep[list(EPISODE_COLUMNS)])
         series.append(se.groupby(["method", "scenario", "step"], as_index=False)[list(METRIC_NAMES)].mean())
         steps = int(ep.steps.iloc[0]) if steps is None else steps
-        if job["method"] not in HEURISTICS and job["method"] not in cfg.plugin_policies():  # trained: a curve
+        if job["method"] in cfg.trained():
             folder = results / "train" / f"method~{job['method']}" / f"scenario~{job['scenario']}" / f"seed~{job['seed']}"
             curve = read_result(folder / "curve.csv", CURVE_REQUIRED)
             curve["method"] = job["method"]  # an ablation variant's curve names its base method

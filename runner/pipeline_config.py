@@ -47,6 +47,11 @@ METHOD_KEYS = frozenset({"critic_reads_obs", "critic_obs", "pose_input", "target
 OBSERVATION_KEYS = frozenset({"obs_pose", "obs_size"})
 
 
+def is_path_component(name: Any) -> bool:
+    """A name usable as one folder of results/ and reports/ (no separator, not . or ..)."""
+    return isinstance(name, str) and bool(NAME_RE.fullmatch(name)) and name not in (".", "..")
+
+
 def change_kind(learner: Mapping[str, Any], env: Mapping[str, Any]) -> str:
     """How an ablation departs from the paper: 'method' (the networks' inputs, the loss,
     the sampling), 'observation' (what the agents see), 'task' (other env keys), else
@@ -115,7 +120,7 @@ class PipelineConfig(fieldspec.Config):
                                            "(same seeds, budget, tables), and set against their base method")
 
     def check(self) -> None:
-        if not NAME_RE.fullmatch(self.name) or self.name in (".", ".."):
+        if not is_path_component(self.name):
             raise ValueError(f"PipelineConfig.name: must be one path component of letters, digits, '.', '_' or "
                              f"'-' (it names results/<name>/ and reports/<name>/), got {self.name!r}")
         for field in ("methods", "train_seeds", "sweep_learners"):
@@ -169,7 +174,7 @@ class PipelineConfig(fieldspec.Config):
             if unknown:
                 raise ValueError(f"{where}: unknown key(s) {sorted(unknown)}; known: {list(ABLATION_KEYS)}")
             name, method = variant.get("name"), variant.get("method")
-            if not isinstance(name, str) or not NAME_RE.fullmatch(name) or name in (".", ".."):
+            if not is_path_component(name):
                 raise ValueError(f"{where}.name: one path component of letters, digits, '.', '_' or '-', got {name!r}")
             if name in ALL_METHODS:
                 raise ValueError(f"{where}.name: {name!r} is a method's name; give the variant its own")
@@ -230,7 +235,7 @@ class PipelineConfig(fieldspec.Config):
             if not isinstance(plugin, dict) or set(plugin) != {"name", "policy"}:
                 raise ValueError(f"{where}: expected {{name: ..., policy: 'package.module:Class'}}, got {plugin!r}")
             name, policy = plugin["name"], plugin["policy"]
-            if not isinstance(name, str) or not NAME_RE.fullmatch(name) or name in (".", "..") or name in taken:
+            if not is_path_component(name) or name in taken:
                 raise ValueError(f"{where}.name: one path component, not a method's or variant's name, got {name!r}")
             if not isinstance(policy, str) or ":" not in policy:
                 raise ValueError(f"{where}.policy: package.module:Class or path/to/file.py:Class, got {policy!r}")
@@ -249,7 +254,12 @@ class PipelineConfig(fieldspec.Config):
 
     def base_method(self, label: str) -> str:
         """The method a label trains: itself, or an ablation variant's base method."""
-        return self.variants()[label]["method"] if label in self.variants() else label
+        return self.variants().get(label, {}).get("method", label)
+
+    def trained(self) -> tuple[str, ...]:
+        """Every label with a training run (and a curve): the MADDPG family, PS-PPO and the
+        ablation variants; heuristics and plug-ins are evaluated untrained."""
+        return LEARNERS + ("ps_ppo",) + tuple(self.variants())
 
     def variant_env(self, label: str) -> dict:
         """EnvConfig keys a variant sets over the scenario's (none for a method)."""
