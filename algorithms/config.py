@@ -118,6 +118,12 @@ class LearnerConfig(fieldspec.Config):
             )
 
 
+    def pose_numbers(self, pose_channels: int) -> int:
+        """How many of an observation's trailing constant pose planes (AgentSpec.pose_channels)
+        the networks read as numbers, and the replay stores once per frame: all with
+        ``pose_input: vector``, none with ``planes``."""
+        return pose_channels if self.pose_input == "vector" else 0
+
     @classmethod
     def for_method(cls, method: str, **overrides: Any) -> "LearnerConfig":
         """The config of a named method, with any other key overridden."""

@@ -173,8 +173,7 @@ class _CompiledOnUse:
                 # (inductor picks its vector ISA itself, and under ATEN_CPU_CAPABILITY=avx2 on an
                 # AVX-512 machine its kernels returned NaN)
                 eager = self.fn(*(a.clone() if isinstance(a, torch.Tensor) else a for a in args))
-                if torch.equal(torch.nan_to_num(out, nan=1.5e38), torch.nan_to_num(eager, nan=1.5e38)) \
-                        and torch.isnan(out).equal(torch.isnan(eager)):
+                if torch.allclose(out, eager, rtol=0.0, atol=0.0, equal_nan=True):  # bit for bit, NaN where NaN
                     self.checked.add(key)
                     return out
                 self.failed = True

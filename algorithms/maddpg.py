@@ -30,7 +30,7 @@ from torch.profiler import record_function
 
 from algorithms.allocator import keep_freed_memory
 from algorithms.config import LearnerConfig
-from algorithms.networks import BatchedActor, BatchedCritic
+from algorithms.networks import BatchedActor, BatchedCritic, split_pose
 from algorithms.replay import Batch, ReplayBuffer
 
 # An action within 10% of the bound counts as saturated (a capped pre-activation of 1.5
@@ -94,7 +94,7 @@ class MADDPG:
             raise ValueError("LearnerConfig.pose_input 'vector' and critic_obs 'pose' need observations with pose "
                              "channels (EnvConfig.obs_pose)")
         self.cfg, self.spec = cfg, spec
-        self.pose_dim = spec.pose_channels if cfg.pose_input == "vector" else 0  # poses read as numbers
+        self.pose_dim = cfg.pose_numbers(spec.pose_channels)  # poses read as numbers
         self.map_shape = ((spec.obs_shape[0] - self.pose_dim, *spec.obs_shape[1:]) if self.pose_dim
                           else tuple(spec.obs_shape))
         self.device = resolve_device(cfg.device)
@@ -165,7 +165,7 @@ class MADDPG:
             return None
         if cfg.critic_obs == "pose":
             if pose is None:  # planes: each plane is constant, any cell holds the pose
-                pose = obs[..., -self.spec.pose_channels:, 0, 0]
+                _, pose = split_pose(obs, self.spec.pose_channels)
             return pose.flatten(2)
         return obs.flatten(2) if pose is None else torch.cat([obs.flatten(2), pose.flatten(2)], dim=-1)
 
@@ -384,7 +384,7 @@ class MADDPG:
     def _smoothed(self, joint: torch.Tensor) -> torch.Tensor:
         """TD3's target policy smoothing: clipped Gaussian noise on the target actions,
         drawn from each seed's own RNG (so a batched seed draws what it draws alone)."""
-        cfg, high, n = self.cfg, self.spec.act_high, self.spec.n_agents
+        cfg, high = self.cfg, self.spec.act_high
         per_seed = joint.shape[0] // self.n_seeds
         noise = np.concatenate([rng.normal(0.0, cfg.target_noise * high, (per_seed, *joint.shape[1:]))
                                 for rng in self.rngs])

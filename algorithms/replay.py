@@ -238,6 +238,19 @@ class ReplayBuffer:
             self.trees.update(np.arange(n), d["priorities"])
 
 
+def replay_nbytes(capacity: int, n_agents: int, obs_shape: tuple[int, ...], act_dim: int,
+                  state_shape: tuple[int, ...] | None, groups: int, prioritized: bool, pose_channels: int = 0) -> int:
+    """What :meth:`ReplayBuffer.nbytes` reports for a buffer of these arguments, without
+    allocating one (the job-resource estimates use it; a test keeps the two equal)."""
+    cap = capacity + 2
+    maps = (obs_shape[0] - pose_channels, *obs_shape[1:]) if pose_channels else tuple(obs_shape)
+    per_frame = 4 * (n_agents * int(np.prod(maps)) + n_agents * pose_channels + n_agents * act_dim + n_agents) + 2
+    if state_shape is not None:
+        per_frame += 4 * int(np.prod(state_shape))
+    trees = groups * 2 * (1 << max(0, (cap - 1).bit_length())) * 8 if prioritized else 0
+    return cap * per_frame + trees
+
+
 # -- frame layout ------------------------------------------------------------------------
 
 def _frames(capacity: int, shape: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:

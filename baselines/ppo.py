@@ -210,6 +210,13 @@ class PPOPolicy:
         torch.set_num_threads(threads)
         self.model, self.trained_env = load_ppo(path)
 
+    @classmethod
+    def from_model(cls, model, trained_env) -> "PPOPolicy":
+        """The policy of a model in training (the periodic evaluation's), not of a file."""
+        policy = cls.__new__(cls)
+        policy.model, policy.trained_env = model, trained_env
+        return policy
+
     def reset(self, env, seed: int | None = None) -> None:
         trained = (self.trained_env.n_agents, self.trained_env.obs_size, self.trained_env.obs_pose)
         shape = tuple(self.model.observation_space.shape)

@@ -148,7 +148,9 @@ def run_command(prog: str, body, interrupted: str | None = None) -> None:
 
 def method_arg(text: str) -> str:
     """A suite method, or a plug-in policy given as ``module:Class`` / ``file.py:Class``."""
-    if text in ALL_METHODS or ":" in text:
+    from runner.plugins import is_plugin
+
+    if text in ALL_METHODS or is_plugin(text):
         return text
     raise argparse.ArgumentTypeError(f"--method: one of {', '.join(ALL_METHODS)}, or a plug-in policy as "
                                      f"package.module:Class or path/to/file.py:Class; got {text!r}")
@@ -223,7 +225,9 @@ def _train(args: argparse.Namespace) -> None:
         writable_folder(args.checkpoint_dir, "--checkpoint-dir")
     elif args.checkpoint is not None:
         writable_folder(args.checkpoint.parent, "--checkpoint")
-    if args.method in HEURISTICS or ":" in args.method:
+    from runner.plugins import is_plugin
+
+    if args.method in HEURISTICS or is_plugin(args.method):
         raise ValueError(f"method {args.method!r} needs no training; evaluate it directly (auv-evaluate)")
     from contextlib import ExitStack
 
@@ -318,18 +322,15 @@ def _evaluate(args: argparse.Namespace) -> None:
     env_cfg = load_scenario(args.scenario, args.env)
     writable_folder(args.out)
     policy = make_policy(args.method, args.policy, args.threads)
-    run = {"command": "auv-evaluate", "method": args.method_name or args.method, "scenario": args.scenario_name,
-           "seed": args.seed}
-    with OutputLock(args.out, run):
-        _evaluate_locked(args, env_cfg, policy)
+    labels = {"method": args.method_name or args.method, "scenario": args.scenario_name, "seed": args.seed}
+    with OutputLock(args.out, {"command": "auv-evaluate", **labels}):
+        _evaluate_locked(args, env_cfg, policy, labels)
 
 
-def _evaluate_locked(args: argparse.Namespace, env_cfg: EnvConfig, policy) -> None:
+def _evaluate_locked(args: argparse.Namespace, env_cfg: EnvConfig, policy, labels: dict) -> None:
     from runner.evaluate import evaluate_policy, evaluation_seeds
     from runner.files import write_json, write_table
     from runner.provenance import provenance
-
-    labels = {"method": args.method_name or args.method, "scenario": args.scenario_name, "seed": args.seed}
 
     def report(k, n, row):
         print(f"[eval {labels['method']} {args.scenario_name} seed {args.seed}] episode {k}/{n}  "

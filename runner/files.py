@@ -41,13 +41,10 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
             os.fsync(f.fileno())
         os.chmod(tmp, 0o644)
         os.replace(tmp, path)
-    except OSError as err:
+    except BaseException as err:
         Path(tmp).unlink(missing_ok=True)
-        if err.filename is None:  # a failed write (a full disk) names no file: name the one we were writing
+        if isinstance(err, OSError) and err.filename is None:  # a failed write (a full disk) names no file
             raise OSError(err.errno, err.strerror, str(path)) from None
-        raise
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
         raise
     return path
 

@@ -4,9 +4,9 @@ A SLURM job asks for memory and time up front; a fixed figure either starves the
 config or asks a small node for more than it has (the tiny config's batched-seeds job once
 asked 36 GB). These estimates scale with what the job holds and does:
 
-* memory: the replay's frames at the configured capacity (observations stored once per
-  frame, pose values apart when the networks read them as numbers, the global state for
-  the CNN critic, sum trees for prioritized replay), times the seeds one job trains, plus
+* memory: the replay at the configured capacity, as the replay itself counts it
+  (:func:`algorithms.replay.replay_nbytes`: frames, state, sum trees), times the seeds one
+  job trains, plus
   a fixed allowance for the interpreter, torch and the compiled kernels (``BASE_MB``,
   the measured max RSS of a tiny training job) and 25% headroom;
 * time: episodes x steps x (the env and acting cost per step + the update's cost per
@@ -25,6 +25,7 @@ from __future__ import annotations
 import math
 
 from algorithms.config import LearnerConfig
+from algorithms.replay import replay_nbytes
 from benchmark.config import EnvConfig
 
 BASE_MB = 1500  # max RSS of a training job with a tiny replay (torch, compiled kernels, envs)
@@ -37,20 +38,15 @@ SAFETY = 1.5
 STARTUP_MIN = 10
 
 
-def replay_bytes_per_frame(env: EnvConfig, learner: LearnerConfig) -> int:
-    """Bytes one replay frame takes (observations, state, actions, rewards, flags, priorities)."""
-    a, lo = env.n_agents, env.obs_size
-    channels = 4 + (4 if env.obs_pose else 0)
-    pose = 4 if env.obs_pose and learner.pose_input == "vector" else 0
-    obs = a * (channels - pose) * lo * lo * 4 + a * pose * 4
-    state = 4 * env.grid_x * env.grid_y * 4 if learner.encoder == "cnn" else 0
-    trees = 2 * a * 8 if learner.replay == "prioritized" else 0  # one sum tree per agent, two nodes per leaf
-    return obs + state + a * 4 + a * 4 + 2 + trees
-
-
 def train_mem_mb(env: EnvConfig, learner: LearnerConfig, seeds: int = 1) -> int:
     """Memory to ask for a training job of ``seeds`` seeds in one learner."""
-    replay = (learner.buffer_capacity + 2) * replay_bytes_per_frame(env, learner) * seeds
+    from benchmark.env import POSE_CHANNELS
+
+    pose = len(POSE_CHANNELS) if env.obs_pose else 0
+    obs_shape = (4 + pose, env.obs_size, env.obs_size)
+    state = (4, env.grid_y, env.grid_x) if learner.encoder == "cnn" else None
+    replay = replay_nbytes(learner.buffer_capacity, env.n_agents, obs_shape, 1, state, env.n_agents,
+                           learner.replay == "prioritized", learner.pose_numbers(pose)) * seeds
     return int(math.ceil((BASE_MB + replay / 2**20) * HEADROOM / 100.0) * 100)
 
 

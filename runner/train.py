@@ -230,7 +230,8 @@ def train_learners(
                 row.update(periodic_evaluation(policies[k].refreshed(), env_cfg, cfg.eval_episodes))
                 score = row[f"eval_{SELECTION_METRIC}"]
                 if best[k]["score"] is None or score > best[k]["score"]:  # the earliest evaluation wins a tie
-                    best[k] = {"episode": ep, "score": score, "actor": {n: t.detach().clone() for n, t in learner.policy_state_dict(k)["actor"].items()}}
+                    actor = {n: t.detach().clone() for n, t in learner.policy_state_dict(k)["actor"].items()}
+                    best[k] = {"episode": ep, "score": score, "actor": actor}
             row["wall_s"] = (time.perf_counter() - started) / len(seeds)  # each seed's share of the step
             curves[k].append(row)
             if writers:  # the suite's one dialect (runner.tensorboard), against environment steps
@@ -257,16 +258,17 @@ def train_learners(
                 "no policy is written for an untrained actor"
             )
         config = {"method": method, "env": fieldspec.to_dict(env_cfg), "learner": fieldspec.to_dict(learner_cfg)}
+
+        def policy_file(path: Path, seed: int, actor: dict, episode: int, **extra) -> None:
+            save_checkpoint(path, {"kind": "maddpg", **config, "seed": seed, "spec": spec.__dict__,
+                                   "policy": {"actor": actor}, "episode": episode, **extra})
+
         for k, (seed, out_dir) in enumerate(zip(seeds, out_dirs)):
-            save_checkpoint(out_dir / "policy.pt", {"kind": "maddpg", **config, "seed": seed, "spec": spec.__dict__,
-                                                   "policy": learner.policy_state_dict(k),
-                                                   "episode": cfg.episodes - 1})
+            policy_file(out_dir / "policy.pt", seed, learner.policy_state_dict(k)["actor"], cfg.episodes - 1)
             if best[k]["actor"] is not None:  # the best policy on the validation seeds' periodic evaluation
-                save_checkpoint(out_dir / "policy_best.pt", {
-                    "kind": "maddpg", **config, "seed": seed, "spec": spec.__dict__,
-                    "policy": {"actor": best[k]["actor"]}, "episode": best[k]["episode"],
-                    "selection": {"metric": SELECTION_METRIC, "validation_score": best[k]["score"],
-                                  "validation_episodes": cfg.eval_episodes}})
+                policy_file(out_dir / "policy_best.pt", seed, best[k]["actor"], best[k]["episode"],
+                            selection={"metric": SELECTION_METRIC, "validation_score": best[k]["score"],
+                                       "validation_episodes": cfg.eval_episodes})
             write_table(out_dir / "curve.csv", frames[k])
             prov = provenance(config, seed, learner_cfg.threads)
             if len(seeds) > 1:
@@ -306,7 +308,7 @@ class LearnedPolicy:
         torch.set_num_threads(threads)
         self.actor = BatchedActor(self.spec.n_agents, cfg.encoder, self.spec.obs_shape, self.spec.act_dim,
                                   cfg.hidden, self.spec.act_high, cfg.channels_last,
-                                  pose_dim=self.spec.pose_channels if cfg.pose_input == "vector" else 0)
+                                  pose_dim=cfg.pose_numbers(self.spec.pose_channels))
         self.actor.load_state_dict(payload["policy"]["actor"])
         self.env_cfg = payload["env"]
 

@@ -131,9 +131,8 @@ def train_ppo(env_cfg: EnvConfig, cfg: PPOConfig, seed: int, out_dir: str | Path
                     from baselines.ppo import PPOPolicy
                     from runner.train import periodic_evaluation
 
-                    live = PPOPolicy.__new__(PPOPolicy)
-                    live.model, live.trained_env = self.model, env_cfg
-                    curve[-1].update(periodic_evaluation(live, env_cfg, cfg.eval_episodes))
+                    curve[-1].update(periodic_evaluation(PPOPolicy.from_model(self.model, env_cfg), env_cfg,
+                                                         cfg.eval_episodes))
                 if self.tb is not None:
                     from runner.tensorboard import log_episode
 

@@ -142,7 +142,7 @@ def main() -> None:
               f"{ms['tuned loop']:8.1f} ms/step (batching and the other choices: {ms['tuned loop'] / batched:4.2f}x)")
         spec = agent_spec(env)
         buf = ReplayBuffer(500_000, n, spec.obs_shape, spec.act_dim, spec.state_shape, groups=n, prioritized=True,
-                           pose_channels=spec.pose_channels if cfg.pose_input == "vector" else 0)
+                           pose_channels=cfg.pose_numbers(spec.pose_channels))
         print(f"N_A={n}: replay buffer at capacity 5e5 (obs stored once, state, priorities): "
               f"{buf.nbytes() / 2**30:.2f} GiB")
         record["agents"][str(n)] = {"batched_ms_per_step": batched, "reference_ms_per_step": ref,

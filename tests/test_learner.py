@@ -426,3 +426,15 @@ def test_a_compiled_kernel_that_disagrees_with_eager_is_dropped_for_eager(monkey
     monkeypatch.setattr(torch, "compile", right)
     agreeing = layers._CompiledOnUse(fn)
     assert torch.equal(agreeing(x), torch.relu(x)) and not agreeing.failed and len(agreeing.checked) == 1
+
+
+@pytest.mark.parametrize("prioritized, pose", [(True, 0), (False, 4), (True, 4)])
+def test_the_replays_size_is_known_before_it_is_allocated(prioritized, pose):
+    """The job-resource estimate (runner.resources) uses replay_nbytes; it must equal what a
+    buffer of the same arguments allocates."""
+    from algorithms.replay import replay_nbytes
+
+    args = dict(capacity=1000, n_agents=3, obs_shape=(8, 7, 7), act_dim=1, state_shape=STATE, groups=3,
+                prioritized=prioritized)
+    buf = ReplayBuffer(**args, pose_channels=pose)
+    assert replay_nbytes(**args, pose_channels=pose) == buf.nbytes()
