@@ -34,6 +34,11 @@ def grid_long(summary: pd.DataFrame, cfg: PipelineConfig) -> pd.DataFrame:
     return rows[["method", "metric", *keys, "scenario", "mean", "ci_low", "ci_high", "n", "unit"]]
 
 
+def _columns(rows: pd.DataFrame, keys: list[str]) -> pd.Series:
+    """The column label of each row: the values of every grid key but the first."""
+    return rows[keys[1:]].astype(str).agg(", ".join, axis=1) if len(keys) > 2 else rows[keys[1]]
+
+
 def grid_tables(long: pd.DataFrame, cfg: PipelineConfig) -> dict[tuple[str, str], pd.DataFrame]:
     """(metric, method) -> the grid as a table of ``mean [lo, hi]``."""
     keys = list(cfg.grid)
@@ -42,8 +47,7 @@ def grid_tables(long: pd.DataFrame, cfg: PipelineConfig) -> dict[tuple[str, str]
     for (metric, method), g in long.groupby(["metric", "method"], sort=False):
         g = g.assign(text=[f"{m:.3f}" + (f" [{lo:.3f}, {hi:.3f}]" if np.isfinite(lo) else "")
                            for m, lo, hi in zip(g["mean"], g.ci_low, g.ci_high)])
-        columns = g[col_keys].astype(str).agg(", ".join, axis=1) if len(col_keys) > 1 else g[col_keys[0]]
-        table = g.assign(column=columns).pivot(index=row_key, columns="column", values="text")
+        table = g.assign(column=_columns(g, keys)).pivot(index=row_key, columns="column", values="text")
         table.columns = [f"{', '.join(col_keys)} = {c}" for c in table.columns]
         out[(metric, method)] = table.reset_index()
     return out
@@ -60,8 +64,7 @@ def heat_maps(long: pd.DataFrame, cfg: PipelineConfig, out: Path) -> list[str]:
         lo, hi = g["mean"].min(), g["mean"].max()
         for ax, method in zip(axes[0], methods):
             m = g[g.method == method]
-            cols = m[keys[1:]].astype(str).agg(", ".join, axis=1) if len(keys) > 2 else m[keys[1]]
-            grid = m.assign(column=cols).pivot(index=keys[0], columns="column", values="mean")
+            grid = m.assign(column=_columns(m, keys)).pivot(index=keys[0], columns="column", values="mean")
             image = ax.imshow(grid.to_numpy(dtype=float), vmin=lo, vmax=hi, cmap="viridis", origin="lower",
                               aspect="auto")
             for (i, j), v in np.ndenumerate(grid.to_numpy(dtype=float)):
