@@ -298,7 +298,10 @@ def evaluate_main(argv: list[str] | None = None) -> None:
                                      epilog=keys_help(learners=False))
     _common(parser)
     parser.add_argument("--policy", type=Path, help="trained policy (policy.pt or policy.zip) for learned methods")
-    parser.add_argument("--episodes", type=int, default=20, help="evaluation episodes, one per test seed")
+    parser.add_argument("--episodes", type=int, default=20, help="evaluation episodes, one per seed")
+    parser.add_argument("--on", choices=("test", "validation"), default="test",
+                        help="which seeds: the test seeds every report scores (default), or the validation seeds "
+                             "that training's periodic evaluation and any tuning use")
     parser.add_argument("--scenario-name", default="custom", help="label of the scenario in the tables")
     parser.add_argument("--method-name", help="label of the method in the tables (default: --method; the pipeline "
                         "labels an ablation variant's rows with its name)")
@@ -328,7 +331,7 @@ def _evaluate(args: argparse.Namespace) -> None:
 
 
 def _evaluate_locked(args: argparse.Namespace, env_cfg: EnvConfig, policy, labels: dict) -> None:
-    from runner.evaluate import evaluate_policy, evaluation_seeds
+    from runner.evaluate import evaluate_policy, evaluation_seeds, validation_seeds
     from runner.files import write_json, write_table
     from runner.provenance import provenance
 
@@ -337,11 +340,12 @@ def _evaluate_locked(args: argparse.Namespace, env_cfg: EnvConfig, policy, label
               f"targets {row['targets_detected']:.0f}  explore {row['exploration_rate']:.3f}  "
               f"uncertainty {row['uncertainty']:.1f}", flush=True)
 
-    episodes, series = evaluate_policy(policy, env_cfg, evaluation_seeds(args.episodes), labels, report)
+    seeds = (validation_seeds if args.on == "validation" else evaluation_seeds)(args.episodes)
+    episodes, series = evaluate_policy(policy, env_cfg, seeds, labels, report)
     write_table(args.out / "episodes.csv", episodes)
     write_table(args.out / "series.csv.gz", series)
     config = {"method": args.method, "env": fieldspec.to_dict(env_cfg),
-              "policy": str(args.policy) if args.policy else None, "episodes": args.episodes}
+              "policy": str(args.policy) if args.policy else None, "episodes": args.episodes, "seeds": args.on}
     write_json(args.out / "provenance.json", provenance(config, args.seed, args.threads))
 
 

@@ -114,3 +114,12 @@ def test_a_plugin_policy_from_outside_the_package_is_evaluated_on_the_test_seeds
     _fails(evaluate_main, ["--method", f"{plugin}:Nope", "--out", str(tmp_path / "x")], "has no 'Nope'")
     _fails(evaluate_main, ["--method", "no_such_module:X", "--out", str(tmp_path / "x")], "cannot import")
     _fails(train_main, ["--method", f"{plugin}:SpiralPolicy", "--out", str(tmp_path / "t")], "needs no training")
+
+
+def test_evaluation_on_the_validation_seeds_is_asked_for_by_name(tmp_path):
+    import pandas as pd
+
+    evaluate_main(["--method", "greedy", *TINY, "--episodes", "2", "--on", "validation", "--out", str(tmp_path / "v")])
+    evaluate_main(["--method", "greedy", *TINY, "--episodes", "2", "--out", str(tmp_path / "t")])
+    assert list(pd.read_csv(tmp_path / "v/episodes.csv").eval_seed) == [2_000_000, 2_000_001]
+    assert list(pd.read_csv(tmp_path / "t/episodes.csv").eval_seed) == [1_000_000, 1_000_001]
