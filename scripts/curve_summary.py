@@ -12,6 +12,9 @@ Prints, for one or more runs (a training folder, or its ``curve.csv``):
 The docs' learning rows are printed by this script. Usage::
 
     python scripts/curve_summary.py runs/X [runs/Y ...] [--every 20]
+
+A run stopped before its end has no ``curve.csv`` yet: give its ``checkpoint.pt``, whose
+curve holds every episode up to the last checkpoint.
 """
 
 from __future__ import annotations
@@ -43,12 +46,18 @@ def summary(curve: pd.DataFrame, every: int) -> tuple[pd.DataFrame, pd.DataFrame
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("runs", nargs="+", type=Path, help="training folders or curve.csv files")
+    parser.add_argument("runs", nargs="+", type=Path, help="training folders, curve.csv or checkpoint.pt files")
     parser.add_argument("--every", type=int, default=20, help="learning episodes per block")
     args = parser.parse_args()
     for run in args.runs:
         path = run / "curve.csv" if run.is_dir() else run
-        evals, means = summary(pd.read_csv(path), args.every)
+        if path.suffix == ".pt":  # a run stopped early: the curve its last checkpoint holds
+            from runner.files import load_checkpoint
+
+            curve = pd.DataFrame(load_checkpoint(path)["curves"][0])
+        else:
+            curve = pd.read_csv(path)
+        evals, means = summary(curve, args.every)
         print(f"## {path}\n\nperiodic evaluations (validation seeds, noise-free):\n")
         print(evals.round(3).to_markdown(index=False))
         print(f"\nlearning episodes, means per block of {args.every}:\n")
