@@ -24,7 +24,8 @@ import pandas as pd  # noqa: E402
 
 from analysis.aggregate import read_result  # noqa: E402
 from analysis.figures import _save  # noqa: E402
-from analysis.report import report_arguments, wall_time  # noqa: E402
+from analysis.report import report_arguments  # noqa: E402
+from analysis.walltime import RunTime, run_time  # noqa: E402
 from analysis.schema import EPISODE_COLUMNS  # noqa: E402
 from analysis.stats import bootstrap_ci, run_values  # noqa: E402
 from runner.files import atomic_write_bytes, write_table  # noqa: E402
@@ -108,7 +109,7 @@ def _ci(row: pd.Series, metric: str) -> str:
 
 
 def render(cfg: PipelineConfig, stab: pd.DataFrame, summary: pd.DataFrame, test: pd.DataFrame,
-           wall: tuple[float, float], episodes: int) -> str:
+           timing: RunTime, episodes: int) -> str:
     lines = [f"# Budget study: `{cfg.name}`", "",
              f"Every MADDPG-family learner on the default scenario, {len(cfg.train_seeds)} training seeds "
              f"({', '.join(map(str, cfg.train_seeds))}), {episodes} training episodes each (the same for every "
@@ -116,10 +117,8 @@ def render(cfg: PipelineConfig, stab: pd.DataFrame, summary: pd.DataFrame, test:
              f"{cfg.learner.get('eval_episodes', 2)} **validation** seeds; the final policy and the best policy on "
              f"those validation evaluations are then scored on {cfg.eval_episodes} **test** seeds, used for no "
              "choice (runner.evaluate: validation seeds from 2,000,000, test seeds from 1,000,000).", ""]
-    if np.isfinite(wall[0]):
-        lines += [f"Measured: {wall[0] / 3600:.2f} h wall from the first job's start to the last job's end, "
-                  f"{wall[1] / 3600:.2f} h of job time summed (Snakemake `benchmark:` files; a run resumed "
-                  "across sessions counts the gaps between them in the wall time).", ""]
+    if timing.job_s:
+        lines += [f"Measured: {timing.describe()} (analysis.walltime).", ""]
     lines += ["## Does each learner keep what it learned? (validation seeds)", "",
               f"Bar: the mean over seeds of the last evaluation's f1 is at least {STABILITY_BAR:.2f} of the mean "
               "over seeds of each seed's best evaluation.", "",
@@ -171,7 +170,7 @@ def main() -> None:
     write_table(args.reports / "budget_test.csv", test)
     curves_figure(curves, final, args.reports)
     episodes = int(curves[curves.scenario == "default"].episode.max()) + 1
-    text = render(cfg, stab, summary, test, wall_time(args.results / "benchmarks"), episodes)
+    text = render(cfg, stab, summary, test, run_time(args.results), episodes)
     atomic_write_bytes(args.reports / "budget.md", text.encode())
     print(text)
 

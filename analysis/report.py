@@ -11,6 +11,7 @@ import pandas as pd
 
 from analysis import ablation, aggregates, cost, export, figures, grid, stats, tables
 from analysis.schema import LOWER_IS_BETTER, PAPER_CONVERGENCE, PAPER_LITERAL
+from analysis.walltime import run_time
 import fieldspec
 from algorithms.config import LearnerConfig
 from baselines.heuristics import HEURISTICS
@@ -22,21 +23,6 @@ from runner.provenance import git_commit, provenance
 
 PAPER_BUDGET = {"episodes": 1000, "warmup_episodes": 100, "max_cycles": 500, "batch_size": 256,
                 "buffer_capacity": 500_000, "update_every": 1}
-
-
-def wall_time(benchmarks: Path) -> tuple[float, float]:
-    """(elapsed wall seconds from the first job's start to the last job's end, summed job seconds)."""
-    starts, ends, total = [], [], 0.0
-    for path in benchmarks.rglob("*.tsv"):
-        try:
-            s = float(pd.read_csv(path, sep="\t").s.iloc[0])
-        except Exception:
-            continue
-        end = path.stat().st_mtime
-        starts.append(end - s)
-        ends.append(end)
-        total += s
-    return (max(ends) - min(starts) if ends else float("nan")), total
 
 
 def aggregate_statistics(episodes: pd.DataFrame, cfg: PipelineConfig, out: Path) -> list[str]:
@@ -239,7 +225,7 @@ def main() -> None:
     steps = {k: EnvConfig.from_mapping(v["env"]).max_cycles for k, v in cfg.all_scenarios().items()}
     export.write_marl_eval_json(out / "marl_eval.json", episodes, curves, steps)
 
-    elapsed, job_seconds = wall_time(args.results / "benchmarks")
+    timing = run_time(args.results)
     prov = provenance(json.loads(json.dumps(cfg.__dict__, default=list)), None, cfg.threads)
     md = [f"# Multi-AUV cooperative search benchmark: `{cfg.name}`", ""]
     md += ["## What was run", "",
@@ -253,8 +239,7 @@ def main() -> None:
            f"- git commit `{git_commit()}`; python {prov['versions']['python']}, torch {prov['versions']['torch']},"
            f" pettingzoo {prov['versions']['pettingzoo']}, stable-baselines3 {prov['versions']['stable-baselines3']};"
            f" {cfg.threads} torch thread(s) per job",
-           f"- wall time: {elapsed / 60:.1f} min from the first job's start to the last job's end"
-           f" ({job_seconds / 60:.1f} job-minutes in all)", ""]
+           f"- time: {timing.describe()}", ""]
     headline = tables.headline_table(summary)
     if not headline.empty:
         atomic_write_bytes(out / "headline.md", (headline.to_markdown(index=False) + "\n").encode())

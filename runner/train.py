@@ -175,6 +175,7 @@ def train_learners(
     (TensorBoard scalars, one step per episode)."""
     if len(seeds) != len(out_dirs) or len(set(seeds)) != len(seeds):
         raise ValueError(f"seeds: {len(seeds)} distinct seeds need as many output folders, got {seeds}, {out_dirs}")
+    session_start = time.time()  # this session's share of the run (see ``segments`` below)
     out_dirs = [Path(d) for d in out_dirs]
     checkpoint_path = Path(checkpoint_path) if checkpoint_path else out_dirs[0] / "checkpoint.pt"
     torch.set_num_threads(learner_cfg.threads)
@@ -183,6 +184,7 @@ def train_learners(
     learner = MADDPG(learner_cfg, spec, seeds)
     curves: list[list[dict[str, Any]]] = [[] for _ in seeds]
     start_episode = 0
+    earlier_segments: list[list[float]] = []  # [start, end] (epoch seconds) of the sessions before this one
     identity_seed = seeds[0] if len(seeds) == 1 else list(seeds)
     label = f"{method} seed {seeds[0]}" if len(seeds) == 1 else f"{method} seeds {','.join(map(str, seeds))}"
     if checkpoint_path.exists():
@@ -195,6 +197,7 @@ def train_learners(
             raise ValueError(f"checkpoint {checkpoint_path} belongs to a different run; remove it to start afresh")
         learner.load_state_dict(ckpt["learner_state"])
         curves, start_episode = ckpt["curves"], ckpt["episode"]
+        earlier_segments = ckpt.get("segments", [])
         print(f"resuming {label} from episode {start_episode}", flush=True)
 
     cfg = learner_cfg
@@ -245,6 +248,7 @@ def train_learners(
                 "method": method, "seed": identity_seed, "episode": ep + 1, "curves": curves,
                 "learner": fieldspec.to_dict(learner_cfg), "env": fieldspec.to_dict(env_cfg),
                 "learner_state": learner.state_dict(), "best": best,
+                "segments": [*earlier_segments, [session_start, time.time()]],
             })
     progress.close()
     for w in writers:
@@ -271,6 +275,8 @@ def train_learners(
                                        "validation_episodes": cfg.eval_episodes})
             write_table(out_dir / "curve.csv", frames[k])
             prov = provenance(config, seed, learner_cfg.threads)
+            # when the run's sessions ran: a run resumed from its checkpoint took several
+            prov["segments"] = [*earlier_segments, [session_start, time.time()]]
             if len(seeds) > 1:
                 prov["trained_with_seeds"] = list(seeds)  # one learner, one grouped computation
             write_json(out_dir / "provenance.json", prov)

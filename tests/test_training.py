@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import pandas as pd
 import pytest
 import torch
@@ -43,6 +45,10 @@ def test_interrupted_and_resumed_run_is_bit_identical(tmp_path, method):
     pd.testing.assert_frame_equal(full.drop(columns="wall_s"), resumed.drop(columns="wall_s"))
     wf, wr = _weights(tmp_path / "full/policy.pt"), _weights(tmp_path / "cut/policy.pt")
     assert all(torch.equal(wf[k], wr[k]) for k in wf)
+    # the provenance records both sessions, in order, for analysis.walltime
+    sessions = json.loads((tmp_path / "cut/provenance.json").read_text())["segments"]
+    assert len(sessions) == 2 and sessions[0][0] <= sessions[0][1] <= sessions[1][0] <= sessions[1][1]
+    assert len(json.loads((tmp_path / "full/provenance.json").read_text())["segments"]) == 1
 
 
 def test_checkpoint_of_another_run_is_refused(tmp_path):
