@@ -2,6 +2,9 @@
 #   snakemake --profile profiles/slurm --configfile config/paper.yaml
 # Set slurm_partition (and slurm_account, or pass --slurm-no-account) for your cluster; on a
 # cluster without job accounting (no slurmdbd) add --slurm-status-command squeue.
+# With no account, snakemake-executor-plugin-slurm 2.8.0 warns "sacct: invalid option -- '1'"
+# once per run (its account guess hands a shell pipe to sacct as arguments, and it ignores
+# --slurm-no-account) and then submits without an account: harmless (README, SLURM section).
 # Tested end to end against a live single-node cluster: scripts/local_slurm.sh, scripts/slurm_e2e.py.
 #
 # Resources:
