@@ -213,7 +213,8 @@ def policy_file(w):
 
 
 rule evaluate_learned:
-    """A trained policy on the test seeds: the final one (``eval/``), or, with evaluate_best, the
+    """A trained policy on the test seeds (or, with evaluate_on: validation, the validation seeds):
+    the final one (``eval/``), or, with evaluate_best, the
     best on the validation seeds (``eval_best/``, MADDPG family)."""
     input:
         scenario=f"{RES}/scenarios/{{scenario}}.yaml",
@@ -238,17 +239,18 @@ rule evaluate_learned:
         policy=lambda w, input: (str(input.policy).removesuffix("policy.pt") + "policy_best.pt"
                                  if w.evaluation == "eval_best" else input.policy),
         episodes=PC.eval_episodes,
+        seeds=PC.evaluate_on,
         base=lambda w: PC.base_method(w.method),
         env=variant_env,
     shell:
         "{PY} -m runner.cli evaluate --method {params.base} --method-name {wildcards.method} --policy {params.policy}"
         " {params.env}"
         " --scenario {input.scenario} --scenario-name {wildcards.scenario} --seed {wildcards.seed}"
-        " --episodes {params.episodes} --out {params.out} > {log} 2>&1"
+        " --episodes {params.episodes} --on {params.seeds} --out {params.out} > {log} 2>&1"
 
 
 rule evaluate_heuristic:
-    """An untrained policy on the test seeds: a heuristic, or a plug-in given by import path."""
+    """An untrained policy on the test (or validation) seeds: a heuristic, or a plug-in given by import path."""
     input:
         scenario=f"{RES}/scenarios/{{scenario}}.yaml",
     output:
@@ -269,10 +271,11 @@ rule evaluate_heuristic:
         out=lambda w, output: str(output.episodes).rsplit("/", 1)[0],
         policy=lambda w: shlex.quote(PLUGINS.get(w.method, w.method)),
         episodes=PC.eval_episodes,
+        seeds=PC.evaluate_on,
     shell:
         "{PY} -m runner.cli evaluate --method {params.policy} --method-name {wildcards.method}"
         " --scenario {input.scenario} --scenario-name {wildcards.scenario} --seed {wildcards.seed}"
-        " --episodes {params.episodes} --out {params.out} > {log} 2>&1"
+        " --episodes {params.episodes} --on {params.seeds} --out {params.out} > {log} 2>&1"
 
 
 rule aggregate:

@@ -252,8 +252,10 @@ def main() -> None:
                " evaluation mean), heuristics over evaluation episodes. The two units are not pooled"
                + (f"; with {len(cfg.train_seeds)} training seeds a learner's CI carries no weight." if
                   len(cfg.train_seeds) < aggregates.FEW_SEEDS else f"; {len(cfg.train_seeds)} training seeds.")
-               + " Test seeds: every number here is scored on evaluation episodes whose seeds no training,"
-               " periodic evaluation or choice used.", "",
+               + (" Test seeds: every number here is scored on evaluation episodes whose seeds no training,"
+                  " periodic evaluation or choice used." if cfg.evaluate_on == "test" else
+                  " **Validation seeds** (evaluate_on: validation): a tuning study's numbers, scored on the seeds"
+                  " that choices are made on; no held-out result."), "",
                headline.to_markdown(index=False), "", *what_f1_f2_reward(summary), ""]
     md += ["## Budget and model against the paper's", "", *budget_lines(cfg), "", *model_difference_lines(cfg)]
     learner_eps = cfg.learner.get("episodes", LearnerConfig().episodes)

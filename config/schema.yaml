@@ -76,6 +76,14 @@ properties:
       (tensorboard --logdir logs/<name>/tensorboard)
     type: boolean
     default: false
+  evaluate_on:
+    description: 'the seeds every evaluation job scores on: the held-out test seeds (a report''s numbers),
+      or the validation seeds (a tuning study, whose choice must never see the test seeds; runner.evaluate)'
+    type: string
+    enum:
+    - test
+    - validation
+    default: test
   evaluate_best:
     description: 'MADDPG-family runs also evaluate their best-on-validation policy (policy_best.pt, chosen
       on the periodic evaluation''s validation seeds) on the test seeds, beside the final policy, and

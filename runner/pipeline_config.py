@@ -96,6 +96,9 @@ class PipelineConfig(fieldspec.Config):
     gif: bool = spec(True, "render one seeded episode per method at the default scenario")
     tensorboard: bool = spec(False, "training jobs also log their curves to TensorBoard under "
                                     "logs/<name>/tensorboard/<scenario>/ (tensorboard --logdir logs/<name>/tensorboard)")
+    evaluate_on: str = spec("test", "the seeds every evaluation job scores on: the held-out test seeds (a report's "
+                                    "numbers), or the validation seeds (a tuning study, whose choice must never "
+                                    "see the test seeds; runner.evaluate)", enum=("test", "validation"))
     evaluate_best: bool = spec(False, "MADDPG-family runs also evaluate their best-on-validation policy "
                                       "(policy_best.pt, chosen on the periodic evaluation's validation seeds) on "
                                       "the test seeds, beside the final policy, and the report adds the budget "
@@ -123,6 +126,9 @@ class PipelineConfig(fieldspec.Config):
         if not is_path_component(self.name):
             raise ValueError(f"PipelineConfig.name: must be one path component of letters, digits, '.', '_' or "
                              f"'-' (it names results/<name>/ and reports/<name>/), got {self.name!r}")
+        if self.evaluate_best and self.evaluate_on == "validation":
+            raise ValueError("PipelineConfig.evaluate_best: the best policy is chosen on the validation seeds, so it "
+                             "must be scored on the test seeds; set evaluate_on: test, or evaluate_best: false")
         for field in ("methods", "train_seeds", "sweep_learners"):
             _unique(f"PipelineConfig.{field}", list(getattr(self, field)))
         for key, values in self.sweeps.items():

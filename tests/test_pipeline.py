@@ -391,3 +391,20 @@ def test_marl_evals_own_pipeline_loads_and_plots_the_exports(tmp_path):
                           capture_output=True, text=True)
     assert done.returncode == 0, done.stderr[-2000:]
     assert done.stdout.count(": ok,") == 4, done.stdout
+
+
+def test_a_tuning_config_evaluates_every_job_on_the_validation_seeds(tmp_path):
+    """evaluate_on: validation puts every evaluation job on the validation seeds (a tuning
+    study's choice never sees the test seeds); the default stays on the test seeds."""
+    overlay = tmp_path / "tune.yaml"
+    overlay.write_text(yaml.safe_dump({"name": "tune_check", "evaluate_on": "validation"}))
+    runs = {}
+    for label, extra in (("test", []), ("validation", [str(overlay)])):
+        res = _snakemake("-n", "--forceall", "--printshellcmds", "--cores", "2",
+                         "--configfile", "config/tiny.yaml", *extra)
+        assert res.returncode == 0, res.stderr[-2000:]
+        runs[label] = [line for line in res.stdout.splitlines() if "runner.cli evaluate" in line]
+    for label, commands in runs.items():
+        assert commands and all(f"--on {label} " in c for c in commands), commands[:2]
+    with pytest.raises(ValueError, match="evaluate_best"):
+        PipelineConfig.from_mapping({"evaluate_on": "validation", "evaluate_best": True})
