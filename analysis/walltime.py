@@ -97,7 +97,13 @@ def _segments(dirs: list[Path]) -> list[tuple[float, float]]:
             found |= {(float(lo), float(hi)) for lo, hi in json.loads((d / "provenance.json").read_text())["segments"]}
         except (OSError, ValueError, KeyError, TypeError):
             return []  # one run without the record: time the job as Snakemake did
-    return sorted(found)
+    merged: list[tuple[float, float]] = []  # overlapping records are one session
+    for lo, hi in sorted(found):
+        if merged and lo <= merged[-1][1]:
+            merged[-1] = (merged[-1][0], max(hi, merged[-1][1]))
+        else:
+            merged.append((lo, hi))
+    return merged
 
 
 def _curve_seconds(run: Path) -> float:

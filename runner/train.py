@@ -267,6 +267,9 @@ def train_learners(
             save_checkpoint(path, {"kind": "maddpg", **config, "seed": seed, "spec": spec.__dict__,
                                    "policy": {"actor": actor}, "episode": episode, **extra})
 
+        # when the run's sessions ran (one list for every seed of the run): a run resumed from
+        # its checkpoint took several
+        segments = [*earlier_segments, [session_start, time.time()]]
         for k, (seed, out_dir) in enumerate(zip(seeds, out_dirs)):
             policy_file(out_dir / "policy.pt", seed, learner.policy_state_dict(k)["actor"], cfg.episodes - 1)
             if best[k]["actor"] is not None:  # the best policy on the validation seeds' periodic evaluation
@@ -275,8 +278,7 @@ def train_learners(
                                        "validation_episodes": cfg.eval_episodes})
             write_table(out_dir / "curve.csv", frames[k])
             prov = provenance(config, seed, learner_cfg.threads)
-            # when the run's sessions ran: a run resumed from its checkpoint took several
-            prov["segments"] = [*earlier_segments, [session_start, time.time()]]
+            prov["segments"] = segments
             if len(seeds) > 1:
                 prov["trained_with_seeds"] = list(seeds)  # one learner, one grouped computation
             write_json(out_dir / "provenance.json", prov)

@@ -53,11 +53,11 @@ def test_a_run_without_recorded_sessions_counts_its_curve_in_job_time_only(tmp_p
 
 
 def test_a_batched_job_counts_its_shared_sessions_once(tmp_path):
-    for seed in (0, 1):
-        _train(tmp_path, "per_cmaddpg", seed, segments=[[0.0, 100.0]])
+    for seed, end in ((0, 100.0), (1, 100.2)):  # each seed's files written a moment apart
+        _train(tmp_path, "per_cmaddpg", seed, segments=[[0.0, end]])
     _bench(tmp_path, "train/per_cmaddpg/default/seeds.tsv", 100.0, 100.0)
     t = run_time(tmp_path)
-    assert (t.busy_s, t.job_s, t.resumed) == (pytest.approx(100.0), pytest.approx(100.0), 0)
+    assert (t.busy_s, t.job_s, t.resumed) == (pytest.approx(100.2), pytest.approx(100.2), 0)
 
 
 def test_half_written_timings_are_not_read(tmp_path):
