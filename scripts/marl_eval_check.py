@@ -53,9 +53,12 @@ def check(path: Path, out: Path) -> list[str]:
     written = []
     fig = performance_profiles(comparison, metric_name=METRIC, metrics_to_normalize=[METRIC])
     _save(fig, out / f"{stem}_performance_profiles.png")
-    fig, _, _ = aggregate_scores(comparison, metric_name=METRIC, metrics_to_normalize=[METRIC])
+    # its table goes beside the figures (by default marl-eval writes it into the working folder)
+    fig, _, _ = aggregate_scores(comparison, metric_name=METRIC, metrics_to_normalize=[METRIC],
+                                 tabular_results_file_path=str(out / f"{stem}_aggregated_score"))
     _save(fig, out / f"{stem}_aggregate_scores.png")
-    written += [f"{stem}_performance_profiles.png", f"{stem}_aggregate_scores.png"]
+    written += [f"{stem}_performance_profiles.png", f"{stem}_aggregate_scores.png",
+                f"{stem}_aggregated_score_{METRIC}.csv"]
     steps = {len(run) for task in raw[ENV].values() for algo in task.values() for run in algo.values()}
     if max(steps) > 2:  # periodic evaluations: a learning curve
         fig, _, _ = sample_efficiency_curves(efficiency, metric_name=METRIC, metrics_to_normalize=[METRIC])
