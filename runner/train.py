@@ -43,13 +43,13 @@ EVAL_COLUMNS = ("team_return", "exploration_rate", "uncertainty", "detected_cell
 SATURATION_WARNING = 0.5  # warn when over half the training actions sit at the turn limit
 
 
-def due_for_evaluation(episode: int, cfg: LearnerConfig) -> bool:
-    """Every ``eval_interval`` episodes from the end of the warm-up, and after the last."""
-    if cfg.eval_interval <= 0:
+def due_for_evaluation(episode: int, interval: int, episodes: int, warmup: int = 0) -> bool:
+    """Every ``interval`` episodes from the end of the warm-up, and after the last (0: never);
+    the MADDPG family's and PS-PPO's periodic evaluation."""
+    if interval <= 0:
         return False
     done = episode + 1
-    return done == cfg.episodes or (done >= cfg.warmup_episodes and (done - cfg.warmup_episodes)
-                                    % cfg.eval_interval == 0)
+    return done == episodes or (done >= warmup and (done - warmup) % interval == 0)
 
 
 def periodic_evaluation(policy: "LearnedPolicy", env_cfg: EnvConfig, episodes: int) -> dict[str, float]:
@@ -185,6 +185,12 @@ def train_learners(
     curves: list[list[dict[str, Any]]] = [[] for _ in seeds]
     start_episode = 0
     earlier_segments: list[list[float]] = []  # [start, end] (epoch seconds) of the sessions before this one
+
+    def sessions() -> list[list[float]]:
+        """When the run's sessions ran, this one up to now (analysis.walltime reads it): a run
+        resumed from its checkpoint took several."""
+        return [*earlier_segments, [session_start, time.time()]]
+
     identity_seed = seeds[0] if len(seeds) == 1 else list(seeds)
     label = f"{method} seed {seeds[0]}" if len(seeds) == 1 else f"{method} seeds {','.join(map(str, seeds))}"
     if checkpoint_path.exists():
@@ -218,7 +224,7 @@ def train_learners(
         started = time.perf_counter()
         starts = [buf.cursor for buf in learner.buffers]  # where this episode's first frame goes
         returns, losses = play_episodes(envs, learner, [episode_seed(s, ep) for s in seeds], warm, lambda a: a, learn)
-        evaluate = due_for_evaluation(ep, cfg)
+        evaluate = due_for_evaluation(ep, cfg.eval_interval, cfg.episodes, cfg.warmup_episodes)
         for k, (seed, env) in enumerate(zip(seeds, envs)):
             final = env.metrics()
             row = {"method": method, "seed": seed, "episode": ep, "warmup": warm,
@@ -248,7 +254,7 @@ def train_learners(
                 "method": method, "seed": identity_seed, "episode": ep + 1, "curves": curves,
                 "learner": fieldspec.to_dict(learner_cfg), "env": fieldspec.to_dict(env_cfg),
                 "learner_state": learner.state_dict(), "best": best,
-                "segments": [*earlier_segments, [session_start, time.time()]],
+                "segments": sessions(),
             })
     progress.close()
     for w in writers:
@@ -267,9 +273,7 @@ def train_learners(
             save_checkpoint(path, {"kind": "maddpg", **config, "seed": seed, "spec": spec.__dict__,
                                    "policy": {"actor": actor}, "episode": episode, **extra})
 
-        # when the run's sessions ran (one list for every seed of the run): a run resumed from
-        # its checkpoint took several
-        segments = [*earlier_segments, [session_start, time.time()]]
+        segments = sessions()  # one record for every seed of the run
         for k, (seed, out_dir) in enumerate(zip(seeds, out_dirs)):
             policy_file(out_dir / "policy.pt", seed, learner.policy_state_dict(k)["actor"], cfg.episodes - 1)
             if best[k]["actor"] is not None:  # the best policy on the validation seeds' periodic evaluation

@@ -24,10 +24,11 @@ import pandas as pd
 import torch
 
 import fieldspec
-from baselines.ppo import PPOConfig, build_ppo, make_vec_env, policy_zip
+from baselines.ppo import PPOConfig, PPOPolicy, build_ppo, make_vec_env, policy_zip
 from benchmark.config import EnvConfig
 from runner.files import atomic_write_bytes, load_checkpoint, save_checkpoint, write_json, write_table
 from runner.provenance import provenance
+from runner.train import due_for_evaluation, periodic_evaluation
 
 # SB3's statistics of each update (train/*), copied into the curve row of the episode before it
 SB3_STATS = ("entropy_loss", "policy_gradient_loss", "value_loss", "approx_kl", "clip_fraction", "loss",
@@ -124,13 +125,9 @@ def train_ppo(env_cfg: EnvConfig, cfg: PPOConfig, seed: int, out_dir: str | Path
                 curve.append({"method": "ps_ppo", "seed": seed, "episode": episode,
                               "team_return": float(self.returns.sum()),
                               **{f"return_auv_{i}": float(r) for i, r in enumerate(self.returns)}})
-                done_eps = episode + 1
-                if cfg.eval_interval and (done_eps % cfg.eval_interval == 0 or done_eps == cfg.episodes):
+                if due_for_evaluation(episode, cfg.eval_interval, cfg.episodes):
                     # the deterministic policy on the validation seeds, as the MADDPG family's periodic
                     # evaluation (predict draws no random numbers, so training is unchanged)
-                    from baselines.ppo import PPOPolicy
-                    from runner.train import periodic_evaluation
-
                     curve[-1].update(periodic_evaluation(PPOPolicy.from_model(self.model, env_cfg), env_cfg,
                                                          cfg.eval_episodes))
                 if self.tb is not None:
