@@ -25,21 +25,11 @@ import yaml
 
 from algorithms.config import LearnerConfig
 from analysis.cost import measured_costs
+from analysis.load import load_results
 from benchmark.config import EnvConfig
 from runner.pipeline_config import LEARNERS, PipelineConfig
 
 RECORD = Path(__file__).resolve().parents[1] / "reports" / "reference" / "bench_learner.json"
-
-
-def _curves(results: Path) -> pd.DataFrame:
-    frames = []
-    for path in sorted((results / "train").glob("method~*/scenario~*/seed~*/curve.csv")):
-        frame = pd.read_csv(path)
-        frame["scenario"] = path.parent.parent.name.removeprefix("scenario~")
-        frames.append(frame)
-    if not frames:
-        raise SystemExit(f"project_cost: no finished training runs (curve.csv) under {results}/train")
-    return pd.concat(frames, ignore_index=True)
 
 
 def run_seconds(row: pd.Series, learner: dict, env: EnvConfig, fleet_scale: float) -> float:
@@ -65,7 +55,7 @@ def main() -> None:
     args = ap.parse_args()
     measured_cfg = PipelineConfig.from_mapping(yaml.safe_load((args.measured / "pipeline_config.yaml").read_text()))
     target = PipelineConfig.from_mapping(yaml.safe_load(args.config.read_text()))
-    costs = measured_costs(_curves(args.measured), measured_cfg, args.measured / "benchmarks")
+    costs = measured_costs(load_results(args.measured, kind="curves"), measured_cfg, args.measured / "benchmarks")
     costs = costs[costs.scenario == "default"].set_index("method")
     record = json.loads(RECORD.read_text())["agents"]
     overrides = {k: yaml.safe_load(v) for k, v in (item.split("=", 1) for item in args.learner)}
