@@ -32,7 +32,27 @@ from runner.files import atomic_write_bytes, write_table  # noqa: E402
 from runner.pipeline_config import LEARNERS, PipelineConfig  # noqa: E402
 
 STABILITY_BAR = 0.95
-TEST_METRICS = {"exploration_rate": "f1", "uncertainty": "f2", "targets_detected": "targets found"}
+TEST_METRICS = {"exploration_rate": "f1", "uncertainty": "f2", "targets_detected": "targets found",
+                "auv_coverage_min": "worst AUV's coverage", "auv_path_min": "worst AUV's path (m)"}
+LATE_EPISODES = 50  # the stretch the critic and the actions are read over: the run's end
+
+
+def behaviour_table(curves: pd.DataFrame, late: int = LATE_EPISODES) -> pd.DataFrame:
+    """Per learner and seed, beyond f1: over the last ``late`` episodes the critics' mean Q
+    against the discounted returns the same steps collected (``q_bias``, overestimation when
+    positive), the share of training actions near the turn limit; and at the last periodic
+    evaluation the worst AUV's coverage and the evaluated turns at the limit."""
+    runs = curves[(curves.scenario == "default") & ~curves.warmup.astype(bool)]
+    rows = []
+    for (method, seed), g in runs.groupby(["method", "seed"], sort=True):
+        tail = g[g.episode > g.episode.max() - late]
+        last = g.dropna(subset=["eval_exploration_rate"]).sort_values("episode").iloc[-1]
+        rows.append({"method": method, "seed": int(seed), "q": float(tail.q_episode.mean()),
+                     "collected": float(tail.return_episode.mean()), "q_bias": float(tail.q_bias.mean()),
+                     "saturation": float(tail.saturation.mean()),
+                     "worst_coverage": float(last.eval_auv_coverage_min),
+                     "turns_at_limit": float(last.eval_turn_limit_share)})
+    return pd.DataFrame(rows)
 
 
 def stability_table(curves: pd.DataFrame) -> pd.DataFrame:
@@ -109,7 +129,7 @@ def _ci(row: pd.Series, metric: str) -> str:
 
 
 def render(cfg: PipelineConfig, stab: pd.DataFrame, summary: pd.DataFrame, test: pd.DataFrame,
-           timing: RunTime, episodes: int) -> str:
+           behaviour: pd.DataFrame, timing: RunTime, episodes: int) -> str:
     lines = [f"# Budget study: `{cfg.name}`", "",
              f"Every MADDPG-family learner on the default scenario, {len(cfg.train_seeds)} training seeds "
              f"({', '.join(map(str, cfg.train_seeds))}), {episodes} training episodes each (the same for every "
@@ -133,10 +153,11 @@ def render(cfg: PipelineConfig, stab: pd.DataFrame, summary: pd.DataFrame, test:
                      f"({r.last_episode}) | {r.last_over_best:.3f} |")
     lines += ["", "## Final and best-on-validation policies on the test seeds", "",
               "Mean and bootstrap 95% interval over training seeds (heuristics: over evaluation episodes).", "",
-              "| method | policy | f1 | f2 | targets found | n |", "|---|---|---|---|---|---|"]
+              "| method | policy | " + " | ".join(TEST_METRICS.values()) + " | n |",
+              "|---|---|" + "---|" * len(TEST_METRICS) + "---|"]
     for _, r in test.iterrows():
-        lines.append(f"| {r.method} | {r.policy} | {_ci(r, 'exploration_rate')} | {_ci(r, 'uncertainty')} | "
-                     f"{_ci(r, 'targets_detected')} | {r.n} {r.unit} |")
+        lines.append(f"| {r.method} | {r.policy} | " + " | ".join(_ci(r, m) for m in TEST_METRICS)
+                     + f" | {r.n} {r.unit} |")
     mower = test[test.method == "lawnmower"]
     per = test[(test.method == "per_cmaddpg") & (test.policy == "final")]
     if len(mower) and len(per):
@@ -146,8 +167,19 @@ def render(cfg: PipelineConfig, stab: pd.DataFrame, summary: pd.DataFrame, test:
                       f"{p.exploration_rate:.3f} {'>=' if f1_ok else '<'} {m.exploration_rate:.3f}, f2 "
                       f"{p.uncertainty:.2f} {'<=' if f2_ok else '>'} {m.uncertainty:.2f}: the bar "
                       f"{'holds' if f1_ok and f2_ok else 'fails'}."]
+    lines += ["", f"## Beyond f1: the critic's values and the actions (last {LATE_EPISODES} episodes)", "",
+              "Q: the critics' mean Q(s, a) over each episode's first half; collected: the discounted return "
+              "those same steps collected; Q - collected > 0 is overestimation. Saturation: training actions "
+              "within 10% of the turn limit. Worst AUV's coverage and turns at the limit: the last periodic "
+              "evaluation (validation seeds).", "",
+              "| method | seed | Q | collected | Q - collected | saturation | worst AUV's coverage | "
+              "turns at the limit |", "|---|---|---|---|---|---|---|---|"]
+    for _, r in behaviour.iterrows():
+        lines.append(f"| {r.method} | {r.seed} | {r.q:.2f} | {r.collected:.2f} | {r.q_bias:+.2f} | "
+                     f"{r.saturation:.3f} | {r.worst_coverage:.3f} | {r.turns_at_limit:.3f} |")
     lines += ["", "![evaluated curves](budget_curves.png)", "",
-              "Files: `budget_stability.csv` (per learner and seed), `budget_test.csv` (test-seed table).", ""]
+              "Files: `budget_stability.csv` (per learner and seed), `budget_test.csv` (test-seed table), "
+              "`budget_behaviour.csv` (the critic and the actions).", ""]
     return "\n".join(lines)
 
 
@@ -170,7 +202,9 @@ def main() -> None:
     write_table(args.reports / "budget_test.csv", test)
     curves_figure(curves, final, args.reports)
     episodes = int(curves[curves.scenario == "default"].episode.max()) + 1
-    text = render(cfg, stab, summary, test, run_time(args.results), episodes)
+    behaviour = behaviour_table(curves)
+    write_table(args.reports / "budget_behaviour.csv", behaviour)
+    text = render(cfg, stab, summary, test, behaviour, run_time(args.results), episodes)
     atomic_write_bytes(args.reports / "budget.md", text.encode())
     print(text)
 

@@ -21,7 +21,8 @@ from runner.pipeline_config import SCHEMA_PATH, PipelineConfig, schema_text
 from baselines.heuristics import HEURISTICS as HEURISTIC_METHODS
 
 ROOT = Path(__file__).resolve().parents[1]
-CONFIGS = ["config/config.yaml", "config/tiny.yaml", "config/paper.yaml", "config/budget.yaml", "config/ablations.yaml"]
+CONFIGS = ["config/config.yaml", "config/tiny.yaml", "config/paper.yaml", "config/budget.yaml", "config/budget_lr.yaml",
+           "config/budget_fit.yaml", "config/ablations.yaml"]
 
 
 def test_committed_schema_matches_the_python_configs():
@@ -408,3 +409,28 @@ def test_a_tuning_config_evaluates_every_job_on_the_validation_seeds(tmp_path):
         assert commands and all(f"--on {label} " in c for c in commands), commands[:2]
     with pytest.raises(ValueError, match="evaluate_best"):
         PipelineConfig.from_mapping({"evaluate_on": "validation", "evaluate_best": True})
+
+
+def test_the_budget_studys_tables_on_known_curves():
+    """analysis.budget: best and last evaluation per seed, the bar on the means over seeds, and
+    the critic against the collected returns over the run's last episodes."""
+    from analysis.budget import behaviour_table, stability_summary, stability_table
+
+    rows = []
+    for seed, evals in ((0, [0.5, 0.8, 0.76]), (1, [0.6, 0.7, 0.7])):
+        for ep in range(6):
+            evaluated = ep % 2 == 1
+            rows.append({"method": "maddpg", "scenario": "default", "seed": seed, "episode": ep, "warmup": ep == 0,
+                         "eval_exploration_rate": evals[ep // 2] if evaluated else np.nan,
+                         "eval_auv_coverage_min": 0.1 if evaluated else np.nan,
+                         "eval_turn_limit_share": 0.05 if evaluated else np.nan,
+                         "q_episode": 10.0 + ep, "return_episode": 8.0, "q_bias": 2.0 + ep, "saturation": 0.2})
+    curves = pd.DataFrame(rows)
+    stab = stability_table(curves)
+    assert stab[["best_f1", "best_episode", "last_f1", "last_episode"]].values.tolist() == [[0.8, 4, 0.76, 6],
+                                                                                          [0.7, 4, 0.7, 6]]
+    summary = stability_summary(stab).iloc[0]
+    assert summary.ratio == pytest.approx(0.73 / 0.75) and summary.holds  # 0.973 of the best: above 0.95
+    behaviour = behaviour_table(curves, late=2)  # episodes 4 and 5
+    assert behaviour.q.tolist() == [14.5, 14.5] and behaviour.q_bias.tolist() == [6.5, 6.5]
+    assert behaviour.worst_coverage.tolist() == [0.1, 0.1]
