@@ -32,15 +32,16 @@ def score_matrix(episodes: pd.DataFrame, method: str, metric: str, scenarios: li
     (seed means) for a learner, evaluation episodes for a heuristic; negated where lower is
     better, so that higher is always better."""
     columns = []
-    for scenario in scenarios:
+    by_episode = runs_are_episodes(episodes[(episodes.method == method) & episodes.scenario.isin(scenarios)])
+    for scenario in scenarios:  # one unit for the whole matrix, decided over all its scenarios
         g = episodes[(episodes.method == method) & (episodes.scenario == scenario)]
-        if runs_are_episodes(g):
-            col = g.sort_values("episode")[metric].to_numpy(dtype=float)
+        if by_episode:
+            columns.append(pd.Series(g.sort_values("episode")[metric].to_numpy(dtype=float)))
         else:
-            col = g.groupby("seed")[metric].mean().sort_index().to_numpy(dtype=float)
-        columns.append(col)
-    n = min(len(c) for c in columns)
-    matrix = np.stack([c[:n] for c in columns], axis=1)
+            columns.append(g.groupby("seed")[metric].mean().sort_index())
+    # a learner's runs are the seeds every scenario has (sweep_seeds can leave the centre with more)
+    common = sorted(set.intersection(*(set(c.index) for c in columns)))
+    matrix = np.stack([c.loc[common].to_numpy(dtype=float) for c in columns], axis=1)
     return -matrix if lower_is_better else matrix
 
 

@@ -112,6 +112,26 @@ def what_f1_f2_reward(summary: pd.DataFrame) -> list[str]:
     return [text]
 
 
+def sweep_seed_lines(episodes: pd.DataFrame, cfg: PipelineConfig) -> list[str]:
+    """How many training seeds stand behind each learner's sweep rows, counted in the results:
+    sweep_seeds can leave the points off the centre with fewer than the centre's."""
+    swept = [k for k, s in cfg.scenarios().items() if s["sweep"] in SWEEP_KEYS]
+    lines = []
+    for method, g in episodes[~episodes.method.isin(HEURISTICS) & (episodes.seed.notna())].groupby("method"):
+        counts = g.groupby("scenario").seed.nunique()
+        off = counts.reindex([k for k in swept if k in counts.index])
+        if off.empty or counts.get("default", 0) <= 1:
+            continue
+        low, centre = int(off.min()), int(counts.get("default", 0))
+        if low != centre or low < aggregates.FEW_SEEDS:
+            lines.append(f"{method}: {centre} training seeds at each sweep's centre (the default scenario), "
+                         + (f"{low} at its other points" if low == off.max() else f"{low}-{int(off.max())} at its"
+                            " other points")
+                         + (f"; with {low} seed{'' if low == 1 else 's'} those rows' intervals carry no weight (below"
+                            f" {aggregates.FEW_SEEDS})" if low < aggregates.FEW_SEEDS else "") + ".")
+    return lines
+
+
 def budget_lines(cfg: PipelineConfig) -> list[str]:
     """The budget table: the paper's, the default scenario's, and the sweeps' where they differ."""
     env = EnvConfig.from_mapping(cfg.scenario)
@@ -234,7 +254,11 @@ def main() -> None:
               if cfg.ablations else ""),
            f"- scenarios: {', '.join(cfg.all_scenarios())} (one factor at a time around the default,"
            " as the paper's Tables 3-5)",
-           f"- training seeds: {list(cfg.train_seeds)}; evaluation: {cfg.eval_episodes} episodes on fixed seeds"
+           f"- training seeds: {list(cfg.train_seeds)}"
+           + (f" on the default scenario, {list(cfg.sweep_seeds)} on every other (sweep_seeds: each sweep's centre"
+              f" keeps its {len(cfg.train_seeds)})" if cfg.sweep_seeds and set(cfg.sweep_seeds) != set(cfg.train_seeds)
+              else "")
+           + f"; evaluation: {cfg.eval_episodes} episodes on fixed seeds"
            " shared by every method (heuristics have no training seed: their runs are the evaluation episodes)",
            f"- git commit `{git_commit()}`; python {prov['versions']['python']}, torch {prov['versions']['torch']},"
            f" pettingzoo {prov['versions']['pettingzoo']}, stable-baselines3 {prov['versions']['stable-baselines3']};"
@@ -272,7 +296,7 @@ def main() -> None:
            "Mean with a 95% percentile-bootstrap confidence interval over runs (column n says how many and"
            " which unit). f1-f3 are the paper's objectives on the fleet map (f3 counts cells at TPM >= xi);"
            " the columns marked (truth) use ground truth the paper does not report. The paper's PER-CMADDPG row"
-           " stands beside ours.", ""]
+           " stands beside ours.", "", *sweep_seed_lines(episodes, cfg), ""]
     for name, table in written.items():
         md += [f"### {name}", "", table.to_markdown(index=False), ""]
     md += ["Interquartile means and every other metric per method and scenario: `summary.csv`.", ""]

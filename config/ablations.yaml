@@ -10,6 +10,7 @@
 name: ablations
 methods: [per_cmaddpg, lawnmower, random]
 train_seeds: [0, 1, 2, 3, 4]
+sweep_seeds: []     # every scenario trains train_seeds (config.yaml's sweep_seeds would merge in)
 eval_episodes: 10
 threads: 1
 checkpoint_every: 5

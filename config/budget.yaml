@@ -11,6 +11,7 @@
 name: budget
 methods: [maddpg, cmaddpg, per_cmaddpg, per_maddpg, lawnmower, random]
 train_seeds: [0, 1, 2]
+sweep_seeds: []     # every scenario trains train_seeds (config.yaml's sweep_seeds would merge in)
 eval_episodes: 20
 threads: 1
 checkpoint_every: 5

@@ -1,13 +1,16 @@
 # The default run of `snakemake --cores 2`: every learner on the default scenario (the
 # paper's Figure 5), PER-CMADDPG alone on the sweeps (its Tables 3-5), every heuristic on
 # every scenario, at a reduced training budget, the same on every scenario (every point of
-# a sweep, its centre included) and the same environment steps for every learned method
-# (PS-PPO too). Periodic evaluations run on validation seeds; the report's numbers come from
+# a sweep, its centre included; three seeds off the centre, sweep_seeds) and the same
+# environment steps for every learned method (PS-PPO too). Periodic evaluations run on validation seeds; the report's numbers come from
 # the test seeds. The report states plainly where the budget differs from the paper's
 # (config/paper.yaml).
 name: default
 methods: [maddpg, cmaddpg, per_cmaddpg, per_maddpg, ps_ppo, lawnmower, formation, greedy, random]
 train_seeds: [0, 1, 2, 3, 4]   # five seeds: rliable's IQM and probability of improvement need them
+sweep_seeds: [0, 1, 2]         # the sweeps' other points: three seeds, to fit 2 h 30 min on 2 cores at the
+                               # budget below (docs/model.md, "The default report's budget"); the report
+                               # says their intervals carry no weight
 eval_episodes: 10
 threads: 1
 checkpoint_every: 5
@@ -26,6 +29,8 @@ learner:              # every MADDPG-family method, on every scenario
   buffer_capacity: 100000
   eval_interval: 5
   eval_episodes: 5      # each periodic evaluation: 5 validation episodes
+  noise_final: 0.2      # exploration noise 0.5 -> 0.1 of the turn limit over training: the budget study's
+                        # schedule (no collapse over 200 episodes) and budget_fit's (docs/model.md)
 ppo:
   episodes: 40          # the learners' environment steps (40 x 500)
   n_steps: 500

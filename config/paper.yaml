@@ -5,6 +5,7 @@
 name: paper
 methods: [maddpg, cmaddpg, per_cmaddpg, per_maddpg, ps_ppo, lawnmower, formation, greedy, random]
 train_seeds: [0, 1, 2, 3, 4]
+sweep_seeds: []     # every scenario trains train_seeds (config.yaml's sweep_seeds would merge in)
 eval_episodes: 20
 threads: 1            # two threads per process measured slower per core (scripts/bench_seeds.py)
 checkpoint_every: 50
@@ -22,6 +23,7 @@ learner:
   buffer_capacity: 500000
   update_every: 1
   eval_interval: 10
+  noise_final: 0.2      # ours: exploration noise 0.5 -> 0.1 of the turn limit (the budget study, docs/model.md)
 ppo:
   episodes: 1000
 sensitivity:

@@ -46,6 +46,17 @@ properties:
     - 1
     - 2
     uniqueItems: true
+  sweep_seeds:
+    description: 'training seeds of the sweep_learners on every scenario but the default one (sweep and
+      grid points), a subset of train_seeds, so the centre holds every seed a sweep point has; empty:
+      train_seeds. Fewer seeds buy a budget, at the cost the report states: below 5 a row''s CI carries
+      no weight'
+    items:
+      type: integer
+      minimum: 0
+    type: array
+    default: []
+    uniqueItems: true
   eval_episodes:
     description: evaluation episodes per method, scenario and seed (seeds shared)
     type: integer

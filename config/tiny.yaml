@@ -4,6 +4,7 @@
 name: tiny
 methods: [maddpg, cmaddpg, per_cmaddpg, per_maddpg, ps_ppo, lawnmower, formation, greedy, random]
 train_seeds: [0, 1]
+sweep_seeds: []     # every scenario trains train_seeds (config.yaml's sweep_seeds would merge in)
 eval_episodes: 2
 threads: 1
 checkpoint_every: 1

@@ -87,6 +87,11 @@ class PipelineConfig(fieldspec.Config):
     name: str = spec("default", "run name: results/<name>/ and reports/<name>/")
     methods: tuple[str, ...] = spec(ALL_METHODS, "methods to train and evaluate", enum=ALL_METHODS, min_items=1)
     train_seeds: tuple[int, ...] = spec((0, 1, 2), "training seeds of learned methods", minimum=0, min_items=1)
+    sweep_seeds: tuple[int, ...] = spec((), "training seeds of the sweep_learners on every scenario but the default "
+                                            "one (sweep and grid points), a subset of train_seeds, so the centre "
+                                            "holds every seed a sweep point has; empty: train_seeds. Fewer seeds "
+                                            "buy a budget, at the cost the report states: below 5 a row's CI "
+                                            "carries no weight", minimum=0)
     eval_episodes: int = spec(10, "evaluation episodes per method, scenario and seed (seeds shared)", minimum=1)
     threads: int = spec(1, "torch threads per job (results are bit-identical only at a fixed count)", minimum=1)
     checkpoint_every: int = spec(10, "training episodes between checkpoints", minimum=1)
@@ -129,8 +134,15 @@ class PipelineConfig(fieldspec.Config):
         if self.evaluate_best and self.evaluate_on == "validation":
             raise ValueError("PipelineConfig.evaluate_best: the best policy is chosen on the validation seeds, so it "
                              "must be scored on the test seeds; set evaluate_on: test, or evaluate_best: false")
-        for field in ("methods", "train_seeds", "sweep_learners"):
+        for field in ("methods", "train_seeds", "sweep_seeds", "sweep_learners"):
             _unique(f"PipelineConfig.{field}", list(getattr(self, field)))
+        outside = [s for s in self.sweep_seeds if s not in self.train_seeds]
+        if outside:
+            raise ValueError(f"PipelineConfig.sweep_seeds: {outside} not among train_seeds {list(self.train_seeds)}; a "
+                             "sweep's centre (the default scenario) must hold every seed its other points have")
+        if self.batch_seeds and self.sweep_seeds and set(self.sweep_seeds) != set(self.train_seeds):
+            raise ValueError("PipelineConfig.sweep_seeds: batch_seeds trains every train_seed in one job per scenario; "
+                             "set sweep_seeds to [] (or to train_seeds), or batch_seeds: false")
         for key, values in self.sweeps.items():
             if isinstance(values, list):
                 _unique(f"PipelineConfig.sweeps.{key}", values)
@@ -309,6 +321,10 @@ class PipelineConfig(fieldspec.Config):
         ablation variant's keys over them."""
         return {**self.learner, **self.variants().get(label, {}).get("learner", {})}
 
+    def seeds_for(self, scenario_id: str) -> tuple[int, ...]:
+        """Training seeds of a learned method on a scenario: sweep_seeds off the default one."""
+        return self.train_seeds if scenario_id == "default" or not self.sweep_seeds else self.sweep_seeds
+
     def jobs(self) -> list[dict[str, Any]]:
         """One row per evaluation job: method, scenario, seed (heuristics: seed 0 only)."""
         rows = []
@@ -321,7 +337,7 @@ class PipelineConfig(fieldspec.Config):
                     continue
                 if swept and method not in HEURISTICS and method not in self.sweep_learners:
                     continue
-                seeds = self.train_seeds if method not in HEURISTICS else (0,)
+                seeds = self.seeds_for(scen_id) if method not in HEURISTICS else (0,)
                 rows += [{"method": method, "scenario": scen_id, "seed": s} for s in seeds]
         for name in self.plugin_policies():  # plug-ins: every non-sensitivity scenario, as a heuristic
             rows += [{"method": name, "scenario": s, "seed": 0} for s in self.scenarios()]
@@ -363,7 +379,7 @@ def json_schema() -> dict[str, Any]:
     }
     # the Python checks' rules on names and lists, so `snakemake -n` refuses them too
     props["name"]["pattern"] = rf"^(?!\.\.?$){NAME_RE.pattern}$"
-    for key in ("methods", "train_seeds", "sweep_learners"):
+    for key in ("methods", "train_seeds", "sweep_seeds", "sweep_learners"):
         props[key]["uniqueItems"] = True
     for axis in props["sweeps"]["properties"].values():
         axis["uniqueItems"] = True

@@ -155,6 +155,17 @@ def test_rliable_estimators_and_the_stratified_bootstrap():
     assert scores.min() <= lo <= rly.aggregate_mean(scores) <= hi <= scores.max()
     assert stratified_bootstrap(rly.aggregate_mean, scores) == (lo, hi)  # seeded: deterministic
 
+
+def test_an_aggregate_pairs_a_learners_seeds_that_every_scenario_has():
+    """With sweep_seeds the centre holds seeds the other points lack: the matrix keeps the
+    common ones (by seed, not by position)."""
+    from analysis.aggregates import score_matrix
+
+    rows = [{"method": "m", "scenario": "default", "seed": s, "episode": 0, "f": float(s)} for s in range(5)]
+    rows += [{"method": "m", "scenario": "far", "seed": s, "episode": 0, "f": 10.0 + s} for s in (1, 3)]
+    matrix = score_matrix(pd.DataFrame(rows), "m", "f", ["default", "far"])
+    assert matrix.tolist() == [[1.0, 11.0], [3.0, 13.0]]
+
 def test_tables_and_figures_are_byte_identical_across_writes(tmp_path):
     import time
 
@@ -222,6 +233,27 @@ def test_a_sweep_learner_block_is_refused():
         PipelineConfig.from_mapping({"sweep_learner": {"episodes": 25}})
 
 
+def test_sweep_seeds_train_the_sweep_points_on_fewer_seeds_and_the_centre_on_all():
+    cfg = PipelineConfig.from_mapping(yaml.safe_load((ROOT / "config/config.yaml").read_text()))
+    jobs = pd.DataFrame(cfg.jobs())
+    seeds = jobs.groupby(["method", "scenario"]).seed.apply(lambda s: tuple(sorted(s)))
+    assert seeds["per_cmaddpg", "default"] == tuple(cfg.train_seeds) == (0, 1, 2, 3, 4)
+    for scenario in cfg.scenarios():
+        if scenario != "default":
+            assert seeds["per_cmaddpg", scenario] == tuple(cfg.sweep_seeds) == (0, 1, 2)
+            assert seeds["lawnmower", scenario] == (0,)  # a heuristic's runs are its evaluation episodes
+    assert PipelineConfig.from_mapping({"train_seeds": [0, 1]}).seeds_for("n_agents-3") == (0, 1)  # empty: all
+
+
+@pytest.mark.parametrize("config, needle", [
+    ({"train_seeds": [0, 1], "sweep_seeds": [0, 7]}, r"sweep_seeds: \[7\] not among train_seeds"),
+    ({"train_seeds": [0, 1, 2], "sweep_seeds": [0], "batch_seeds": True}, "sweep_seeds: batch_seeds"),
+])
+def test_sweep_seeds_outside_train_seeds_or_with_batch_seeds_are_refused(config, needle):
+    with pytest.raises(ValueError, match=needle):
+        PipelineConfig.from_mapping(config)
+
+
 def test_validation_and_test_seeds_are_disjoint_ranges():
     from runner.evaluate import SEED_RANGE, evaluation_seeds, validation_seeds
     from runner.generic import episode_seed
@@ -235,6 +267,7 @@ def test_validation_and_test_seeds_are_disjoint_ranges():
 @pytest.mark.parametrize("config, needle", [
     ({"name": "../../escaped"}, "name"), ({"name": ".."}, "name"), ({"train_seeds": [0, 0]}, "train_seeds"),
     ({"methods": ["greedy", "greedy"]}, "methods"), ({"sweeps": {"n_agents": [3, 3]}}, "n_agents"),
+    ({"sweep_seeds": [0, 0]}, "sweep_seeds"),
 ])
 def test_names_and_repeated_entries_are_refused_by_both_validators(config, needle):
     with pytest.raises(ValueError, match=needle):
@@ -434,3 +467,19 @@ def test_the_budget_studys_tables_on_known_curves():
     behaviour = behaviour_table(curves, late=2)  # episodes 4 and 5
     assert behaviour.q.tolist() == [14.5, 14.5] and behaviour.q_bias.tolist() == [6.5, 6.5]
     assert behaviour.worst_coverage.tolist() == [0.1, 0.1]
+
+
+def test_the_report_counts_the_seeds_behind_each_sweep_row():
+    from analysis.report import sweep_seed_lines
+
+    cfg = PipelineConfig.from_mapping({"train_seeds": [0, 1, 2, 3, 4], "sweep_seeds": [0, 1, 2],
+                                       "sweeps": {"n_agents": [3, 6]}})
+    rows = [{"method": "per_cmaddpg", "scenario": "default", "seed": s} for s in range(5)]
+    rows += [{"method": "per_cmaddpg", "scenario": "n_agents-3", "seed": s} for s in range(3)]
+    rows += [{"method": "lawnmower", "scenario": sc, "seed": 0} for sc in ("default", "n_agents-3")]
+    lines = sweep_seed_lines(pd.DataFrame(rows), cfg)
+    assert lines == ["per_cmaddpg: 5 training seeds at each sweep's centre (the default scenario), 3 at its other "
+                     "points; with 3 seeds those rows' intervals carry no weight (below 5)."]
+    full = [r for r in rows if r["scenario"] == "default"] + [
+        {"method": "per_cmaddpg", "scenario": "n_agents-3", "seed": s} for s in range(5)]
+    assert sweep_seed_lines(pd.DataFrame(full), cfg) == []  # five everywhere: nothing to warn of
