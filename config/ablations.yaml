@@ -30,6 +30,7 @@ learner:
   buffer_capacity: 100000
   eval_interval: 5
   eval_episodes: 5
+  noise_final: 0.2      # the default config's schedule (config/config.yaml)
 ppo:
   episodes: 1
 sensitivity:
