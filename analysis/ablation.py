@@ -57,12 +57,12 @@ def ablation_table(episodes: pd.DataFrame, variants: dict[str, dict], scenario: 
     return pd.DataFrame(rows)
 
 
-def ablation_lines(table: pd.DataFrame) -> list[str]:
+def ablation_lines(table: pd.DataFrame, evaluated_on: str = "test") -> list[str]:
     """The report's section: one row per variant, the paired differences and P(improvement)."""
     if table.empty:
         return []
     lines = ["## Ablations: each variant against its base method", "",
-             "Same training seeds, budget and test seeds as the base; difference = variant minus base, paired"
+             f"Same training seeds, budget and {evaluated_on} seeds as the base; difference = variant minus base, paired"
              " by training seed, with a 95% bootstrap CI over the pairs; P(improve) is rliable's probability"
              " that a variant seed beats a base seed (lower f2 better), with a stratified bootstrap CI."
              " Full table: `ablations.csv`.", "",

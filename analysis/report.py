@@ -321,7 +321,7 @@ def main() -> None:
         md += ["## Sensitivity to the values the paper leaves open", "", "![sensitivity](sensitivity.png)", ""]
     md += stat_lines
     md += grid.grid_lines(summary, cfg, out)
-    md += ablation.ablation_lines(ablations)
+    md += ablation.ablation_lines(ablations, cfg.evaluate_on)
     gifs = sorted((out / "gifs").glob("*.gif"))
     if gifs:
         md += ["## One seeded episode per method (default scenario)", "",
