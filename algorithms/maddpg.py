@@ -123,7 +123,9 @@ class MADDPG:
             cfg.buffer_capacity, n, spec.obs_shape, spec.act_dim,
             spec.state_shape if cfg.encoder == "cnn" else None, groups=n,
             prioritized=cfg.replay == "prioritized", alpha=cfg.per_alpha, eps=cfg.per_eps,
-            pose_channels=self.pose_dim,
+            # the pose stored once per frame whatever the networks read (as planes, the minibatches
+            # rebuild them bit for bit): half of a 6-AUV frame's bytes were its constant planes
+            pose_channels=spec.pose_channels, pose_as_planes=not self.pose_dim,
         ) for _ in self.seeds]
         self.buffer = self.buffers[0]
         own = torch.arange(g, device=self.device) % n
@@ -405,8 +407,8 @@ class MADDPG:
             t = torch.as_tensor(np.ascontiguousarray(x), dtype=torch.float32, device=self.device)
             return t[None].expand(g, *t.shape)
 
-        obs = rep(buf.obs[slots])
-        pose = rep(buf.pose[slots]) if buf.pose is not None else None
+        obs = rep(buf.frames(slots))
+        pose = rep(buf.pose[slots]) if buf.pose is not None and not buf.pose_as_planes else None
         critic_in = rep(buf.state[slots]) if self.cfg.encoder == "cnn" else obs
         q = self.critic(critic_in, rep(buf.actions[slots]), self._critic_extra(obs, pose))  # (G, T)
         n = self.spec.n_agents

@@ -70,9 +70,13 @@ class ReplayBuffer:
         alpha: float = 0.6,
         eps: float = 1e-6,
         pose_channels: int = 0,
+        pose_as_planes: bool = False,
     ):
         """With ``pose_channels`` = k > 0 the observations' last k channels are constant
-        planes: each frame stores its maps and the k values, not k planes of H x W copies."""
+        planes: each frame stores its maps and the k values, not k planes of H x W copies.
+        With ``pose_as_planes`` the minibatches hand the planes back, rebuilt from the k values
+        (bit for bit what was stored: each plane is constant), for networks that read them as
+        planes; otherwise they hand out the maps and the values apart (``Batch.pose``)."""
         # one extra slot per episode holds its final observation; +2 keeps the ring safe
         self.capacity = capacity + 2
         self.groups = groups
@@ -80,6 +84,7 @@ class ReplayBuffer:
         self.eps = eps
         cap = self.capacity
         self.pose_channels = k = pose_channels
+        self.pose_as_planes = bool(pose_as_planes and k)
         maps = (obs_shape[0] - k, *obs_shape[1:]) if k else tuple(obs_shape)
         self._obs, self.obs = _frames(cap, (n_agents, *maps))  # raw storage, logical view
         self.pose = np.zeros((cap, n_agents, k), dtype=np.float32) if k else None
@@ -173,19 +178,42 @@ class ReplayBuffer:
             slots = np.broadcast_to(slots, (self.groups, batch))
             weights = np.broadcast_to(weights, (self.groups, batch))
         nxt = (slots + 1) % self.capacity
+        apart = self.pose is not None and not self.pose_as_planes
         return Batch(
             slots=slots,
-            obs=_gather(self._obs, slots),
+            obs=self.frames(slots),
             state=_gather(self._state, slots) if self._state is not None else None,
             actions=self.actions[slots],
             rewards=self.rewards[slots],
             terminated=self.terminated[slots],
-            next_obs=_gather(self._obs, nxt),
+            next_obs=self.frames(nxt),
             next_state=_gather(self._state, nxt) if self._state is not None else None,
             weights=weights.astype(np.float32),
-            pose=self.pose[slots] if self.pose is not None else None,
-            next_pose=self.pose[nxt] if self.pose is not None else None,
+            pose=self.pose[slots] if apart else None,
+            next_pose=self.pose[nxt] if apart else None,
         )
+
+    def frames(self, slots: np.ndarray) -> np.ndarray:
+        """The joint observations at ``slots``, ``(*slots.shape, A, C, H, W)``, as the networks
+        read them: the maps alone when the pose is handed out apart, maps and rebuilt pose
+        planes with ``pose_as_planes`` (in the buffer's channels-last memory order either way)."""
+        if not self.pose_as_planes:
+            return _gather(self._obs, slots)
+        idx = slots.reshape(-1)
+        maps = torch.from_numpy(self._obs).index_select(0, torch.from_numpy(idx)).numpy()  # (N, H, W, A, C - k)
+        n, h, w, a, c = maps.shape
+        out = np.empty((n, h, w, a, c + self.pose_channels), dtype=np.float32)
+        if c * 4 == 16 and self.pose_channels * 4 == 16:
+            # four maps and four pose numbers per AUV and cell: copied as one 16-byte item each
+            # (a bitwise copy), several times faster than numpy's strided float copies
+            wide = out.view(np.complex128)
+            wide[..., 0] = maps.view(np.complex128)[..., 0]
+            wide[..., 1] = self.pose.view(np.complex128)[idx][:, None, None, :, 0]
+        else:
+            out[..., :c] = maps
+            out[..., c:] = self.pose[idx][:, None, None]
+        out = out.reshape(*slots.shape, *out.shape[1:])
+        return out.transpose(_to_logical(1, slots.ndim))
 
     def update_priorities(self, slots: np.ndarray, td_errors: np.ndarray) -> None:
         """``p = |delta| + eps`` per agent's tree; ``slots`` and ``td_errors`` are ``(G, B)``."""
@@ -226,13 +254,18 @@ class ReplayBuffer:
             raise ValueError(f"replay capacity mismatch: checkpoint {d['capacity'] - 2}, config {self.capacity - 2}")
         n = d["filled"]
         self.cursor, self.filled, self._last, self.n_valid = d["cursor"], n, d["last"], d["n_valid"]
-        self.obs[:n], self.actions[:n], self.rewards[:n] = d["obs"], d["actions"], d["rewards"]
+        self.actions[:n], self.rewards[:n] = d["actions"], d["rewards"]
         self.terminated[:n], self.valid[:n] = d["terminated"], d["valid"]
         self.max_priority = np.asarray(d["max_priority"], dtype=np.float64).copy()
         if self.state is not None:
             self.state[:n] = d["state"]
-        if self.pose is not None:
-            self.pose[:n] = d["pose"]
+        if self.pose is not None and "pose" not in d:  # written before the pose was stored apart
+            c = self.pose_channels
+            self.obs[:n], self.pose[:n] = d["obs"][:, :, :-c], d["obs"][:, :, -c:, 0, 0]
+        else:
+            self.obs[:n] = d["obs"]
+            if self.pose is not None:
+                self.pose[:n] = d["pose"]
         if self.trees is not None:
             self.trees.nodes[:] = 0.0
             self.trees.update(np.arange(n), d["priorities"])

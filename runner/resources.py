@@ -46,7 +46,7 @@ def train_mem_mb(env: EnvConfig, learner: LearnerConfig, seeds: int = 1) -> int:
     obs_shape = (4 + pose, env.obs_size, env.obs_size)
     state = (4, env.grid_y, env.grid_x) if learner.encoder == "cnn" else None
     replay = replay_nbytes(learner.buffer_capacity, env.n_agents, obs_shape, 1, state, env.n_agents,
-                           learner.replay == "prioritized", learner.pose_numbers(pose)) * seeds
+                           learner.replay == "prioritized", pose) * seeds
     return int(math.ceil((BASE_MB + replay / 2**20) * HEADROOM / 100.0) * 100)
 
 

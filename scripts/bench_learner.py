@@ -65,8 +65,16 @@ def interleaved_ms(steppers: dict, steps: int, rounds: int) -> dict[str, float]:
     return {name: float(np.median(b)) for name, b in blocks.items()}
 
 
-def batched_stepper(env, cfg):
+def batched_stepper(env, cfg, whole_frames: bool = False):
+    """With ``whole_frames`` the replay stores every observation whole, its constant pose
+    planes included, as it did before the pose was stored once per frame (the same
+    minibatches, bit for bit: what storing the pose apart costs or saves in time)."""
     learner = MADDPG(cfg, agent_spec(env), seed=0)
+    if whole_frames:
+        spec, buf = agent_spec(env), learner.buffer
+        learner.buffer = learner.buffers[0] = ReplayBuffer(
+            cfg.buffer_capacity, spec.n_agents, spec.obs_shape, spec.act_dim, spec.state_shape, groups=spec.n_agents,
+            prioritized=buf.trees is not None, alpha=buf.alpha, eps=buf.eps)
     o = _fill(learner, env, 2 * cfg.batch_size)
     names = env.possible_agents
 
@@ -129,6 +137,7 @@ def main() -> None:
         ms = interleaved_ms({
             "batched": batched_stepper(env, cfg),
             "shared": batched_stepper(env, cfg.replace(shared_minibatch=True)),
+            "whole frames": batched_stepper(env, cfg, whole_frames=True),
             "reference": reference_stepper(env, cfg, tuned=False),
             "tuned loop": reference_stepper(env, cfg, tuned=True),
         }, args.steps, args.rounds)
@@ -138,15 +147,18 @@ def main() -> None:
               f"speed-up {ref / batched:4.2f}x | paper-scale run {hours:5.1f} h")
         print(f"N_A={n}: shared-minibatch option (not the paper's Algorithm 1): {ms['shared']:8.1f} ms/step "
               f"({ref / ms['shared']:4.2f}x the reference)")
+        print(f"N_A={n}: the replay storing whole observations (each pose plane 49 times), otherwise the same: "
+              f"{ms['whole frames']:8.1f} ms/step")
         print(f"N_A={n}: per-agent loop with the batched learner's layout and layer order, not batched: "
               f"{ms['tuned loop']:8.1f} ms/step (batching and the other choices: {ms['tuned loop'] / batched:4.2f}x)")
         spec = agent_spec(env)
         buf = ReplayBuffer(500_000, n, spec.obs_shape, spec.act_dim, spec.state_shape, groups=n, prioritized=True,
-                           pose_channels=cfg.pose_numbers(spec.pose_channels))
+                           pose_channels=spec.pose_channels, pose_as_planes=not cfg.pose_numbers(spec.pose_channels))
         print(f"N_A={n}: replay buffer at capacity 5e5 (obs stored once, state, priorities): "
               f"{buf.nbytes() / 2**30:.2f} GiB")
         record["agents"][str(n)] = {"batched_ms_per_step": batched, "reference_ms_per_step": ref,
-                                    "shared_ms_per_step": ms["shared"], "tuned_loop_ms_per_step": ms["tuned loop"],
+                                    "shared_ms_per_step": ms["shared"], "whole_frames_ms_per_step": ms["whole frames"],
+                                    "tuned_loop_ms_per_step": ms["tuned loop"],
                                     "paper_scale_hours": hours, "replay_gib_at_5e5": buf.nbytes() / 2**30}
     if args.record:
         from datetime import datetime, timezone

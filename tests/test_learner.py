@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 import pytest
 import torch
@@ -10,7 +12,7 @@ from algorithms.config import METHODS, LearnerConfig
 from algorithms.layers import PaperCNN, rows_to_paper_order
 from algorithms.maddpg import MADDPG, AgentSpec
 from algorithms.reference import ListedOrderCNN, ReferenceMADDPG
-from algorithms.replay import ReplayBuffer
+from algorithms.replay import Batch, ReplayBuffer, replay_nbytes
 from algorithms.sumtree import SumTrees
 
 OBS, STATE = (4, 7, 7), (4, 10, 10)
@@ -372,8 +374,8 @@ def test_the_replay_stores_pose_planes_as_numbers_and_the_actor_reads_them_eithe
     learner, frames = _pose_learner(pose_input="vector")
     buf = learner.buffer
     assert buf.obs.shape[1:] == (3, 4, 7, 7) and buf.pose.shape[1:] == (3, 4)
-    full = _pose_learner()[0].buffer  # planes: the whole observation is stored
-    assert buf.nbytes() < full.nbytes()
+    planes = _pose_learner()[0].buffer  # networks reading planes: stored the same way, handed out as planes
+    assert planes.obs.shape[1:] == (3, 4, 7, 7) and planes.nbytes() == buf.nbytes()
     np.testing.assert_array_equal(buf.obs[1], frames[0][:, :4])
     np.testing.assert_array_equal(buf.pose[1], frames[0][:, 4:, 0, 0])
     x = torch.as_tensor(frames[3])[:, None]  # (A, 1, 8, 7, 7): acting reads the whole observation
@@ -383,6 +385,84 @@ def test_the_replay_stores_pose_planes_as_numbers_and_the_actor_reads_them_eithe
     assert batch.pose.shape == (3, 16, 3, 4) and batch.next_pose.shape == (3, 16, 3, 4)
     losses, td = learner.update_on_batch(batch)
     assert np.isfinite(td).all()
+
+
+def _fill_both(pose_channels=4, prioritized=True, steps=40, n=3):
+    """Two buffers fed the same frames: one storing whole observations, one the maps and
+    the pose values apart, handing the planes back."""
+    rng = np.random.default_rng(1)
+    whole, apart = (ReplayBuffer(100, n, POSE_OBS, 1, STATE, groups=n, prioritized=prioritized,
+                                 pose_channels=k, pose_as_planes=True) for k in (0, pose_channels))
+
+    def frame():
+        obs = rng.random((n, *POSE_OBS), dtype=np.float32)
+        obs[:, 4:] = rng.random((n, 4, 1, 1), dtype=np.float32)  # constant planes
+        return obs
+
+    first, state = frame(), rng.random(STATE, dtype=np.float32)
+    for buf in (whole, apart):
+        buf.start_episode(first, state)
+    for t in range(steps):
+        args = (rng.uniform(-0.5, 0.5, (n, 1)), rng.normal(size=n), t % 15 == 14, frame(),
+                rng.random(STATE, dtype=np.float32))
+        for buf in (whole, apart):
+            buf.add(*args)
+        if t % 15 == 14:
+            first, state = frame(), rng.random(STATE, dtype=np.float32)
+            for buf in (whole, apart):
+                buf.start_episode(first, state)
+    return whole, apart
+
+
+def _assert_same_batches(a, b, seed=0):
+    x, y = a.sample(np.random.default_rng(seed), 16), b.sample(np.random.default_rng(seed), 16)
+    for field in Batch._fields:
+        u, v = getattr(x, field), getattr(y, field)
+        assert (u is None) == (v is None), field
+        if u is not None:
+            np.testing.assert_array_equal(u, v, err_msg=field)
+    assert y.pose is None and y.obs.shape == (3, 16, 3, *POSE_OBS)
+    # the rebuilt planes keep the channels-last memory order the grouped convolutions read
+    assert y.obs.transpose(0, 1, 4, 5, 2, 3).flags["C_CONTIGUOUS"]
+
+
+@pytest.mark.parametrize("prioritized, k", [(False, 4), (True, 4), (True, 2)])
+def test_pose_stored_apart_hands_out_the_same_minibatches_as_whole_observations(prioritized, k):
+    whole, apart = _fill_both(pose_channels=k, prioritized=prioritized)  # k = 4: the 16-byte copy
+    # per slot (capacity + 2) and AUV: k numbers instead of k planes of 7 x 7
+    assert whole.nbytes() - apart.nbytes() == 102 * 3 * k * (49 - 1) * 4
+    assert apart.nbytes() == replay_nbytes(100, 3, POSE_OBS, 1, STATE, 3, prioritized, pose_channels=k)
+    _assert_same_batches(whole, apart)
+    slots = np.array([0, 5, 17])
+    np.testing.assert_array_equal(whole.frames(slots), apart.frames(slots))
+
+
+def test_a_checkpoint_of_whole_observations_loads_into_a_buffer_storing_the_pose_apart():
+    whole, apart = _fill_both()
+    restored = ReplayBuffer(100, 3, POSE_OBS, 1, STATE, groups=3, prioritized=True, pose_channels=4,
+                            pose_as_planes=True)
+    restored.load_state_dict(whole.state_dict())  # written before the pose was stored apart
+    _assert_same_batches(whole, restored, seed=4)
+    again = ReplayBuffer(100, 3, POSE_OBS, 1, STATE, groups=3, prioritized=True, pose_channels=4,
+                         pose_as_planes=True)
+    again.load_state_dict(apart.state_dict())
+    _assert_same_batches(whole, again, seed=5)
+
+
+def test_the_learner_stores_the_pose_apart_and_updates_as_on_whole_observations():
+    learner, _ = _pose_learner()
+    assert learner.buffer.pose is not None and learner.buffer.pose_as_planes
+    twin = copy.deepcopy(learner)
+    whole = ReplayBuffer(500, 3, POSE_OBS, 1, STATE, groups=3, prioritized=True)
+    whole.load_state_dict({**learner.buffer.state_dict(),
+                           "obs": learner.buffer.frames(np.arange(learner.buffer.filled))})
+    whole.trees.nodes[:] = learner.buffer.trees.nodes
+    a = learner.update_on_batch(learner.buffer.sample(np.random.default_rng(2), 16))
+    b = twin.update_on_batch(whole.sample(np.random.default_rng(2), 16))
+    assert a[0] == b[0]
+    np.testing.assert_array_equal(a[1], b[1])
+    for p, q in zip(learner.critic.parameters(), twin.critic.parameters()):
+        assert torch.equal(p, q)
 
 
 @pytest.mark.parametrize("keys, width", [({}, 3 * 8 * 49), ({"critic_obs": "pose"}, 3 * 4),
