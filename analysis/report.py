@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from analysis import ablation, aggregates, cost, export, figures, grid, stats, tables
+from analysis import ablation, aggregates, cost, export, figures, grid, reference, stats, tables
 from analysis.schema import LOWER_IS_BETTER, PAPER_CONVERGENCE, PAPER_LITERAL
 from analysis.walltime import run_time
 import fieldspec
@@ -322,6 +322,7 @@ def main() -> None:
     md += stat_lines
     md += grid.grid_lines(summary, cfg, out)
     md += ablation.ablation_lines(ablations, cfg.evaluate_on)
+    md += reference.reference_lines(summary, cfg.name, out)
     gifs = sorted((out / "gifs").glob("*.gif"))
     if gifs:
         md += ["## One seeded episode per method (default scenario)", "",

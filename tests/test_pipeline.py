@@ -483,3 +483,26 @@ def test_the_report_counts_the_seeds_behind_each_sweep_row():
     full = [r for r in rows if r["scenario"] == "default"] + [
         {"method": "per_cmaddpg", "scenario": "n_agents-3", "seed": s} for s in range(5)]
     assert sweep_seed_lines(pd.DataFrame(full), cfg) == []  # five everywhere: nothing to warn of
+
+
+def test_the_report_says_how_the_run_differs_from_its_committed_reference(tmp_path):
+    from analysis.reference import reference_lines
+
+    def summary(means):
+        return pd.DataFrame([{"method": m, "scenario": "default", "metric": "exploration_rate", "mean": v,
+                              "ci_low": v - 0.05, "ci_high": v + 0.05, "n": 5} for m, v in means.items()])
+
+    root = tmp_path / "reference"
+    (root / "default").mkdir(parents=True)
+    summary({"maddpg": 0.70, "random": 0.47, "lawnmower": 0.665}).to_csv(root / "default" / "summary.csv",
+                                                                          index=False)
+    run = summary({"maddpg": 0.80, "random": 0.47, "lawnmower": 0.68})  # off by 0.10, identical, within 0.05
+    lines = reference_lines(run, "default", tmp_path / "reports" / "default", root=root)
+    text = "\n".join(lines)
+    assert lines[0] == "## Against the committed reference"
+    assert "**1/3 identical, 2/3 within the reference's 95% interval, 3/3 with overlapping intervals.**" in text
+    outside = text.split("Outside the reference's interval:")[1]
+    assert "maddpg" in outside and "lawnmower" not in outside and "random" not in outside
+    # no reference of that name, or the report is the reference itself: no section
+    assert reference_lines(run, "tiny", tmp_path / "reports" / "tiny", root=root) == []
+    assert reference_lines(run, "default", root / "default", root=root) == []

@@ -1,0 +1,63 @@
+"""A run's report against the committed reference report of the same config name.
+
+Runs are bit-identical only on the same CPU kind at the same thread count (torch picks its
+float kernels by instruction set, and training amplifies the last bit); on another machine,
+or after a change to the code, a rerun reproduces the reference statistically or not at all.
+The comparison says which, number by number: identical, within the reference's 95%
+interval, or with an overlapping interval. ``scripts/compare_reference.py`` prints it for any
+two report folders; the pipeline's report carries it for its own config's reference.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+KEY = ["method", "scenario", "metric"]
+METRICS = ["exploration_rate", "uncertainty", "targets_detected"]
+REFERENCE_ROOT = Path(__file__).resolve().parents[1] / "reports" / "reference"
+
+
+def compare(run: pd.DataFrame, reference: pd.DataFrame, metrics: list[str]) -> pd.DataFrame:
+    """One row per method x scenario x metric present in both summaries."""
+    cols = KEY + ["mean", "ci_low", "ci_high", "n"]
+    both = run[run.metric.isin(metrics)][cols].merge(reference[reference.metric.isin(metrics)][cols], on=KEY,
+                                                     suffixes=("_run", "_ref"))
+    both["identical"] = np.isclose(both.mean_run, both.mean_ref, rtol=0, atol=1e-12)
+    # a reference without an interval (one run) is met only by the identical value
+    both["within_reference_ci"] = both.identical | ((both.mean_run >= both.ci_low_ref)
+                                                    & (both.mean_run <= both.ci_high_ref))
+    both["intervals_overlap"] = (both.ci_low_run <= both.ci_high_ref) & (both.ci_low_ref <= both.ci_high_run)
+    return both[KEY + ["mean_ref", "ci_low_ref", "ci_high_ref", "n_ref", "mean_run", "ci_low_run", "ci_high_run",
+                       "n_run", "identical", "within_reference_ci", "intervals_overlap"]]
+
+
+def counts_line(table: pd.DataFrame) -> str:
+    n = len(table)
+    return (f"{int(table.identical.sum())}/{n} identical, {int(table.within_reference_ci.sum())}/{n} within the"
+            f" reference's 95% interval, {int(table.intervals_overlap.sum())}/{n} with overlapping intervals")
+
+
+def reference_lines(summary: pd.DataFrame, name: str, out: Path, root: Path = REFERENCE_ROOT) -> list[str]:
+    """The report's section on how this run differs from ``root/<name>``, the committed
+    reference of its config (nothing when there is none, or when the report is that folder)."""
+    ref_dir = root / name
+    if not (ref_dir / "summary.csv").is_file() or ref_dir.resolve() == Path(out).resolve():
+        return []
+    table = compare(summary, pd.read_csv(ref_dir / "summary.csv"), METRICS)
+    shown = f"reports/reference/{name}" if root == REFERENCE_ROOT else str(ref_dir)
+    lines = ["## Against the committed reference", "",
+             f"This run's f1, f2 and targets found beside `{shown}/summary.csv`, method by method and"
+             " scenario by scenario (the same comparison as `python scripts/compare_reference.py`). On the"
+             " reference's CPU kind, thread count and code a rerun is identical; elsewhere it should fall"
+             " within the reference's intervals.", ""]
+    if table.empty:
+        return lines + ["The two reports share no method x scenario x metric.", ""]
+    lines += [f"**{counts_line(table)}.**", ""]
+    off = table[~table.within_reference_ci]
+    if off.empty:
+        return lines + ["Every number lies within the reference's 95% interval.", ""]
+    return lines + ["Outside the reference's interval:", "", off.drop(columns=["identical"]).round(3).to_markdown(
+        index=False), ""]
