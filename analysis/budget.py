@@ -55,20 +55,36 @@ def behaviour_table(curves: pd.DataFrame, late: int = LATE_EPISODES) -> pd.DataF
     return pd.DataFrame(rows)
 
 
-def stability_table(curves: pd.DataFrame) -> pd.DataFrame:
+def stability_table(curves: pd.DataFrame, late_episodes: int = LATE_EPISODES) -> pd.DataFrame:
     """Per learner and seed: the best periodic evaluation (validation seeds), where it fell,
-    and the last one."""
+    and the last one; the mean and spread of the evaluations over the last ``late_episodes``
+    episodes and the mean over the stretch of as many before them."""
     ev = curves[curves.scenario == "default"].dropna(subset=["eval_exploration_rate"])
     rows = []
     for (method, seed), g in ev.groupby(["method", "seed"], sort=True):
         g = g.sort_values("episode")
         best = g.loc[g.eval_exploration_rate.idxmax()]
         last = g.iloc[-1]
+        end = int(g.episode.max())
+        late = g[g.episode > end - late_episodes].eval_exploration_rate
+        before = g[(g.episode > end - 2 * late_episodes) & (g.episode <= end - late_episodes)].eval_exploration_rate
         rows.append({"method": method, "seed": int(seed), "evaluations": len(g),
                      "best_f1": float(best.eval_exploration_rate), "best_episode": int(best.episode) + 1,
                      "last_f1": float(last.eval_exploration_rate), "last_episode": int(last.episode) + 1,
-                     "last_over_best": float(last.eval_exploration_rate / best.eval_exploration_rate)})
+                     "last_over_best": float(last.eval_exploration_rate / best.eval_exploration_rate),
+                     "late_f1": float(late.mean()), "late_sd": float(late.std(ddof=1)) if len(late) > 1 else np.nan,
+                     "before_f1": float(before.mean()) if len(before) else np.nan})
     return pd.DataFrame(rows)
+
+
+def drift_summary(table: pd.DataFrame) -> pd.DataFrame:
+    """Per learner, means over seeds: is a last evaluation below the best a drift (the late
+    plateau below the one before it) or a fluctuation (the plateau level, the best one of
+    many evaluations that scatter about it)?"""
+    out = table.groupby("method", sort=False)[["best_f1", "last_f1", "late_f1", "before_f1", "late_sd"]].mean()
+    out["late_over_best"] = out.late_f1 / out.best_f1
+    out["late_over_before"] = out.late_f1 / out.before_f1
+    return out.reset_index()
 
 
 def stability_summary(table: pd.DataFrame) -> pd.DataFrame:
@@ -151,6 +167,16 @@ def render(cfg: PipelineConfig, stab: pd.DataFrame, summary: pd.DataFrame, test:
     for _, r in stab.iterrows():
         lines.append(f"| {r.method} | {r.seed} | {r.best_f1:.3f} ({r.best_episode}) | {r.last_f1:.3f} "
                      f"({r.last_episode}) | {r.last_over_best:.3f} |")
+    drift = drift_summary(stab)
+    lines += ["", f"Drift or fluctuation? Means over seeds of the evaluations in the last {LATE_EPISODES} episodes"
+              f" (late), in the {LATE_EPISODES} before them (before), and the standard deviation between the late"
+              " evaluations of one seed (late sd): a late plateau below the one before is a drift; a plateau at the"
+              " level before it but below the best is the best evaluation standing out of evaluations that scatter.",
+              "", "| method | mean best f1 | late f1 | before f1 | late / before | late / best | late sd |",
+              "|---|---|---|---|---|---|---|"]
+    for _, r in drift.iterrows():
+        lines.append(f"| {r.method} | {r.best_f1:.3f} | {r.late_f1:.3f} | {r.before_f1:.3f} | "
+                     f"{r.late_over_before:.3f} | {r.late_over_best:.3f} | {r.late_sd:.3f} |")
     lines += ["", "## Final and best-on-validation policies on the test seeds", "",
               "Mean and bootstrap 95% interval over training seeds (heuristics: over evaluation episodes).", "",
               "| method | policy | " + " | ".join(TEST_METRICS.values()) + " | n |",

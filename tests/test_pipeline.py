@@ -447,7 +447,7 @@ def test_a_tuning_config_evaluates_every_job_on_the_validation_seeds(tmp_path):
 def test_the_budget_studys_tables_on_known_curves():
     """analysis.budget: best and last evaluation per seed, the bar on the means over seeds, and
     the critic against the collected returns over the run's last episodes."""
-    from analysis.budget import behaviour_table, stability_summary, stability_table
+    from analysis.budget import behaviour_table, drift_summary, stability_summary, stability_table
 
     rows = []
     for seed, evals in ((0, [0.5, 0.8, 0.76]), (1, [0.6, 0.7, 0.7])):
@@ -464,6 +464,14 @@ def test_the_budget_studys_tables_on_known_curves():
                                                                                           [0.7, 4, 0.7, 6]]
     summary = stability_summary(stab).iloc[0]
     assert summary.ratio == pytest.approx(0.73 / 0.75) and summary.holds  # 0.973 of the best: above 0.95
+    # evaluations at episodes 1, 3, 5: the last 2 episodes (4, 5) hold the last, the 2 before (2, 3) the middle
+    late = stability_table(curves, late_episodes=2)
+    assert late.late_f1.tolist() == [0.76, 0.7] and late.before_f1.tolist() == [0.8, 0.7]
+    wide = stability_table(curves, late_episodes=4)  # episodes 2-5 hold two evaluations, 0-1 one
+    assert wide.late_f1.tolist() == pytest.approx([0.78, 0.7]) and wide.before_f1.tolist() == [0.5, 0.6]
+    assert wide.late_sd.tolist() == pytest.approx([np.std([0.8, 0.76], ddof=1), 0.0])
+    drift = drift_summary(late).iloc[0]
+    assert drift.late_over_before == pytest.approx(0.73 / 0.75) and drift.late_over_best == pytest.approx(0.73 / 0.75)
     behaviour = behaviour_table(curves, late=2)  # episodes 4 and 5
     assert behaviour.q.tolist() == [14.5, 14.5] and behaviour.q_bias.tolist() == [6.5, 6.5]
     assert behaviour.worst_coverage.tolist() == [0.1, 0.1]
