@@ -133,17 +133,17 @@ def sweep_seed_lines(episodes: pd.DataFrame, cfg: PipelineConfig) -> list[str]:
 
 
 def budget_lines(cfg: PipelineConfig) -> list[str]:
-    """The budget table: the paper's, the default scenario's, and the sweeps' where they differ."""
+    """The budget table: the paper's beside this run's, a row flagged where they differ;
+    PS-PPO's episodes where it ran (the paper has no PPO)."""
     env = EnvConfig.from_mapping(cfg.scenario)
     defaults = LearnerConfig()
-    columns = {"every scenario": cfg.learner_for("default")}
-    lines = ["| setting | paper | " + " | ".join(columns) + " |", "|---" * (2 + len(columns)) + "|"]
+    ours_cfg = cfg.learner_for("default")
+    lines = ["| setting | paper | every scenario | against the paper |", "|---|---|---|---|"]
     for key, paper in PAPER_BUDGET.items():
-        ours = [env.max_cycles if key == "max_cycles" else c.get(key, getattr(defaults, key)) for c in columns.values()]
-        flag = "" if all(o == paper for o in ours) else "  **(differs from the paper)**"
-        lines.append(f"| {key} | {paper} | " + " | ".join(map(str, ours)) + f" |{flag}")
-    lines.append(f"| ps_ppo episodes | (no PPO in the paper) | {cfg.ppo.get('episodes', 'default')} |"
-                 + " |" * (len(columns) - 1))
+        ours = env.max_cycles if key == "max_cycles" else ours_cfg.get(key, getattr(defaults, key))
+        lines.append(f"| {key} | {paper} | {ours} | {'same' if ours == paper else '**differs**'} |")
+    if "ps_ppo" in cfg.methods:
+        lines.append(f"| ps_ppo episodes | (no PPO in the paper) | {cfg.ppo.get('episodes', 'default')} | |")
     return lines
 
 
@@ -207,6 +207,17 @@ def paper_cost_lines(curves: pd.DataFrame, cfg: PipelineConfig, benchmarks: Path
             " scales to that scenario.", ""]
 
 
+def code_line(results: Path) -> str:
+    """The commits the run's jobs ran at (their provenance files), and this report's when it
+    differs: a study trained in a worktree at a fixed commit and analysed later says both."""
+    ran = sorted({json.loads(p.read_text()).get("git_commit", "unknown") for p in results.rglob("provenance.json")})
+    here = git_commit()
+    if not ran or ran == [here]:
+        return f"git commit `{here}`"
+    return (f"trained and evaluated at git commit {', '.join(f'`{c}`' for c in ran)}; this report rendered at"
+            f" `{here}`")
+
+
 def report_arguments(description: str) -> tuple[argparse.Namespace, PipelineConfig]:
     """The command line every report step shares: the resolved config, the run's results
     folder and the report folder (created)."""
@@ -260,7 +271,7 @@ def main() -> None:
               else "")
            + f"; evaluation: {cfg.eval_episodes} episodes on fixed seeds"
            " shared by every method (heuristics have no training seed: their runs are the evaluation episodes)",
-           f"- git commit `{git_commit()}`; python {prov['versions']['python']}, torch {prov['versions']['torch']},"
+           f"- {code_line(args.results)}; python {prov['versions']['python']}, torch {prov['versions']['torch']},"
            f" pettingzoo {prov['versions']['pettingzoo']}, stable-baselines3 {prov['versions']['stable-baselines3']};"
            f" {cfg.threads} torch thread(s) per job",
            f"- time: {timing.describe()}", ""]

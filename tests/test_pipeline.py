@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -514,3 +515,32 @@ def test_the_report_says_how_the_run_differs_from_its_committed_reference(tmp_pa
     # no reference of that name, or the report is the reference itself: no section
     assert reference_lines(run, "tiny", tmp_path / "reports" / "tiny", root=root) == []
     assert reference_lines(run, "default", root / "default", root=root) == []
+
+
+def test_the_reports_budget_table_flags_each_setting_that_differs_from_the_paper():
+    from analysis.report import budget_lines
+
+    cfg = PipelineConfig.from_mapping({"methods": ["per_cmaddpg", "random"],
+                                       "learner": {"episodes": 40, "warmup_episodes": 5, "batch_size": 256}})
+    lines = budget_lines(cfg)
+    assert lines[:2] == ["| setting | paper | every scenario | against the paper |", "|---|---|---|---|"]
+    assert "| episodes | 1000 | 40 | **differs** |" in lines and "| batch_size | 256 | 256 | same |" in lines
+    assert all(line.count("|") == 5 for line in lines)  # every flag inside its row
+    assert not any("ps_ppo" in line for line in lines)  # PS-PPO did not run
+    with_ppo = budget_lines(PipelineConfig.from_mapping({"methods": ["ps_ppo"], "ppo": {"episodes": 40},
+                                                         "learner": {"episodes": 40, "warmup_episodes": 5}}))
+    assert with_ppo[-1] == "| ps_ppo episodes | (no PPO in the paper) | 40 | |"
+
+
+def test_the_report_names_the_commits_its_jobs_ran_at(tmp_path, monkeypatch):
+    from analysis import report
+
+    monkeypatch.setattr(report, "git_commit", lambda: "bbb")
+    for k, commit in enumerate(("aaa", "aaa", "ccc")):
+        (tmp_path / f"run{k}").mkdir()
+        (tmp_path / f"run{k}" / "provenance.json").write_text(json.dumps({"git_commit": commit}))
+    assert report.code_line(tmp_path) == "trained and evaluated at git commit `aaa`, `ccc`; this report rendered at `bbb`"
+    monkeypatch.setattr(report, "git_commit", lambda: "aaa")
+    for k in (1, 2):
+        (tmp_path / f"run{k}" / "provenance.json").write_text(json.dumps({"git_commit": "aaa"}))
+    assert report.code_line(tmp_path) == "git commit `aaa`"
