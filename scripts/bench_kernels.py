@@ -8,7 +8,11 @@ each pair side by side, median of interleaved blocks:
 - interleaving the agents' critic inputs into ``(N, H, W, G*C)``: an element-wise copy
   against the copy of 16-byte runs (:func:`algorithms.layers._wide_contiguous`);
 - the last pool, ReLU and flatten of a no-gradient pass: eager against compiled
-  (``compile_pooling``; the first call compiles, and is not timed).
+  (``compile_pooling``; the first call compiles, and is not timed);
+- and one cost, not a choice between two calls: a minibatch of observations with the pose
+  planes, gathered whole (as the replay stored it before) against the maps gathered and the
+  planes rebuilt from 4 stored numbers per AUV (:meth:`algorithms.replay.ReplayBuffer.frames`,
+  bit for bit the same arrays; it saves 41% of the replay's bytes at 6 AUVs).
 
 Usage::
 
@@ -24,6 +28,7 @@ import torch
 
 from algorithms import layers
 from algorithms.allocator import keep_freed_memory
+from algorithms.replay import ReplayBuffer
 from bench_learner import interleaved_ms  # scripts/ is on the path when a script runs
 
 
@@ -69,6 +74,22 @@ def main() -> None:
             "eager": lambda: layers._pool_relu_flatten(conv2_out, g),
             "compiled": lambda: compiled(conv2_out, g),
         }, 20, args.rounds)))
+
+    obs = (8, 7, 7)  # four maps, four constant pose planes
+    whole, apart = (ReplayBuffer(5000, g, obs, 1, (c, h, h), groups=g, prioritized=False, pose_channels=k,
+                                 pose_as_planes=True) for k in (0, 4))
+    for buf in (whole, apart):
+        buf.start_episode(np.zeros((g, *obs), np.float32), np.zeros((c, h, h), np.float32))
+    for _ in range(len(frames)):
+        o = rng.random((g, *obs), dtype=np.float32)
+        o[:, 4:] = rng.random((g, 4, 1, 1), dtype=np.float32)
+        for buf in (whole, apart):
+            buf.add(np.zeros((g, 1)), np.zeros(g), False, o, np.zeros((c, h, h), np.float32))
+    assert np.array_equal(whole.frames(slots), apart.frames(slots))
+    print(_line("G x B observations with their pose planes", interleaved_ms({
+        "whole frames stored": lambda: whole.frames(slots),
+        "planes rebuilt": lambda: apart.frames(slots),
+    }, 20, args.rounds)))
 
 
 if __name__ == "__main__":
