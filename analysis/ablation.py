@@ -14,11 +14,19 @@ import pandas as pd
 from rliable import metrics as rly
 
 from analysis.aggregates import score_matrix, stratified_bootstrap
+from analysis.schema import PAPER_LITERAL
 from analysis.stats import bootstrap_ci
 
 METRICS = {"exploration_rate": False, "uncertainty": True, "targets_detected": False}  # lower is better?
 KIND_LABELS = {"method": "changes the paper's method", "observation": "changes the observation",
                "task": "changes the task", "setting": "a setting the paper leaves open"}
+PAPER_TEXT_LABEL = "the paper's text, where our default departs from it"
+
+
+def back_to_the_paper(keys: dict[str, object]) -> bool:
+    """Whether a variant only sets keys back to the paper's literal values (PAPER_LITERAL):
+    it undoes one of our departures rather than changing the paper's method."""
+    return bool(keys) and all(k in PAPER_LITERAL and PAPER_LITERAL[k][0] == v for k, v in keys.items())
 
 
 def paired_difference(variant: pd.Series, base: pd.Series) -> tuple[float, float, float, int]:
@@ -49,6 +57,7 @@ def ablation_table(episodes: pd.DataFrame, variants: dict[str, dict], scenario: 
             keys = {**{f"learner.{k}": val for k, val in spec["learner"].items()},
                     **{f"env.{k}": val for k, val in spec["env"].items()}}
             rows.append({"variant": name, "base": base, "changes": spec["changes"],
+                         "paper_text": back_to_the_paper(keys),
                          "keys": ", ".join(f"{k}={val}" for k, val in keys.items()), "metric": metric,
                          "lower_is_better": lower, "variant_mean": float(v.mean()), "base_mean": float(b.mean()),
                          "difference": mean, "ci_low": lo, "ci_high": hi, "pairs": pairs,
@@ -77,7 +86,8 @@ def ablation_lines(table: pd.DataFrame, evaluated_on: str = "test") -> list[str]
             return f"{row.difference:+.3f}{ci}"
 
         f1 = r.loc["exploration_rate"]
-        lines.append(f"| {name} | {f1.base} | {f1['keys']} | {KIND_LABELS[f1.changes]} | {cell('exploration_rate')} | "
+        kind = PAPER_TEXT_LABEL if f1.paper_text else KIND_LABELS[f1.changes]
+        lines.append(f"| {name} | {f1.base} | {f1['keys']} | {kind} | {cell('exploration_rate')} | "
                      f"{cell('uncertainty')} | {cell('targets_detected')} | "
                      f"{f1.p_improvement:.2f} [{f1.poi_low:.2f}, {f1.poi_high:.2f}] |")
     pairs = int(table.pairs.min())

@@ -327,6 +327,13 @@ def test_the_paired_difference_on_known_numbers():
     f1 = table[table.metric == "exploration_rate"].iloc[0]
     assert f1.difference == pytest.approx(0.2 / 3) and f1.p_improvement == pytest.approx((5 + 0.5 * 2) / 9)
     assert set(table.variant) == {"no_pose"}  # state_critic has no rows here: skipped, not invented
+    assert table.paper_text.all()  # obs_pose=False is the paper's observation: labelled so, not a change of method
+    from analysis.ablation import PAPER_TEXT_LABEL, ablation_lines, back_to_the_paper
+
+    assert PAPER_TEXT_LABEL in "\n".join(ablation_lines(table))
+    assert back_to_the_paper({"learner.critic_reads_obs": False, "env.obs_pose": False})
+    assert not back_to_the_paper({"learner.policy_reg": 0.001})  # the paper has none: 0.001 is ours too
+    assert not back_to_the_paper({"learner.critic_reads_obs": False, "learner.tau": 0.05}) and not back_to_the_paper({})
 
 
 def test_a_learner_is_converged_only_when_every_seed_has_settled():
