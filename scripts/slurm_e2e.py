@@ -79,7 +79,8 @@ def fault_config(where: Path) -> Path:
     # --configfile merges over config/config.yaml key by key: restate every nested key
     cfg.update(name="faults", methods=["maddpg", "greedy"], train_seeds=[0], batch_seeds=False, gif=False,
                sweeps={"n_agents": [6], "auv_speed": [2.0], "sonar_radius": [200.0]},
-               sensitivity={"methods": [], "sweeps": []}, scenario={"max_cycles": 200})
+               sensitivity={"methods": [], "sweeps": []}, scenario={"max_cycles": 200},
+               sweep_learners=["maddpg"], ablations=[], plugins=[], grid={})  # tiny's paths need per_cmaddpg
     cfg["learner"] = {**cfg["learner"], "episodes": 80, "warmup_episodes": 1}
     path = where / "config/faults.yaml"
     path.write_text(yaml.safe_dump(cfg))
@@ -111,7 +112,13 @@ def faults(tmp: Path) -> None:
                              "--allowed-rules", "resolved_config", "scenario_file", "train_maddpg_family",
                              "--", "results/faults/train/method~maddpg/scenario~default/seed~0/policy.pt"],
                             cwd=where, stdout=open(log, "w"), stderr=subprocess.STDOUT)
-    wait_for(lambda: any(ckpts.rglob("checkpoint-*.pt")), 600, "the first checkpoint")
+    def first_checkpoint() -> bool:
+        if proc.poll() is not None:  # Snakemake ended before any training checkpoint: say why at once
+            raise SystemExit(f"snakemake exited ({proc.returncode}) before the first checkpoint; see {log}:\n"
+                             + "\n".join(log.read_text().splitlines()[-8:]))
+        return any(ckpts.rglob("checkpoint-*.pt"))
+
+    wait_for(first_checkpoint, 600, "the first checkpoint")
     wait_for(lambda: squeue_ids("train_maddpg_family") or squeue_ids("maddpg"), 60, "the running training job")
     time.sleep(3)
     job = (squeue_ids("train_maddpg_family") or squeue_ids("maddpg"))[0]

@@ -551,3 +551,20 @@ def test_the_report_names_the_commits_its_jobs_ran_at(tmp_path, monkeypatch):
     for k in (1, 2):
         (tmp_path / f"run{k}" / "provenance.json").write_text(json.dumps({"git_commit": "aaa"}))
     assert report.code_line(tmp_path) == "git commit `aaa`"
+
+
+def test_the_slurm_end_to_end_fault_config_is_a_valid_pipeline_config(tmp_path):
+    """scripts/slurm_e2e.py derives its fault config from config/tiny.yaml; a path tiny gained
+    (its ablation of per_cmaddpg) once made that config invalid, and the live test waited ten
+    minutes for a checkpoint that no job would write."""
+    sys.path.insert(0, str(ROOT / "scripts"))
+    try:
+        import slurm_e2e
+    finally:
+        sys.path.remove(str(ROOT / "scripts"))
+    (tmp_path / "config").mkdir()
+    (tmp_path / "config" / "tiny.yaml").write_text((ROOT / "config/tiny.yaml").read_text())
+    path = slurm_e2e.fault_config(tmp_path)
+    res = _snakemake("-n", "--forceall", "--cores", "2", "--configfile", str(path))
+    assert res.returncode == 0, res.stderr[-2000:]
+    assert "train_maddpg_family" in res.stdout
