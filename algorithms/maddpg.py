@@ -408,7 +408,7 @@ class MADDPG:
             return t[None].expand(g, *t.shape)
 
         obs = rep(buf.frames(slots))
-        pose = rep(buf.pose[slots]) if buf.pose is not None and not buf.pose_as_planes else None
+        pose = rep(buf.pose[slots]) if buf.pose_apart else None
         critic_in = rep(buf.state[slots]) if self.cfg.encoder == "cnn" else obs
         q = self.critic(critic_in, rep(buf.actions[slots]), self._critic_extra(obs, pose))  # (G, T)
         n = self.spec.n_agents

@@ -35,7 +35,7 @@ class Batch(NamedTuple):
     next_obs: np.ndarray
     next_state: np.ndarray | None
     weights: np.ndarray  # (G, B) importance weights (ones for uniform replay)
-    pose: np.ndarray | None = None  # (G, B, A, k): the pose channels' values, when stored apart
+    pose: np.ndarray | None = None  # (G, B, A, k): the pose channels' values, when handed out apart
     next_pose: np.ndarray | None = None
 
     @classmethod
@@ -85,6 +85,7 @@ class ReplayBuffer:
         cap = self.capacity
         self.pose_channels = k = pose_channels
         self.pose_as_planes = bool(pose_as_planes and k)
+        self.pose_apart = bool(k) and not self.pose_as_planes  # minibatches carry Batch.pose
         maps = (obs_shape[0] - k, *obs_shape[1:]) if k else tuple(obs_shape)
         self._obs, self.obs = _frames(cap, (n_agents, *maps))  # raw storage, logical view
         self.pose = np.zeros((cap, n_agents, k), dtype=np.float32) if k else None
@@ -178,7 +179,6 @@ class ReplayBuffer:
             slots = np.broadcast_to(slots, (self.groups, batch))
             weights = np.broadcast_to(weights, (self.groups, batch))
         nxt = (slots + 1) % self.capacity
-        apart = self.pose is not None and not self.pose_as_planes
         return Batch(
             slots=slots,
             obs=self.frames(slots),
@@ -189,8 +189,8 @@ class ReplayBuffer:
             next_obs=self.frames(nxt),
             next_state=_gather(self._state, nxt) if self._state is not None else None,
             weights=weights.astype(np.float32),
-            pose=self.pose[slots] if apart else None,
-            next_pose=self.pose[nxt] if apart else None,
+            pose=self.pose[slots] if self.pose_apart else None,
+            next_pose=self.pose[nxt] if self.pose_apart else None,
         )
 
     def frames(self, slots: np.ndarray) -> np.ndarray:

@@ -77,13 +77,17 @@ def stability_table(curves: pd.DataFrame, late_episodes: int = LATE_EPISODES) ->
     return pd.DataFrame(rows)
 
 
-def drift_summary(table: pd.DataFrame) -> pd.DataFrame:
+def drift_summary(table: pd.DataFrame, final: pd.DataFrame | None = None) -> pd.DataFrame:
     """Per learner, means over seeds: is a last evaluation below the best a drift (the late
     plateau below the one before it) or a fluctuation (the plateau level, the best one of
-    many evaluations that scatter about it)?"""
+    many evaluations that scatter about it)? With the final policies' test episodes, also
+    their per-episode f1 standard deviation: how much one policy's f1 varies by episode."""
     out = table.groupby("method", sort=False)[["best_f1", "last_f1", "late_f1", "before_f1", "late_sd"]].mean()
     out["late_over_best"] = out.late_f1 / out.best_f1
     out["late_over_before"] = out.late_f1 / out.before_f1
+    if final is not None:
+        per_seed = final[final.method.isin(out.index)].groupby(["method", "seed"]).exploration_rate.std()
+        out["episode_sd"] = per_seed.groupby("method").mean()
     return out.reset_index()
 
 
@@ -145,7 +149,7 @@ def _ci(row: pd.Series, metric: str) -> str:
 
 
 def render(cfg: PipelineConfig, stab: pd.DataFrame, summary: pd.DataFrame, test: pd.DataFrame,
-           behaviour: pd.DataFrame, timing: RunTime, episodes: int) -> str:
+           behaviour: pd.DataFrame, timing: RunTime, episodes: int, final: pd.DataFrame | None = None) -> str:
     lines = [f"# Budget study: `{cfg.name}`", "",
              f"Every MADDPG-family learner on the default scenario, {len(cfg.train_seeds)} training seeds "
              f"({', '.join(map(str, cfg.train_seeds))}), {episodes} training episodes each (the same for every "
@@ -167,16 +171,21 @@ def render(cfg: PipelineConfig, stab: pd.DataFrame, summary: pd.DataFrame, test:
     for _, r in stab.iterrows():
         lines.append(f"| {r.method} | {r.seed} | {r.best_f1:.3f} ({r.best_episode}) | {r.last_f1:.3f} "
                      f"({r.last_episode}) | {r.last_over_best:.3f} |")
-    drift = drift_summary(stab)
+    drift = drift_summary(stab, final)
+    spread = "episode_sd" in drift
     lines += ["", f"Drift or fluctuation? Means over seeds of the evaluations in the last {LATE_EPISODES} episodes"
               f" (late), in the {LATE_EPISODES} before them (before), and the standard deviation between the late"
               " evaluations of one seed (late sd): a late plateau below the one before is a drift; a plateau at the"
-              " level before it but below the best is the best evaluation standing out of evaluations that scatter.",
-              "", "| method | mean best f1 | late f1 | before f1 | late / before | late / best | late sd |",
-              "|---|---|---|---|---|---|---|"]
+              " level before it but below the best is the best evaluation standing out of evaluations that scatter."
+              + (" Episode sd: the final policy's f1 standard deviation over its test episodes (mean over seeds);"
+                 f" a mean of {cfg.learner.get('eval_episodes', 2)} such episodes varies by about episode sd /"
+                 f" sqrt({cfg.learner.get('eval_episodes', 2)}) when only the episodes vary." if spread else ""),
+              "", "| method | mean best f1 | late f1 | before f1 | late / before | late / best | late sd |"
+              + (" episode sd |" if spread else ""), "|---|---|---|---|---|---|---|" + ("---|" if spread else "")]
     for _, r in drift.iterrows():
         lines.append(f"| {r.method} | {r.best_f1:.3f} | {r.late_f1:.3f} | {r.before_f1:.3f} | "
-                     f"{r.late_over_before:.3f} | {r.late_over_best:.3f} | {r.late_sd:.3f} |")
+                     f"{r.late_over_before:.3f} | {r.late_over_best:.3f} | {r.late_sd:.3f} |"
+                     + (f" {r.episode_sd:.3f} |" if spread else ""))
     lines += ["", "## Final and best-on-validation policies on the test seeds", "",
               "Mean and bootstrap 95% interval over training seeds (heuristics: over evaluation episodes).", "",
               "| method | policy | " + " | ".join(TEST_METRICS.values()) + " | n |",
@@ -230,7 +239,7 @@ def main() -> None:
     episodes = int(curves[curves.scenario == "default"].episode.max()) + 1
     behaviour = behaviour_table(curves)
     write_table(args.reports / "budget_behaviour.csv", behaviour)
-    text = render(cfg, stab, summary, test, behaviour, run_time(args.results), episodes)
+    text = render(cfg, stab, summary, test, behaviour, run_time(args.results), episodes, final)
     atomic_write_bytes(args.reports / "budget.md", text.encode())
     print(text)
 

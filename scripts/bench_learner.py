@@ -73,7 +73,8 @@ def batched_stepper(env, cfg, whole_frames: bool = False):
     if whole_frames:
         spec, buf = agent_spec(env), learner.buffer
         learner.buffer = learner.buffers[0] = ReplayBuffer(
-            cfg.buffer_capacity, spec.n_agents, spec.obs_shape, spec.act_dim, spec.state_shape, groups=spec.n_agents,
+            cfg.buffer_capacity, spec.n_agents, spec.obs_shape, spec.act_dim,
+            spec.state_shape if buf.state is not None else None, groups=spec.n_agents,
             prioritized=buf.trees is not None, alpha=buf.alpha, eps=buf.eps)
     o = _fill(learner, env, 2 * cfg.batch_size)
     names = env.possible_agents

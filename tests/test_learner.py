@@ -450,8 +450,10 @@ def test_a_checkpoint_of_whole_observations_loads_into_a_buffer_storing_the_pose
 
 
 def test_the_learner_stores_the_pose_apart_and_updates_as_on_whole_observations():
-    learner, _ = _pose_learner()
-    assert learner.buffer.pose is not None and learner.buffer.pose_as_planes
+    learner, frames = _pose_learner()
+    assert learner.buffer.pose is not None and learner.buffer.pose_as_planes and not learner.buffer.pose_apart
+    # the rebuilt frames are the observations that were stored (slot 0 holds the episode's first)
+    np.testing.assert_array_equal(learner.buffer.frames(np.arange(1, 61)), np.stack(frames))
     twin = copy.deepcopy(learner)
     whole = ReplayBuffer(500, 3, POSE_OBS, 1, STATE, groups=3, prioritized=True)
     whole.load_state_dict({**learner.buffer.state_dict(),

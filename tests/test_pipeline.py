@@ -480,6 +480,10 @@ def test_the_budget_studys_tables_on_known_curves():
     assert wide.late_sd.tolist() == pytest.approx([np.std([0.8, 0.76], ddof=1), 0.0])
     drift = drift_summary(late).iloc[0]
     assert drift.late_over_before == pytest.approx(0.73 / 0.75) and drift.late_over_best == pytest.approx(0.73 / 0.75)
+    final = pd.DataFrame({"method": ["maddpg"] * 4 + ["random"] * 2, "seed": [0, 0, 1, 1, 0, 0],
+                          "exploration_rate": [0.6, 0.8, 0.7, 0.7, 0.1, 0.9]})
+    spread = drift_summary(late, final).iloc[0]  # seed 0's episodes 0.6 and 0.8, seed 1's both 0.7
+    assert spread.episode_sd == pytest.approx(np.std([0.6, 0.8], ddof=1) / 2)
     behaviour = behaviour_table(curves, late=2)  # episodes 4 and 5
     assert behaviour.q.tolist() == [14.5, 14.5] and behaviour.q_bias.tolist() == [6.5, 6.5]
     assert behaviour.worst_coverage.tolist() == [0.1, 0.1]
