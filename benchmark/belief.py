@@ -80,20 +80,33 @@ def target_probability(q: np.ndarray) -> np.ndarray:
     return 1.0 / (1.0 + np.exp(q))
 
 
-def update_search_map(e: np.ndarray, footprint: np.ndarray, t: int, adjacency: np.ndarray) -> np.ndarray:
-    """Eqs. 16-18: ``E_j = t`` on the footprint, then the element-wise max with neighbours."""
+def with_self(adjacency: np.ndarray) -> np.ndarray:
+    """``(A, A)`` bool: each AUV's neighbours and itself (Eqs. 18 and 20 both read it)."""
+    return adjacency | _eye(len(adjacency))
+
+
+def update_search_map(
+    e: np.ndarray, footprint: np.ndarray, t: int, adjacency: np.ndarray, reach: np.ndarray | None = None
+) -> np.ndarray:
+    """Eqs. 16-18: ``E_j = t`` on the footprint, then the element-wise max with neighbours.
+
+    ``reach`` is :func:`with_self` of ``adjacency`` where the caller has it already.
+    """
     local = np.where(footprint, float(t), e)
-    with_self = adjacency | _eye(len(e))
-    return np.where(with_self[:, :, None], local[None, :, :], 0.0).max(axis=1)
+    if reach is None:
+        reach = with_self(adjacency)
+    return np.maximum.reduce(np.where(reach[:, :, None], local[None, :, :], 0.0), axis=1)
 
 
-def position_map(cells: np.ndarray, adjacency: np.ndarray, n_cells: int) -> np.ndarray:
+def position_map(cells: np.ndarray, adjacency: np.ndarray, n_cells: int, reach: np.ndarray | None = None) -> np.ndarray:
     """Eqs. 19-21: own and neighbours' cells (Eq. 20), then OR with neighbours' maps (Eq. 21).
 
-    The two rounds make this the cells of every AUV within two communication hops.
+    The two rounds make this the cells of every AUV within two communication hops: row
+    ``j`` marks the cell of every AUV that ``reach @ reach`` links to ``j``.
     """
-    reach = (adjacency | _eye(len(cells))).astype(np.float64)
-    two_hop = reach @ reach
-    occupancy = np.zeros((len(cells), n_cells))
-    occupancy[np.arange(len(cells)), cells] = 1.0
-    return (two_hop @ occupancy) > 0
+    if reach is None:
+        reach = with_self(adjacency)
+    rows, auvs = np.nonzero(reach @ reach)  # boolean matmul: linked within two hops
+    p = np.zeros((len(cells), n_cells), dtype=bool)
+    p[rows, cells[auvs]] = True
+    return p

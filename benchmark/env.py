@@ -16,7 +16,7 @@ from pettingzoo import ParallelEnv
 
 from benchmark import belief, sensing
 from benchmark.config import EnvConfig
-from benchmark.geometry import distances, wrap_angle
+from benchmark.geometry import as_complex, distances, wrap_angle
 from benchmark.grid import build_grid
 from benchmark.metrics import AT_LIMIT, EpisodeMetrics
 from benchmark.targets import make_target_policy, move_targets
@@ -27,6 +27,9 @@ MAP_CHANNELS = ("tpm", "uncertainty", "search", "position")
 OBS_PADDING = (0.0, 0.0, 1.0, 0.0)
 # Optional pose planes after the maps (EnvConfig.obs_pose), each constant over the crop.
 POSE_CHANNELS = ("cos_heading", "sin_heading", "x", "y")
+# The global state's channels (state()); the last, the true AUV positions, holds only 0 and 1.
+STATE_CHANNELS = ("tpm", "uncertainty", "search", "position")
+STATE_BINARY_CHANNELS = 1
 REWARD_TERMS = ("uncertainty", "exploration", "detection", "collision", "boundary")
 # Actions exactly at the bound arrive rounded through float32; accept that much.
 _ACTION_TOLERANCE = 1e-6
@@ -89,10 +92,21 @@ class AUVSearchEnv(ParallelEnv):
         self._target_policy = make_target_policy(cfg)
         self._bounds = np.array([cfg.area_width, cfg.area_height])
         self._step_len = cfg.auv_speed * cfg.dt
+        self._full_step = np.full(n_a, self._step_len)  # each AUV's path in a step that hits no edge
+        self._full_step.flags.writeable = False
+        self._turn_tolerance = cfg.max_turn * (1 + _ACTION_TOLERANCE)
+        self._at_limit = AT_LIMIT * cfg.max_turn
+        self._live: frozenset[str] = frozenset()
+        self._pose = np.empty((n_a, len(POSE_CHANNELS)))  # float64, rounded once into each observation
+        self._pose_scale = np.array([cfg.area_width, cfg.area_height])
         # Stacked maps with one padding slot per channel, so a crop is one fancy index.
         self._obs_maps = np.zeros((n_a, 4, n_c + 1), dtype=np.float32)
         self._obs_maps[:, :, n_c] = OBS_PADDING
-        self._row_offsets = (np.arange(n_a * 4) * (n_c + 1)).reshape(n_a, 4, 1)
+        # each AUV's crop indices into that table, by the AUV's cell: (C, 4, L_o, L_o) for the
+        # first AUV's four rows, and every later AUV's rows one offset on
+        self._crop_rows = (np.arange(4) * (n_c + 1))[None, :, None] + self.grid.crop_index[:, None, :]
+        self._crop_rows = self._crop_rows.reshape(n_c, 4, lo, lo)
+        self._agent_offsets = (np.arange(n_a) * 4 * (n_c + 1)).reshape(n_a, 1, 1, 1)
         self._rng: np.random.Generator | None = None
         self.last_reward_terms = np.zeros((n_a, len(REWARD_TERMS)))
         self._renderer = None
@@ -111,6 +125,7 @@ class AUVSearchEnv(ParallelEnv):
         cfg, rng = self.cfg, self._rng
         n_a, n_t, n_c = cfg.n_agents, cfg.n_targets, cfg.n_cells
         self.agents = list(self.possible_agents)
+        self._live = frozenset(self.agents)
         self.t = 0
         if cfg.start_layout == "bottom_edge":
             xs = (np.arange(n_a) + 0.5) * cfg.area_width / n_a
@@ -130,7 +145,8 @@ class AUVSearchEnv(ParallelEnv):
         self._adjacency = belief.neighbours(distances(self._pos, self._pos), cfg.comm_radius)
         self._p = belief.position_map(self._cells, self._adjacency, n_c)
         self._metrics = EpisodeMetrics(n_a, n_t, n_c, self.max_cycles, cfg.q_threshold, cfg.fleet_map)
-        self._metrics.record(0, self._e, self._q, self.grid.cell_of(self._target_pos), None, 0, 0)
+        self._hit = self._q <= cfg.q_threshold  # Eq. 34's cells at xi, carried to the next step
+        self._metrics.record(0, self._e, self._q, self.grid.cell_of(self._target_pos), None, 0, 0, self._hit)
         self.last_reward_terms[:] = 0.0
         obs = self._observe()
         info = {"metrics": self._metrics.current()}
@@ -148,10 +164,10 @@ class AUVSearchEnv(ParallelEnv):
         self._heading = wrap_angle(self._heading + dpsi)
         moved = self._pos + self._step_len * np.exp(1j * self._heading).view(np.float64).reshape(-1, 2)
         prev, self._pos = self._pos, np.minimum(np.maximum(moved, 0.0), self._bounds)
-        out_of_bounds = np.logical_or.reduce(self._pos != moved, axis=1)
+        out_of_bounds = (self._pos != moved).any(axis=1)
         self._metrics.record_motion(
-            np.hypot(*(self._pos - prev).T) if out_of_bounds.any() else np.full(len(prev), self._step_len),
-            np.abs(dpsi) >= AT_LIMIT * cfg.max_turn,
+            np.hypot(*(self._pos - prev).T) if out_of_bounds.any() else self._full_step,
+            np.abs(dpsi) >= self._at_limit,
         )
 
         new_heading = self._target_policy(self._rng, self._target_pos, self._target_heading, self._pos)
@@ -163,40 +179,41 @@ class AUVSearchEnv(ParallelEnv):
         self._cells = grid.cell_of(self._pos)
         target_cells = grid.cell_of(self._target_pos)
         footprint = grid.footprints[self._cells]
+        auv = as_complex(self._pos)
         p_one = sensing.detection_probability(
-            distances(self._pos, self._target_pos), target_cells, grid.n_cells,
+            np.abs(auv[:, None] - as_complex(self._target_pos)[None, :]), target_cells, grid.n_cells,
             cfg.sonar_radius, cfg.p_detect, cfg.p_false, cfg.sensor_model,
         )
         returns = sensing.sonar_returns(self._rng, p_one, footprint)
         h = belief.local_update(
             self._q, footprint, self._footprint, returns, cfg.eta, self._delta_hit, self._delta_miss
         )
-        dist = distances(self._pos, self._pos)
+        dist = np.abs(auv[:, None] - auv[None, :])
         self._adjacency = adjacency = belief.neighbours(dist, cfg.comm_radius)
-        q_prev = self._q
         self._q = belief.fuse_log_odds(h, adjacency, cfg.neighbour_weight, cfg.q_clip)
         u_prev, self._u = self._u, belief.uncertainty(self._q)
-        self._e = belief.update_search_map(self._e, footprint, t, adjacency)
-        self._p = belief.position_map(self._cells, adjacency, grid.n_cells)
+        reach = belief.with_self(adjacency)
+        self._e = belief.update_search_map(self._e, footprint, t, adjacency, reach)
+        self._p = belief.position_map(self._cells, adjacency, grid.n_cells, reach)
         self._footprint = footprint
 
         # Rewards (Eqs. 32-37), one column per term.
         terms = self.last_reward_terms
-        terms[:, 0] = np.add.reduce(u_prev - self._u, axis=1)
+        np.add.reduce(u_prev - self._u, axis=1, out=terms[:, 0])
         beta = np.add.reduce(self._e, axis=1) * (1.0 / (t * grid.n_cells))
-        terms[:, 1] = beta - self._beta
+        np.subtract(beta, self._beta, out=terms[:, 1])
         self._beta = beta
-        was_hit = q_prev <= cfg.q_threshold
-        first = (self._q <= cfg.q_threshold) & ~was_hit & ~np.logical_or.reduce(was_hit, axis=0)
-        terms[:, 2] = np.add.reduce(first, axis=1)
+        was_hit, self._hit = self._hit, self._q <= cfg.q_threshold
+        # cells at xi now, in no AUV's map before: hit and not (own or any map's earlier hit)
+        np.add.reduce(self._hit > (was_hit | was_hit.any(axis=0)), axis=1, out=terms[:, 2])
         too_close = belief.neighbours(dist, cfg.safe_distance)
-        terms[:, 3] = np.where(np.logical_or.reduce(too_close, axis=1), -1.0, 0.0)
-        terms[:, 4] = np.where(out_of_bounds, -1.0, 0.0)
+        np.subtract(0.0, too_close.any(axis=1), out=terms[:, 3])  # -1 where too close, else 0
+        np.subtract(0.0, out_of_bounds, out=terms[:, 4])
         reward = (terms @ self._weights).tolist()
 
         self._metrics.record(
             t, self._e, self._q, target_cells, footprint,
-            int(np.count_nonzero(too_close)) // 2, int(np.count_nonzero(out_of_bounds)),
+            int(np.count_nonzero(too_close)) // 2, int(np.count_nonzero(out_of_bounds)), self._hit,
         )
         obs = self._observe()
         done = t >= self.max_cycles
@@ -295,7 +312,7 @@ class AUVSearchEnv(ParallelEnv):
         """Turn the action dict into ``(A,)`` turn rates, refusing bad input before any change."""
         if not isinstance(actions, dict):
             raise ValueError(f"actions must be a dict keyed by agent, got {type(actions).__name__}")
-        if len(actions) != len(self.agents) or any(a not in actions for a in self.agents):
+        if actions.keys() != self._live:
             missing = [a for a in self.agents if a not in actions]
             if missing:
                 raise ValueError(f"missing action for agent {missing[0]}")
@@ -306,8 +323,9 @@ class AUVSearchEnv(ParallelEnv):
                 raise ValueError
         except (TypeError, ValueError):
             dpsi = self._parse_actions_one_by_one(actions)
-        bad = ~np.isfinite(dpsi) | (np.abs(dpsi) > self.cfg.max_turn * (1 + _ACTION_TOLERANCE))
-        if bad.any():
+        # one comparison refuses NaN and infinities too (they never compare <= a bound)
+        if not (np.abs(dpsi) <= self._turn_tolerance).all():
+            bad = ~np.isfinite(dpsi) | (np.abs(dpsi) > self._turn_tolerance)
             i = int(np.argmax(bad))
             raise ValueError(
                 f"action of agent {self.agents[i]} must be a finite turn rate in "
@@ -332,22 +350,23 @@ class AUVSearchEnv(ParallelEnv):
         """Section 4.3: each AUV's four maps cropped around its cell, ``(A, 4, L_o, L_o)``."""
         n_c = self.grid.n_cells
         maps = self._obs_maps
-        maps[:, 0, :n_c] = belief.target_probability(self._q)
+        np.divide(1.0, np.exp(self._q) + 1.0, out=maps[:, 0, :n_c])  # belief.target_probability, into place
         maps[:, 1, :n_c] = self._u
         np.multiply(self._e, 1.0 / self.t if self.t > 0 else 0.0, out=maps[:, 2, :n_c])
         maps[:, 3, :n_c] = self._p
-        # one flat gather: offset of (agent, channel) rows plus each AUV's crop indices
-        index = self._row_offsets + self.grid.crop_index[self._cells][:, None, :]
+        # one flat gather: each AUV's crop of its four rows
+        index = self._crop_rows[self._cells] + self._agent_offsets
         lo, n = self.cfg.obs_size, len(self._cells)
         if not self.cfg.obs_pose:
-            return maps.ravel().take(index).reshape(n, 4, lo, lo)
+            return maps.ravel().take(index)
         # one fresh array (observations handed out must not alias the next step's), filled in
         # place: the crops in its first four channels, the pose planes after (the same values
         # as joining the two: computed in float64, rounded once to float32)
         out = np.empty((n, 8, lo, lo), dtype=np.float32)
-        out[:, :4] = maps.ravel().take(index).reshape(n, 4, lo, lo)
-        pose = np.stack([np.cos(self._heading), np.sin(self._heading),
-                         self._pos[:, 0] / self.cfg.area_width, self._pos[:, 1] / self.cfg.area_height],
-                        axis=1).astype(np.float32)
+        out[:, :4] = maps.ravel().take(index)
+        pose = self._pose
+        np.cos(self._heading, out=pose[:, 0])
+        np.sin(self._heading, out=pose[:, 1])
+        np.divide(self._pos, self._pose_scale, out=pose[:, 2:])
         out[:, 4:] = pose[:, :, None, None]
         return out

@@ -8,12 +8,14 @@ from __future__ import annotations
 
 import numpy as np
 
+_FLOAT64 = np.dtype(np.float64)
+
 
 def as_complex(points: np.ndarray) -> np.ndarray:
     """``(n,)`` complex view of ``(n, 2)`` float64 points (no copy when C-contiguous)."""
-    if not (points.flags.c_contiguous and points.dtype == np.float64):
+    if points.dtype != _FLOAT64 or not points.flags.c_contiguous:
         points = np.ascontiguousarray(points, dtype=np.float64)
-    return points.view(np.complex128)[:, 0]
+    return points.view(np.complex128).reshape(-1)
 
 
 def offsets(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -35,9 +35,15 @@ class Grid:
         Only the upper edge needs clipping (``x = L`` falls in the last cell); this runs
         twice per env step, so it avoids ``np.clip``'s overhead.
         """
-        ix = np.minimum((positions[..., 0] * (1.0 / self.cell_w)).astype(np.intp), self.grid_x - 1)
-        iy = np.minimum((positions[..., 1] * (1.0 / self.cell_h)).astype(np.intp), self.grid_y - 1)
-        return iy * self.grid_x + ix
+        ij = (positions * self._per_metre).astype(np.intp)  # (..., 2) column and row
+        np.minimum(ij, self._last_cell, out=ij)
+        return ij @ self._strides
+
+    def __post_init__(self) -> None:
+        # cell_of's constants, built once (the same products as one reciprocal per axis)
+        object.__setattr__(self, "_per_metre", np.array([1.0 / self.cell_w, 1.0 / self.cell_h]))
+        object.__setattr__(self, "_last_cell", np.array([self.grid_x - 1, self.grid_y - 1], dtype=np.intp))
+        object.__setattr__(self, "_strides", np.array([1, self.grid_x], dtype=np.intp))
 
 
 def detection_area(centres: np.ndarray, sonar_radius: float) -> np.ndarray:

@@ -70,6 +70,7 @@ class EpisodeMetrics:
         self.table = np.full((max_cycles + 1, len(METRIC_NAMES)), np.nan)
         self._n_targets = n_targets
         self._detected = np.zeros(n_targets, dtype=bool)
+        self._n_detected = 0
         self._covered_by = np.zeros((n_agents, n_cells), dtype=bool)  # each AUV's own footprints so far
         self._path = np.zeros(n_agents)
         self._at_limit = np.zeros(n_agents)
@@ -90,16 +91,21 @@ class EpisodeMetrics:
         footprint: np.ndarray | None,
         close_pairs: int,
         boundary_hits: int,
+        hit: np.ndarray | None = None,
     ) -> None:
-        """Fold in the state after step ``t`` (``footprint`` is None at reset)."""
+        """Fold in the state after step ``t`` (``footprint`` is None at reset); ``hit`` is
+        ``q <= q_threshold`` where the caller has it already."""
         self.t = t
         self.fleet = e_fleet, q_fleet = fleet_maps(e, q, self.fleet_map)
         # a target counts once its current cell reaches xi in any AUV's map
-        seen_now = np.logical_or.reduce(q[:, target_cells] <= self.q_threshold, axis=0)
-        new = seen_now & ~self._detected
+        if hit is None:
+            hit = q <= self.q_threshold
+        seen_now = hit[:, target_cells].any(axis=0)
+        new = seen_now > self._detected  # seen now and not before
         n_new = int(np.count_nonzero(new))
         if n_new:
             self._detected |= new
+            self._n_detected += n_new
             self._detection_step_sum += n_new * t
             if math.isnan(self._first_step):
                 self._first_step = t
@@ -110,20 +116,19 @@ class EpisodeMetrics:
 
         fleet_hit = q_fleet <= self.q_threshold
         n_hit = int(np.count_nonzero(fleet_hit))
-        occupied = np.zeros(len(fleet_hit), dtype=bool)
-        occupied[target_cells] = True
-        n_false = int(np.count_nonzero(fleet_hit & ~occupied))
-        n_detected = int(np.count_nonzero(self._detected))
+        fleet_hit[target_cells] = False  # what is left are cells at xi that hold no target
+        n_false = int(np.count_nonzero(fleet_hit))
+        n_detected = self._n_detected
         self.table[t] = (
-            exploration_rate(e_fleet, t),
-            total_uncertainty(q_fleet),
+            np.add.reduce(e_fleet) / (t * e_fleet.size) if t > 0 else 0.0,  # exploration_rate, inlined
+            np.add.reduce(uncertainty(q_fleet)),  # total_uncertainty, inlined (this runs every step)
             n_hit,
             n_detected,
             n_detected / self._n_targets,
             n_false,
             self._first_step,
             self._detection_step_sum / n_detected if n_detected else math.nan,
-            np.count_nonzero(np.logical_or.reduce(self._covered_by, axis=0)) / self._covered_by.shape[1],
+            np.count_nonzero(self._covered_by.any(axis=0)) / self._covered_by.shape[1],
             self._collisions,
             self._boundary_hits,
         )

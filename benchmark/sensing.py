@@ -2,7 +2,17 @@
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
+
+
+@functools.cache
+def _filled(n_agents: int, n_cells: int, value: float) -> np.ndarray:
+    """A read-only ``(A, C)`` array of ``value``; copying it is cheaper than ``np.full`` each step."""
+    filled = np.full((n_agents, n_cells), value)
+    filled.flags.writeable = False
+    return filled
 
 
 def detection_probability(
@@ -25,7 +35,7 @@ def detection_probability(
         p_target = np.exp(auv_target_dist * (-1.0 / sonar_radius))  # (A, T), falls with distance
     else:
         p_target = np.full(auv_target_dist.shape, p_detect)
-    p = np.full((n_agents, n_cells), p_false)
+    p = _filled(n_agents, n_cells, p_false).copy()
     if len(set(target_cells.tolist())) == len(target_cells):
         p[:, target_cells] = p_target  # the common case: at most one target per cell
     else:

@@ -11,7 +11,7 @@ from typing import Callable, Protocol
 import numpy as np
 
 from benchmark.config import EnvConfig
-from benchmark.geometry import offsets, wrap_angle
+from benchmark.geometry import as_complex, wrap_angle
 
 
 class TargetPolicy(Protocol):
@@ -38,19 +38,25 @@ def evasive_policy(cfg: EnvConfig) -> TargetPolicy:
 
     def policy(rng, pos, heading, auv_pos):
         wander = heading + cfg.target_wander * rng.standard_normal(heading.shape)
-        away = offsets(pos, auv_pos)  # (T, A): from each AUV to each target
+        target = as_complex(pos)
+        away = target[:, None] - as_complex(auv_pos)[None, :]  # (T, A): from each AUV to each target
         dist = np.abs(away)
         nearest = dist.argmin(axis=1)
         d_nearest = dist[idx, nearest]
         threatened = d_nearest <= cfg.sonar_radius
-        # unit vector away from the nearest AUV, plus unit vectors away from crowding targets
-        push = away[idx, nearest] * (threatened / np.maximum(d_nearest, 1e-9))
-        sep = offsets(pos, pos)
+        sep = target[:, None] - target[None, :]
         d_sep = np.abs(sep)
         close = (d_sep < cfg.target_separation) & (d_sep > 0)
-        push = push + np.add.reduce(sep * (close / np.where(close, d_sep, 1.0)), axis=1)
-        steer = threatened | np.logical_or.reduce(close, axis=1)
-        turn = np.minimum(np.maximum(wrap_angle(np.angle(push) - heading), -turn_rate), turn_rate)
+        steer = threatened | close.any(axis=1)
+        if not steer.any():  # every target wanders (the same values as the general case)
+            return wander
+        # unit vector away from the nearest AUV, plus unit vectors away from crowding targets
+        push = away[idx, nearest] * (threatened / np.maximum(d_nearest, 1e-9))
+        if close.any():
+            push = push + np.add.reduce(sep * (close / np.where(close, d_sep, 1.0)), axis=1)
+        else:  # the sum above is exactly +0 then (each row holds its own +0 + 0j): adding it
+            push = push + 0j  # only turns a -0 into +0, which arctan2 would tell apart
+        turn = np.minimum(np.maximum(wrap_angle(np.arctan2(push.imag, push.real) - heading), -turn_rate), turn_rate)
         return np.where(steer, heading + turn, wander)
 
     return policy
@@ -77,5 +83,7 @@ def move_targets(
     velocity = np.exp(1j * heading).view(np.float64).reshape(-1, 2)
     new = pos + (speed * dt) * velocity
     folded = bounds - np.abs(bounds - np.abs(new))
-    velocity = np.where(folded != new, -velocity, velocity)
+    bounced = folded != new
+    if np.logical_or.reduce(bounced, axis=None):
+        velocity = np.where(bounced, -velocity, velocity)
     return folded, np.arctan2(velocity[:, 1], velocity[:, 0])

@@ -80,6 +80,32 @@ def test_position_map_reaches_two_hops():
     assert p[1].tolist() == [True, True, True, True, False]
 
 
+def test_position_map_matches_the_matrix_form_on_random_graphs():
+    """Eqs. 19-21 as the products of their text, ``((R @ R) @ occupancy) > 0`` with R the
+    adjacency plus self, beside the boolean form the env runs (and the same with ``reach``
+    handed in, as the step does)."""
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        n = int(rng.integers(1, 10))
+        adj = rng.random((n, n)) < rng.random()
+        adj = (adj | adj.T) & ~np.eye(n, dtype=bool)
+        cells = rng.integers(0, 20, n)
+        reach = (adj | np.eye(n, dtype=bool)).astype(float)
+        occupancy = np.zeros((n, 20))
+        occupancy[np.arange(n), cells] = 1.0
+        expected = ((reach @ reach) @ occupancy) > 0
+        assert (belief.position_map(cells, adj, 20) == expected).all()
+        assert (belief.position_map(cells, adj, 20, belief.with_self(adj)) == expected).all()
+
+
+def test_detection_probability_returns_a_fresh_array_each_call():
+    dist = np.array([[100.0, 300.0]])
+    first = sensing.detection_probability(dist, np.array([1, 3]), 4, 200.0, PD, PF, "constant")
+    first[:] = -1.0  # a caller may write into it; the next step's must not change
+    again = sensing.detection_probability(dist, np.array([1, 3]), 4, 200.0, PD, PF, "constant")
+    assert again[0].tolist() == pytest.approx([PF, PD, PF, PD])
+
+
 @pytest.mark.parametrize("radius, count", [(100.0, 5), (200.0, 13), (300.0, 29)])
 def test_detection_area_cell_count(radius, count):
     grid = build_grid(EnvConfig(sonar_radius=radius))
@@ -245,3 +271,21 @@ def test_fusion_weight_key_overrides_one_over_fleet_size():
     assert EnvConfig(n_agents=4, fusion_weight=0.1).neighbour_weight == 0.1
     with pytest.raises(ValueError, match="fusion_weight"):
         EnvConfig(n_agents=4, fusion_weight=0.5)
+
+
+def test_evasive_targets_wander_when_unthreatened_and_turn_away_when_threatened():
+    from benchmark.targets import evasive_policy
+
+    cfg = EnvConfig(n_targets=2)
+    policy = evasive_policy(cfg)
+    heading = np.array([0.0, 1.0])
+    far_apart = np.array([[100.0, 100.0], [900.0, 900.0]])
+    auv_far = np.array([[500.0, 100.0]])
+    wander = heading + cfg.target_wander * np.random.default_rng(0).standard_normal(2)
+    assert policy(np.random.default_rng(0), far_apart, heading, auv_far).tolist() == wander.tolist()
+    # an AUV just west of target 0 (inside R_s): target 0 turns towards east (heading 0 already
+    # points away, so it keeps it); target 1, far, wanders
+    auv_near = np.array([[100.0 - cfg.sonar_radius / 2, 100.0]])
+    new = policy(np.random.default_rng(0), far_apart, np.array([np.pi / 2, 1.0]), auv_near)
+    assert new[0] == pytest.approx(np.pi / 2 - cfg.target_turn_rate)  # turned towards 0, by the limit
+    assert new[1] == wander[1]

@@ -1,0 +1,47 @@
+"""A digest of everything the env hands out, to check that a change to the step is bit-identical.
+
+Usage: ``python scripts/env_digest.py``, before and after a change, on the same machine (float
+kernels differ between CPUs, so the digest is only comparable on one CPU kind). It steps two
+episodes of each of several scenarios (3, 6, 9 AUVs; random targets; no pose planes; the
+``most_informed`` fleet map) with seeded random actions and hashes every observation, reward,
+info and global state, and the per-AUV figures at the end of each episode.
+"""
+
+from __future__ import annotations
+
+import hashlib
+
+import numpy as np
+
+from benchmark import auv_search_v1
+
+SCENARIOS = (
+    (3, {}), (6, {}), (9, {}),
+    (6, {"target_policy": "random"}), (6, {"obs_pose": False}), (6, {"fleet_map": "most_informed"}),
+)
+
+
+def digest(episodes: int = 2) -> str:
+    h = hashlib.sha256()
+    for n_agents, overrides in SCENARIOS:
+        env = auv_search_v1.parallel_env(n_agents=n_agents, **overrides)
+        rng = np.random.default_rng(1)
+        for episode in range(episodes):
+            obs, _ = env.reset(seed=10 + episode)
+            for agent in sorted(obs):
+                h.update(obs[agent].tobytes())
+            while env.agents:
+                high = env.action_space(env.agents[0]).high
+                actions = {a: rng.uniform(-high, high).astype(np.float32) for a in env.agents}
+                obs, rewards, _, _, infos = env.step(actions)
+                for agent in sorted(obs):
+                    h.update(obs[agent].tobytes())
+                    h.update(np.float64(rewards[agent]).tobytes())
+                h.update(repr(sorted(infos[env.possible_agents[0]]["metrics"].items())).encode())
+            h.update(repr(sorted(env.auv_figures().items())).encode())
+            h.update(env.state().tobytes())
+    return h.hexdigest()
+
+
+if __name__ == "__main__":
+    print(digest())
