@@ -51,6 +51,9 @@ class AgentSpec:
     # the networks may read them as numbers (LearnerConfig.pose_input) and the replay stores
     # them once per frame
     pose_channels: int = 0
+    # trailing channels of the state that hold only 0 and 1 (the env's true AUV positions):
+    # the replay stores them as bytes
+    state_binary_channels: int = 0
 
 
 def resolve_device(name: str) -> torch.device:
@@ -126,6 +129,7 @@ class MADDPG:
             # the pose stored once per frame whatever the networks read (as planes, the minibatches
             # rebuild them bit for bit): half of a 6-AUV frame's bytes were its constant planes
             pose_channels=spec.pose_channels, pose_as_planes=not self.pose_dim,
+            state_binary_channels=spec.state_binary_channels,
         ) for _ in self.seeds]
         self.buffer = self.buffers[0]
         own = torch.arange(g, device=self.device) % n
@@ -409,7 +413,7 @@ class MADDPG:
 
         obs = rep(buf.frames(slots))
         pose = rep(buf.pose[slots]) if buf.pose_apart else None
-        critic_in = rep(buf.state[slots]) if self.cfg.encoder == "cnn" else obs
+        critic_in = rep(buf.states(slots)) if self.cfg.encoder == "cnn" else obs
         q = self.critic(critic_in, rep(buf.actions[slots]), self._critic_extra(obs, pose))  # (G, T)
         n = self.spec.n_agents
         return q[k * n:(k + 1) * n].cpu().numpy()

@@ -71,12 +71,18 @@ class ReplayBuffer:
         eps: float = 1e-6,
         pose_channels: int = 0,
         pose_as_planes: bool = False,
+        state_binary_channels: int = 0,
     ):
         """With ``pose_channels`` = k > 0 the observations' last k channels are constant
         planes: each frame stores its maps and the k values, not k planes of H x W copies.
         With ``pose_as_planes`` the minibatches hand the planes back, rebuilt from the k values
         (bit for bit what was stored: each plane is constant), for networks that read them as
-        planes; otherwise they hand out the maps and the values apart (``Batch.pose``)."""
+        planes; otherwise they hand out the maps and the values apart (``Batch.pose``).
+
+        With ``state_binary_channels`` = m > 0 the state's last m channels hold only 0 and 1
+        (the env's true AUV positions): they are stored as bytes, a quarter of their float32
+        size, and handed back as float32 (exactly: 0 and 1 convert both ways without loss);
+        a frame whose channels hold anything else is refused."""
         # one extra slot per episode holds its final observation; +2 keeps the ring safe
         self.capacity = capacity + 2
         self.groups = groups
@@ -89,7 +95,13 @@ class ReplayBuffer:
         maps = (obs_shape[0] - k, *obs_shape[1:]) if k else tuple(obs_shape)
         self._obs, self.obs = _frames(cap, (n_agents, *maps))  # raw storage, logical view
         self.pose = np.zeros((cap, n_agents, k), dtype=np.float32) if k else None
-        self._state, self.state = _frames(cap, state_shape) if state_shape is not None else (None, None)
+        self.state_binary_channels = m = state_binary_channels if state_shape is not None else 0
+        if m and (len(state_shape) != 3 or not 0 < m <= state_shape[0]):
+            raise ValueError(f"state_binary_channels: {m} trailing channels of an image state (C, H, W), "
+                             f"got state shape {tuple(state_shape)}")
+        floats = (state_shape[0] - m, *state_shape[1:]) if state_shape is not None else None
+        self._state, self.state = _frames(cap, floats) if state_shape is not None else (None, None)
+        self._bits, self.bits = _frames(cap, (m, *state_shape[1:]), np.uint8) if m else (None, None)
         self.actions = np.zeros((cap, n_agents, act_dim), dtype=np.float32)
         self.rewards = np.zeros((cap, n_agents), dtype=np.float32)
         self.terminated = np.zeros(cap, dtype=bool)
@@ -110,6 +122,8 @@ class ReplayBuffer:
             arrays.append(self.pose)
         if self._state is not None:
             arrays.append(self._state)
+        if self._bits is not None:
+            arrays.append(self._bits)
         total = sum(a.nbytes for a in arrays)
         return total + (self.trees.nodes.nbytes if self.trees is not None else 0)
 
@@ -121,7 +135,13 @@ class ReplayBuffer:
             self.pose[k] = obs[:, -c:, 0, 0]
         else:
             self.obs[k] = obs
-        if self.state is not None:
+        if self.bits is not None:
+            m = self.state_binary_channels
+            bits = state[-m:]
+            if not ((bits == 0) | (bits == 1)).all():
+                raise ValueError(f"the state's last {m} channel(s) must hold only 0 and 1 (state_binary_channels)")
+            self.state[k], self.bits[k] = state[:-m], bits
+        elif self.state is not None:
             self.state[k] = state
         self.n_valid -= int(self.valid[k])
         self.valid[k] = False
@@ -182,12 +202,12 @@ class ReplayBuffer:
         return Batch(
             slots=slots,
             obs=self.frames(slots),
-            state=_gather(self._state, slots) if self._state is not None else None,
+            state=self.states(slots) if self._state is not None else None,
             actions=self.actions[slots],
             rewards=self.rewards[slots],
             terminated=self.terminated[slots],
             next_obs=self.frames(nxt),
-            next_state=_gather(self._state, nxt) if self._state is not None else None,
+            next_state=self.states(nxt) if self._state is not None else None,
             weights=weights.astype(np.float32),
             pose=self.pose[slots] if self.pose_apart else None,
             next_pose=self.pose[nxt] if self.pose_apart else None,
@@ -215,6 +235,21 @@ class ReplayBuffer:
         out = out.reshape(*slots.shape, *out.shape[1:])
         return out.transpose(_to_logical(1, slots.ndim))
 
+    def states(self, slots: np.ndarray) -> np.ndarray:
+        """The global states at ``slots``, ``(*slots.shape, C, H, W)`` float32, the byte-stored
+        channels joined back on (in the buffer's channels-last memory order)."""
+        if self._bits is None:
+            return _gather(self._state, slots)
+        idx = torch.from_numpy(slots.reshape(-1))
+        floats = torch.from_numpy(self._state).index_select(0, idx)  # (N, H, W, C - m)
+        bits = torch.from_numpy(self._bits).index_select(0, idx)  # (N, H, W, m), uint8
+        c = floats.shape[-1]
+        out = torch.empty((*floats.shape[:-1], c + bits.shape[-1]), dtype=torch.float32)  # torch copies: ~2x numpy
+        out[..., :c] = floats
+        out[..., c:] = bits
+        out = out.numpy().reshape(*slots.shape, *out.shape[1:])
+        return out.transpose(_to_logical(0, slots.ndim))
+
     def update_priorities(self, slots: np.ndarray, td_errors: np.ndarray) -> None:
         """``p = |delta| + eps`` per agent's tree; ``slots`` and ``td_errors`` are ``(G, B)``."""
         if self.trees is None:
@@ -241,8 +276,8 @@ class ReplayBuffer:
             "valid": self.valid[:n].copy(),
             "max_priority": self.max_priority.copy(),
         }
-        if self.state is not None:
-            out["state"] = self.state[:n].copy()
+        if self.state is not None:  # the whole state as float32, as before the bytes were split off
+            out["state"] = self.states(np.arange(n)) if self.bits is not None else self.state[:n].copy()
         if self.pose is not None:
             out["pose"] = self.pose[:n].copy()
         if self.trees is not None:
@@ -257,7 +292,10 @@ class ReplayBuffer:
         self.actions[:n], self.rewards[:n] = d["actions"], d["rewards"]
         self.terminated[:n], self.valid[:n] = d["terminated"], d["valid"]
         self.max_priority = np.asarray(d["max_priority"], dtype=np.float64).copy()
-        if self.state is not None:
+        if self.bits is not None:
+            m = self.state_binary_channels
+            self.state[:n], self.bits[:n] = d["state"][:, :-m], d["state"][:, -m:]
+        elif self.state is not None:
             self.state[:n] = d["state"]
         if self.pose is not None and "pose" not in d:  # written before the pose was stored apart
             c = self.pose_channels
@@ -272,31 +310,33 @@ class ReplayBuffer:
 
 
 def replay_nbytes(capacity: int, n_agents: int, obs_shape: tuple[int, ...], act_dim: int,
-                  state_shape: tuple[int, ...] | None, groups: int, prioritized: bool, pose_channels: int = 0) -> int:
+                  state_shape: tuple[int, ...] | None, groups: int, prioritized: bool, pose_channels: int = 0,
+                  state_binary_channels: int = 0) -> int:
     """What :meth:`ReplayBuffer.nbytes` reports for a buffer of these arguments, without
     allocating one (the job-resource estimates use it; a test keeps the two equal)."""
     cap = capacity + 2
     maps = (obs_shape[0] - pose_channels, *obs_shape[1:]) if pose_channels else tuple(obs_shape)
     per_frame = 4 * (n_agents * int(np.prod(maps)) + n_agents * pose_channels + n_agents * act_dim + n_agents) + 2
     if state_shape is not None:
-        per_frame += 4 * int(np.prod(state_shape))
+        m = state_binary_channels
+        per_frame += (4 * (state_shape[0] - m) + m) * int(np.prod(state_shape[1:]))
     trees = groups * 2 * (1 << max(0, (cap - 1).bit_length())) * 8 if prioritized else 0
     return cap * per_frame + trees
 
 
 # -- frame layout ------------------------------------------------------------------------
 
-def _frames(capacity: int, shape: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
+def _frames(capacity: int, shape: tuple[int, ...], dtype: type = np.float32) -> tuple[np.ndarray, np.ndarray]:
     """Storage for ``capacity`` frames of logical ``shape`` and its logical view.
 
     Frames whose last three axes are an image ``(C, H, W)`` are stored as ``(H, W, *lead, C)``
     (channels-last, leading axes such as agents interleaved); others as they are.
     """
     if len(shape) < 3:
-        raw = np.zeros((capacity, *shape), dtype=np.float32)
+        raw = np.zeros((capacity, *shape), dtype=dtype)
         return raw, raw
     *lead, c, h, w = shape
-    raw = np.zeros((capacity, h, w, *lead, c), dtype=np.float32)
+    raw = np.zeros((capacity, h, w, *lead, c), dtype=dtype)
     return raw, raw.transpose(_to_logical(len(lead), 1))
 
 

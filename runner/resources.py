@@ -40,13 +40,13 @@ STARTUP_MIN = 10
 
 def train_mem_mb(env: EnvConfig, learner: LearnerConfig, seeds: int = 1) -> int:
     """Memory to ask for a training job of ``seeds`` seeds in one learner."""
-    from benchmark.env import POSE_CHANNELS
+    from benchmark.env import POSE_CHANNELS, STATE_BINARY_CHANNELS
 
     pose = len(POSE_CHANNELS) if env.obs_pose else 0
     obs_shape = (4 + pose, env.obs_size, env.obs_size)
     state = (4, env.grid_y, env.grid_x) if learner.encoder == "cnn" else None
     replay = replay_nbytes(learner.buffer_capacity, env.n_agents, obs_shape, 1, state, env.n_agents,
-                           learner.replay == "prioritized", pose) * seeds
+                           learner.replay == "prioritized", pose, STATE_BINARY_CHANNELS) * seeds
     return int(math.ceil((BASE_MB + replay / 2**20) * HEADROOM / 100.0) * 100)
 
 

@@ -22,7 +22,7 @@ from algorithms.config import LearnerConfig
 from algorithms.maddpg import MADDPG, AgentSpec
 from algorithms.networks import BatchedActor
 from benchmark.config import EnvConfig
-from benchmark.env import POSE_CHANNELS, AUVSearchEnv
+from benchmark.env import POSE_CHANNELS, STATE_BINARY_CHANNELS, AUVSearchEnv
 from benchmark.metrics import METRIC_NAMES
 from runner.files import load_checkpoint, save_checkpoint, write_json, write_table
 from runner.generic import episode_seed, learn_step, play_episodes, stack_obs
@@ -101,6 +101,7 @@ def agent_spec(env: AUVSearchEnv) -> AgentSpec:
         act_high=float(env.action_space(agent).high.max()),
         state_shape=tuple(env.state_space.shape),
         pose_channels=len(POSE_CHANNELS) if env.cfg.obs_pose else 0,
+        state_binary_channels=STATE_BINARY_CHANNELS,
     )
 
 

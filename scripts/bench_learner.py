@@ -75,7 +75,8 @@ def batched_stepper(env, cfg, whole_frames: bool = False):
         learner.buffer = learner.buffers[0] = ReplayBuffer(
             cfg.buffer_capacity, spec.n_agents, spec.obs_shape, spec.act_dim,
             spec.state_shape if buf.state is not None else None, groups=spec.n_agents,
-            prioritized=buf.trees is not None, alpha=buf.alpha, eps=buf.eps)
+            prioritized=buf.trees is not None, alpha=buf.alpha, eps=buf.eps,
+            state_binary_channels=spec.state_binary_channels)
     o = _fill(learner, env, 2 * cfg.batch_size)
     names = env.possible_agents
 
@@ -154,8 +155,9 @@ def main() -> None:
               f"{ms['tuned loop']:8.1f} ms/step (batching and the other choices: {ms['tuned loop'] / batched:4.2f}x)")
         spec = agent_spec(env)
         buf = ReplayBuffer(500_000, n, spec.obs_shape, spec.act_dim, spec.state_shape, groups=n, prioritized=True,
-                           pose_channels=spec.pose_channels, pose_as_planes=not cfg.pose_numbers(spec.pose_channels))
-        print(f"N_A={n}: replay buffer at capacity 5e5 (obs stored once, state, priorities): "
+                           pose_channels=spec.pose_channels, pose_as_planes=not cfg.pose_numbers(spec.pose_channels),
+                           state_binary_channels=spec.state_binary_channels)
+        print(f"N_A={n}: replay buffer at capacity 5e5 (pose once per frame, state positions as bytes, priorities): "
               f"{buf.nbytes() / 2**30:.2f} GiB")
         record["agents"][str(n)] = {"batched_ms_per_step": batched, "reference_ms_per_step": ref,
                                     "shared_ms_per_step": ms["shared"], "whole_frames_ms_per_step": ms["whole frames"],

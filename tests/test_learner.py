@@ -520,3 +520,67 @@ def test_the_replays_size_is_known_before_it_is_allocated(prioritized, pose):
                 prioritized=prioritized)
     buf = ReplayBuffer(**args, pose_channels=pose)
     assert replay_nbytes(**args, pose_channels=pose) == buf.nbytes()
+
+
+# -- the state's position channel stored as bytes ---------------------------------------------
+
+def _fill_state_both(prioritized=True, steps=40, n=3):
+    """Two buffers fed the same frames, whose state's last channel holds only 0 and 1 (the
+    env's true AUV positions): one storing it as float32, one as bytes."""
+    rng = np.random.default_rng(2)
+    floats, bytes_ = (ReplayBuffer(100, n, OBS, 1, STATE, groups=n, prioritized=prioritized,
+                                   state_binary_channels=m) for m in (0, 1))
+
+    def state():
+        s = rng.random(STATE, dtype=np.float32)
+        s[-1] = rng.random(STATE[1:]) < 0.1
+        return s
+
+    first = rng.random((n, *OBS), dtype=np.float32), state()
+    for buf in (floats, bytes_):
+        buf.start_episode(*first)
+    for t in range(steps):
+        args = (rng.uniform(-0.5, 0.5, (n, 1)), rng.normal(size=n), t % 15 == 14,
+                rng.random((n, *OBS), dtype=np.float32), state())
+        for buf in (floats, bytes_):
+            buf.add(*args)
+    return floats, bytes_
+
+
+@pytest.mark.parametrize("prioritized", [False, True])
+def test_state_positions_stored_as_bytes_hand_out_the_same_minibatches(prioritized):
+    floats, bytes_ = _fill_state_both(prioritized=prioritized)
+    # per slot (capacity + 2): one 10 x 10 channel in 1 byte a cell instead of 4
+    assert floats.nbytes() - bytes_.nbytes() == 102 * 100 * 3
+    assert bytes_.nbytes() == replay_nbytes(100, 3, OBS, 1, STATE, 3, prioritized, state_binary_channels=1)
+    for seed in (0, 1):
+        x, y = floats.sample(np.random.default_rng(seed), 16), bytes_.sample(np.random.default_rng(seed), 16)
+        for field in Batch._fields:
+            u, v = getattr(x, field), getattr(y, field)
+            assert (u is None) == (v is None), field
+            if u is not None:
+                np.testing.assert_array_equal(u, v, err_msg=field)
+        assert y.state.dtype == np.float32 and y.state.shape == (3, 16, *STATE)
+    slots = np.arange(floats.filled)
+    np.testing.assert_array_equal(floats.states(slots), bytes_.states(slots))
+
+
+def test_state_bytes_checkpoints_load_both_ways():
+    floats, bytes_ = _fill_state_both()
+    restored = ReplayBuffer(100, 3, OBS, 1, STATE, groups=3, prioritized=True, state_binary_channels=1)
+    restored.load_state_dict(floats.state_dict())  # a checkpoint written before the split
+    slots = np.arange(floats.filled)
+    np.testing.assert_array_equal(restored.states(slots), floats.states(slots))
+    back = ReplayBuffer(100, 3, OBS, 1, STATE, groups=3, prioritized=True)
+    back.load_state_dict(bytes_.state_dict())  # the checkpoint keeps the whole float32 state
+    np.testing.assert_array_equal(back.states(slots), floats.states(slots))
+
+
+def test_state_bytes_refuse_a_channel_that_is_not_binary_and_a_state_that_is_not_an_image():
+    buf = ReplayBuffer(10, 2, OBS, 1, STATE, groups=2, state_binary_channels=1)
+    state = np.zeros(STATE, dtype=np.float32)
+    state[-1, 0, 0] = 0.5
+    with pytest.raises(ValueError, match="only 0 and 1"):
+        buf.start_episode(np.zeros((2, *OBS), np.float32), state)
+    with pytest.raises(ValueError, match="state_binary_channels"):
+        ReplayBuffer(10, 2, OBS, 1, (12,), groups=2, state_binary_channels=1)
