@@ -54,6 +54,12 @@ class LearnerConfig(fieldspec.Config):
     lr_final: float = spec(1.0, "actor and critic learning rates at the end of training as a fraction of actor_lr "
                                 "and critic_lr, reached linearly over the learning steps (1 keeps them constant)",
                            source="ours", exclusive_minimum=0, maximum=1)
+    policy_average: float = spec(0.0, "rate per update of an exponential moving average of the actor's weights "
+                                      "(Polyak averaging of the policy); above 0 the periodic evaluations and the "
+                                      "saved policies use the average, while acting in training and every update "
+                                      "use the actor itself: learning is unchanged, the deployed policy is "
+                                      "smoothed over about 1/rate updates (0: the actor is the policy)",
+                                 source="ours", minimum=0, maximum=1)
     target_noise: float = spec(0.0, "target policy smoothing (TD3, Fujimoto et al. 2018): Gaussian noise on the "
                                     "target actors' actions in the critic's target, as a fraction of the largest "
                                     "action; 0 disables", source="ours", minimum=0)

@@ -118,6 +118,9 @@ class MADDPG:
         if self.target_actor.cnn is not None:
             self.target_actor.cnn.compiled = cfg.compile_pooling
         self.target_critic = copy.deepcopy(self.critic).requires_grad_(False)
+        # the deployed policy: the actor itself, or its moving average (cfg.policy_average)
+        self.policy_actor = (copy.deepcopy(self.actor).requires_grad_(False) if cfg.policy_average > 0
+                             else self.actor)
         # Adam is element-wise, so one optimiser over stacked parameters equals one per agent
         # (and per seed); the fused kernel does the whole step in one pass over the parameters.
         self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=cfg.actor_lr, fused=True)
@@ -186,11 +189,12 @@ class MADDPG:
         return module
 
     def seed_actor(self, k: int = 0) -> BatchedActor:
-        """Seed ``k``'s actors as a module of their own (the learner's own when it has one seed)."""
+        """Seed ``k``'s deployed actors (the policy: the actor, or its moving average) as a module
+        of their own (the learner's own when it has one seed)."""
         if self.n_seeds == 1:
-            return self.actor
+            return self.policy_actor
         actor = self._actor(self.spec.n_agents)
-        actor.load_state_dict(_seed_slice(self.actor.state_dict(), k, self.n_seeds))
+        actor.load_state_dict(_seed_slice(self.policy_actor.state_dict(), k, self.n_seeds))
         return actor
 
     # -- acting ----------------------------------------------------------------------------
@@ -201,7 +205,8 @@ class MADDPG:
         several seeds, ``(S, A, act_dim)`` for ``(S, A, *obs_shape)``."""
         single = obs.ndim == 1 + len(self.spec.obs_shape)
         x = torch.as_tensor(obs, dtype=torch.float32, device=self.device).reshape(self.groups, 1, *self.spec.obs_shape)
-        a = self.actor(x)[:, 0].cpu().numpy().astype(np.float64).reshape(self.n_seeds, self.spec.n_agents, -1)
+        actor = self.actor if explore else self.policy_actor  # noise-free acting is the deployed policy's
+        a = actor(x)[:, 0].cpu().numpy().astype(np.float64).reshape(self.n_seeds, self.spec.n_agents, -1)
         std = self.noise_std()
         if explore and std > 0:
             high = self.spec.act_high
@@ -436,6 +441,9 @@ class MADDPG:
         tau = self.cfg.tau
         for target, source in ((self.target_actor, self.actor), (self.target_critic, self.critic)):
             torch._foreach_lerp_(list(target.parameters()), list(source.parameters()), tau)
+        if self.policy_actor is not self.actor:
+            torch._foreach_lerp_(list(self.policy_actor.parameters()), list(self.actor.parameters()),
+                                 self.cfg.policy_average)
 
     # -- checkpointing ---------------------------------------------------------------------
 
@@ -446,6 +454,7 @@ class MADDPG:
             "critic": self.critic.state_dict(),
             "target_actor": self.target_actor.state_dict(),
             "target_critic": self.target_critic.state_dict(),
+            **({"policy_actor": self.policy_actor.state_dict()} if self.policy_actor is not self.actor else {}),
             "actor_opt": self.actor_opt.state_dict(),
             "critic_opt": self.critic_opt.state_dict(),
             "buffers": [b.state_dict() for b in self.buffers],
@@ -462,6 +471,8 @@ class MADDPG:
         self.critic.load_state_dict(d["critic"])
         self.target_actor.load_state_dict(d["target_actor"])
         self.target_critic.load_state_dict(d["target_critic"])
+        if self.policy_actor is not self.actor:  # a checkpoint without an average starts it afresh
+            self.policy_actor.load_state_dict(d.get("policy_actor", d["actor"]))
         self.actor_opt.load_state_dict(d["actor_opt"])
         self.critic_opt.load_state_dict(d["critic_opt"])
         for buf, state in zip(self.buffers, d["buffers"], strict=True):

@@ -423,6 +423,15 @@ properties:
         maximum: 1
         exclusiveMinimum: 0
         default: 1.0
+      policy_average:
+        description: 'rate per update of an exponential moving average of the actor''s weights (Polyak
+          averaging of the policy); above 0 the periodic evaluations and the saved policies use the average,
+          while acting in training and every update use the actor itself: learning is unchanged, the deployed
+          policy is smoothed over about 1/rate updates (0: the actor is the policy)'
+        type: number
+        minimum: 0
+        maximum: 1
+        default: 0.0
       target_noise:
         description: 'target policy smoothing (TD3, Fujimoto et al. 2018): Gaussian noise on the target
           actors'' actions in the critic''s target, as a fraction of the largest action; 0 disables'

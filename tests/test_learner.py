@@ -584,3 +584,43 @@ def test_state_bytes_refuse_a_channel_that_is_not_binary_and_a_state_that_is_not
         buf.start_episode(np.zeros((2, *OBS), np.float32), state)
     with pytest.raises(ValueError, match="state_binary_channels"):
         ReplayBuffer(10, 2, OBS, 1, (12,), groups=2, state_binary_channels=1)
+
+
+# -- the deployed policy as a moving average of the actor --------------------------------------
+
+def test_policy_average_smooths_the_deployed_policy_and_leaves_learning_unchanged():
+    plain, _ = _pose_learner(method="maddpg")
+    averaged, _ = _pose_learner(method="maddpg", policy_average=0.1)
+    start = {n: t.clone() for n, t in averaged.actor.state_dict().items()}
+    expected = {n: t.clone() for n, t in start.items()}
+    for _ in range(4):
+        plain.update(0.5)
+        averaged.update(0.5)
+        for name, t in averaged.actor.state_dict().items():
+            expected[name] = expected[name] + 0.1 * (t - expected[name])
+    # learning is the same, bit for bit: the average is read by nothing that learns
+    for a, b in zip(plain.actor.parameters(), averaged.actor.parameters(), strict=True):
+        torch.testing.assert_close(a, b, rtol=0, atol=0)
+    for a, b in zip(plain.critic.parameters(), averaged.critic.parameters(), strict=True):
+        torch.testing.assert_close(a, b, rtol=0, atol=0)
+    # the deployed policy is the moving average, in the saved policy and in noise-free acting
+    deployed = averaged.policy_state_dict()["actor"]
+    for name, t in expected.items():
+        torch.testing.assert_close(deployed[name], t)
+    assert any(not torch.equal(deployed[n], averaged.actor.state_dict()[n]) for n in deployed)
+    obs = np.random.default_rng(1).random((3, *POSE_OBS), dtype=np.float32)
+    with torch.no_grad():
+        own = averaged.policy_actor(torch.as_tensor(obs)[:, None])[:, 0].numpy()
+    np.testing.assert_allclose(averaged.act(obs, explore=False), own, rtol=1e-6)
+    # without it the actor is the policy
+    assert plain.policy_actor is plain.actor
+
+
+def test_policy_average_survives_a_checkpoint():
+    learner, _ = _pose_learner(method="maddpg", policy_average=0.1)
+    for _ in range(3):
+        learner.update(0.5)
+    twin, _ = _pose_learner(method="maddpg", policy_average=0.1)
+    twin.load_state_dict(learner.state_dict())
+    for a, b in zip(learner.policy_actor.parameters(), twin.policy_actor.parameters(), strict=True):
+        torch.testing.assert_close(a, b, rtol=0, atol=0)

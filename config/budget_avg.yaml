@@ -1,0 +1,11 @@
+# A budget-study row (issue 20): config/budget.yaml with the deployed policy a moving average
+# of the actor's weights (learner.policy_average): learning is unchanged, the periodic
+# evaluations and the saved policies read the average. Run it as an overlay on the study, into
+# its own results/budget_avg/ and reports/budget_avg/:
+#
+#   snakemake --cores 2 --configfile config/budget.yaml config/budget_avg.yaml
+#
+# Only what differs from config/budget.yaml is here (Snakemake merges nested keys one by one).
+name: budget_avg
+learner:
+  policy_average: 0.001   # about 1000 updates: 10 episodes at an update every 5 steps, the evaluation interval
