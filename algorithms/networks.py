@@ -132,6 +132,32 @@ class BatchedActor(nn.Module):
             _features_in_batched_order(self.head.layers[0], self.feature_shape)
 
 
+class _ExtraWithoutGradient(torch.autograd.Function):
+    """``baddbmm(base, cat([x, extra]), w)``, whose backward computes no gradient for ``extra``.
+
+    The CNN critic's first layer reads the encoder's features and every agent's observation
+    (2,352 numbers at 6 AUVs, data that needs no gradient); autograd's ``baddbmm`` backward
+    computes the input gradient of the whole join and drops three quarters of it. Here the
+    forward is the same call and the backward the same products autograd forms (``grad @ w^T``
+    for the input, ``x^T @ grad`` for the weights), the first restricted to the features' rows
+    of ``w``: bit-identical gradients (tests/test_learner.py), one large product fewer.
+    """
+
+    @staticmethod
+    def forward(ctx, base: torch.Tensor, x: torch.Tensor, extra: torch.Tensor, w: torch.Tensor) -> torch.Tensor:
+        joined = torch.cat([x, extra], dim=-1)
+        ctx.save_for_backward(joined, w)
+        ctx.width = x.shape[-1]
+        return torch.baddbmm(base, joined, w)
+
+    @staticmethod
+    def backward(ctx, grad: torch.Tensor):
+        joined, w = ctx.saved_tensors
+        grad_x = grad.bmm(w[:, :ctx.width].transpose(1, 2)) if ctx.needs_input_grad[1] else None
+        grad_w = joined.transpose(1, 2).bmm(grad) if ctx.needs_input_grad[3] else None
+        return grad, grad_x, None, grad_w
+
+
 class BatchedCritic(nn.Module):
     """``G`` critics: ``(G, N, *input), (G, N, A, act_dim) -> (G, N)``; with ``extra`` > 0
     also ``(G, N, extra)`` numbers beside the encoder's features (for the CNN critic, what it
@@ -149,16 +175,20 @@ class BatchedCritic(nn.Module):
     def forward(self, critic_input: torch.Tensor, joint_action: torch.Tensor,
                 extra: torch.Tensor | None = None) -> torch.Tensor:
         x = self.cnn(critic_input) if self.cnn is not None else critic_input.flatten(2)
-        if self.extra:
-            x = torch.cat([x, extra], dim=-1)
         # The first layer on [x, a] as W_x x + W_a a: the same function as on the joined input,
         # without the join's copy, and the actor's loss backpropagates only into the actions'
         # columns, not into the frozen encoder's. (Splitting W_x further, so the extra inputs
         # get no input gradient, changed the summation order enough that a batched seed drifted
-        # 0.2% from its single-seed run within 5 episodes: tests/test_training.py.)
+        # 0.2% from its single-seed run within 5 episodes: tests/test_training.py. The same
+        # product, whose backward skips the extra inputs' gradient, is _ExtraWithoutGradient.)
         first = self.head.layers[0]
-        w_x, w_a = first.weight.split([x.shape[-1], first.weight.shape[1] - x.shape[-1]], dim=1)
-        h = torch.baddbmm(torch.baddbmm(first.bias, joint_action.flatten(2), w_a), x, w_x)
+        width = x.shape[-1] + self.extra
+        w_x, w_a = first.weight.split([width, first.weight.shape[1] - width], dim=1)
+        base = torch.baddbmm(first.bias, joint_action.flatten(2), w_a)
+        if self.extra and x.requires_grad and not extra.requires_grad:  # the critic's own update
+            h = _ExtraWithoutGradient.apply(base, x, extra, w_x)
+        else:
+            h = torch.baddbmm(base, torch.cat([x, extra], dim=-1) if self.extra else x, w_x)
         return self.head(h, start=1).squeeze(-1)
 
     def load_agents(self, critics: Sequence[Critic]) -> None:

@@ -624,3 +624,26 @@ def test_policy_average_survives_a_checkpoint():
     twin.load_state_dict(learner.state_dict())
     for a, b in zip(learner.policy_actor.parameters(), twin.policy_actor.parameters(), strict=True):
         torch.testing.assert_close(a, b, rtol=0, atol=0)
+
+
+# -- the CNN critic's first layer: no gradient for the observations it reads -----------------
+
+def test_the_critic_update_skips_the_observations_gradient_bit_for_bit():
+    """The custom backward of the critic's first layer (no gradient for the flattened
+    observations beside the CNN features) gives the same parameter gradients, bit for bit,
+    as autograd's backward of the same forward (taken by asking a gradient of the input)."""
+    from algorithms.networks import BatchedCritic
+
+    torch.manual_seed(0)
+    g, b, n = 3, 16, 3
+    critic = BatchedCritic(g, "cnn", n, OBS, STATE, 1, 32, extra=n * int(np.prod(OBS)))
+    state = torch.rand(g, b, *STATE)
+    actions, extra = torch.rand(g, b, n, 1), torch.rand(g, b, n * int(np.prod(OBS)))
+    grads = []
+    for needs_grad in (False, True):  # False: the update's path; True: plain autograd
+        critic.zero_grad(set_to_none=True)
+        q = critic(state, actions, extra.clone().requires_grad_(needs_grad))
+        q.pow(2).mean().backward()
+        grads.append([p.grad.clone() for p in critic.parameters()])
+    for fast, plain in zip(*grads, strict=True):
+        assert torch.equal(fast, plain)
