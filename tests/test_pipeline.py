@@ -572,3 +572,18 @@ def test_the_slurm_end_to_end_fault_config_is_a_valid_pipeline_config(tmp_path):
     res = _snakemake("-n", "--forceall", "--cores", "2", "--configfile", str(path))
     assert res.returncode == 0, res.stderr[-2000:]
     assert "train_maddpg_family" in res.stdout
+
+
+def test_budget_rows_compare_on_the_committed_budget_report():
+    """scripts/compare_budget_rows.py on the committed study against itself: the bar as the
+    report computes it, and no change per seed."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("compare_budget_rows", ROOT / "scripts" / "compare_budget_rows.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    text = module.rows([ROOT / "reports/reference/budget"])
+    stab = pd.read_csv(ROOT / "reports/reference/budget/budget_stability.csv")
+    for method, s in stab.groupby("method"):
+        line = next(row for row in text.splitlines() if row.startswith(f"| {method} |"))
+        assert f"| {s.last_f1.mean() / s.best_f1.mean():.3f} |" in line
