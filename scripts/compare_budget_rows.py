@@ -4,6 +4,10 @@ Each row is a committed budget report (``budget_stability.csv``, ``budget_test.c
 ``analysis.budget``) of the same learners and training seeds at one setting. Usage::
 
     python scripts/compare_budget_rows.py reports/reference/budget reports/reference/budget_lr [...]
+    python scripts/compare_budget_rows.py --curves .study/results/budget .study2/results/budget_lr
+
+The second form reads the runs' validation curves (``train/*/curve.csv``) of a row still
+running: its finished runs beside the base row's same seeds (no test-seed figures yet).
 
 Prints, per learner and row: the bar of issue 20 on the validation curves (the mean over seeds
 of the last evaluation's f1 over the mean of each seed's best), each seed's last / best, the
@@ -42,10 +46,56 @@ def rows(folders: list[Path]) -> str:
     return "\n".join(lines)
 
 
+def _best_last(curve: Path) -> tuple[float, float] | None:
+    """A finished run's best and last evaluated f1 on the validation seeds (None if unfinished)."""
+    frame = pd.read_csv(curve)
+    f1 = frame.eval_exploration_rate.dropna()
+    return (float(f1.max()), float(f1.iloc[-1])) if len(f1) else None
+
+
+def rows_from_curves(base: Path, row: Path) -> str:
+    """The finished runs of ``row`` (results folders) beside ``base``'s runs of the same seeds."""
+    runs: dict[str, dict[int, tuple[tuple[float, float], tuple[float, float]]]] = {}
+    for curve in sorted((row / "train").glob("method~*/scenario~default/seed~*/curve.csv")):
+        method, seed = curve.parts[-4].split("~")[1], int(curve.parts[-2].split("~")[1])
+        other = base / "train" / curve.parts[-4] / curve.parts[-3] / curve.parts[-2] / "curve.csv"
+        got, ref = _best_last(curve), _best_last(other)
+        if got and ref:
+            runs.setdefault(method, {})[seed] = (got, ref)
+    lines = [f"| learner | seeds | {row.name}: per seed best / last (last / best) | mean best | mean last | last / best "
+             f"| {base.name}, the same seeds: mean last | last / best |", "|---|---|---|---|---|---|---|---|"]
+    ratios, base_ratios, lasts, base_lasts = [], [], [], []
+    for method, seeds in sorted(runs.items()):
+        best = sum(g[0] for g, _ in seeds.values()) / len(seeds)
+        last = sum(g[1] for g, _ in seeds.values()) / len(seeds)
+        ref_best = sum(r[0] for _, r in seeds.values()) / len(seeds)
+        ref_last = sum(r[1] for _, r in seeds.values()) / len(seeds)
+        per = ", ".join(f"{k}: {g[0]:.3f} / {g[1]:.3f} ({g[1] / g[0]:.3f})" for k, (g, _) in sorted(seeds.items()))
+        lines.append(f"| {method} | {len(seeds)} ({', '.join(map(str, sorted(seeds)))}) | {per} | {best:.3f} | "
+                     f"{last:.3f} | {last / best:.3f} | {ref_last:.3f} | {ref_last / ref_best:.3f} |")
+        ratios.append(last / best)
+        base_ratios.append(ref_last / ref_best)
+        lasts += [g[1] for g, _ in seeds.values()]
+        base_lasts += [r[1] for _, r in seeds.values()]
+    if ratios:
+        lines += ["", f"Over the {len(lasts)} runs: the mean over learners of last / best {sum(ratios) / len(ratios):.3f} "
+                  f"({base.name}: {sum(base_ratios) / len(base_ratios):.3f}); the mean last f1 "
+                  f"{sum(lasts) / len(lasts):.3f} ({sum(base_lasts) / len(base_lasts):.3f})."]
+    return "\n".join(lines)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("reports", nargs="+", type=Path, help="committed budget report folders, the first the base")
-    print(rows(parser.parse_args().reports))
+    parser.add_argument("reports", nargs="+", type=Path, help="committed budget report folders, the first the base; "
+                        "with --curves, two results folders: the base row's and the row's")
+    parser.add_argument("--curves", action="store_true", help="read the runs' validation curves (a row still running)")
+    args = parser.parse_args()
+    if args.curves:
+        if len(args.reports) != 2:
+            parser.error("--curves takes two results folders: the base row's and the row's")
+        print(rows_from_curves(*args.reports))
+    else:
+        print(rows(args.reports))
 
 
 if __name__ == "__main__":

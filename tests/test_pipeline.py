@@ -587,3 +587,25 @@ def test_budget_rows_compare_on_the_committed_budget_report():
     for method, s in stab.groupby("method"):
         line = next(row for row in text.splitlines() if row.startswith(f"| {method} |"))
         assert f"| {s.last_f1.mean() / s.best_f1.mean():.3f} |" in line
+
+
+def test_budget_rows_from_curves_pair_a_rows_finished_runs_with_the_base_rows_seeds(tmp_path):
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("compare_budget_rows", ROOT / "scripts" / "compare_budget_rows.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+
+    def run(folder, seed, f1):  # evaluations every other episode, NaN between
+        out = folder / "train" / "method~maddpg" / "scenario~default" / f"seed~{seed}"
+        out.mkdir(parents=True)
+        values = [v for x in f1 for v in (x, np.nan)]
+        pd.DataFrame({"eval_exploration_rate": values}).to_csv(out / "curve.csv", index=False)
+
+    base, row = tmp_path / "budget", tmp_path / "budget_lr"
+    run(base, 0, [0.5, 0.8, 0.6])
+    run(base, 1, [0.5, 0.7, 0.7])
+    run(row, 0, [0.5, 0.8, 0.76])  # seed 1 of the row has not finished: no curve
+    text = module.rows_from_curves(base, row)
+    line = next(r for r in text.splitlines() if r.startswith("| maddpg |"))
+    assert "| 1 (0) |" in line and "0: 0.800 / 0.760 (0.950)" in line and line.endswith("| 0.600 | 0.750 |")
