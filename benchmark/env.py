@@ -350,7 +350,7 @@ class AUVSearchEnv(ParallelEnv):
         """Section 4.3: each AUV's four maps cropped around its cell, ``(A, 4, L_o, L_o)``."""
         n_c = self.grid.n_cells
         maps = self._obs_maps
-        np.divide(1.0, np.exp(self._q) + 1.0, out=maps[:, 0, :n_c])  # belief.target_probability, into place
+        maps[:, 0, :n_c] = belief.target_probability(self._q)
         maps[:, 1, :n_c] = self._u
         np.multiply(self._e, 1.0 / self.t if self.t > 0 else 0.0, out=maps[:, 2, :n_c])
         maps[:, 3, :n_c] = self._p

@@ -120,8 +120,8 @@ class EpisodeMetrics:
         n_false = int(np.count_nonzero(fleet_hit))
         n_detected = self._n_detected
         self.table[t] = (
-            np.add.reduce(e_fleet) / (t * e_fleet.size) if t > 0 else 0.0,  # exploration_rate, inlined
-            np.add.reduce(uncertainty(q_fleet)),  # total_uncertainty, inlined (this runs every step)
+            exploration_rate(e_fleet, t),
+            total_uncertainty(q_fleet),
             n_hit,
             n_detected,
             n_detected / self._n_targets,

@@ -414,13 +414,19 @@ def _fill_both(pose_channels=4, prioritized=True, steps=40, n=3):
     return whole, apart
 
 
-def _assert_same_batches(a, b, seed=0):
+def _assert_equal_batches(a, b, seed=0):
+    """Two buffers' minibatches from the same RNG, field by field; returns the second's."""
     x, y = a.sample(np.random.default_rng(seed), 16), b.sample(np.random.default_rng(seed), 16)
     for field in Batch._fields:
         u, v = getattr(x, field), getattr(y, field)
         assert (u is None) == (v is None), field
         if u is not None:
             np.testing.assert_array_equal(u, v, err_msg=field)
+    return y
+
+
+def _assert_same_batches(a, b, seed=0):
+    y = _assert_equal_batches(a, b, seed)
     assert y.pose is None and y.obs.shape == (3, 16, 3, *POSE_OBS)
     # the rebuilt planes keep the channels-last memory order the grouped convolutions read
     assert y.obs.transpose(0, 1, 4, 5, 2, 3).flags["C_CONTIGUOUS"]
@@ -554,12 +560,7 @@ def test_state_positions_stored_as_bytes_hand_out_the_same_minibatches(prioritiz
     assert floats.nbytes() - bytes_.nbytes() == 102 * 100 * 3
     assert bytes_.nbytes() == replay_nbytes(100, 3, OBS, 1, STATE, 3, prioritized, state_binary_channels=1)
     for seed in (0, 1):
-        x, y = floats.sample(np.random.default_rng(seed), 16), bytes_.sample(np.random.default_rng(seed), 16)
-        for field in Batch._fields:
-            u, v = getattr(x, field), getattr(y, field)
-            assert (u is None) == (v is None), field
-            if u is not None:
-                np.testing.assert_array_equal(u, v, err_msg=field)
+        y = _assert_equal_batches(floats, bytes_, seed)
         assert y.state.dtype == np.float32 and y.state.shape == (3, 16, *STATE)
     slots = np.arange(floats.filled)
     np.testing.assert_array_equal(floats.states(slots), bytes_.states(slots))

@@ -574,14 +574,20 @@ def test_the_slurm_end_to_end_fault_config_is_a_valid_pipeline_config(tmp_path):
     assert "train_maddpg_family" in res.stdout
 
 
-def test_budget_rows_compare_on_the_committed_budget_report():
-    """scripts/compare_budget_rows.py on the committed study against itself: the bar as the
-    report computes it, and no change per seed."""
+def _compare_budget_rows():
+    """scripts/compare_budget_rows.py as a module (scripts/ is not a package)."""
     import importlib.util
 
     spec = importlib.util.spec_from_file_location("compare_budget_rows", ROOT / "scripts" / "compare_budget_rows.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
+    return module
+
+
+def test_budget_rows_compare_on_the_committed_budget_report():
+    """scripts/compare_budget_rows.py on the committed study against itself: the bar as the
+    report computes it, and no change per seed."""
+    module = _compare_budget_rows()
     text = module.rows([ROOT / "reports/reference/budget"])
     stab = pd.read_csv(ROOT / "reports/reference/budget/budget_stability.csv")
     for method, s in stab.groupby("method"):
@@ -590,11 +596,7 @@ def test_budget_rows_compare_on_the_committed_budget_report():
 
 
 def test_budget_rows_from_curves_pair_a_rows_finished_runs_with_the_base_rows_seeds(tmp_path):
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location("compare_budget_rows", ROOT / "scripts" / "compare_budget_rows.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    module = _compare_budget_rows()
 
     def run(folder, seed, f1):  # evaluations every other episode, NaN between
         out = folder / "train" / "method~maddpg" / "scenario~default" / f"seed~{seed}"
