@@ -13,7 +13,9 @@ modules, :class:`algorithms.reference.ReferenceMADDPG`), and that loop given the
 learner's memory layout and layer order (what batching and the batched learner's other
 choices buy: fused Adam, compiled pooling, ...); the speed-up; the projected hours of a
 paper-scale run (1000 x 500 steps); and the replay buffer's memory at the paper's
-capacity (5e5).
+capacity (5e5). With ``--flops``, also the batched update's GFLOP (matrix products and
+convolutions, :func:`algorithms.flops.count_flops`) and its achieved GFLOP/s against this
+machine's fp32 ``sgemm`` peak at the same thread count, measured beside it.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ import numpy as np
 import torch
 
 from algorithms.config import LearnerConfig
+from algorithms.flops import count_flops, sgemm_peak_gflops
 from algorithms.maddpg import MADDPG
 from algorithms.reference import ReferenceMADDPG
 from algorithms.replay import ReplayBuffer
@@ -91,6 +94,21 @@ def batched_stepper(env, cfg, whole_frames: bool = False):
     return one_step
 
 
+def update_rate(env, cfg, updates: int = 10) -> dict[str, float]:
+    """GFLOP of one batched update, its milliseconds (mean of ``updates`` after a warm-up)
+    and the GFLOP/s they make."""
+    learner = MADDPG(cfg, agent_spec(env), seed=0)
+    _fill(learner, env, 2 * cfg.batch_size)
+    for _ in range(5):  # compiled kernels, oneDNN primitive caches, allocations
+        learner.update(progress=0.5)
+    gflop = count_flops(lambda: learner.update(progress=0.5)) / 1e9
+    start = time.perf_counter()
+    for _ in range(updates):
+        learner.update(progress=0.5)
+    ms = (time.perf_counter() - start) / updates * 1e3
+    return {"update_gflop": gflop, "update_ms": ms, "update_gflops_per_s": gflop / ms * 1e3}
+
+
 def reference_stepper(env, cfg, tuned: bool):
     batched = MADDPG(cfg, agent_spec(env), seed=0)  # only for its replay buffer
     ref = ReferenceMADDPG(cfg, agent_spec(env), seed=0, tuned=tuned)
@@ -125,11 +143,15 @@ def main() -> None:
                         help="LearnerConfig overrides, e.g. forward_chunk=100000000 or keep_freed_memory=false")
     parser.add_argument("--record", metavar="JSON", help="also write the figures, with the machine and date, to this "
                         "file (the reports project the paper's cost from reports/reference/bench_learner.json)")
+    parser.add_argument("--flops", action="store_true", help="also the update's GFLOP/s against the sgemm peak")
     args = parser.parse_args()
     record = {"script": "scripts/bench_learner.py", "method": args.method, "threads": args.threads,
               "steps": args.steps, "rounds": args.rounds, "overrides": None, "agents": {}}
     overrides = parse_pairs(args.learner, "learner")
+    peak = sgemm_peak_gflops(args.threads) if args.flops else None  # sets the thread count too
     torch.set_num_threads(args.threads)
+    if peak:
+        record["sgemm_peak_gflops_per_s"] = peak
     print(f"{args.method}, batch 256, L_o 7, {args.threads} threads, torch {torch.__version__}, "
           f"median of {args.rounds} interleaved blocks of {args.steps} steps"
           + (f", overrides {overrides}" if overrides else ""))
@@ -159,7 +181,13 @@ def main() -> None:
                            state_binary_channels=spec.state_binary_channels)
         print(f"N_A={n}: replay buffer at capacity 5e5 (pose once per frame, state positions as bytes, priorities): "
               f"{buf.nbytes() / 2**30:.2f} GiB")
-        record["agents"][str(n)] = {"batched_ms_per_step": batched, "reference_ms_per_step": ref,
+        entry = {}
+        if args.flops:
+            entry = update_rate(env, cfg)
+            print(f"N_A={n}: one update {entry['update_gflop']:.2f} GFLOP in {entry['update_ms']:.1f} ms: "
+                  f"{entry['update_gflops_per_s']:.1f} GFLOP/s = {entry['update_gflops_per_s'] / peak:.0%} of the "
+                  f"fp32 sgemm peak {peak:.0f} GFLOP/s")
+        record["agents"][str(n)] = entry | {"batched_ms_per_step": batched, "reference_ms_per_step": ref,
                                     "shared_ms_per_step": ms["shared"], "whole_frames_ms_per_step": ms["whole frames"],
                                     "tuned_loop_ms_per_step": ms["tuned loop"],
                                     "paper_scale_hours": hours, "replay_gib_at_5e5": buf.nbytes() / 2**30}

@@ -54,23 +54,11 @@ def worker(method: str, seeds: list[int], threads: int, episodes: int, config: P
     return {"total_s": total, "learn_s": learn}
 
 
-def _conv_backward_flops(grad_out_shape, x_shape, w_shape, _bias, _stride, _padding, _dilation, _transposed,
-                         _output_padding, _groups, output_mask, out_shape=None) -> int:
-    """A grouped convolution's backward: the gradient of its input and of its weight each
-    cost one forward pass, ``2 N C_out (C_in / groups) k_h k_w H_out W_out``. (torch's own
-    formula, 2.13, counts the weight gradient as if ungrouped: G-fold too many.)"""
-    import math
-
-    forward = 2 * grad_out_shape[0] * math.prod(w_shape) * math.prod(grad_out_shape[2:])
-    return forward * (int(output_mask[0]) + int(output_mask[1]))
-
-
 def update_gflops(method: str, config: Path, n_seeds: int, threads: int) -> tuple[float, float]:
     """GFLOP per update of a learner of ``n_seeds`` seeds, and its achieved GFLOP/s."""
     import numpy as np
-    import torch
-    from torch.utils.flop_counter import FlopCounterMode
 
+    from algorithms.flops import count_flops
     from algorithms.maddpg import MADDPG
     from benchmark.env import AUVSearchEnv
     from runner.generic import stack_obs
@@ -88,28 +76,12 @@ def update_gflops(method: str, config: Path, n_seeds: int, threads: int) -> tupl
             buf.add(a, np.array(list(r.values())), False, stack_obs(env, obs), env.state())
     for _ in range(3):
         learner.update_seeds(0.5)
-    with FlopCounterMode(display=False, custom_mapping={torch.ops.aten.convolution_backward: _conv_backward_flops}) \
-            as counter:
-        learner.update_seeds(0.5)
-    flops = counter.get_total_flops()
+    flops = count_flops(lambda: learner.update_seeds(0.5))
     started = time.perf_counter()
     for _ in range(10):
         learner.update_seeds(0.5)
     per_update = (time.perf_counter() - started) / 10
     return flops / 1e9, flops / per_update / 1e9
-
-
-def peak_gflops(threads: int) -> float:
-    import torch
-
-    torch.set_num_threads(threads)
-    a, b = torch.randn(2048, 2048), torch.randn(2048, 2048)
-    for _ in range(2):
-        a @ b
-    started = time.perf_counter()
-    for _ in range(5):
-        a @ b
-    return 5 * 2 * 2048**3 / (time.perf_counter() - started) / 1e9
 
 
 def _spawn(args, seeds: list[int], threads: int, out: Path) -> subprocess.Popen:
@@ -162,12 +134,14 @@ def main() -> None:
 
     import pandas as pd
 
+    from algorithms.flops import sgemm_peak_gflops
+
     print(f"\n{args.method}, learner settings of {args.config.name}, {args.episodes} learning episode(s) of "
           f"500 steps after one warm-up; {cores} cores\n")
     print(pd.DataFrame(rows).round(2).to_markdown(index=False))
     print()
     for t in args.threads:
-        peak = peak_gflops(t)
+        peak = sgemm_peak_gflops(t)
         for s in args.seeds:
             gflop, rate = update_gflops(args.method, args.config, s, t)
             print(f"update of {s} seed(s) at {t} thread(s): {gflop:.2f} GFLOP, {rate:.1f} GFLOP/s "
