@@ -5,9 +5,15 @@ Each row is a committed budget report (``budget_stability.csv``, ``budget_test.c
 
     python scripts/compare_budget_rows.py reports/reference/budget reports/reference/budget_lr [...]
     python scripts/compare_budget_rows.py --curves .study/results/budget .study2/results/budget_lr
+    python scripts/compare_budget_rows.py --retrace .study2/results/budget_lr .study5/results/budget_lr_avg
 
 The second form reads the runs' validation curves (``train/*/curve.csv``) of a row still
-running: its finished runs beside the base row's same seeds (no test-seed figures yet).
+running: its finished runs beside the base row's same seeds (no test-seed figures yet). The
+third checks that a row whose change leaves learning alone (``policy_average``) learns exactly
+what the base row learned: every training column of each run's curve (returns, losses, Q,
+the training episodes' metrics; not the evaluations, not the wall time), finished or as far
+as its last checkpoint (``checkpoints/<row>/`` beside the results folder), against the base
+row's run of the same learner and seed over their common episodes.
 
 Prints, per learner and row: the bar of issue 20 on the validation curves (the mean over seeds
 of the last evaluation's f1 over the mean of each seed's best), each seed's last / best, the
@@ -20,6 +26,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 BAR = 0.95  # issue 20: the last evaluation at least 0.95 of the best, mean over seeds
@@ -84,13 +91,59 @@ def rows_from_curves(base: Path, row: Path) -> str:
     return "\n".join(lines)
 
 
+def _training_curve(results: Path, method: str, seed: int) -> pd.DataFrame | None:
+    """A run's curve: its ``curve.csv`` when finished, else its last checkpoint's."""
+    curve = results / "train" / f"method~{method}" / "scenario~default" / f"seed~{seed}" / "curve.csv"
+    if curve.exists():
+        return pd.read_csv(curve)
+    checkpoints = sorted((results.parent.parent / "checkpoints" / results.name / method / "default" /
+                          f"seed{seed}").glob("checkpoint-*.pt"))
+    if not checkpoints:
+        return None
+    from runner.files import load_checkpoint
+
+    return pd.DataFrame(load_checkpoint(checkpoints[-1])["curves"][0])
+
+
+def retrace(base: Path, row: Path) -> str:
+    """Per run of ``row``: are its training columns those of ``base``'s run, episode for episode?"""
+    lines = [f"| learner | seed | episodes compared | training columns of {row.name} against {base.name} |",
+             "|---|---|---|---|"]
+    runs = sorted({(p.parts[-3].split("~")[1], int(p.parts[-1].split("~")[1]))
+                   for p in (row / "train").glob("method~*/scenario~default/seed~*")})
+    for method, seed in runs:
+        got, ref = _training_curve(row, method, seed), _training_curve(base, method, seed)
+        if got is None or ref is None:
+            lines.append(f"| {method} | {seed} | 0 | {'no run yet' if got is None else 'no base run'} |")
+            continue
+        n = min(len(got), len(ref))
+        columns = [c for c in got.columns if c in ref.columns and not c.startswith("eval_")
+                   and c not in ("wall_s", "method", "seed")]
+        differ = [c for c in columns if not np.array_equal(got[c].iloc[:n].to_numpy(float),
+                                                          ref[c].iloc[:n].to_numpy(float), equal_nan=True)]
+        if differ:
+            first = min(int(np.flatnonzero(~np.isclose(got[c].iloc[:n], ref[c].iloc[:n], rtol=0, atol=0,
+                                                       equal_nan=True))[0]) for c in differ)
+            verdict = f"differ from episode {first} ({', '.join(differ[:4])}{', ...' if len(differ) > 4 else ''})"
+        else:
+            verdict = f"identical ({len(columns)} columns)"
+        lines.append(f"| {method} | {seed} | {n} | {verdict} |")
+    return "\n".join(lines)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("reports", nargs="+", type=Path, help="committed budget report folders, the first the base; "
                         "with --curves, two results folders: the base row's and the row's")
     parser.add_argument("--curves", action="store_true", help="read the runs' validation curves (a row still running)")
+    parser.add_argument("--retrace", action="store_true", help="two results folders: does the row's learning "
+                        "retrace the base row's exactly?")
     args = parser.parse_args()
-    if args.curves:
+    if args.retrace:
+        if len(args.reports) != 2:
+            parser.error("--retrace takes two results folders: the base row's and the row's")
+        print(retrace(*args.reports))
+    elif args.curves:
         if len(args.reports) != 2:
             parser.error("--curves takes two results folders: the base row's and the row's")
         print(rows_from_curves(*args.reports))

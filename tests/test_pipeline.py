@@ -611,3 +611,23 @@ def test_budget_rows_from_curves_pair_a_rows_finished_runs_with_the_base_rows_se
     text = module.rows_from_curves(base, row)
     line = next(r for r in text.splitlines() if r.startswith("| maddpg |"))
     assert "| 1 (0) |" in line and "0: 0.800 / 0.760 (0.950)" in line and line.endswith("| 0.600 | 0.750 |")
+
+
+def test_budget_rows_retrace_names_identical_runs_and_the_first_episode_that_differs(tmp_path):
+    module = _compare_budget_rows()
+
+    def run(folder, seed, returns, evaluations):
+        out = folder / "train" / "method~maddpg" / "scenario~default" / f"seed~{seed}"
+        out.mkdir(parents=True)
+        pd.DataFrame({"method": "maddpg", "seed": seed, "episode": range(len(returns)), "team_return": returns,
+                      "wall_s": np.random.default_rng(seed).random(len(returns)),
+                      "eval_exploration_rate": evaluations}).to_csv(out / "curve.csv", index=False)
+
+    base, row = tmp_path / "budget", tmp_path / "budget_avg"
+    run(base, 0, [1.0, 2.0, 3.0], [np.nan, 0.5, 0.6])
+    run(base, 1, [1.0, 2.0, 3.0], [np.nan, 0.5, 0.6])
+    run(row, 0, [1.0, 2.0, 3.0], [np.nan, 0.7, 0.8])  # other evaluations (the average), the same learning
+    run(row, 1, [1.0, 2.0, 3.5], [np.nan, 0.5, 0.6])
+    lines = module.retrace(base, row).splitlines()
+    assert lines[2] == "| maddpg | 0 | 3 | identical (2 columns) |"
+    assert lines[3] == "| maddpg | 1 | 3 | differ from episode 2 (team_return) |"
