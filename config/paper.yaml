@@ -24,6 +24,7 @@ learner:
   update_every: 1
   eval_interval: 10
   noise_final: 0.2      # ours: exploration noise 0.5 -> 0.1 of the turn limit (the budget study, docs/model.md)
+  lr_final: 0.1         # ours: learning rates 1e-3 -> 1e-4 over training (the budget study's second row, docs/model.md)
 ppo:
   episodes: 1000
 sensitivity:
