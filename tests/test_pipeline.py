@@ -631,3 +631,20 @@ def test_budget_rows_retrace_names_identical_runs_and_the_first_episode_that_dif
     lines = module.retrace(base, row).splitlines()
     assert lines[2] == "| maddpg | 0 | 3 | identical (2 columns) |"
     assert lines[3] == "| maddpg | 1 | 3 | differ from episode 2 (team_return) |"
+
+
+def test_decay_correlates_ranks_the_committed_rows_runs():
+    """scripts/decay_correlates.py on the two committed budget rows: one row per diagnostic,
+    each correlation the rank correlation of the pooled runs."""
+    import importlib.util
+
+    from scipy.stats import spearmanr
+
+    spec = importlib.util.spec_from_file_location("decay_correlates", ROOT / "scripts" / "decay_correlates.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    runs = module.pooled_runs([ROOT / "reports/reference/budget", ROOT / "reports/reference/budget_lr"])
+    assert len(runs) == 24 and runs.groupby("row").size().tolist() == [12, 12]
+    text = module.correlations(runs)
+    rho = spearmanr(runs.q_bias, runs.last_over_best)[0]
+    assert f"| Q - collected (overestimation) | {rho:+.2f} (" in text
