@@ -8,6 +8,12 @@ phase's milliseconds per update and share. Usage::
 
     python scripts/profile_update.py [--agents 6] [--batch 256] [--updates 20] [--threads 1]
                                      [--method per_cmaddpg] [--learner KEY=VALUE ...] [--env KEY=VALUE ...]
+                                     [--bf16-rounds 3]
+
+With ``--bf16-rounds R`` it also times the update under ``torch.autocast`` to bfloat16
+(which uses AMX or AVX512-BF16 where the CPU has them) against float32, in ``R`` interleaved
+blocks of ``--updates`` updates on the same learner: what lower-precision arithmetic would
+buy. It changes the numbers the learner computes, so it is a measurement, not an option.
 """
 
 from __future__ import annotations
@@ -39,6 +45,7 @@ def main() -> None:
     parser.add_argument("--method", default="per_cmaddpg")
     parser.add_argument("--learner", nargs="*", metavar="KEY=VALUE", default=[])
     parser.add_argument("--env", nargs="*", metavar="KEY=VALUE", default=[])
+    parser.add_argument("--bf16-rounds", type=int, default=0, help="also time bf16 autocast against float32")
     args = parser.parse_args()
     from scripts.bench_learner import _fill  # the benchmark's own replay filler
 
@@ -68,6 +75,25 @@ def main() -> None:
         print(f"| {phase} | {ms:.1f} | {ms / plain:.0%} |")
     rest = plain - sum(totals.values())
     print(f"| rest (diagnostics, glue) | {rest:.1f} | {rest / plain:.0%} |")
+    if args.bf16_rounds:
+        print(bf16_against_fp32(learner, args.updates, args.bf16_rounds))
+
+
+def bf16_against_fp32(learner: MADDPG, updates: int, rounds: int) -> str:
+    """Milliseconds per update in float32 and under bf16 autocast, interleaved blocks."""
+    def block(bf16: bool) -> float:
+        start = time.perf_counter()
+        for _ in range(updates):
+            with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
+                learner.update(progress=0.5)
+        return (time.perf_counter() - start) / updates * 1e3
+
+    block(True)  # bf16 kernels' primitive caches
+    pairs = [(block(False), block(True)) for _ in range(rounds)]
+    fp32, bf16 = (sorted(p[i] for p in pairs)[len(pairs) // 2] for i in (0, 1))
+    return (f"float32 {fp32:.1f} ms, bf16 autocast {bf16:.1f} ms per update (median of {rounds} interleaved "
+            f"blocks of {updates}): {fp32 / bf16:.2f}x; per block: "
+            + ", ".join(f"{a:.1f} / {b:.1f}" for a, b in pairs))
 
 
 if __name__ == "__main__":
