@@ -341,6 +341,7 @@ if PC.evaluate_best:
         output:
             report=f"{REP}/budget.md",
             stability=f"{REP}/budget_stability.csv",
+            curves=f"{REP}/budget_curves.csv.gz",
         log:
             f"logs/{NAME}/budget_report.log",
         benchmark:

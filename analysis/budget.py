@@ -4,7 +4,11 @@ Reads the pipeline's result files only: the training curves (periodic noise-free
 evaluations on the validation seeds), the final policies' evaluations on the test seeds
 (``eval/``) and the best-on-validation policies' evaluations on the same test seeds
 (``eval_best/``). Writes ``budget.md``, ``budget_stability.csv`` (one row per learner and
-seed), ``budget_test.csv`` and the figure ``budget_curves.png``.
+seed), ``budget_test.csv``, the figure ``budget_curves.png`` and the curves themselves,
+``budget_curves.csv.gz`` (one row per learner x seed x training episode, every column of the
+runs' ``curve.csv`` at full precision): a committed row can then be compared, episode for
+episode, with a rerun or with another row after the runs' own files are gone
+(``scripts/compare_budget_rows.py --retrace``).
 
 The stability bar (issue 20): for every learner, the mean over seeds of the evaluated f1 at
 the last evaluation is at least ``STABILITY_BAR`` of the mean over seeds of each seed's best
@@ -35,6 +39,13 @@ STABILITY_BAR = 0.95
 TEST_METRICS = {"exploration_rate": "f1", "uncertainty": "f2", "targets_detected": "targets found",
                 "auv_coverage_min": "worst AUV's coverage", "auv_path_min": "worst AUV's path (m)"}
 LATE_EPISODES = 50  # the stretch the critic and the actions are read over: the run's end
+CURVES_FILE = "budget_curves.csv.gz"
+
+
+def committed_curves(curves: pd.DataFrame) -> pd.DataFrame:
+    """The default scenario's training curves in a fixed order, so a rerun writes the same bytes."""
+    frame = curves[curves.scenario == "default"].drop(columns="scenario")
+    return frame.sort_values(["method", "seed", "episode"], kind="stable").reset_index(drop=True)
 
 
 def behaviour_table(curves: pd.DataFrame, late: int = LATE_EPISODES) -> pd.DataFrame:
@@ -214,7 +225,8 @@ def render(cfg: PipelineConfig, stab: pd.DataFrame, summary: pd.DataFrame, test:
                      f"{r.saturation:.3f} | {r.worst_coverage:.3f} | {r.turns_at_limit:.3f} |")
     lines += ["", "![evaluated curves](budget_curves.png)", "",
               "Files: `budget_stability.csv` (per learner and seed), `budget_test.csv` (test-seed table), "
-              "`budget_behaviour.csv` (the critic and the actions).", ""]
+              "`budget_behaviour.csv` (the critic and the actions), `budget_curves.csv.gz` (every run's curve, "
+              "one row per training episode: `scripts/compare_budget_rows.py --retrace` compares a rerun with it).", ""]
     return "\n".join(lines)
 
 
@@ -236,6 +248,7 @@ def main() -> None:
     write_table(args.reports / "budget_stability.csv", stab)
     write_table(args.reports / "budget_test.csv", test)
     curves_figure(curves, final, args.reports)
+    write_table(args.reports / CURVES_FILE, committed_curves(curves))
     episodes = int(curves[curves.scenario == "default"].episode.max()) + 1
     behaviour = behaviour_table(curves)
     write_table(args.reports / "budget_behaviour.csv", behaviour)

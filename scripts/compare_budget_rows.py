@@ -6,6 +6,7 @@ Each row is a committed budget report (``budget_stability.csv``, ``budget_test.c
     python scripts/compare_budget_rows.py reports/reference/budget reports/reference/budget_lr [...]
     python scripts/compare_budget_rows.py --curves .study/results/budget .study2/results/budget_lr
     python scripts/compare_budget_rows.py --retrace .study2/results/budget_lr .study5/results/budget_lr_avg
+    python scripts/compare_budget_rows.py --retrace --evaluations reports/reference/budget_lr_avg results/budget_lr_avg
 
 The second form reads the runs' validation curves (``train/*/curve.csv``) of a row still
 running: its finished runs beside the base row's same seeds (no test-seed figures yet). The
@@ -13,7 +14,10 @@ third checks that a row whose change leaves learning alone (``policy_average``) 
 what the base row learned: every training column of each run's curve (returns, losses, Q,
 the training episodes' metrics; not the evaluations, not the wall time), finished or as far
 as its last checkpoint (``checkpoints/<row>/`` beside the results folder), against the base
-row's run of the same learner and seed over their common episodes.
+row's run of the same learner and seed over their common episodes. Either folder may be a
+committed report instead, whose ``budget_curves.csv.gz`` holds its runs' curves; with
+``--evaluations`` the periodic evaluations count too, which is how a rerun from a fresh clone
+(the same config, any subset of its runs) is checked against the committed row.
 
 Prints, per learner and row: the bar of issue 20 on the validation curves (the mean over seeds
 of the last evaluation's f1 over the mean of each seed's best), each seed's last / best, the
@@ -91,8 +95,30 @@ def rows_from_curves(base: Path, row: Path) -> str:
     return "\n".join(lines)
 
 
+CURVES_FILE = "budget_curves.csv.gz"  # a committed report's curves (analysis.budget)
+
+
+def _report_curves(folder: Path) -> pd.DataFrame | None:
+    path = folder / CURVES_FILE
+    return pd.read_csv(path) if path.exists() else None
+
+
+def _runs(folder: Path) -> set[tuple[str, int]]:
+    """The (learner, seed) runs of a results folder (started ones) or of a committed report."""
+    committed = _report_curves(folder)
+    if committed is not None:
+        return {(str(m), int(s)) for m, s in committed[["method", "seed"]].drop_duplicates().itertuples(index=False)}
+    return {(p.parts[-3].split("~")[1], int(p.parts[-1].split("~")[1]))
+            for p in (folder / "train").glob("method~*/scenario~default/seed~*")}
+
+
 def _training_curve(results: Path, method: str, seed: int) -> pd.DataFrame | None:
-    """A run's curve: its ``curve.csv`` when finished, else its last checkpoint's."""
+    """A run's curve: a committed report's rows for it, its ``curve.csv`` when finished, else its
+    last checkpoint's."""
+    committed = _report_curves(results)
+    if committed is not None:
+        run = committed[(committed.method == method) & (committed.seed == seed)]
+        return run.sort_values("episode").reset_index(drop=True) if len(run) else None
     curve = results / "train" / f"method~{method}" / "scenario~default" / f"seed~{seed}" / "curve.csv"
     if curve.exists():
         return pd.read_csv(curve)
@@ -105,19 +131,19 @@ def _training_curve(results: Path, method: str, seed: int) -> pd.DataFrame | Non
     return pd.DataFrame(load_checkpoint(checkpoints[-1])["curves"][0])
 
 
-def retrace(base: Path, row: Path) -> str:
-    """Per run of ``row``: are its training columns those of ``base``'s run, episode for episode?"""
-    lines = [f"| learner | seed | episodes compared | training columns of {row.name} against {base.name} |",
+def retrace(base: Path, row: Path, evaluations: bool = False) -> str:
+    """Per run of ``row``: are its training columns (with ``evaluations``, its evaluations too)
+    those of ``base``'s run, episode for episode?"""
+    what = "training and evaluation columns" if evaluations else "training columns"
+    lines = [f"| learner | seed | episodes compared | {what} of {row.name} against {base.name} |",
              "|---|---|---|---|"]
-    runs = sorted({(p.parts[-3].split("~")[1], int(p.parts[-1].split("~")[1]))
-                   for p in (row / "train").glob("method~*/scenario~default/seed~*")})
-    for method, seed in runs:
+    for method, seed in sorted(_runs(row)):
         got, ref = _training_curve(row, method, seed), _training_curve(base, method, seed)
         if got is None or ref is None:
             lines.append(f"| {method} | {seed} | 0 | {'no run yet' if got is None else 'no base run'} |")
             continue
         n = min(len(got), len(ref))
-        columns = [c for c in got.columns if c in ref.columns and not c.startswith("eval_")
+        columns = [c for c in got.columns if c in ref.columns and (evaluations or not c.startswith("eval_"))
                    and c not in ("wall_s", "method", "seed")]
         differ = [c for c in columns if not np.array_equal(got[c].iloc[:n].to_numpy(float),
                                                           ref[c].iloc[:n].to_numpy(float), equal_nan=True)]
@@ -136,13 +162,15 @@ def main() -> None:
     parser.add_argument("reports", nargs="+", type=Path, help="committed budget report folders, the first the base; "
                         "with --curves, two results folders: the base row's and the row's")
     parser.add_argument("--curves", action="store_true", help="read the runs' validation curves (a row still running)")
-    parser.add_argument("--retrace", action="store_true", help="two results folders: does the row's learning "
-                        "retrace the base row's exactly?")
+    parser.add_argument("--retrace", action="store_true", help="two results or committed report folders: does the "
+                        "row's learning retrace the base row's exactly?")
+    parser.add_argument("--evaluations", action="store_true", help="with --retrace: the periodic evaluations must "
+                        "match too (a rerun of the same row)")
     args = parser.parse_args()
     if args.retrace:
         if len(args.reports) != 2:
-            parser.error("--retrace takes two results folders: the base row's and the row's")
-        print(retrace(*args.reports))
+            parser.error("--retrace takes two results or report folders: the base row's and the row's")
+        print(retrace(*args.reports, evaluations=args.evaluations))
     elif args.curves:
         if len(args.reports) != 2:
             parser.error("--curves takes two results folders: the base row's and the row's")

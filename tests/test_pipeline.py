@@ -633,6 +633,36 @@ def test_budget_rows_retrace_names_identical_runs_and_the_first_episode_that_dif
     assert lines[3] == "| maddpg | 1 | 3 | differ from episode 2 (team_return) |"
 
 
+def test_budget_rows_retrace_a_rerun_against_a_committed_report(tmp_path):
+    """A committed report's budget_curves.csv.gz holds every run's curve at full precision: a
+    rerun's curve.csv retraces it exactly, evaluations included, and a changed evaluation shows."""
+    from analysis.budget import CURVES_FILE, committed_curves
+    from runner.files import write_table
+
+    module = _compare_budget_rows()
+    rng = np.random.default_rng(0)
+    curves = pd.concat([pd.DataFrame({"method": method, "seed": seed, "episode": range(4), "warmup": [True] + [False] * 3,
+                                      "team_return": rng.normal(size=4) * 1e3, "q_abs": [np.nan, *rng.random(3) / 7],
+                                      "wall_s": rng.random(4), "eval_exploration_rate": [np.nan, 0.1 / 3, np.nan, 2 / 3]})
+                        for method, seed in [("per_cmaddpg", 1), ("maddpg", 0)]])
+    curves["scenario"] = "default"
+    report = tmp_path / "reports" / "budget_lr_avg"
+    write_table(report / CURVES_FILE, committed_curves(curves))
+    committed = pd.read_csv(report / CURVES_FILE)
+    assert committed[["method", "seed"]].drop_duplicates().values.tolist() == [["maddpg", 0], ["per_cmaddpg", 1]]
+    rerun = tmp_path / "results" / "budget_lr_avg"
+    run = curves[curves.method == "per_cmaddpg"].drop(columns="scenario")
+    out = rerun / "train" / "method~per_cmaddpg" / "scenario~default" / "seed~1"
+    out.mkdir(parents=True)
+    run.assign(wall_s=run.wall_s + 5).to_csv(out / "curve.csv", index=False)  # another machine's clock
+    lines = module.retrace(report, rerun, evaluations=True).splitlines()
+    assert lines[2:] == ["| per_cmaddpg | 1 | 4 | identical (5 columns) |"]
+    run.assign(eval_exploration_rate=[np.nan, 0.1 / 3, np.nan, 0.6]).to_csv(out / "curve.csv", index=False)
+    assert module.retrace(report, rerun, evaluations=True).splitlines()[2] == (
+        "| per_cmaddpg | 1 | 4 | differ from episode 3 (eval_exploration_rate) |")
+    assert module.retrace(report, rerun).splitlines()[2] == "| per_cmaddpg | 1 | 4 | identical (4 columns) |"
+
+
 def test_decay_correlates_ranks_the_committed_rows_runs():
     """scripts/decay_correlates.py on the two committed budget rows: one row per diagnostic,
     each correlation the rank correlation of the pooled runs."""
