@@ -161,13 +161,19 @@ def _ci(row: pd.Series, metric: str) -> str:
 
 def render(cfg: PipelineConfig, stab: pd.DataFrame, summary: pd.DataFrame, test: pd.DataFrame,
            behaviour: pd.DataFrame, timing: RunTime, episodes: int, final: pd.DataFrame | None = None) -> str:
+    learners = [m for m in cfg.methods if m in LEARNERS]
+    who = ("Every MADDPG-family learner" if set(learners) == set(LEARNERS)
+           else f"Of the MADDPG-family learners, {', '.join(learners)} only (the config's methods),")
     lines = [f"# Budget study: `{cfg.name}`", "",
-             f"Every MADDPG-family learner on the default scenario, {len(cfg.train_seeds)} training seeds "
+             f"{who} on the default scenario, {len(cfg.train_seeds)} training seeds "
              f"({', '.join(map(str, cfg.train_seeds))}), {episodes} training episodes each (the same for every "
              f"learner). Periodic noise-free evaluation every {cfg.learner.get('eval_interval', 10)} episodes on "
              f"{cfg.learner.get('eval_episodes', 2)} **validation** seeds; the final policy and the best policy on "
              f"those validation evaluations are then scored on {cfg.eval_episodes} **test** seeds, used for no "
              "choice (runner.evaluate: validation seeds from 2,000,000, test seeds from 1,000,000).", ""]
+    if cfg.learner.get("policy_average"):
+        lines += [f"Every evaluated policy is the moving average of the actor's weights (`policy_average: "
+                  f"{cfg.learner['policy_average']}` per update), not the actor that acts in training.", ""]
     if timing.job_s:
         lines += [f"Measured: {timing.describe()} (analysis.walltime).", ""]
     lines += ["## Does each learner keep what it learned? (validation seeds)", "",
