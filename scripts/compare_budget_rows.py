@@ -47,6 +47,8 @@ def rows(folders: list[Path]) -> str:
         base = stab[first][stab[first].method == method].set_index("seed")
         for name in stab:
             s = stab[name][stab[name].method == method].set_index("seed")
+            if s.empty:  # a row over a subset of the learners
+                continue
             ratio = s.last_f1.mean() / s.best_f1.mean()
             change = " ".join(f"{d:+.3f}" for d in (s.last_f1 - base.last_f1.reindex(s.index)))
             t = test[name][(test[name].method == method) & (test[name].policy == "final")]
