@@ -28,10 +28,13 @@ first row (the same seeds, so the pairs are the seeds' own).
 from __future__ import annotations
 
 import argparse
+import functools
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
+
+from analysis.budget import CURVES_FILE
 
 BAR = 0.95  # issue 20: the last evaluation at least 0.95 of the best, mean over seeds
 
@@ -97,9 +100,7 @@ def rows_from_curves(base: Path, row: Path) -> str:
     return "\n".join(lines)
 
 
-CURVES_FILE = "budget_curves.csv.gz"  # a committed report's curves (analysis.budget)
-
-
+@functools.lru_cache(maxsize=None)  # read once per folder, not once per run (callers only filter it)
 def _report_curves(folder: Path) -> pd.DataFrame | None:
     path = folder / CURVES_FILE
     return pd.read_csv(path) if path.exists() else None

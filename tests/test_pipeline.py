@@ -598,8 +598,6 @@ def test_budget_rows_compare_on_the_committed_budget_report():
 def test_budget_rows_compare_a_row_over_a_subset_of_the_learners(tmp_path):
     """A row that ran one learner stands beside the base row's line for it; the base row's
     other learners keep their lines."""
-    import shutil
-
     module = _compare_budget_rows()
     base = ROOT / "reports/reference/budget"
     row = tmp_path / "budget_one"
@@ -607,7 +605,6 @@ def test_budget_rows_compare_a_row_over_a_subset_of_the_learners(tmp_path):
     for name in ("budget_stability.csv", "budget_test.csv"):
         frame = pd.read_csv(base / name)
         frame[frame.method == "per_cmaddpg"].to_csv(row / name, index=False)
-    shutil.copy(base / "budget_behaviour.csv", row)
     lines = module.rows([base, row]).splitlines()
     assert [r.split(" | ")[1] for r in lines if r.startswith("| per_cmaddpg |")] == ["budget", "budget_one"]
     assert [r.split(" | ")[1] for r in lines if r.startswith("| maddpg |")] == ["budget"]
