@@ -342,6 +342,8 @@ if PC.evaluate_best:
             report=f"{REP}/budget.md",
             stability=f"{REP}/budget_stability.csv",
             curves=f"{REP}/budget_curves.csv.gz",
+            episodes=f"{REP}/budget_episodes.csv.gz",
+            settings=f"{REP}/budget_config.yaml",
         log:
             f"logs/{NAME}/budget_report.log",
         benchmark:

@@ -6,9 +6,11 @@ evaluations on the validation seeds), the final policies' evaluations on the tes
 (``eval_best/``). Writes ``budget.md``, ``budget_stability.csv`` (one row per learner and
 seed), ``budget_test.csv``, the figure ``budget_curves.png`` and the curves themselves,
 ``budget_curves.csv.gz`` (one row per learner x seed x training episode, every column of the
-runs' ``curve.csv`` at full precision): a committed row can then be compared, episode for
+runs' ``curve.csv`` at full precision), every test episode (``budget_episodes.csv.gz``) and
+the row's settings (``budget_config.yaml``): a committed row can then be compared, episode for
 episode, with a rerun or with another row after the runs' own files are gone
-(``scripts/compare_budget_rows.py --retrace``).
+(``scripts/compare_budget_rows.py --retrace``), and a later session carries its runs into the
+row's report and trains only the rest (``--carry``, ``--partial``: analysis.budget_runs).
 
 The stability bar (issue 20): for every learner, the mean over seeds of the evaluated f1 at
 the last evaluation is at least ``STABILITY_BAR`` of the mean over seeds of each seed's best
@@ -25,12 +27,12 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
+import yaml  # noqa: E402
 
-from analysis.aggregate import read_result  # noqa: E402
+from analysis.budget_runs import CONFIG_FILE, CURVES_FILE, EPISODES_FILE, StudyRuns, load_runs  # noqa: E402
 from analysis.figures import _save  # noqa: E402
 from analysis.report import report_arguments  # noqa: E402
 from analysis.walltime import RunTime, run_time  # noqa: E402
-from analysis.schema import EPISODE_COLUMNS  # noqa: E402
 from analysis.stats import bootstrap_ci, run_values  # noqa: E402
 from runner.files import atomic_write_bytes, write_table  # noqa: E402
 from runner.pipeline_config import LEARNERS, PipelineConfig  # noqa: E402
@@ -39,7 +41,6 @@ STABILITY_BAR = 0.95
 TEST_METRICS = {"exploration_rate": "f1", "uncertainty": "f2", "targets_detected": "targets found",
                 "auv_coverage_min": "worst AUV's coverage", "auv_path_min": "worst AUV's path (m)"}
 LATE_EPISODES = 50  # the stretch the critic and the actions are read over: the run's end
-CURVES_FILE = "budget_curves.csv.gz"
 
 
 def committed_curves(curves: pd.DataFrame) -> pd.DataFrame:
@@ -160,7 +161,8 @@ def _ci(row: pd.Series, metric: str) -> str:
 
 
 def render(cfg: PipelineConfig, stab: pd.DataFrame, summary: pd.DataFrame, test: pd.DataFrame,
-           behaviour: pd.DataFrame, timing: RunTime, episodes: int, final: pd.DataFrame | None = None) -> str:
+           behaviour: pd.DataFrame, timing: RunTime, episodes: int, final: pd.DataFrame | None = None,
+           runs: StudyRuns | None = None) -> str:
     learners = [m for m in cfg.methods if m in LEARNERS]
     who = ("Every MADDPG-family learner" if set(learners) == set(LEARNERS)
            else f"Of the MADDPG-family learners, {', '.join(learners)} only (the config's methods),")
@@ -174,8 +176,10 @@ def render(cfg: PipelineConfig, stab: pd.DataFrame, summary: pd.DataFrame, test:
     if cfg.learner.get("policy_average"):
         lines += [f"Every evaluated policy is the moving average of the actor's weights (`policy_average: "
                   f"{cfg.learner['policy_average']}` per update), not the actor that acts in training.", ""]
+    lines += provenance_lines(runs) if runs is not None else []
     if timing.job_s:
-        lines += [f"Measured: {timing.describe()} (analysis.walltime).", ""]
+        lines += [f"Measured{' on the runs of this machine' if runs is not None and runs.carried else ''}: "
+                  f"{timing.describe()} (analysis.walltime).", ""]
     lines += ["## Does each learner keep what it learned? (validation seeds)", "",
               f"Bar: the mean over seeds of the last evaluation's f1 is at least {STABILITY_BAR:.2f} of the mean "
               "over seeds of each seed's best evaluation.", "",
@@ -202,7 +206,7 @@ def render(cfg: PipelineConfig, stab: pd.DataFrame, summary: pd.DataFrame, test:
     for _, r in drift.iterrows():
         lines.append(f"| {r.method} | {r.best_f1:.3f} | {r.late_f1:.3f} | {r.before_f1:.3f} | "
                      f"{r.late_over_before:.3f} | {r.late_over_best:.3f} | {r.late_sd:.3f} |"
-                     + (f" {r.episode_sd:.3f} |" if spread else ""))
+                     + ((f" {r.episode_sd:.3f} |" if np.isfinite(r.episode_sd) else " - |") if spread else ""))
     lines += ["", "## Final and best-on-validation policies on the test seeds", "",
               "Mean and bootstrap 95% interval over training seeds (heuristics: over evaluation episodes).", "",
               "| method | policy | " + " | ".join(TEST_METRICS.values()) + " | n |",
@@ -232,33 +236,65 @@ def render(cfg: PipelineConfig, stab: pd.DataFrame, summary: pd.DataFrame, test:
     lines += ["", "![evaluated curves](budget_curves.png)", "",
               "Files: `budget_stability.csv` (per learner and seed), `budget_test.csv` (test-seed table), "
               "`budget_behaviour.csv` (the critic and the actions), `budget_curves.csv.gz` (every run's curve, "
-              "one row per training episode: `scripts/compare_budget_rows.py --retrace` compares a rerun with it).", ""]
+              "one row per training episode: `scripts/compare_budget_rows.py --retrace` compares a rerun with it), "
+              f"`{EPISODES_FILE}` (every test episode) and `{CONFIG_FILE}` (the settings): with them a later "
+              "session carries these runs into the row's report (`--carry`).", ""]
     return "\n".join(lines)
 
 
+def _runs_text(runs: list[tuple[str, int]]) -> str:
+    by_method: dict[str, list[int]] = {}
+    for method, seed in runs:
+        by_method.setdefault(method, []).append(seed)
+    return "; ".join(f"{m} seed{'s' if len(s) > 1 else ''} {', '.join(map(str, s))}" for m, s in by_method.items())
+
+
+def provenance_lines(runs: StudyRuns) -> list[str]:
+    """Which of the row's runs the report holds, and where each came from."""
+    lines = []
+    if runs.missing:
+        found = len(runs.expected) - len(runs.missing)
+        lines += [f"**Partial report**: {found} of the config's {len(runs.expected)} runs (training runs and "
+                  f"heuristics' evaluations); not yet run: {_runs_text(runs.missing)}. Every table and the bar "
+                  "are over the runs present.", ""]
+    for folder, carried in runs.carried.items():
+        seconds = runs.carried_job_s.get(folder, 0.0)
+        spent = f" ({seconds / 3600:.2f} h of training job time, their curves' wall_s)" if seconds else ""
+        lines += [f"Carried from the committed report `{folder}` (trained in an earlier session with this row's "
+                  f"settings; their result files are not on this machine): {_runs_text(carried)}{spent}.", ""]
+    if runs.untested:
+        lines += [f"Carried without test episodes (their report predates `{EPISODES_FILE}`): "
+                  f"{_runs_text(runs.untested)}. Their curves count in the validation tables; the test-seed table "
+                  "holds the runs whose test episodes were kept (its n column).", ""]
+    return lines
+
+
+def _options(parser) -> None:
+    parser.add_argument("--carry", action="append", type=Path, default=[], metavar="REPORT",
+                        help="a committed budget report of this row: runs absent from --results are taken from it "
+                             "(repeatable; the first report holding a run gives it)")
+    parser.add_argument("--partial", action="store_true",
+                        help="write the report over the runs found, naming those found nowhere, instead of failing")
+
+
 def main() -> None:
-    args, cfg = report_arguments(__doc__.splitlines()[0])
-    curves = pd.read_csv(args.results / "aggregate" / "curves.csv")
-    final = pd.read_csv(args.results / "aggregate" / "episodes.csv")
-    final = final[final.scenario == "default"]
-    best = []
-    for job in cfg.jobs():
-        if job["method"] in LEARNERS and job["scenario"] == "default":
-            folder = (args.results / "eval_best" / f"method~{job['method']}" / f"scenario~{job['scenario']}"
-                      / f"seed~{job['seed']}")
-            best.append(read_result(folder / "episodes.csv", EPISODE_COLUMNS, cfg.eval_episodes, job))
-    best_df = pd.concat(best, ignore_index=True)
+    args, cfg = report_arguments(__doc__.splitlines()[0], _options)
+    raw_config = args.config.read_text()
+    runs = load_runs(cfg, yaml.safe_load(raw_config), args.results, args.carry, args.partial)
+    curves, final = runs.curves, runs.final
     stab = stability_table(curves)
     summary = stability_summary(stab)
-    test = test_table(final, best_df)
+    test = test_table(final, runs.best)
     write_table(args.reports / "budget_stability.csv", stab)
     write_table(args.reports / "budget_test.csv", test)
     curves_figure(curves, final, args.reports)
     write_table(args.reports / CURVES_FILE, committed_curves(curves))
+    write_table(args.reports / EPISODES_FILE, runs.episodes())
+    atomic_write_bytes(args.reports / CONFIG_FILE, raw_config.encode())
     episodes = int(curves[curves.scenario == "default"].episode.max()) + 1
     behaviour = behaviour_table(curves)
     write_table(args.reports / "budget_behaviour.csv", behaviour)
-    text = render(cfg, stab, summary, test, behaviour, run_time(args.results), episodes, final)
+    text = render(cfg, stab, summary, test, behaviour, run_time(args.results), episodes, final, runs)
     atomic_write_bytes(args.reports / "budget.md", text.encode())
     print(text)
 

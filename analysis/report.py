@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -218,13 +219,16 @@ def code_line(results: Path) -> str:
             f" `{here}`")
 
 
-def report_arguments(description: str) -> tuple[argparse.Namespace, PipelineConfig]:
+def report_arguments(description: str, extra: Callable[[argparse.ArgumentParser], None] | None = None
+                     ) -> tuple[argparse.Namespace, PipelineConfig]:
     """The command line every report step shares: the resolved config, the run's results
-    folder and the report folder (created)."""
+    folder and the report folder (created); ``extra`` adds a step's own options."""
     parser = argparse.ArgumentParser(description=description)
     parser.add_argument("--config", required=True, type=Path)
     parser.add_argument("--results", required=True, type=Path)
     parser.add_argument("--reports", required=True, type=Path)
+    if extra is not None:
+        extra(parser)
     args = parser.parse_args()
     args.reports.mkdir(parents=True, exist_ok=True)
     return args, load(args.config)

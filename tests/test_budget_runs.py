@@ -1,0 +1,126 @@
+"""analysis.budget over runs from the results folder and runs carried from a committed report."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+
+from analysis.aggregate import ResultError
+from analysis.budget_runs import CONFIG_FILE, CURVES_FILE, EPISODES_FILE, load_runs
+from analysis.schema import EPISODE_COLUMNS
+from runner.pipeline_config import PipelineConfig
+
+CONFIG = {"name": "budget_t", "methods": ["maddpg", "lawnmower"], "train_seeds": [0, 1], "eval_episodes": 3,
+          "evaluate_best": True, "learner": {"episodes": 4, "warmup_episodes": 1},
+          "sweeps": {"n_agents": [6], "auv_speed": [2.0], "sonar_radius": [200.0]}}
+
+
+def _episodes(method: str, seed: int, rng: np.random.Generator) -> pd.DataFrame:
+    frame = pd.DataFrame({c: rng.random(CONFIG["eval_episodes"]) for c in EPISODE_COLUMNS})
+    return frame.assign(method=method, scenario="default", seed=seed, episode=range(CONFIG["eval_episodes"]))
+
+
+def _results(root: Path) -> Path:
+    """A finished row: two maddpg runs (curve, final and best policies' test episodes) and the lawnmower."""
+    rng = np.random.default_rng(0)
+    results = root / "results" / "budget_t"
+    for seed in (0, 1):
+        run = f"method~maddpg/scenario~default/seed~{seed}"
+        evaluated = [np.nan, 0.5 + seed / 10, np.nan, 0.6]
+        curve = pd.DataFrame({"method": "maddpg", "seed": seed, "episode": range(4), "warmup": [True] + [False] * 3,
+                              "team_return": rng.normal(size=4), "wall_s": rng.random(4) * 100,
+                              "eval_exploration_rate": evaluated, "eval_uncertainty": evaluated,
+                              "eval_auv_coverage_min": evaluated, "eval_turn_limit_share": evaluated,
+                              "q_episode": rng.random(4), "return_episode": rng.random(4),
+                              "q_bias": rng.random(4), "saturation": rng.random(4)})
+        for kind, frame in (("train", curve), ("eval", _episodes("maddpg", seed, rng)),
+                            ("eval_best", _episodes("maddpg", seed, rng))):
+            (results / kind / run).mkdir(parents=True)
+            frame.to_csv(results / kind / run / ("curve.csv" if kind == "train" else "episodes.csv"), index=False)
+    mower = results / "eval" / "method~lawnmower" / "scenario~default" / "seed~0"
+    mower.mkdir(parents=True)
+    _episodes("lawnmower", 0, rng).to_csv(mower / "episodes.csv", index=False)
+    (results / "pipeline_config.yaml").write_text(yaml.safe_dump(CONFIG, sort_keys=True))
+    return results
+
+
+def _report(results: Path, reports: Path, *extra: str) -> None:
+    """``python -m analysis.budget`` in this process (a subprocess would import the plotting stack again)."""
+    from analysis import budget
+
+    argv = ["analysis.budget", "--config", str(results / "pipeline_config.yaml"), "--results", str(results),
+            "--reports", str(reports), *extra]
+    saved, sys.argv = sys.argv, argv
+    try:
+        budget.main()
+    finally:
+        sys.argv = saved
+
+
+def test_a_report_carries_a_runs_curve_and_test_episodes_as_if_it_were_still_here(tmp_path):
+    """A report keeps what its tables are computed from; the runs it carries into a later
+    report give that report byte for byte the tables the runs' own files give."""
+    results = _results(tmp_path)
+    full = tmp_path / "reports" / "full"
+    _report(results, full)
+    assert yaml.safe_load((full / CONFIG_FILE).read_text()) == CONFIG
+    kept = pd.read_csv(full / EPISODES_FILE)
+    assert kept.groupby(["method", "policy"]).size().to_dict() == {("lawnmower", "final"): 3, ("maddpg", "best"): 6,
+                                                                   ("maddpg", "final"): 6}
+    for kind in ("train", "eval", "eval_best"):  # seed 0 trained in an earlier session, its files gone
+        for path in (results / kind / "method~maddpg" / "scenario~default" / "seed~0").iterdir():
+            path.unlink()
+    later = tmp_path / "reports" / "later"
+    _report(results, later, "--carry", str(full))
+    for name in ("budget_stability.csv", "budget_test.csv", "budget_behaviour.csv", CURVES_FILE, EPISODES_FILE):
+        assert (later / name).read_bytes() == (full / name).read_bytes(), name
+    text = (later / "budget.md").read_text()
+    assert f"Carried from the committed report `{full}`" in text and ": maddpg seed 0 (" in text
+    assert "Partial report" not in text and "Carried from" not in (full / "budget.md").read_text()
+
+
+def test_a_run_found_nowhere_fails_the_report_unless_it_is_partial(tmp_path):
+    results = _results(tmp_path)
+    (results / "eval_best" / "method~maddpg" / "scenario~default" / "seed~1" / "episodes.csv").unlink()
+    with pytest.raises(ResultError, match="maddpg seed 1: no result files .*--partial writes the report without it"):
+        _report(results, tmp_path / "reports" / "r")
+    partial = tmp_path / "reports" / "partial"
+    _report(results, partial, "--partial")
+    text = (partial / "budget.md").read_text()
+    assert ("**Partial report**: 2 of the config's 3 runs (training runs and heuristics' evaluations); "
+            "not yet run: maddpg seed 1.") in text
+    assert pd.read_csv(partial / "budget_stability.csv").seed.tolist() == [0]
+
+
+def test_a_report_of_other_settings_or_another_row_is_not_carried(tmp_path):
+    results = _results(tmp_path)
+    report = tmp_path / "reports" / "full"
+    _report(results, report)
+    cfg = PipelineConfig.from_mapping(CONFIG)
+    other = {**CONFIG, "learner": {**CONFIG["learner"], "lr_final": 0.1}}
+    with pytest.raises(ResultError, match="learner differ"):
+        load_runs(cfg, other, results, [report])
+    (report / CONFIG_FILE).unlink()  # a report from before reports kept their settings: the row's name decides
+    assert load_runs(cfg, CONFIG, results, [report]).carried == {}  # every run is here: nothing taken from it
+    (report / "budget.md").write_text("# Budget study: `budget_lr`\n")
+    with pytest.raises(ResultError, match="not a report of the row 'budget_t'"):
+        load_runs(cfg, CONFIG, results, [report])
+
+
+def test_a_report_that_kept_no_test_episodes_carries_the_curves_and_says_so(tmp_path):
+    results = _results(tmp_path)
+    report = tmp_path / "reports" / "old"
+    _report(results, report)
+    (report / EPISODES_FILE).unlink()
+    (report / CONFIG_FILE).unlink()
+    for path in (results / "train" / "method~maddpg" / "scenario~default" / "seed~1").iterdir():
+        path.unlink()
+    runs = load_runs(PipelineConfig.from_mapping(CONFIG), CONFIG, results, [report])
+    assert runs.carried == {report: [("maddpg", 1)]} and runs.untested == [("maddpg", 1)]
+    assert sorted(runs.curves.seed.unique()) == [0, 1]
+    assert runs.final[runs.final.method == "maddpg"].seed.unique().tolist() == [0]
