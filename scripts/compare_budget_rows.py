@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from analysis.budget import CURVES_FILE
+from analysis.budget_runs import CURVES_FILE
 
 BAR = 0.95  # issue 20: the last evaluation at least 0.95 of the best, mean over seeds
 
