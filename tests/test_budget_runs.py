@@ -16,7 +16,7 @@ from analysis.schema import EPISODE_COLUMNS
 from runner.pipeline_config import PipelineConfig
 
 CONFIG = {"name": "budget_t", "methods": ["maddpg", "lawnmower"], "train_seeds": [0, 1], "eval_episodes": 3,
-          "evaluate_best": True, "learner": {"episodes": 4, "warmup_episodes": 1},
+          "evaluate_best": True, "learner": {"episodes": 4, "warmup_episodes": 1, "policy_average": 0.001},
           "sweeps": {"n_agents": [6], "auv_speed": [2.0], "sonar_radius": [200.0]}}
 
 
@@ -82,6 +82,8 @@ def test_a_report_carries_a_runs_curve_and_test_episodes_as_if_it_were_still_her
     text = (later / "budget.md").read_text()
     assert f"Carried from the committed report `{full}`" in text and ": maddpg seed 0 (" in text
     assert "Partial report" not in text and "Carried from" not in (full / "budget.md").read_text()
+    assert "Of the MADDPG-family learners, maddpg only (the config's methods), on the default scenario" in text
+    assert "moving average of the actor's weights (`policy_average: 0.001` per update)" in text
 
 
 def test_a_run_found_nowhere_fails_the_report_unless_it_is_partial(tmp_path):
