@@ -82,11 +82,26 @@ def pairs(mapping, extra=None):
 
 
 BEST = Paramspace(JOBS[JOBS.method.isin(LEARNERS + VARIANTS)][["method", "scenario", "seed"]]) if PC.evaluate_best else None
+# A budget row carried across sessions (PC.carry): the runs its committed reports hold in full
+# are not computed again, and only the budget report, which takes them from there, is written.
+if PC.carry:
+    from analysis.budget_runs import held_runs
+
+    CARRIED = held_runs(PC, config)
+    OWN = [(m, s) for m, sc, s in JOBS[["method", "scenario", "seed"]].itertuples(index=False)
+           if sc == "default" and (m, s) not in CARRIED]
+    print(f"carried from {', '.join(PC.carry)}: {len(CARRIED)} runs; to compute here: {len(OWN)}", file=sys.stderr)
+
+
+def run_files(kind, name, learners_only=False):
+    """The result files of the runs a carried row computes itself."""
+    return [f"{RES}/{kind}/method~{m}/scenario~default/seed~{s}/{name}" for m, s in OWN
+            if not learners_only or m in LEARNERS]
 
 
 rule all:
     input:
-        f"{REP}/report.md",
+        [] if PC.carry else f"{REP}/report.md",
         [f"{REP}/budget.md"] if PC.evaluate_best else [],
 
 
@@ -333,10 +348,10 @@ if PC.evaluate_best:
 
     rule budget_report:
         input:
-            episodes=rules.aggregate.output.episodes,
-            curves=rules.aggregate.output.curves,
-            best=expand(f"{RES}/eval_best/{BEST.wildcard_pattern}/episodes.csv", zip,
-                        **BEST.dataframe.to_dict("list")),
+            episodes=run_files("eval", "episodes.csv") if PC.carry else rules.aggregate.output.episodes,
+            curves=run_files("train", "curve.csv", True) if PC.carry else rules.aggregate.output.curves,
+            best=run_files("eval_best", "episodes.csv", True) if PC.carry else
+                 expand(f"{RES}/eval_best/{BEST.wildcard_pattern}/episodes.csv", zip, **BEST.dataframe.to_dict("list")),
             config=f"{RES}/pipeline_config.yaml",
         output:
             report=f"{REP}/budget.md",
@@ -349,4 +364,5 @@ if PC.evaluate_best:
         benchmark:
             f"{RES}/benchmarks/budget_report.tsv"
         shell:
-            "{PY} -m analysis.budget --config {input.config} --results {RES} --reports {REP} > {log} 2>&1"
+            "{PY} -m analysis.budget --config {input.config} --results {RES} --reports {REP}"
+            + "".join(f" --carry {shlex.quote(c)}" for c in PC.carry) + " > {log} 2>&1"

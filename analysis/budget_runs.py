@@ -123,6 +123,21 @@ class CommittedReport:
         return out, True
 
 
+def held_runs(cfg: PipelineConfig, raw: dict) -> set[Run]:
+    """The config's runs that its ``carry`` reports hold in full (curve and test episodes):
+    the pipeline need not compute them again. A carried report of other settings fails here,
+    before any job runs."""
+    held: set[Run] = set()
+    for folder in cfg.carry:
+        report = CommittedReport(Path(folder), cfg, raw)
+        for job in cfg.jobs():
+            if job["scenario"] == "default":
+                found = report.run(cfg, job)
+                if found is not None and found[1]:
+                    held.add((job["method"], int(job["seed"])))
+    return held
+
+
 def load_runs(cfg: PipelineConfig, raw: dict, results: Path, carry: list[Path] = (),
               partial: bool = False) -> StudyRuns:
     """Every run of the config on the default scenario: from ``results`` where its files are

@@ -101,6 +101,15 @@ properties:
       the report adds the budget study: final against best per learner and seed (config/budget.yaml)'
     type: boolean
     default: false
+  carry:
+    description: 'committed budget reports of this row (reports/reference/<name>): a run such a report
+      holds in full (its curve and test episodes) is not trained again, and the budget report takes it
+      from there (analysis.budget --carry); the main report, which reads every job''s files, is then not
+      written. Needs evaluate_best'
+    items:
+      type: string
+    type: array
+    default: []
   scenario:
     type: object
     additionalProperties: false

@@ -108,6 +108,11 @@ class PipelineConfig(fieldspec.Config):
                                       "(policy_best.pt, chosen on the periodic evaluation's validation seeds) on "
                                       "the test seeds, beside the final policy, and the report adds the budget "
                                       "study: final against best per learner and seed (config/budget.yaml)")
+    carry: tuple[str, ...] = spec((), "committed budget reports of this row (reports/reference/<name>): a run such a "
+                                      "report holds in full (its curve and test episodes) is not trained again, and "
+                                      "the budget report takes it from there (analysis.budget --carry); the main "
+                                      "report, which reads every job's files, is then not written. Needs "
+                                      "evaluate_best")
     scenario: dict = spec({}, "EnvConfig keys common to every scenario")
     sweeps: dict = spec({"n_agents": [3, 6, 9], "auv_speed": [1.0, 2.0, 3.0], "sonar_radius": [100.0, 200.0, 300.0]},
                         "one-factor-at-a-time sweeps around the scenario (Tables 3-5)")
@@ -134,7 +139,10 @@ class PipelineConfig(fieldspec.Config):
         if self.evaluate_best and self.evaluate_on == "validation":
             raise ValueError("PipelineConfig.evaluate_best: the best policy is chosen on the validation seeds, so it "
                              "must be scored on the test seeds; set evaluate_on: test, or evaluate_best: false")
-        for field in ("methods", "train_seeds", "sweep_seeds", "sweep_learners"):
+        if self.carry and not self.evaluate_best:
+            raise ValueError("PipelineConfig.carry: runs are carried from a budget report, which only a config with "
+                             "evaluate_best: true writes")
+        for field in ("methods", "train_seeds", "sweep_seeds", "sweep_learners", "carry"):
             _unique(f"PipelineConfig.{field}", list(getattr(self, field)))
         outside = [s for s in self.sweep_seeds if s not in self.train_seeds]
         if outside:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import subprocess
 import sys
 from pathlib import Path
 
@@ -126,3 +127,47 @@ def test_a_report_that_kept_no_test_episodes_carries_the_curves_and_says_so(tmp_
     assert runs.carried == {report: [("maddpg", 1)]} and runs.untested == [("maddpg", 1)]
     assert sorted(runs.curves.seed.unique()) == [0, 1]
     assert runs.final[runs.final.method == "maddpg"].seed.unique().tolist() == [0]
+
+
+def _merged(*layers: dict) -> dict:
+    """Snakemake's --configfile merge: nested dicts key by key, anything else replaced."""
+    out: dict = {}
+    for layer in layers:
+        for key, value in layer.items():
+            out[key] = _merged(out[key], value) if isinstance(value, dict) and isinstance(out.get(key), dict) else value
+    return out
+
+
+def test_the_pipeline_computes_only_the_runs_a_carried_report_lacks(tmp_path):
+    """With `carry`, a run the committed report holds in full is neither trained nor evaluated
+    again, the budget report is told where it lies, and a report of other settings stops the
+    pipeline before any job runs."""
+    root = Path(__file__).resolve().parents[1]
+    overlay = {"name": "budget_carry_check", "methods": ["maddpg", "lawnmower"], "train_seeds": [0, 1]}
+    merged = _merged(*(yaml.safe_load((root / p).read_text()) for p in ("config/config.yaml", "config/budget.yaml")),
+                     overlay)
+    report = tmp_path / "committed"
+    rng = np.random.default_rng(1)
+    report.mkdir()
+    curve = pd.DataFrame({"method": "maddpg", "seed": 0, "episode": range(3), "team_return": rng.random(3)})
+    curve.to_csv(report / CURVES_FILE, index=False)
+    n = merged["eval_episodes"]
+    held = [("maddpg", "final"), ("maddpg", "best"), ("lawnmower", "final")]
+    pd.concat([pd.DataFrame({"method": m, "seed": 0, "policy": p, "episode": range(n)}) for m, p in held]).to_csv(
+        report / EPISODES_FILE, index=False)
+    (report / CONFIG_FILE).write_text(yaml.safe_dump(merged))
+    (tmp_path / "row.yaml").write_text(yaml.safe_dump({**overlay, "carry": [str(report)]}))
+    res = subprocess.run([sys.executable, "-m", "snakemake", "-n", "--cores", "2", "--printshellcmds", "--configfile",
+                          "config/budget.yaml", str(tmp_path / "row.yaml")], cwd=root, capture_output=True, text=True,
+                         timeout=300)
+    assert res.returncode == 0, res.stderr[-2000:]
+    stats = dict(line.split() for line in res.stdout.split("Job stats:")[1].split("\n\n")[0].splitlines()[3:])
+    assert stats["train_maddpg_family"] == "1" and "evaluate_heuristic" not in stats and "report" not in stats
+    assert stats["evaluate_learned"] == "2" and stats["budget_report"] == "1"  # seed 1's final and best policies
+    assert "seed~1" in res.stdout and "method~maddpg/scenario~default/seed~0" not in res.stdout
+    assert f"--carry {report}" in res.stdout
+    (report / CONFIG_FILE).write_text(yaml.safe_dump({**merged, "eval_episodes": n + 1}))
+    res = subprocess.run([sys.executable, "-m", "snakemake", "-n", "--cores", "2", "--configfile",
+                          "config/budget.yaml", str(tmp_path / "row.yaml")], cwd=root, capture_output=True, text=True,
+                         timeout=300)
+    assert res.returncode != 0 and "eval_episodes differ" in res.stdout + res.stderr
