@@ -90,7 +90,8 @@ if PC.carry:
     CARRIED = held_runs(PC, config)
     OWN = [(m, s) for m, sc, s in JOBS[["method", "scenario", "seed"]].itertuples(index=False)
            if sc == "default" and (m, s) not in CARRIED]
-    print(f"carried from {', '.join(PC.carry)}: {len(CARRIED)} runs; to compute here: {len(OWN)}", file=sys.stderr)
+    print(f"carried from {', '.join(PC.carry_reports())}: {len(CARRIED)} runs; to compute here: {len(OWN)}",
+          file=sys.stderr)
 
 
 def run_files(kind, name, learners_only=False):
@@ -365,4 +366,4 @@ if PC.evaluate_best:
             f"{RES}/benchmarks/budget_report.tsv"
         shell:
             "{PY} -m analysis.budget --config {input.config} --results {RES} --reports {REP}"
-            + "".join(f" --carry {shlex.quote(c)}" for c in PC.carry) + " > {log} 2>&1"
+            + "".join(f" --carry {shlex.quote(c)}" for c in PC.carry_reports()) + " > {log} 2>&1"

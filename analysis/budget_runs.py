@@ -128,7 +128,7 @@ def held_runs(cfg: PipelineConfig, raw: dict) -> set[Run]:
     the pipeline need not compute them again. A carried report of other settings fails here,
     before any job runs."""
     held: set[Run] = set()
-    for folder in cfg.carry:
+    for folder in cfg.carry_reports():
         report = CommittedReport(Path(folder), cfg, raw)
         for job in cfg.jobs():
             if job["scenario"] == "default":

@@ -105,7 +105,7 @@ properties:
     description: 'committed budget reports of this row (reports/reference/<name>): a run such a report
       holds in full (its curve and test episodes) is not trained again, and the budget report takes it
       from there (analysis.budget --carry); the main report, which reads every job''s files, is then not
-      written. Needs evaluate_best'
+      written. ''{name}'' stands for the config''s name (config/carry.yaml). Needs evaluate_best'
     items:
       type: string
     type: array

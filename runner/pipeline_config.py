@@ -111,8 +111,8 @@ class PipelineConfig(fieldspec.Config):
     carry: tuple[str, ...] = spec((), "committed budget reports of this row (reports/reference/<name>): a run such a "
                                       "report holds in full (its curve and test episodes) is not trained again, and "
                                       "the budget report takes it from there (analysis.budget --carry); the main "
-                                      "report, which reads every job's files, is then not written. Needs "
-                                      "evaluate_best")
+                                      "report, which reads every job's files, is then not written. '{name}' "
+                                      "stands for the config's name (config/carry.yaml). Needs evaluate_best")
     scenario: dict = spec({}, "EnvConfig keys common to every scenario")
     sweeps: dict = spec({"n_agents": [3, 6, 9], "auv_speed": [1.0, 2.0, 3.0], "sonar_radius": [100.0, 200.0, 300.0]},
                         "one-factor-at-a-time sweeps around the scenario (Tables 3-5)")
@@ -142,6 +142,11 @@ class PipelineConfig(fieldspec.Config):
         if self.carry and not self.evaluate_best:
             raise ValueError("PipelineConfig.carry: runs are carried from a budget report, which only a config with "
                              "evaluate_best: true writes")
+        for folder in self.carry:
+            try:
+                folder.format(name=self.name)
+            except (KeyError, IndexError, ValueError) as err:
+                raise ValueError(f"PipelineConfig.carry: {folder!r} may name only {{name}}, the config's name") from err
         for field in ("methods", "train_seeds", "sweep_seeds", "sweep_learners", "carry"):
             _unique(f"PipelineConfig.{field}", list(getattr(self, field)))
         outside = [s for s in self.sweep_seeds if s not in self.train_seeds]
@@ -281,6 +286,10 @@ class PipelineConfig(fieldspec.Config):
     def base_method(self, label: str) -> str:
         """The method a label trains: itself, or an ablation variant's base method."""
         return self.variants().get(label, {}).get("method", label)
+
+    def carry_reports(self) -> tuple[str, ...]:
+        """The committed reports ``carry`` names, ``{name}`` filled in."""
+        return tuple(folder.format(name=self.name) for folder in self.carry)
 
     def trained(self) -> tuple[str, ...]:
         """Every label with a training run (and a curve): the MADDPG family, PS-PPO and the

@@ -171,3 +171,14 @@ def test_the_pipeline_computes_only_the_runs_a_carried_report_lacks(tmp_path):
                           "config/budget.yaml", str(tmp_path / "row.yaml")], cwd=root, capture_output=True, text=True,
                          timeout=300)
     assert res.returncode != 0 and "eval_episodes differ" in res.stdout + res.stderr
+
+
+def test_the_carry_overlay_finds_the_committed_fourth_row_of_the_same_settings():
+    """config/carry.yaml on the fourth row: its committed report is read, and its settings are
+    the config's (a drift between the two would stop the next session's run at once)."""
+    root = Path(__file__).resolve().parents[1]
+    res = subprocess.run([sys.executable, "-m", "snakemake", "-n", "--cores", "2", "--configfile", "config/budget.yaml",
+                          "config/budget_lr_avg.yaml", "config/carry.yaml"], cwd=root, capture_output=True, text=True,
+                         timeout=300)
+    assert res.returncode == 0, res.stderr[-2000:]
+    assert "carried from reports/reference/budget_lr_avg: " in res.stderr and "budget_report" in res.stdout
