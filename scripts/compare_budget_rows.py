@@ -55,10 +55,19 @@ def rows(folders: list[Path]) -> str:
             ratio = s.last_f1.mean() / s.best_f1.mean()
             change = " ".join(f"{d:+.3f}" for d in (s.last_f1 - base.last_f1.reindex(s.index)))
             t = test[name][(test[name].method == method) & (test[name].policy == "final")]
+            tested = (f"{t.exploration_rate.iloc[0]:.3f} | {t.uncertainty.iloc[0]:.1f}" if len(t)
+                      else "- | -")  # runs carried without their test episodes
             lines.append(
                 f"| {method} | {name} | {s.best_f1.mean():.3f} | {s.last_f1.mean():.3f} | {ratio:.3f} | "
                 f"{'holds' if ratio >= BAR else 'fails'} | {' '.join(f'{r:.3f}' for r in s.last_over_best)} | "
-                f"{change if name != first else ''} | {t.exploration_rate.iloc[0]:.3f} | {t.uncertainty.iloc[0]:.1f} |")
+                f"{change if name != first else ''} | {tested} |")
+    lines += ["", "Over the learners (each learner's mean over its seeds, then the mean over learners; the "
+              "figures the budget rows' decision rules read):", "",
+              "| row | learners | runs | mean over learners: last / best | mean last f1 |", "|---|---|---|---|---|"]
+    for name, frame in stab.items():
+        per = frame.groupby("method").agg(best=("best_f1", "mean"), last=("last_f1", "mean"))
+        lines.append(f"| {name} | {', '.join(per.index)} | {len(frame)} | {(per['last'] / per.best).mean():.3f} | "
+                     f"{per['last'].mean():.3f} |")
     return "\n".join(lines)
 
 

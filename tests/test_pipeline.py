@@ -611,6 +611,26 @@ def test_budget_rows_compare_a_row_over_a_subset_of_the_learners(tmp_path):
     assert "| +0.000 +0.000 +0.000 |" in next(r for r in lines if "| budget_one |" in r)
 
 
+def test_budget_rows_compute_the_decision_rules_figures_over_the_learners(tmp_path):
+    """The mean over learners of each learner's last / best and its mean last f1, per row, as
+    the rows' decision rules read them; a learner whose runs kept no test episodes shows none."""
+    module = _compare_budget_rows()
+    base = ROOT / "reports/reference/budget_lr"
+    row = tmp_path / "budget_carried"
+    row.mkdir()
+    stab = pd.read_csv(base / "budget_stability.csv")
+    stab[stab.seed < 2].to_csv(row / "budget_stability.csv", index=False)
+    test = pd.read_csv(base / "budget_test.csv")
+    test[test.method != "maddpg"].to_csv(row / "budget_test.csv", index=False)  # maddpg carried untested
+    lines = module.rows([base, row]).splitlines()
+    assert next(r for r in lines if r.startswith("| maddpg | budget_carried |")).endswith("| - | - |")
+    per = stab.groupby("method").agg(best=("best_f1", "mean"), last=("last_f1", "mean"))
+    assert (f"| budget_lr | cmaddpg, maddpg, per_cmaddpg, per_maddpg | 12 | {(per['last'] / per.best).mean():.3f} | "
+            f"{per['last'].mean():.3f} |") in lines
+    assert "| budget_lr | cmaddpg, maddpg, per_cmaddpg, per_maddpg | 12 | 0.919 | 0.760 |" in lines  # docs/model.md
+    assert next(r for r in lines if r.startswith("| budget_carried |")).split(" | ")[2] == "8"
+
+
 def test_budget_rows_from_curves_pair_a_rows_finished_runs_with_the_base_rows_seeds(tmp_path):
     module = _compare_budget_rows()
 
