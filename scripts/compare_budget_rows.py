@@ -17,7 +17,10 @@ as its last checkpoint (``checkpoints/<row>/`` beside the results folder), again
 row's run of the same learner and seed over their common episodes. Either folder may be a
 committed report instead, whose ``budget_curves.csv.gz`` holds its runs' curves; with
 ``--evaluations`` the periodic evaluations count too, which is how a rerun from a fresh clone
-(the same config, any subset of its runs) is checked against the committed row.
+(the same config, any subset of its runs) is checked against the committed row. A base report
+from before reports kept their curves (the first two rows') is compared on what it kept: its
+behaviour table's learning columns over the last 50 episodes (Q, the returns collected,
+their difference, saturation), recomputed from the row's curves and compared exactly.
 
 Prints, per learner and row: the bar of issue 20 on the validation curves (the mean over seeds
 of the last evaluation's f1 over the mean of each seed's best), each seed's last / best, the
@@ -34,6 +37,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from analysis.budget import LATE_EPISODES, behaviour_table
 from analysis.budget_runs import CURVES_FILE
 
 BAR = 0.95  # issue 20: the last evaluation at least 0.95 of the best, mean over seeds
@@ -143,14 +147,40 @@ def _training_curve(results: Path, method: str, seed: int) -> pd.DataFrame | Non
     return pd.DataFrame(load_checkpoint(checkpoints[-1])["curves"][0])
 
 
+LEARNING = ("q", "collected", "q_bias", "saturation")  # the behaviour table's columns that learning alone sets
+
+
+def _report_behaviour(folder: Path) -> pd.DataFrame | None:
+    """A committed report's behaviour table, where the report keeps no curves."""
+    path = folder / "budget_behaviour.csv"
+    return pd.read_csv(path) if _report_curves(folder) is None and path.exists() else None
+
+
+def _behaviour_verdict(curve: pd.DataFrame, behaviour: pd.DataFrame, method: str, seed: int) -> str:
+    """Against a report that kept only its behaviour table: the run's critic and actions over
+    the last episodes (Q, the returns collected, their difference, saturation), exactly."""
+    ref = behaviour[(behaviour.method == method) & (behaviour.seed == seed)]
+    if ref.empty:
+        return "no base run"
+    got = behaviour_table(curve.assign(method=method, scenario="default"), late=LATE_EPISODES)
+    differ = [c for c in LEARNING if got[c].iloc[0] != ref[c].iloc[0]]
+    verdict = f"differ in {', '.join(differ)}" if differ else "identical"
+    return f"{verdict}: {', '.join(LEARNING)} over the last {LATE_EPISODES} episodes (the base keeps no curves)"
+
+
 def retrace(base: Path, row: Path, evaluations: bool = False) -> str:
     """Per run of ``row``: are its training columns (with ``evaluations``, its evaluations too)
     those of ``base``'s run, episode for episode?"""
     what = "training and evaluation columns" if evaluations else "training columns"
     lines = [f"| learner | seed | episodes compared | {what} of {row.name} against {base.name} |",
              "|---|---|---|---|"]
+    behaviour = _report_behaviour(base)
     for method, seed in sorted(_runs(row)):
         got, ref = _training_curve(row, method, seed), _training_curve(base, method, seed)
+        if got is not None and ref is None and behaviour is not None:  # a report from before curves were kept
+            verdict = _behaviour_verdict(got, behaviour, method, seed)
+            lines.append(f"| {method} | {seed} | {LATE_EPISODES} | {verdict} |")
+            continue
         if got is None or ref is None:
             lines.append(f"| {method} | {seed} | 0 | {'no run yet' if got is None else 'no base run'} |")
             continue

@@ -699,6 +699,22 @@ def test_budget_rows_retrace_a_rerun_against_a_committed_report(tmp_path):
     assert module.retrace(report, rerun).splitlines()[2] == "| per_cmaddpg | 1 | 4 | identical (4 columns) |"
 
 
+def test_budget_rows_retrace_against_a_report_that_kept_only_its_behaviour_table(tmp_path):
+    """The second row's report predates committed curves: the fourth row's runs (the same
+    learning, another deployed policy) are checked against its behaviour table, exactly."""
+    module = _compare_budget_rows()
+    base, row = ROOT / "reports/reference/budget_lr", ROOT / "reports/reference/budget_lr_avg"
+    lines = module.retrace(base, row).splitlines()[2:]
+    assert lines and all(r.endswith("| 50 | identical: q, collected, q_bias, saturation over the last 50 episodes "
+                                    "(the base keeps no curves) |") for r in lines)
+    changed = tmp_path / "budget_lr"
+    changed.mkdir()
+    frame = pd.read_csv(base / "budget_behaviour.csv")
+    frame.loc[(frame.method == "per_cmaddpg") & (frame.seed == 1), "saturation"] += 1e-12
+    frame.to_csv(changed / "budget_behaviour.csv", index=False)
+    assert "| per_cmaddpg | 1 | 50 | differ in saturation: " in module.retrace(changed, row)
+
+
 def test_decay_correlates_ranks_the_committed_rows_runs():
     """scripts/decay_correlates.py on the two committed budget rows: one row per diagnostic,
     each correlation the rank correlation of the pooled runs."""
