@@ -29,7 +29,8 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 import yaml  # noqa: E402
 
-from analysis.budget_runs import CONFIG_FILE, CURVES_FILE, EPISODES_FILE, StudyRuns, load_runs  # noqa: E402
+from analysis.budget_runs import (CONFIG_FILE, CURVES_FILE, EPISODES_FILE, PROVENANCE, PROVENANCE_FILE,  # noqa: E402
+                                  StudyRuns, load_runs)
 from analysis.figures import _save  # noqa: E402
 from analysis.report import report_arguments  # noqa: E402
 from analysis.walltime import RunTime, run_time  # noqa: E402
@@ -237,7 +238,8 @@ def render(cfg: PipelineConfig, stab: pd.DataFrame, summary: pd.DataFrame, test:
               "Files: `budget_stability.csv` (per learner and seed), `budget_test.csv` (test-seed table), "
               "`budget_behaviour.csv` (the critic and the actions), `budget_curves.csv.gz` (every run's curve, "
               "one row per training episode: `scripts/compare_budget_rows.py --retrace` compares a rerun with it), "
-              f"`{EPISODES_FILE}` (every test episode) and `{CONFIG_FILE}` (the settings): with them a later "
+              f"`{EPISODES_FILE}` (every test episode), `{CONFIG_FILE}` (the settings) and `{PROVENANCE_FILE}` "
+              "(each run's commit and CPU kind): with them a later "
               "session carries these runs into the row's report (`--carry`).", ""]
     return "\n".join(lines)
 
@@ -262,6 +264,17 @@ def provenance_lines(runs: StudyRuns) -> list[str]:
         spent = f" ({seconds / 3600:.2f} h of training job time, their curves' wall_s)" if seconds else ""
         lines += [f"Carried from the committed report `{folder}` (trained in an earlier session with this row's "
                   f"settings; their result files are not on this machine): {_runs_text(carried)}{spent}.", ""]
+    kinds: dict[str, list[tuple[str, int]]] = {}
+    for record in runs.provenance:
+        kind = (f"{record['cpu_model']} ({record['torch_cpu_capability']})" if record["cpu_model"]
+                else "not recorded (a report from before runs' provenance was kept)")
+        kinds.setdefault(kind, []).append((record["method"], int(record["seed"])))
+    if len(kinds) > 1:
+        lines += ["The runs were computed on more than one CPU kind; a rerun retraces a run bit for bit only on the "
+                  "kind that computed it (float kernels differ), the same method and settings otherwise: "
+                  + "; ".join(f"{kind}: {_runs_text(r)}" for kind, r in kinds.items()) + ".", ""]
+    elif kinds and next(iter(runs.provenance))["cpu_model"]:
+        lines += [f"Computed on {next(iter(kinds))}.", ""]
     if runs.untested:
         lines += [f"Carried without test episodes (their report predates `{EPISODES_FILE}`): "
                   f"{_runs_text(runs.untested)}. Their curves count in the validation tables; the test-seed table "
@@ -291,6 +304,7 @@ def main() -> None:
     write_table(args.reports / CURVES_FILE, committed_curves(curves))
     write_table(args.reports / EPISODES_FILE, runs.episodes())
     atomic_write_bytes(args.reports / CONFIG_FILE, raw_config.encode())
+    write_table(args.reports / PROVENANCE_FILE, pd.DataFrame(runs.provenance, columns=["method", "seed", *PROVENANCE]))
     episodes = int(curves[curves.scenario == "default"].episode.max()) + 1
     behaviour = behaviour_table(curves)
     write_table(args.reports / "budget_behaviour.csv", behaviour)

@@ -15,6 +15,7 @@ out and the report names it, instead of failing.
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -28,6 +29,8 @@ from runner.pipeline_config import LEARNERS, PipelineConfig
 CURVES_FILE = "budget_curves.csv.gz"
 EPISODES_FILE = "budget_episodes.csv.gz"
 CONFIG_FILE = "budget_config.yaml"
+PROVENANCE_FILE = "budget_provenance.csv"  # per run: the commit and the CPU kind it was computed on
+PROVENANCE = ("git_commit", "cpu_model", "torch_cpu_capability", "threads")
 # The settings a run is computed from: a report is carried only into a row that shares them.
 RUN_KEYS = ("name", "scenario", "learner", "eval_episodes", "evaluate_on")
 POLICIES = ("final", "best")  # eval/ and eval_best/; a heuristic has the final policy only
@@ -45,6 +48,7 @@ class StudyRuns:
     untested: list[Run] = field(default_factory=list)  # carried learner runs without test episodes
     missing: list[Run] = field(default_factory=list)   # runs in neither (a partial report)
     carried_job_s: dict[Path, float] = field(default_factory=dict)  # report -> its runs' training seconds
+    provenance: list[dict] = field(default_factory=list)  # per run: method, seed and PROVENANCE (blank: unrecorded)
 
     def episodes(self) -> pd.DataFrame:
         """Every test episode, one row per method x seed x policy x episode, in a fixed order."""
@@ -56,6 +60,20 @@ class StudyRuns:
 
 def _folder(results: Path, kind: str, method: str, seed: int) -> Path:
     return results / kind / f"method~{method}" / "scenario~default" / f"seed~{seed}"
+
+
+def _run_provenance(results: Path, method: str, seed: int) -> dict:
+    """Where a run of this results folder was computed: a learner's training run, a
+    heuristic's evaluation (runner.provenance)."""
+    path = _folder(results, "train" if method in LEARNERS else "eval", method, seed) / "provenance.json"
+    try:
+        record = json.loads(path.read_text())
+    except (OSError, ValueError):
+        record = {}
+    numerics = record.get("numerics", {})
+    return {"method": method, "seed": seed, "git_commit": record.get("git_commit", ""),
+            "cpu_model": numerics.get("cpu_model", ""),
+            "torch_cpu_capability": numerics.get("torch_cpu_capability", ""), "threads": record.get("threads", "")}
 
 
 def _from_results(cfg: PipelineConfig, results: Path, job: dict) -> dict[str, pd.DataFrame] | None:
@@ -87,6 +105,16 @@ class CommittedReport:
         self.curves = pd.read_csv(folder / CURVES_FILE).assign(scenario="default")
         path = folder / EPISODES_FILE
         self.episodes = pd.read_csv(path).assign(scenario="default") if path.exists() else None
+        path = folder / PROVENANCE_FILE
+        self.provenance = pd.read_csv(path, dtype=str, keep_default_na=False) if path.exists() else None
+
+    def run_provenance(self, method: str, seed: int) -> dict:
+        """The run's record in the report, blank where the report predates the record."""
+        blank = {"method": method, "seed": seed, **{k: "" for k in PROVENANCE}}
+        if self.provenance is None:
+            return blank
+        row = self.provenance[(self.provenance.method == method) & (self.provenance.seed == str(seed))]
+        return {**blank, **row.iloc[0][list(PROVENANCE)].to_dict()} if len(row) else blank
 
     def _check_settings(self, raw: dict, cfg: PipelineConfig) -> None:
         path = self.folder / CONFIG_FILE
@@ -150,11 +178,13 @@ def load_runs(cfg: PipelineConfig, raw: dict, results: Path, carry: list[Path] =
     for job in jobs:
         key = (job["method"], int(job["seed"]))
         found, tested = _from_results(cfg, results, job), True
+        record = _run_provenance(results, *key) if found is not None else None
         if found is None:
             for report in reports:
                 held = report.run(cfg, job)
                 if held is not None:
                     (found, tested) = held
+                    record = report.run_provenance(*key)
                     study.carried.setdefault(report.folder, []).append(key)
                     if "curve" in found:
                         spent = study.carried_job_s.get(report.folder, 0.0)
@@ -167,6 +197,7 @@ def load_runs(cfg: PipelineConfig, raw: dict, results: Path, carry: list[Path] =
                                   + "; --partial writes the report without it")
             study.missing.append(key)
             continue
+        study.provenance.append(record)
         if not tested:
             study.untested.append(key)
         curves += [found["curve"]] if "curve" in found else []

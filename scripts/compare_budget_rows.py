@@ -156,12 +156,15 @@ def _report_behaviour(folder: Path) -> pd.DataFrame | None:
     return pd.read_csv(path) if _report_curves(folder) is None and path.exists() else None
 
 
-def _behaviour_verdict(curve: pd.DataFrame, behaviour: pd.DataFrame, method: str, seed: int) -> str:
+def _behaviour_verdict(curve: pd.DataFrame, behaviour: pd.DataFrame, method: str, seed: int, episodes: int) -> str:
     """Against a report that kept only its behaviour table: the run's critic and actions over
-    the last episodes (Q, the returns collected, their difference, saturation), exactly."""
+    the last episodes (Q, the returns collected, their difference, saturation), exactly; a run
+    short of the base's ``episodes`` has no last episodes to compare yet."""
     ref = behaviour[(behaviour.method == method) & (behaviour.seed == seed)]
     if ref.empty:
         return "no base run"
+    if len(curve) < episodes:
+        return f"not finished: {len(curve)} of {episodes} episodes (the base keeps no curves to compare them with)"
     got = behaviour_table(curve.assign(method=method, scenario="default"), late=LATE_EPISODES)
     differ = [c for c in LEARNING if got[c].iloc[0] != ref[c].iloc[0]]
     verdict = f"differ in {', '.join(differ)}" if differ else "identical"
@@ -178,7 +181,8 @@ def retrace(base: Path, row: Path, evaluations: bool = False) -> str:
     for method, seed in sorted(_runs(row)):
         got, ref = _training_curve(row, method, seed), _training_curve(base, method, seed)
         if got is not None and ref is None and behaviour is not None:  # a report from before curves were kept
-            verdict = _behaviour_verdict(got, behaviour, method, seed)
+            episodes = int(pd.read_csv(base / "budget_stability.csv").last_episode.max())
+            verdict = _behaviour_verdict(got, behaviour, method, seed, episodes)
             lines.append(f"| {method} | {seed} | {LATE_EPISODES} | {verdict} |")
             continue
         if got is None or ref is None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -12,7 +13,7 @@ import pytest
 import yaml
 
 from analysis.aggregate import ResultError
-from analysis.budget_runs import CONFIG_FILE, CURVES_FILE, EPISODES_FILE, load_runs
+from analysis.budget_runs import CONFIG_FILE, CURVES_FILE, EPISODES_FILE, PROVENANCE_FILE, load_runs
 from analysis.schema import EPISODE_COLUMNS
 from runner.pipeline_config import PipelineConfig
 
@@ -85,6 +86,38 @@ def test_a_report_carries_a_runs_curve_and_test_episodes_as_if_it_were_still_her
     assert "Partial report" not in text and "Carried from" not in (full / "budget.md").read_text()
     assert "Of the MADDPG-family learners, maddpg only (the config's methods), on the default scenario" in text
     assert "moving average of the actor's weights (`policy_average: 0.001` per update)" in text
+
+
+def _computed_on(results: Path, method: str, seed: int, cpu: str) -> None:
+    """A run's provenance.json as runner.provenance writes it (the fields the report reads)."""
+    kind = "train" if method == "maddpg" else "eval"
+    path = results / kind / f"method~{method}" / "scenario~default" / f"seed~{seed}" / "provenance.json"
+    path.write_text(json.dumps({"git_commit": "abc", "threads": 1,
+                                "numerics": {"cpu_model": cpu, "torch_cpu_capability": "AVX2"}}))
+
+
+def test_a_report_names_the_cpu_kinds_its_runs_were_computed_on(tmp_path):
+    """Runs carried from a session on another machine are the same method, not the same bits:
+    the report keeps each run's commit and CPU kind and says when they differ."""
+    results = _results(tmp_path)
+    for method, seed in (("maddpg", 0), ("maddpg", 1), ("lawnmower", 0)):
+        _computed_on(results, method, seed, "Intel Xeon")
+    first = tmp_path / "reports" / "first"
+    _report(results, first)
+    assert "Computed on Intel Xeon (AVX2)." in (first / "budget.md").read_text()
+    kept = pd.read_csv(first / PROVENANCE_FILE)
+    assert kept[["method", "seed", "cpu_model", "threads"]].values.tolist() == [
+        ["maddpg", 0, "Intel Xeon", 1], ["maddpg", 1, "Intel Xeon", 1], ["lawnmower", 0, "Intel Xeon", 1]]
+    for path in (results / "train" / "method~maddpg" / "scenario~default" / "seed~0").iterdir():
+        path.unlink()  # seed 0 stays in the committed report; seed 1 and the lawnmower are rerun elsewhere
+    _computed_on(results, "maddpg", 1, "AMD EPYC")
+    _computed_on(results, "lawnmower", 0, "AMD EPYC")
+    later = tmp_path / "reports" / "later"
+    _report(results, later, "--carry", str(first))
+    text = (later / "budget.md").read_text()
+    assert ("a rerun retraces a run bit for bit only on the kind that computed it (float kernels differ), the same "
+            "method and settings otherwise: Intel Xeon (AVX2): maddpg seed 0; AMD EPYC (AVX2): maddpg seed 1; "
+            "lawnmower seed 0.") in text
 
 
 def test_a_run_found_nowhere_fails_the_report_unless_it_is_partial(tmp_path):
