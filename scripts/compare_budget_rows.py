@@ -32,13 +32,14 @@ from __future__ import annotations
 
 import argparse
 import functools
+import json
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from analysis.budget import LATE_EPISODES, behaviour_table
-from analysis.budget_runs import CURVES_FILE
+from analysis.budget_runs import CURVES_FILE, PROVENANCE_FILE
 
 BAR = 0.95  # issue 20: the last evaluation at least 0.95 of the best, mean over seeds
 
@@ -171,6 +172,31 @@ def _behaviour_verdict(curve: pd.DataFrame, behaviour: pd.DataFrame, method: str
     return f"{verdict}: {', '.join(LEARNING)} over the last {LATE_EPISODES} episodes (the base keeps no curves)"
 
 
+def _cpu(folder: Path, method: str, seed: int) -> str:
+    """The CPU kind a run was computed on: a results folder's provenance.json, a committed
+    report's budget_provenance.csv; '' where not recorded."""
+    record = folder / PROVENANCE_FILE
+    if record.exists():
+        frame = pd.read_csv(record, dtype=str, keep_default_na=False)
+        row = frame[(frame.method == method) & (frame.seed == str(seed))]
+        known = len(row) and row.cpu_model.iloc[0]
+        return f"{row.cpu_model.iloc[0]} ({row.torch_cpu_capability.iloc[0]})" if known else ""
+    path = folder / "train" / f"method~{method}" / "scenario~default" / f"seed~{seed}" / "provenance.json"
+    try:
+        numerics = json.loads(path.read_text())["numerics"]
+        return f"{numerics['cpu_model']} ({numerics['torch_cpu_capability']})"
+    except (OSError, ValueError, KeyError):
+        return ""
+
+
+def _cpu_note(base: Path, row: Path, method: str, seed: int) -> str:
+    """Why two runs of the same settings may differ: the CPU kinds that computed them."""
+    mine, theirs = _cpu(row, method, seed), _cpu(base, method, seed)
+    if mine and theirs:
+        return "" if mine == theirs else f"; computed on {mine}, the base on {theirs}: float kernels differ"
+    return f"; the {'base' if mine else 'row'}'s CPU kind is not recorded" if mine or theirs else ""
+
+
 def retrace(base: Path, row: Path, evaluations: bool = False) -> str:
     """Per run of ``row``: are its training columns (with ``evaluations``, its evaluations too)
     those of ``base``'s run, episode for episode?"""
@@ -183,6 +209,7 @@ def retrace(base: Path, row: Path, evaluations: bool = False) -> str:
         if got is not None and ref is None and behaviour is not None:  # a report from before curves were kept
             episodes = int(pd.read_csv(base / "budget_stability.csv").last_episode.max())
             verdict = _behaviour_verdict(got, behaviour, method, seed, episodes)
+            verdict += _cpu_note(base, row, method, seed) if verdict.startswith("differ") else ""
             lines.append(f"| {method} | {seed} | {LATE_EPISODES} | {verdict} |")
             continue
         if got is None or ref is None:
@@ -197,6 +224,7 @@ def retrace(base: Path, row: Path, evaluations: bool = False) -> str:
             first = min(int(np.flatnonzero(~np.isclose(got[c].iloc[:n], ref[c].iloc[:n], rtol=0, atol=0,
                                                        equal_nan=True))[0]) for c in differ)
             verdict = f"differ from episode {first} ({', '.join(differ[:4])}{', ...' if len(differ) > 4 else ''})"
+            verdict += _cpu_note(base, row, method, seed)
         else:
             verdict = f"identical ({len(columns)} columns)"
         lines.append(f"| {method} | {seed} | {n} | {verdict} |")

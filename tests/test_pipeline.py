@@ -712,7 +712,21 @@ def test_budget_rows_retrace_against_a_report_that_kept_only_its_behaviour_table
     frame = pd.read_csv(base / "budget_behaviour.csv")
     frame.loc[(frame.method == "per_cmaddpg") & (frame.seed == 1), "saturation"] += 1e-12
     frame.to_csv(changed / "budget_behaviour.csv", index=False)
+    (changed / "budget_stability.csv").write_bytes((base / "budget_stability.csv").read_bytes())
     assert "| per_cmaddpg | 1 | 50 | differ in saturation: " in module.retrace(changed, row)
+    # each side's CPU kind, where its report keeps it: why two runs of one setting differ
+    rerun = tmp_path / "budget_lr_avg"
+    rerun.mkdir()
+    (rerun / "budget_curves.csv.gz").write_bytes((row / "budget_curves.csv.gz").read_bytes())
+    kinds = pd.DataFrame({"method": "per_cmaddpg", "seed": [0, 1], "git_commit": "abc", "cpu_model": "AMD EPYC",
+                          "torch_cpu_capability": "AVX2", "threads": 1})
+    kinds.to_csv(rerun / "budget_provenance.csv", index=False)
+    line = next(r for r in module.retrace(changed, rerun).splitlines() if r.startswith("| per_cmaddpg | 1 |"))
+    assert line.endswith("(the base keeps no curves); the base's CPU kind is not recorded |")
+    kinds.assign(cpu_model="Intel Xeon", torch_cpu_capability="AVX512").to_csv(changed / "budget_provenance.csv",
+                                                                             index=False)
+    line = next(r for r in module.retrace(changed, rerun).splitlines() if r.startswith("| per_cmaddpg | 1 |"))
+    assert line.endswith("; computed on AMD EPYC (AVX2), the base on Intel Xeon (AVX512): float kernels differ |")
 
 
 def test_decay_correlates_ranks_the_committed_rows_runs():
