@@ -30,7 +30,7 @@ CURVES_FILE = "budget_curves.csv.gz"
 EPISODES_FILE = "budget_episodes.csv.gz"
 CONFIG_FILE = "budget_config.yaml"
 PROVENANCE_FILE = "budget_provenance.csv"  # per run: the commit and the CPU kind it was computed on
-PROVENANCE = ("git_commit", "cpu_model", "torch_cpu_capability", "threads")
+PROVENANCE = ("git_commit", "cpu_model", "torch_cpu_capability", "numpy_simd", "threads")
 # The settings a run is computed from: a report is carried only into a row that shares them.
 RUN_KEYS = ("name", "scenario", "learner", "eval_episodes", "evaluate_on")
 POLICIES = ("final", "best")  # eval/ and eval_best/; a heuristic has the final policy only
@@ -73,7 +73,8 @@ def _run_provenance(results: Path, method: str, seed: int) -> dict:
     numerics = record.get("numerics", {})
     return {"method": method, "seed": seed, "git_commit": record.get("git_commit", ""),
             "cpu_model": numerics.get("cpu_model", ""),
-            "torch_cpu_capability": numerics.get("torch_cpu_capability", ""), "threads": record.get("threads", "")}
+            "torch_cpu_capability": numerics.get("torch_cpu_capability", ""),
+            "numpy_simd": " ".join(numerics.get("numpy_simd", [])), "threads": record.get("threads", "")}
 
 
 def _from_results(cfg: PipelineConfig, results: Path, job: dict) -> dict[str, pd.DataFrame] | None:

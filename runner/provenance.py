@@ -31,9 +31,21 @@ def git_commit() -> str:
 
 # Environment variables that change which float kernels run (and so the last bits of a
 # training run): torch's dispatch level, MKL's conditional numerical reproducibility,
-# oneDNN's ISA cap, OpenBLAS's core type.
+# oneDNN's ISA cap, OpenBLAS's core type, numpy's SIMD dispatch (the env's own arithmetic:
+# its digest changes with it, scripts/env_digest.py).
 NUMERICS_ENV = ("ATEN_CPU_CAPABILITY", "MKL_CBWR", "ONEDNN_MAX_CPU_ISA", "DNNL_MAX_CPU_ISA", "OPENBLAS_CORETYPE",
+                "NPY_DISABLE_CPU_FEATURES", "NPY_ENABLE_CPU_FEATURES",
                 "OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS")
+
+
+def numpy_simd() -> list[str]:
+    """numpy's SIMD dispatch targets in use (``numpy.show_runtime``'s "found"): the env's
+    transcendental functions and reductions run the kernels of the highest."""
+    try:
+        from numpy._core._multiarray_umath import __cpu_dispatch__, __cpu_features__
+    except ImportError:  # another numpy layout: not recorded
+        return []
+    return [f for f in __cpu_dispatch__ if __cpu_features__.get(f)]
 
 
 def cpu_model() -> str:
@@ -55,6 +67,7 @@ def numerics() -> dict[str, Any]:
     return {
         "cpu_model": cpu_model(),
         "torch_cpu_capability": torch.backends.cpu.get_cpu_capability(),
+        "numpy_simd": numpy_simd(),
         "mkldnn_enabled": torch.backends.mkldnn.is_available(),
         "env": {k: os.environ.get(k) for k in NUMERICS_ENV if os.environ.get(k) is not None},
     }

@@ -196,3 +196,21 @@ def test_the_lock_object_releases_only_its_own_lock(tmp_path):
     lock.release()
     assert not (tmp_path / ".lock").exists()
     save_checkpoint(tmp_path / "x.pt", {"a": 1})  # the folder stays usable
+
+
+def test_provenance_records_numpys_simd_dispatch_which_the_envs_numbers_depend_on():
+    """numpy picks its kernels by instruction set as torch does (the env digest changes with
+    NPY_DISABLE_CPU_FEATURES): the record says which ran, and the variable that capped them."""
+    import os
+    import subprocess
+    import sys
+
+    from runner.provenance import numpy_simd
+
+    found = numpy_simd()
+    assert all(isinstance(f, str) for f in found)
+    code = "import json; from runner.provenance import numerics; print(json.dumps(numerics()))"
+    env = {**os.environ, "NPY_DISABLE_CPU_FEATURES": " ".join(found)}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True).stdout
+    capped = json.loads(out)
+    assert capped["numpy_simd"] == [] and capped["env"].get("NPY_DISABLE_CPU_FEATURES", "") == " ".join(found)

@@ -719,7 +719,7 @@ def test_budget_rows_retrace_against_a_report_that_kept_only_its_behaviour_table
     rerun.mkdir()
     (rerun / "budget_curves.csv.gz").write_bytes((row / "budget_curves.csv.gz").read_bytes())
     kinds = pd.DataFrame({"method": "per_cmaddpg", "seed": [0, 1], "git_commit": "abc", "cpu_model": "AMD EPYC",
-                          "torch_cpu_capability": "AVX2", "threads": 1})
+                          "torch_cpu_capability": "AVX2", "numpy_simd": "X86_V3", "threads": 1})
     kinds.to_csv(rerun / "budget_provenance.csv", index=False)
     line = next(r for r in module.retrace(changed, rerun).splitlines() if r.startswith("| per_cmaddpg | 1 |"))
     assert line.endswith("(the base keeps no curves); the base's CPU kind is not recorded |")
