@@ -4,13 +4,15 @@ A row of the study (12 training runs, hours each on two cores) outlasts a sessio
 session's machine need not keep the ignored results folder for the next. So a budget report
 keeps, beside its tables, everything its tables are computed from: every run's curve
 (``budget_curves.csv.gz``), every test episode of the final and best-on-validation policies
-and of the heuristics (``budget_episodes.csv.gz``) and the settings the runs were trained
-with (``budget_config.yaml``). A later session then trains only the runs the committed report
-lacks, and writes the report again from its own runs and the carried ones
-(``python -m analysis.budget ... --carry reports/reference/<row>``); a carried run is the
-same computation as a rerun (same code and CPU kind: ``scripts/compare_budget_rows.py
---retrace`` checks it, episode for episode). With ``--partial`` a run found nowhere is left
-out and the report names it, instead of failing.
+and of the heuristics (``budget_episodes.csv.gz``), the settings the runs were trained with
+(``budget_config.yaml``) and each run's commit and CPU kind (``budget_provenance.csv``). A
+later session then trains only the runs the committed report lacks, and writes the report
+again from its own runs and the carried ones (``python -m analysis.budget ... --carry
+reports/reference/<row>``, or the pipeline's ``carry`` key). On the CPU kind that computed it
+a carried run is bit for bit what a rerun gives (``scripts/compare_budget_rows.py --retrace``
+checks it, episode for episode); on another kind it is the same method, settings and seed,
+not the same bits, and the report says so. With ``--partial`` a run found nowhere is left out
+and the report names it, instead of failing.
 """
 
 from __future__ import annotations
