@@ -701,12 +701,21 @@ def test_budget_rows_retrace_a_rerun_against_a_committed_report(tmp_path):
 
 def test_budget_rows_retrace_against_a_report_that_kept_only_its_behaviour_table(tmp_path):
     """The second row's report predates committed curves: the fourth row's runs (the same
-    learning, another deployed policy) are checked against its behaviour table, exactly."""
+    learning, another deployed policy) are checked against its behaviour table, exactly. Those
+    trained on the second row's CPU kind (PER-CMADDPG seeds 0 and 1) retrace it; the others,
+    trained on another kind, differ, and the line says whose kind is unknown."""
     module = _compare_budget_rows()
     base, row = ROOT / "reports/reference/budget_lr", ROOT / "reports/reference/budget_lr_avg"
     lines = module.retrace(base, row).splitlines()[2:]
-    assert lines and all(r.endswith("| 50 | identical: q, collected, q_bias, saturation over the last 50 episodes "
-                                    "(the base keeps no curves) |") for r in lines)
+    kinds = pd.read_csv(row / "budget_provenance.csv", dtype=str, keep_default_na=False)
+    same_kind = set(kinds[kinds.cpu_model == ""][["method", "seed"]].itertuples(index=False, name=None))
+    assert same_kind == {("per_cmaddpg", "0"), ("per_cmaddpg", "1")}  # recorded before provenance was kept
+    for r in lines:
+        if tuple(r.split(" | ")[:2]) in {(f"| {m}", s) for m, s in same_kind}:
+            assert r.endswith("| 50 | identical: q, collected, q_bias, saturation over the last 50 episodes "
+                              "(the base keeps no curves) |")
+        else:
+            assert "| 50 | differ in " in r and r.endswith("; the base's CPU kind is not recorded |")
     changed = tmp_path / "budget_lr"
     changed.mkdir()
     frame = pd.read_csv(base / "budget_behaviour.csv")
