@@ -142,9 +142,10 @@ class CommittedReport:
             if curve.empty:
                 return None
             out["curve"] = curve.reset_index(drop=True)
-        if self.episodes is None:
+        mine = (self.episodes[(self.episodes.method == method) & (self.episodes.seed == seed)]
+                if self.episodes is not None else pd.DataFrame())
+        if mine.empty:  # a run the report itself carried without its test episodes, or one from before they were kept
             return (out, False) if out else None
-        mine = self.episodes[(self.episodes.method == method) & (self.episodes.seed == seed)]
         for policy in POLICIES[: 2 if method in LEARNERS else 1]:
             rows = mine[mine.policy == policy].drop(columns="policy").reset_index(drop=True)
             if len(rows) != cfg.eval_episodes:

@@ -13,7 +13,7 @@ import pytest
 import yaml
 
 from analysis.aggregate import ResultError
-from analysis.budget_runs import CONFIG_FILE, CURVES_FILE, EPISODES_FILE, PROVENANCE_FILE, load_runs
+from analysis.budget_runs import CONFIG_FILE, CURVES_FILE, EPISODES_FILE, PROVENANCE_FILE, held_runs, load_runs
 from analysis.schema import EPISODE_COLUMNS
 from runner.pipeline_config import PipelineConfig
 
@@ -160,6 +160,13 @@ def test_a_report_that_kept_no_test_episodes_carries_the_curves_and_says_so(tmp_
     assert runs.carried == {report: [("maddpg", 1)]} and runs.untested == [("maddpg", 1)]
     assert sorted(runs.curves.seed.unique()) == [0, 1]
     assert runs.final[runs.final.method == "maddpg"].seed.unique().tolist() == [0]
+    # the report written then keeps test episodes, none of seed 1's: carried again, it stays untested
+    later = tmp_path / "reports" / "later"
+    _report(results, later, "--carry", str(report))
+    again = load_runs(PipelineConfig.from_mapping(CONFIG), CONFIG, results, [later])
+    assert again.untested == [("maddpg", 1)] and again.curves.equals(runs.curves)
+    assert held_runs(PipelineConfig.from_mapping({**CONFIG, "carry": [str(later)]}), CONFIG) == {("maddpg", 0),
+                                                                                            ("lawnmower", 0)}
 
 
 def _merged(*layers: dict) -> dict:
