@@ -147,6 +147,10 @@ class PipelineConfig(fieldspec.Config):
                 folder.format(name=self.name)
             except (KeyError, IndexError, ValueError) as err:
                 raise ValueError(f"PipelineConfig.carry: {folder!r} may name only {{name}}, the config's name") from err
+            if Path(folder.format(name=self.name)) == Path("reports") / self.name:
+                raise ValueError(f"PipelineConfig.carry: {folder!r} is the folder this run writes its report to, whose "
+                                 "files Snakemake removes before the report job runs; carry from the committed "
+                                 "reports/reference/{name}")
         for field in ("methods", "train_seeds", "sweep_seeds", "sweep_learners", "carry"):
             _unique(f"PipelineConfig.{field}", list(getattr(self, field)))
         outside = [s for s in self.sweep_seeds if s not in self.train_seeds]

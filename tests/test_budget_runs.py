@@ -222,3 +222,15 @@ def test_the_carry_overlay_finds_the_committed_fourth_row_of_the_same_settings()
                          timeout=300)
     assert res.returncode == 0, res.stderr[-2000:]
     assert "carried from reports/reference/budget_lr_avg: " in res.stderr and "budget_report" in res.stdout
+
+
+def test_a_row_may_not_carry_from_the_folder_its_report_is_written_to():
+    """Snakemake removes a job's outputs before it runs: carrying from reports/<name> would
+    delete the carried runs before the report read them."""
+    with pytest.raises(ValueError, match="the folder this run writes its report to"):
+        PipelineConfig.from_mapping({"name": "budget_x", "evaluate_best": True, "carry": ["reports/{name}"]})
+    with pytest.raises(ValueError, match="may name only"):
+        PipelineConfig.from_mapping({"evaluate_best": True, "carry": ["reports/reference/{row}"]})
+    assert PipelineConfig.from_mapping({"name": "budget_x", "evaluate_best": True,
+                                        "carry": ["reports/reference/{name}"]}).carry_reports() == (
+        "reports/reference/budget_x",)
