@@ -30,7 +30,7 @@ import pandas as pd  # noqa: E402
 import yaml  # noqa: E402
 
 from analysis.budget_runs import (CONFIG_FILE, CURVES_FILE, EPISODES_FILE, PROVENANCE, PROVENANCE_FILE,  # noqa: E402
-                                  StudyRuns, load_runs)
+                                  StudyRuns, cpu_kind, load_runs)
 from analysis.figures import _save  # noqa: E402
 from analysis.report import report_arguments  # noqa: E402
 from analysis.walltime import RunTime, run_time  # noqa: E402
@@ -266,8 +266,7 @@ def provenance_lines(runs: StudyRuns) -> list[str]:
                   f"settings; their result files are not on this machine): {_runs_text(carried)}{spent}.", ""]
     kinds: dict[str, list[tuple[str, int]]] = {}
     for record in runs.provenance:
-        kind = (f"{record['cpu_model']} ({record['torch_cpu_capability']})" if record["cpu_model"]
-                else "not recorded (a report from before runs' provenance was kept)")
+        kind = cpu_kind(record) or "not recorded (a report from before runs' provenance was kept)"
         kinds.setdefault(kind, []).append((record["method"], int(record["seed"])))
     if len(kinds) > 1:
         lines += ["The runs were computed on more than one CPU kind; a rerun retraces a run bit for bit only on the "

@@ -55,13 +55,27 @@ class StudyRuns:
     def episodes(self) -> pd.DataFrame:
         """Every test episode, one row per method x seed x policy x episode, in a fixed order."""
         frames = [self.final.assign(policy="final"), self.best.assign(policy="best")]
-        out = pd.concat([f[f.method.notna()] for f in frames if len(f)], ignore_index=True)
+        out = pd.concat([f for f in frames if len(f)], ignore_index=True)
         cols = ["policy", *[c for c in EPISODE_COLUMNS if c != "scenario"]]
         return out[cols].sort_values(["method", "seed", "policy", "episode"], kind="stable").reset_index(drop=True)
 
 
 def _folder(results: Path, kind: str, method: str, seed: int) -> Path:
     return results / kind / f"method~{method}" / "scenario~default" / f"seed~{seed}"
+
+
+def cpu_kind(record: dict) -> str:
+    """A run's CPU kind as reports name it, '' where not recorded."""
+    return f"{record['cpu_model']} ({record['torch_cpu_capability']})" if record.get("cpu_model") else ""
+
+
+def recorded_provenance(folder: Path, method: str, seed: int) -> dict:
+    """A run's provenance record (PROVENANCE fields, blank where unrecorded), from a committed
+    report's budget_provenance.csv or a results folder's provenance.json."""
+    if (folder / PROVENANCE_FILE).exists():
+        return CommittedReport.provenance_of(pd.read_csv(folder / PROVENANCE_FILE, dtype=str, keep_default_na=False),
+                                             method, seed)
+    return _run_provenance(folder, method, seed)
 
 
 def _run_provenance(results: Path, method: str, seed: int) -> dict:
@@ -113,10 +127,14 @@ class CommittedReport:
 
     def run_provenance(self, method: str, seed: int) -> dict:
         """The run's record in the report, blank where the report predates the record."""
+        return self.provenance_of(self.provenance, method, seed)
+
+    @staticmethod
+    def provenance_of(table: pd.DataFrame | None, method: str, seed: int) -> dict:
         blank = {"method": method, "seed": seed, **{k: "" for k in PROVENANCE}}
-        if self.provenance is None:
+        if table is None:
             return blank
-        row = self.provenance[(self.provenance.method == method) & (self.provenance.seed == str(seed))]
+        row = table[(table.method == method) & (table.seed == str(seed))]
         return {**blank, **row.iloc[0][list(PROVENANCE)].to_dict()} if len(row) else blank
 
     def _check_settings(self, raw: dict, cfg: PipelineConfig) -> None:

@@ -32,14 +32,13 @@ from __future__ import annotations
 
 import argparse
 import functools
-import json
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from analysis.budget import LATE_EPISODES, behaviour_table
-from analysis.budget_runs import CURVES_FILE, PROVENANCE_FILE
+from analysis.budget_runs import CURVES_FILE, cpu_kind, recorded_provenance
 
 BAR = 0.95  # issue 20: the last evaluation at least 0.95 of the best, mean over seeds
 
@@ -172,26 +171,9 @@ def _behaviour_verdict(curve: pd.DataFrame, behaviour: pd.DataFrame, method: str
     return f"{verdict}: {', '.join(LEARNING)} over the last {LATE_EPISODES} episodes (the base keeps no curves)"
 
 
-def _cpu(folder: Path, method: str, seed: int) -> str:
-    """The CPU kind a run was computed on: a results folder's provenance.json, a committed
-    report's budget_provenance.csv; '' where not recorded."""
-    record = folder / PROVENANCE_FILE
-    if record.exists():
-        frame = pd.read_csv(record, dtype=str, keep_default_na=False)
-        row = frame[(frame.method == method) & (frame.seed == str(seed))]
-        known = len(row) and row.cpu_model.iloc[0]
-        return f"{row.cpu_model.iloc[0]} ({row.torch_cpu_capability.iloc[0]})" if known else ""
-    path = folder / "train" / f"method~{method}" / "scenario~default" / f"seed~{seed}" / "provenance.json"
-    try:
-        numerics = json.loads(path.read_text())["numerics"]
-        return f"{numerics['cpu_model']} ({numerics['torch_cpu_capability']})"
-    except (OSError, ValueError, KeyError):
-        return ""
-
-
 def _cpu_note(base: Path, row: Path, method: str, seed: int) -> str:
     """Why two runs of the same settings may differ: the CPU kinds that computed them."""
-    mine, theirs = _cpu(row, method, seed), _cpu(base, method, seed)
+    mine, theirs = (cpu_kind(recorded_provenance(f, method, seed)) for f in (row, base))
     if mine and theirs:
         return "" if mine == theirs else f"; computed on {mine}, the base on {theirs}: float kernels differ"
     return f"; the {'base' if mine else 'row'}'s CPU kind is not recorded" if mine or theirs else ""
@@ -204,10 +186,10 @@ def retrace(base: Path, row: Path, evaluations: bool = False) -> str:
     lines = [f"| learner | seed | episodes compared | {what} of {row.name} against {base.name} |",
              "|---|---|---|---|"]
     behaviour = _report_behaviour(base)
+    episodes = int(pd.read_csv(base / "budget_stability.csv").last_episode.max()) if behaviour is not None else 0
     for method, seed in sorted(_runs(row)):
         got, ref = _training_curve(row, method, seed), _training_curve(base, method, seed)
         if got is not None and ref is None and behaviour is not None:  # a report from before curves were kept
-            episodes = int(pd.read_csv(base / "budget_stability.csv").last_episode.max())
             verdict = _behaviour_verdict(got, behaviour, method, seed, episodes)
             verdict += _cpu_note(base, row, method, seed) if verdict.startswith("differ") else ""
             lines.append(f"| {method} | {seed} | {LATE_EPISODES} | {verdict} |")
