@@ -20,8 +20,9 @@ The learner sees only arrays and shapes (:class:`AgentSpec`), never the environm
 from __future__ import annotations
 
 import copy
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Sequence
+from typing import Iterator, Sequence
 
 import numpy as np
 import torch
@@ -36,6 +37,8 @@ from algorithms.replay import Batch, ReplayBuffer
 # An action within 10% of the bound counts as saturated (a capped pre-activation of 1.5
 # still gives tanh 0.9: a near-full turn).
 SATURATION = 0.9
+# The diagnostics of one update, per seed (MADDPG.update_seeds).
+UPDATE_STATS = ("critic_loss", "actor_loss", "q_abs", "preact_abs", "saturation")
 
 
 @dataclass(frozen=True)
@@ -54,6 +57,45 @@ class AgentSpec:
     # trailing channels of the state that hold only 0 and 1 (the env's true AUV positions):
     # the replay stores them as bytes
     state_binary_channels: int = 0
+
+
+class _StatsTable:
+    """Every seed's diagnostics of one update, ``(S, len(UPDATE_STATS))``, on the learner's
+    device until first read: on CUDA a read waits for the device, so the update never reads
+    them itself and the training loop reads them once per episode."""
+
+    def __init__(self, values: torch.Tensor):
+        self.values, self.rows = values, None
+
+    def row(self, k: int) -> list[float]:
+        if self.rows is None:
+            self.rows = self.values.tolist()
+        return self.rows[k]
+
+
+class UpdateStats(Mapping):
+    """One seed's diagnostics of one update (:data:`UPDATE_STATS`), a read-only mapping of
+    floats read from the device when first looked up."""
+
+    __slots__ = ("_table", "_k")
+
+    def __init__(self, table: _StatsTable, k: int):
+        self._table, self._k = table, k
+
+    def __getitem__(self, name: str) -> float:
+        try:
+            return self._table.row(self._k)[UPDATE_STATS.index(name)]
+        except ValueError:
+            raise KeyError(name) from None
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(UPDATE_STATS)
+
+    def __len__(self) -> int:
+        return len(UPDATE_STATS)
+
+    def __repr__(self) -> str:
+        return repr(dict(self))
 
 
 def resolve_device(name: str) -> torch.device:
@@ -242,15 +284,18 @@ class MADDPG:
     def ready(self) -> bool:
         return all(len(b) >= self.cfg.batch_size for b in self.buffers)
 
-    def update(self, progress: float) -> dict[str, float]:
+    def update(self, progress: float) -> UpdateStats:
         """:meth:`update_seeds` of a learner of one seed: its diagnostics."""
         if self.n_seeds != 1:
             raise ValueError("update is for a learner of one seed; a learner of several seeds uses update_seeds")
         return self.update_seeds(progress)[0]
 
-    def update_seeds(self, progress: float) -> list[dict[str, float]]:
+    def update_seeds(self, progress: float) -> list[UpdateStats]:
         """One update of every agent of every seed on its own minibatch; ``progress`` in
-        [0, 1] anneals beta. One dict of diagnostics (as :meth:`update_on_batch`'s) per seed."""
+        [0, 1] anneals beta. One mapping of diagnostics (as :meth:`update_on_batch`'s) per seed.
+
+        Nothing here waits for the device but prioritized replay's TD errors, which its
+        priority trees (in host memory) need before the next minibatch is drawn."""
         cfg = self.cfg
         self.progress = float(progress)
         if cfg.lr_final < 1.0:
@@ -262,9 +307,11 @@ class MADDPG:
             batch = batches[0] if self.n_seeds == 1 else Batch.concat(batches)
         losses, td = self._update(batch)
         n = self.spec.n_agents
-        with record_function("priorities"):
-            for k, (buf, b) in enumerate(zip(self.buffers, batches)):
-                buf.update_priorities(b.slots, td[k * n:(k + 1) * n])
+        if any(buf.trees is not None for buf in self.buffers):
+            with record_function("priorities"):
+                td = td.cpu().numpy()
+                for k, (buf, b) in enumerate(zip(self.buffers, batches)):
+                    buf.update_priorities(b.slots, td[k * n:(k + 1) * n])
         return losses
 
     def _tensor(self, x: np.ndarray | None) -> torch.Tensor | None:
@@ -274,18 +321,25 @@ class MADDPG:
             return None
         if not x.flags.writeable or min(x.strides, default=1) <= 0:
             x = np.ascontiguousarray(x)  # broadcast (shared-minibatch) arrays
-        return torch.as_tensor(x, device=self.device)
+        return self._to_device(torch.from_numpy(x))
 
-    def update_on_batch(self, batch: Batch) -> tuple[dict[str, float], np.ndarray]:
+    def _to_device(self, t: torch.Tensor) -> torch.Tensor:
+        """A host tensor on the learner's device; to CUDA through pinned memory, so that the
+        copy does not wait for the device (pinning keeps the strides: no relayout)."""
+        if self.device.type == "cpu":
+            return t
+        return t.pin_memory().to(self.device, non_blocking=True)
+
+    def update_on_batch(self, batch: Batch) -> tuple[UpdateStats, np.ndarray]:
         """Critic, actor and target updates on given minibatches (one learner seed); returns
         the diagnostics (losses, mean |Q|, mean |pre-tanh|, share of saturated actions) and
         the TD errors."""
         if self.n_seeds != 1:
             raise ValueError("update_on_batch takes one seed's minibatches; a learner of several seeds uses update_seeds")
         losses, td = self._update(batch)
-        return losses[0], td
+        return losses[0], td.cpu().numpy()
 
-    def _update(self, batch: Batch) -> tuple[list[dict[str, float]], np.ndarray]:
+    def _update(self, batch: Batch) -> tuple[list[UpdateStats], torch.Tensor]:
         cfg, g, n, s = self.cfg, self.groups, self.spec.n_agents, self.n_seeds
         obs, next_obs = self._tensor(batch.obs), self._tensor(batch.next_obs)  # (G, B, A, *obs)
         actions, rewards = self._tensor(batch.actions), self._tensor(batch.rewards)
@@ -354,8 +408,8 @@ class MADDPG:
                 "preact_abs": pre.detach().abs().reshape(s, -1).mean(1),
                 "saturation": (mine.abs() >= SATURATION * self.actor.high).float().reshape(s, -1).mean(1),
             }
-            values = {k: v.tolist() for k, v in per_seed.items()}
-        return [{k: v[i] for k, v in values.items()} for i in range(s)], td.detach().cpu().numpy()
+            table = _StatsTable(torch.stack([per_seed[k] for k in UPDATE_STATS], dim=1))
+        return [UpdateStats(table, k) for k in range(s)], td.detach()
 
     def _own_slot(self, x: torch.Tensor) -> torch.Tensor:
         """Group ``g``'s own agent's slot of its minibatch: ``(G, B, A, ...) -> (G, B, ...)``, a view."""
@@ -400,7 +454,7 @@ class MADDPG:
         noise = np.concatenate([rng.normal(0.0, cfg.target_noise * high, (per_seed, *joint.shape[1:]))
                                 for rng in self.rngs])
         bound = cfg.target_noise_clip * high
-        noise = torch.as_tensor(np.clip(noise, -bound, bound), dtype=joint.dtype, device=joint.device)
+        noise = self._to_device(torch.from_numpy(np.clip(noise, -bound, bound)).to(joint.dtype))
         return (joint + noise).clamp(-high, high)
 
     @torch.no_grad()

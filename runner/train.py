@@ -240,7 +240,7 @@ def train_learners(
                 row.update(periodic_evaluation(policies[k].refreshed(), env_cfg, cfg.eval_episodes))
                 score = row[f"eval_{SELECTION_METRIC}"]
                 if best[k]["score"] is None or score > best[k]["score"]:  # the earliest evaluation wins a tie
-                    actor = {n: t.detach().clone() for n, t in learner.policy_state_dict(k)["actor"].items()}
+                    actor = {n: t.detach().cpu().clone() for n, t in learner.policy_state_dict(k)["actor"].items()}
                     best[k] = {"episode": ep, "score": score, "actor": actor}
             row["wall_s"] = (time.perf_counter() - started) / len(seeds)  # each seed's share of the step
             curves[k].append(row)
@@ -338,6 +338,7 @@ class LearnedPolicy:
 
     @torch.no_grad()
     def act(self, obs: dict) -> dict:
-        x = torch.as_tensor(stack_obs(self.env, obs), dtype=torch.float32)[:, None]
-        a = self.actor(x)[:, 0].numpy().astype(np.float64)
+        device = next(self.actor.parameters()).device  # a learner's actor in training may sit on CUDA
+        x = torch.as_tensor(stack_obs(self.env, obs), dtype=torch.float32, device=device)[:, None]
+        a = self.actor(x)[:, 0].cpu().numpy().astype(np.float64)
         return {n: a[i] for i, n in enumerate(self.env.possible_agents)}

@@ -648,3 +648,55 @@ def test_the_critic_update_skips_the_observations_gradient_bit_for_bit():
         grads.append([p.grad.clone() for p in critic.parameters()])
     for fast, plain in zip(*grads, strict=True):
         assert torch.equal(fast, plain)
+
+
+# -- the update never waits for the device (issue 22's GPU path) -----------------------------
+
+# What reads a tensor's values on the host, and so waits for a CUDA device to finish.
+HOST_READS = ("cpu", "numpy", "item", "tolist", "__float__", "__int__", "__bool__")
+
+
+def _count_host_reads(monkeypatch, learner) -> list[str]:
+    """The host reads of tensors in an update, those of the replay's gather (host tensors,
+    in host memory whatever the device) left out."""
+    reads: list[str] = []
+    gathering = [False]
+    for name in HOST_READS:
+        original = getattr(torch.Tensor, name)
+
+        def counted(self, *args, _original=original, _name=name, **kwargs):
+            if not gathering[0]:
+                reads.append(_name)
+            return _original(self, *args, **kwargs)
+
+        monkeypatch.setattr(torch.Tensor, name, counted)
+    for buf in learner.buffers:
+        def sample(*args, _sample=buf.sample, **kwargs):
+            gathering[0] = True
+            try:
+                return _sample(*args, **kwargs)
+            finally:
+                gathering[0] = False
+
+        monkeypatch.setattr(buf, "sample", sample)
+    return reads
+
+
+@pytest.mark.parametrize("method, expected", [("cmaddpg", []), ("maddpg", []),
+                                              ("per_cmaddpg", ["cpu", "numpy"])])
+def test_an_update_reads_nothing_back_but_prioritized_replays_td_errors(method, expected, monkeypatch):
+    learner = _filled_learner(method, seed=[0, 1] if method == "cmaddpg" else 0)
+    if learner.n_seeds > 1:  # every seed's replay
+        for buf in learner.buffers[1:]:
+            buf.load_state_dict(learner.buffer.state_dict())
+    learner.update_seeds(0.5)  # compiled pooling, first allocations
+    reads = _count_host_reads(monkeypatch, learner)
+    stats = learner.update_seeds(0.5)
+    assert reads == expected  # PER's priority trees live in host memory: one copy of the TD errors
+    monkeypatch.undo()
+    # the diagnostics are read when looked at, once for every seed
+    assert set(stats[0]) == {"critic_loss", "actor_loss", "q_abs", "preact_abs", "saturation"}
+    assert all(isinstance(v, float) and np.isfinite(v) for s in stats for v in s.values())
+    assert dict(stats[-1]) == {k: stats[-1][k] for k in stats[-1]}
+    with pytest.raises(KeyError):
+        stats[0]["no such statistic"]

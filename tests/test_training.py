@@ -197,3 +197,20 @@ def test_tensorboard_logs_every_curve_column_of_both_learner_kinds(tmp_path):
     rew = ppo.Scalars("rollout/ep_rew_mean")  # the same tag and axis as the MADDPG family's
     assert [e.step for e in rew] == [20, 40]
     assert [e.value for e in rew] == pytest.approx((ppo_curve.team_return / 2).tolist())
+
+
+def test_the_device_benchmark_steps_every_batched_seed(tmp_path):
+    """scripts/bench_device.py (issue 22's device mode) on the CPU: each timed step of a learner
+    of S seeds stores one transition in every seed's replay and updates them all."""
+    import numpy as np
+
+    from scripts.bench_device import filled_learner, full_stepper, timed_ms
+
+    cfg = _cfg(batch_size=8)
+    learner, envs, obs = filled_learner(cfg, n_agents=3, n_seeds=2)
+    assert [len(b) for b in learner.buffers] == [16, 16] and obs.shape == (2, 3, *learner.spec.obs_shape)
+    start = obs.copy()
+    ms = timed_ms(full_stepper(learner, envs, obs), torch.device("cpu"), steps=2, warmup=1)
+    assert ms > 0 and learner.updates == 3
+    assert [len(b) for b in learner.buffers] == [19, 19]
+    assert not np.array_equal(obs, start)  # the steppers' envs moved on
