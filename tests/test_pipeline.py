@@ -23,7 +23,8 @@ from baselines.heuristics import HEURISTICS as HEURISTIC_METHODS
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = ["config/config.yaml", "config/tiny.yaml", "config/paper.yaml", "config/budget.yaml", "config/budget_lr.yaml",
-           "config/budget_avg.yaml", "config/budget_lr_avg.yaml", "config/budget_fit.yaml", "config/ablations.yaml"]
+           "config/budget_avg.yaml", "config/budget_lr_avg.yaml", "config/budget_lr_slowavg.yaml", "config/budget_fit.yaml",
+           "config/ablations.yaml"]
 
 
 def test_committed_schema_matches_the_python_configs():
