@@ -702,28 +702,33 @@ def test_budget_rows_retrace_a_rerun_against_a_committed_report(tmp_path):
 
 def test_budget_rows_retrace_against_a_report_that_kept_only_its_behaviour_table(tmp_path):
     """The second row's report predates committed curves: the fourth row's runs (the same
-    learning, another deployed policy) are checked against its behaviour table, exactly. Those
-    trained on the second row's CPU kind (PER-CMADDPG seeds 0 and 1) retrace it; the others,
-    trained on another kind, differ, and the line says whose kind is unknown."""
+    learning, another deployed policy) are checked against its behaviour table, exactly. Runs
+    of the row recorded on another CPU kind than the second row's differ, and the line says whose
+    kind is unknown; a base holding the row's own behaviour table is retraced by every run,
+    and one changed number in it is found."""
     module = _compare_budget_rows()
     base, row = ROOT / "reports/reference/budget_lr", ROOT / "reports/reference/budget_lr_avg"
-    lines = module.retrace(base, row).splitlines()[2:]
     kinds = pd.read_csv(row / "budget_provenance.csv", dtype=str, keep_default_na=False)
-    same_kind = set(kinds[kinds.cpu_model == ""][["method", "seed"]].itertuples(index=False, name=None))
-    assert same_kind == {("per_cmaddpg", "0"), ("per_cmaddpg", "1")}  # recorded before provenance was kept
-    for r in lines:
-        if tuple(r.split(" | ")[:2]) in {(f"| {m}", s) for m, s in same_kind}:
-            assert r.endswith("| 50 | identical: q, collected, q_bias, saturation over the last 50 episodes "
-                              "(the base keeps no curves) |")
+    unrecorded = set(kinds[kinds.cpu_model == ""][["method", "seed"]].itertuples(index=False, name=None))
+    # only the two runs committed before provenance was kept, trained on the second row's machine
+    assert unrecorded <= {("per_cmaddpg", "0"), ("per_cmaddpg", "1")}
+    identical = ("| 50 | identical: q, collected, q_bias, saturation over the last 50 episodes "
+                 "(the base keeps no curves) |")
+    for r in module.retrace(base, row).splitlines()[2:]:
+        if tuple(r.split(" | ")[:2]) in {(f"| {m}", s) for m, s in unrecorded}:
+            assert r.endswith(identical)
         else:
             assert "| 50 | differ in " in r and r.endswith("; the base's CPU kind is not recorded |")
-    changed = tmp_path / "budget_lr"
-    changed.mkdir()
-    frame = pd.read_csv(base / "budget_behaviour.csv")
+    own = tmp_path / "budget_lr"
+    own.mkdir()
+    for name in ("budget_behaviour.csv", "budget_stability.csv"):
+        (own / name).write_bytes((row / name).read_bytes())
+    lines = module.retrace(own, row).splitlines()[2:]
+    assert len(lines) == len(module._runs(row)) >= 10 and all(r.endswith(identical) for r in lines)
+    frame = pd.read_csv(own / "budget_behaviour.csv")
     frame.loc[(frame.method == "per_cmaddpg") & (frame.seed == 1), "saturation"] += 1e-12
-    frame.to_csv(changed / "budget_behaviour.csv", index=False)
-    (changed / "budget_stability.csv").write_bytes((base / "budget_stability.csv").read_bytes())
-    assert "| per_cmaddpg | 1 | 50 | differ in saturation: " in module.retrace(changed, row)
+    frame.to_csv(own / "budget_behaviour.csv", index=False)
+    assert "| per_cmaddpg | 1 | 50 | differ in saturation: " in module.retrace(own, row)
     # each side's CPU kind, where its report keeps it: why two runs of one setting differ
     rerun = tmp_path / "budget_lr_avg"
     rerun.mkdir()
@@ -731,11 +736,11 @@ def test_budget_rows_retrace_against_a_report_that_kept_only_its_behaviour_table
     kinds = pd.DataFrame({"method": "per_cmaddpg", "seed": [0, 1], "git_commit": "abc", "cpu_model": "AMD EPYC",
                           "torch_cpu_capability": "AVX2", "numpy_simd": "X86_V3", "threads": 1})
     kinds.to_csv(rerun / "budget_provenance.csv", index=False)
-    line = next(r for r in module.retrace(changed, rerun).splitlines() if r.startswith("| per_cmaddpg | 1 |"))
+    line = next(r for r in module.retrace(own, rerun).splitlines() if r.startswith("| per_cmaddpg | 1 |"))
     assert line.endswith("(the base keeps no curves); the base's CPU kind is not recorded |")
-    kinds.assign(cpu_model="Intel Xeon", torch_cpu_capability="AVX512").to_csv(changed / "budget_provenance.csv",
+    kinds.assign(cpu_model="Intel Xeon", torch_cpu_capability="AVX512").to_csv(own / "budget_provenance.csv",
                                                                              index=False)
-    line = next(r for r in module.retrace(changed, rerun).splitlines() if r.startswith("| per_cmaddpg | 1 |"))
+    line = next(r for r in module.retrace(own, rerun).splitlines() if r.startswith("| per_cmaddpg | 1 |"))
     assert line.endswith("; computed on AMD EPYC (AVX2), the base on Intel Xeon (AVX512): float kernels differ |")
 
 
