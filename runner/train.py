@@ -299,6 +299,7 @@ class LearnedPolicy:
         policy = cls.__new__(cls)
         policy.learner, policy.method, policy.k = learner, method, k
         policy.spec, policy.actor = learner.spec, learner.seed_actor(k)
+        policy.device = learner.device  # the learner's actor acts where it sits (CUDA, say)
         return policy
 
     def refreshed(self) -> "LearnedPolicy":
@@ -323,6 +324,7 @@ class LearnedPolicy:
                                   cfg.hidden, self.spec.act_high, cfg.channels_last,
                                   pose_dim=cfg.pose_numbers(self.spec.pose_channels))
         self.actor.load_state_dict(payload["policy"]["actor"])
+        self.device = torch.device("cpu")
         self.env_cfg = payload["env"]
 
     def reset(self, env, seed: int | None = None) -> None:
@@ -338,7 +340,6 @@ class LearnedPolicy:
 
     @torch.no_grad()
     def act(self, obs: dict) -> dict:
-        device = next(self.actor.parameters()).device  # a learner's actor in training may sit on CUDA
-        x = torch.as_tensor(stack_obs(self.env, obs), dtype=torch.float32, device=device)[:, None]
+        x = torch.as_tensor(stack_obs(self.env, obs), dtype=torch.float32, device=self.device)[:, None]
         a = self.actor(x)[:, 0].cpu().numpy().astype(np.float64)
         return {n: a[i] for i, n in enumerate(self.env.possible_agents)}

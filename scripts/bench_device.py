@@ -10,12 +10,12 @@ unless overridden), each seed's replay filled with random-action transitions of 
 timed over ``--updates`` steps after a warm-up: the update alone (every agent of every seed on
 its own minibatch) and the full training step (every seed's env step, acting, storing, the
 update). On CUDA the clock waits for the device (``torch.cuda.synchronize``) before it starts
-and stops, so queued kernels are counted. Prints ms per step, ms per seed-step, and the
-projected hours of ``S`` paper-scale runs (1000 x 500 steps each) done together; with
-``--record``, also writes them with the device's name. The update reads nothing back from the
-device but prioritized replay's TD errors (``tests/test_learner.py`` checks it), so
-``per_maddpg`` and ``per_cmaddpg`` wait for the device once per update and the uniform methods
-never do.
+and stops, so queued kernels are counted. Prints ms per step, ms per seed-step, the
+megabytes of minibatches an update copies to the device, and the projected hours of ``S``
+paper-scale runs (1000 x 500 steps each) done together; with ``--record``, also writes them
+with the device's name. The update reads nothing back from the device but prioritized
+replay's TD errors (``tests/test_learner.py`` checks it), so ``per_maddpg`` and ``per_cmaddpg``
+wait for the device once per update and the uniform methods never do.
 """
 
 from __future__ import annotations
@@ -121,13 +121,15 @@ def main() -> None:
     rows = []
     for s in args.seeds:
         learner, envs, obs = filled_learner(cfg, args.agents, s)
+        batch = learner.buffer.sample(learner.rng, cfg.batch_size, beta=0.5)
+        moved = s * sum(a.nbytes for f, a in batch._asdict().items() if f != "slots" and a is not None) / 1e6
         update = timed_ms(lambda: learner.update_seeds(0.5), device, args.updates)
         full = timed_ms(full_stepper(learner, envs, obs), device, args.updates)
         hours = full * 1000 * 500 / 3.6e6
         rows.append({"seeds": s, "update_ms": update, "full_step_ms": full, "full_step_ms_per_seed": full / s,
-                     "paper_scale_hours_for_all_seeds": hours})
+                     "paper_scale_hours_for_all_seeds": hours, "minibatch_mb_to_device": moved})
         print(f"S={s:3d}: update {update:8.1f} ms | full step {full:8.1f} ms ({full / s:7.1f} ms per seed) | "
-              f"{s} paper-scale runs together {hours:6.1f} h", flush=True)
+              f"{s} paper-scale runs together {hours:6.1f} h | minibatches {moved:.1f} MB per update", flush=True)
         del learner, envs
         if device.type == "cuda":
             torch.cuda.empty_cache()
