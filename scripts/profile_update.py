@@ -8,12 +8,14 @@ phase's milliseconds per update and share. Usage::
 
     python scripts/profile_update.py [--agents 6] [--batch 256] [--updates 20] [--threads 1]
                                      [--method per_cmaddpg] [--learner KEY=VALUE ...] [--env KEY=VALUE ...]
-                                     [--bf16-rounds 3]
+                                     [--bf16-rounds 3] [--ops 15]
 
 With ``--bf16-rounds R`` it also times the update under ``torch.autocast`` to bfloat16
 (which uses AMX or AVX512-BF16 where the CPU has them) against float32, in ``R`` interleaved
 blocks of ``--updates`` updates on the same learner: what lower-precision arithmetic would
 buy. It changes the numbers the learner computes, so it is a measurement, not an option.
+With ``--ops N`` it also prints torch's ``N`` operators of most self time over the profiled
+updates (which kernels, across phases, the time is spent in).
 """
 
 from __future__ import annotations
@@ -46,6 +48,7 @@ def main() -> None:
     parser.add_argument("--learner", nargs="*", metavar="KEY=VALUE", default=[])
     parser.add_argument("--env", nargs="*", metavar="KEY=VALUE", default=[])
     parser.add_argument("--bf16-rounds", type=int, default=0, help="also time bf16 autocast against float32")
+    parser.add_argument("--ops", type=int, default=0, help="also print the N operators of most self CPU time")
     args = parser.parse_args()
     from scripts.bench_learner import _fill  # the benchmark's own replay filler
 
@@ -75,8 +78,24 @@ def main() -> None:
         print(f"| {phase} | {ms:.1f} | {ms / plain:.0%} |")
     rest = plain - sum(totals.values())
     print(f"| rest (diagnostics, glue) | {rest:.1f} | {rest / plain:.0%} |")
+    if args.ops:
+        print(top_operators(prof, args.updates, args.ops))
     if args.bf16_rounds:
         print(bf16_against_fp32(learner, args.updates, args.bf16_rounds))
+
+
+def top_operators(prof, updates: int, n: int) -> str:
+    """The ``n`` torch operators of most self CPU time, in ms per update and share of the
+    profiled total (a phase's own self time is the Python between its operators)."""
+    ops = list(prof.key_averages())
+    total = sum(e.self_cpu_time_total for e in ops)
+    ops.sort(key=lambda e: e.self_cpu_time_total, reverse=True)
+    lines = ["| operator | calls per update | self ms per update | share of the profiled update |", "|---|---|---|---|"]
+    for e in ops[:n]:
+        name = e.key if len(e.key) <= 40 else e.key[:37] + "..."  # compiled graphs' names are hashes
+        lines.append(f"| `{name}` | {e.count / updates:g} | {e.self_cpu_time_total / 1e3 / updates:.1f} | "
+                     f"{e.self_cpu_time_total / total:.0%} |")
+    return "\n".join(lines)
 
 
 def bf16_against_fp32(learner: MADDPG, updates: int, rounds: int) -> str:
