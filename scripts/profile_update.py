@@ -66,18 +66,22 @@ def main() -> None:
         learner.update(progress=0.5)
     plain = (time.perf_counter() - start) / args.updates * 1e3
     with profile(activities=[ProfilerActivity.CPU]) as prof:
+        start = time.perf_counter()
         for _ in range(args.updates):
             learner.update(progress=0.5)
+        profiled = (time.perf_counter() - start) / args.updates * 1e3
     totals = {e.key: e.cpu_time_total / 1e3 / args.updates for e in prof.key_averages() if e.key in PHASES}
+    # shares are of the profiled update (the profiler's own cost falls on every phase), so
+    # that the phases and the rest add up to it; the unprofiled time is the one to quote
     print(f"{args.method}, {args.agents} AUVs, batch {args.batch}, {args.threads} thread(s), torch {torch.__version__}; "
-          f"one update {plain:.1f} ms unprofiled")
-    print("| phase | ms per update | share |")
+          f"one update {plain:.1f} ms unprofiled, {profiled:.1f} ms profiled")
+    print("| phase | ms per update, profiled | share |")
     print("|---|---|---|")
     for phase in PHASES:
         ms = totals.get(phase, 0.0)
-        print(f"| {phase} | {ms:.1f} | {ms / plain:.0%} |")
-    rest = plain - sum(totals.values())
-    print(f"| rest (diagnostics, glue) | {rest:.1f} | {rest / plain:.0%} |")
+        print(f"| {phase} | {ms:.1f} | {ms / profiled:.0%} |")
+    rest = profiled - sum(totals.values())
+    print(f"| rest (diagnostics, glue) | {rest:.1f} | {rest / profiled:.0%} |")
     if args.ops:
         print(top_operators(prof, args.updates, args.ops))
     if args.bf16_rounds:
