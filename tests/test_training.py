@@ -214,3 +214,25 @@ def test_the_device_benchmark_steps_every_batched_seed(tmp_path):
     assert ms > 0 and learner.updates == 3
     assert [len(b) for b in learner.buffers] == [19, 19]
     assert not np.array_equal(obs, start)  # the steppers' envs moved on
+
+
+def test_the_update_profile_lists_the_operators_of_most_self_time_first():
+    """scripts/profile_update.py --ops: which kernels an update spends its time in, the
+    heaviest first, each as a share of everything profiled."""
+    from torch.profiler import ProfilerActivity, profile, record_function
+
+    from scripts.profile_update import top_operators
+
+    a, b = torch.randn(256, 256), torch.randn(8, 8)
+    with profile(activities=[ProfilerActivity.CPU]) as prof:
+        for _ in range(2):
+            with record_function("target_actors"):
+                for _ in range(20):
+                    a @ a
+                b + b
+    table = top_operators(prof, updates=2, n=2).splitlines()
+    assert len(table) == 4  # header, rule, two operators
+    first = table[2].split("|")
+    assert first[1].strip() == "`aten::mm`" and float(first[2]) == 20  # calls per update
+    shares = [float(row.split("|")[4].strip().rstrip("%")) for row in table[2:]]
+    assert shares == sorted(shares, reverse=True) and sum(shares) <= 100
