@@ -1,4 +1,6 @@
 batch_seeds: false
+carry:
+- reports/reference/{name}
 checkpoint_every: 5
 eval_episodes: 20
 evaluate_best: true
