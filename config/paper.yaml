@@ -25,9 +25,10 @@ learner:
   eval_interval: 10
   noise_final: 0.2      # ours: exploration noise 0.5 -> 0.1 of the turn limit (the budget study, docs/model.md)
   lr_final: 0.1         # ours: learning rates 1e-3 -> 1e-4 over training (the budget study's second row, docs/model.md)
-  policy_average: 0.0002  # ours: the deployed policy a moving average of the actor over one evaluation interval
-                          # (5,000 updates, 10 episodes at an update every step; the budget study's fourth row
-                          # used 0.001 at an update every 5 steps, the same 10 episodes: docs/model.md)
+  policy_average: 0.00006  # ours: the deployed policy a moving average of the actor over about 33 episodes
+                           # (16,700 updates at an update every step; the budget study's fifth row used 0.0003
+                           # at an update every 5 steps, the same 33 episodes, and held every learner's bar:
+                           # docs/model.md, "The fifth row's 14 runs, and the decision")
 ppo:
   episodes: 1000
 sensitivity:
