@@ -61,15 +61,9 @@ def main() -> None:
     _fill(learner, env, 2 * args.batch)
     for _ in range(5):  # compiled kernels, oneDNN primitive caches, allocations
         learner.update(progress=0.5)
-    start = time.perf_counter()
-    for _ in range(args.updates):
-        learner.update(progress=0.5)
-    plain = (time.perf_counter() - start) / args.updates * 1e3
+    plain = ms_per_update(learner, args.updates)
     with profile(activities=[ProfilerActivity.CPU]) as prof:
-        start = time.perf_counter()
-        for _ in range(args.updates):
-            learner.update(progress=0.5)
-        profiled = (time.perf_counter() - start) / args.updates * 1e3
+        profiled = ms_per_update(learner, args.updates)
     totals = {e.key: e.cpu_time_total / 1e3 / args.updates for e in prof.key_averages() if e.key in PHASES}
     # shares are of the profiled update (the profiler's own cost falls on every phase), so
     # that the phases and the rest add up to it; the unprofiled time is the one to quote
@@ -102,17 +96,19 @@ def top_operators(prof, updates: int, n: int) -> str:
     return "\n".join(lines)
 
 
+def ms_per_update(learner: MADDPG, updates: int, bf16: bool = False) -> float:
+    """Milliseconds per update over a block of ``updates``, optionally under bf16 autocast."""
+    start = time.perf_counter()
+    for _ in range(updates):
+        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
+            learner.update(progress=0.5)
+    return (time.perf_counter() - start) / updates * 1e3
+
+
 def bf16_against_fp32(learner: MADDPG, updates: int, rounds: int) -> str:
     """Milliseconds per update in float32 and under bf16 autocast, interleaved blocks."""
-    def block(bf16: bool) -> float:
-        start = time.perf_counter()
-        for _ in range(updates):
-            with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
-                learner.update(progress=0.5)
-        return (time.perf_counter() - start) / updates * 1e3
-
-    block(True)  # bf16 kernels' primitive caches
-    pairs = [(block(False), block(True)) for _ in range(rounds)]
+    ms_per_update(learner, updates, bf16=True)  # bf16 kernels' primitive caches
+    pairs = [(ms_per_update(learner, updates), ms_per_update(learner, updates, bf16=True)) for _ in range(rounds)]
     fp32, bf16 = (sorted(p[i] for p in pairs)[len(pairs) // 2] for i in (0, 1))
     return (f"float32 {fp32:.1f} ms, bf16 autocast {bf16:.1f} ms per update (median of {rounds} interleaved "
             f"blocks of {updates}): {fp32 / bf16:.2f}x; per block: "
