@@ -103,6 +103,10 @@ class LearnerConfig(fieldspec.Config):
     threads: int = spec(2, "torch intra-op threads (results are bit-identical only at a fixed count)", minimum=1)
     device: str = spec("cpu", "torch device: cpu, or cuda when asked and available", enum=("cpu", "cuda"))
     channels_last: bool = spec(True, "channels-last layout for the batched convolutions", source="ours")
+    conv_apart: bool = spec(True, "each agent's convolutions as their own ungrouped calls instead of one grouped "
+                                  "call over the agents (the same parameters and function; oneDNN's grouped CPU "
+                                  "kernel is slow at a few channels per group: python -m scripts.bench_conv_apart)",
+                            source="ours")
     compile_pooling: bool = spec(True, "torch.compile the pooling, ReLU and flatten of the update's passes that "
                                        "need no gradient (exact operations: the numbers equal eager ones; eager, "
                                        "with a warning, where compiling fails)", source="ours")

@@ -21,6 +21,9 @@ from torch.nn import functional as F
 # max-pool 3x3 s1 p1, flatten. ReLU is monotone, so ReLU-then-pool equals pool-then-ReLU;
 # the code pools first, which applies ReLU to a quarter of the elements after the first pool.
 CONV_CHANNELS = (16, 32)
+# conv_apart runs the groups one after another only for at least this many samples a group:
+# acting (one sample a group) pays more in per-call overhead than the ungrouped kernel saves
+APART_MIN_SAMPLES = 32
 
 
 class PaperCNN(nn.Module):
@@ -205,26 +208,55 @@ class BatchedPaperCNN(nn.Module):
     compiled (:class:`_CompiledOnUse`): eager ``max_pool2d`` on CPU always also computes
     the argmax indices only its backward reads (``scripts/bench_kernels.py`` times both).
     Passes that need a gradient stay eager.
+
+    With ``apart`` set, each group's convolutions run as their own ungrouped calls on that
+    group's slice of the stacked weights (``LearnerConfig.conv_apart``): the same parameters
+    and function. oneDNN's grouped kernel for a few channels per group is slow on CPU; the
+    ungrouped one computes the same sums faster (``python -m scripts.bench_conv_apart``).
+    Passes of fewer than :data:`APART_MIN_SAMPLES` samples a group (acting) stay grouped.
     """
 
-    def __init__(self, groups: int, in_channels: int, channels_last: bool = True, compiled: bool = False):
+    def __init__(self, groups: int, in_channels: int, channels_last: bool = True, compiled: bool = False,
+                 apart: bool = False):
         super().__init__()
         c1, c2 = CONV_CHANNELS
         self.groups = groups
         self.conv1 = nn.Conv2d(groups * in_channels, groups * c1, 3, padding=1, groups=groups)
         self.conv2 = nn.Conv2d(groups * c1, groups * c2, 3, padding=1, groups=groups)
-        self.channels_last, self.compiled = channels_last, compiled
+        self.channels_last, self.compiled, self.apart = channels_last, compiled, apart
         if channels_last:
             self.to(memory_format=torch.channels_last)
 
+    def _no_gradient(self, x: torch.Tensor) -> bool:
+        """Whether pooling may run compiled on this first convolution's output."""
+        return self.compiled and not x.requires_grad and x.device.type == "cpu"
+
+    def _forward_apart(self, x: torch.Tensor) -> torch.Tensor:
+        """The groups one after another: ``(G, N, C, H, W) -> (G, N, F)``."""
+        (c1, c2), (w1, b1, w2, b2) = CONV_CHANNELS, (self.conv1.weight, self.conv1.bias, self.conv2.weight,
+                                                       self.conv2.bias)
+        features = []
+        for k in range(x.shape[0]):
+            xk = x[k]
+            if self.channels_last:  # (N, H, W, C) memory; a group's frames are a strided view of the stack's
+                xk = _wide_contiguous(xk.permute(0, 2, 3, 1)).permute(0, 3, 1, 2)
+            y = F.conv2d(xk, w1[k * c1:(k + 1) * c1], b1[k * c1:(k + 1) * c1], padding=1)
+            compiled = self._no_gradient(y)
+            y = (_compiled_pool_relu if compiled else _pool_relu)(y)
+            y = F.conv2d(y, w2[k * c2:(k + 1) * c2], b2[k * c2:(k + 1) * c2], padding=1)
+            features.append((_compiled_pool_relu_flatten if compiled else _pool_relu_flatten)(y, 1)[:, 0])
+        return torch.stack(features)
+
     def forward(self, x: torch.Tensor) -> torch.Tensor:
+        if self.apart and x.shape[1] >= APART_MIN_SAMPLES:
+            return self._forward_apart(x)
         g, n, c, h, w = x.shape
         if self.channels_last:  # at most one copy, straight into (N, H, W, G*C) memory
             x = _wide_contiguous(x.permute(1, 3, 4, 0, 2)).view(n, h, w, g * c).permute(0, 3, 1, 2)
         else:
             x = x.transpose(0, 1).reshape(n, g * c, h, w)
         x = self.conv1(x)
-        if self.compiled and not x.requires_grad and x.device.type == "cpu":
+        if self._no_gradient(x):
             x = _compiled_pool_relu_flatten(self.conv2(_compiled_pool_relu(x)), g)
         else:
             x = _pool_relu_flatten(self.conv2(_pool_relu(x)), g)

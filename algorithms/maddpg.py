@@ -186,8 +186,8 @@ class MADDPG:
     def _actor(self, groups: int) -> BatchedActor:
         cfg, spec = self.cfg, self.spec
         return self._small_last_layer(BatchedActor(groups, cfg.encoder, spec.obs_shape, spec.act_dim, cfg.hidden,
-                                                   spec.act_high, cfg.channels_last,
-                                                   pose_dim=self.pose_dim).to(self.device))
+                                                   spec.act_high, cfg.channels_last, pose_dim=self.pose_dim,
+                                                   conv_apart=cfg.conv_apart).to(self.device))
 
     def critic_extra_width(self) -> int:
         """Numbers the critic reads beside its encoder's features (:meth:`_critic_extra`)."""
@@ -204,7 +204,7 @@ class MADDPG:
         cfg, spec = self.cfg, self.spec
         return self._small_last_layer(BatchedCritic(
             groups, cfg.encoder, spec.n_agents, self.map_shape, spec.state_shape, spec.act_dim, cfg.hidden,
-            cfg.channels_last, cfg.compile_pooling, self.critic_extra_width()).to(self.device))
+            cfg.channels_last, cfg.compile_pooling, self.critic_extra_width(), cfg.conv_apart).to(self.device))
 
     def _critic_extra(self, obs: torch.Tensor, pose: torch.Tensor | None) -> torch.Tensor | None:
         """What the critic reads beside its encoder's features, ``(G, B, extra)``, from the

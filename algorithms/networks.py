@@ -30,13 +30,13 @@ def _flat(shape: Sequence[int]) -> int:
 
 
 def _encoder(kind: str, image_shape, flat_shape, groups: int | None = None,
-             channels_last: bool = True, compiled: bool = False) -> tuple[nn.Module | None, int]:
+             channels_last: bool = True, compiled: bool = False, apart: bool = False) -> tuple[nn.Module | None, int]:
     """The encoder and its output width: the paper's CNN on ``image_shape`` (batched over
     ``groups`` agents when given), or a flatten of ``flat_shape`` (``None`` when batched, which
     flattens in ``forward``)."""
     if kind == "cnn":
         cnn = (PaperCNN(image_shape[0]) if groups is None
-               else BatchedPaperCNN(groups, image_shape[0], channels_last, compiled))
+               else BatchedPaperCNN(groups, image_shape[0], channels_last, compiled, apart))
         return cnn, cnn_features(image_shape[1], image_shape[2])
     return (nn.Flatten() if groups is None else None), _flat(flat_shape)
 
@@ -105,11 +105,11 @@ class BatchedActor(nn.Module):
     takes either the whole observation or its maps and pose apart."""
 
     def __init__(self, groups: int, encoder: str, obs_shape, act_dim: int, hidden: int, high: float,
-                 channels_last: bool = True, compiled: bool = False, pose_dim: int = 0):
+                 channels_last: bool = True, compiled: bool = False, pose_dim: int = 0, conv_apart: bool = False):
         super().__init__()
         self.high, self.pose_dim = high, pose_dim
         maps = (obs_shape[0] - pose_dim, *obs_shape[1:]) if pose_dim else tuple(obs_shape)
-        self.cnn, feat = _encoder(encoder, maps, maps, groups, channels_last, compiled)
+        self.cnn, feat = _encoder(encoder, maps, maps, groups, channels_last, compiled, conv_apart)
         self.feature_shape = cnn_feature_shape(*maps[1:]) if self.cnn is not None else None
         self.head = BatchedMLP(groups, [feat + pose_dim, hidden, hidden, act_dim])
 
@@ -165,9 +165,11 @@ class BatchedCritic(nn.Module):
     agent's pose; for the MLP critic with vector poses, the poses beside the maps)."""
 
     def __init__(self, groups: int, encoder: str, n_agents: int, obs_shape, state_shape, act_dim: int,
-                 hidden: int, channels_last: bool = True, compiled: bool = False, extra: int = 0):
+                 hidden: int, channels_last: bool = True, compiled: bool = False, extra: int = 0,
+                 conv_apart: bool = False):
         super().__init__()
-        self.cnn, feat = _encoder(encoder, state_shape, (n_agents, *obs_shape), groups, channels_last, compiled)
+        self.cnn, feat = _encoder(encoder, state_shape, (n_agents, *obs_shape), groups, channels_last, compiled,
+                                  conv_apart)
         self.feature_shape = cnn_feature_shape(*state_shape[1:]) if self.cnn is not None else None
         self.extra = extra
         self.head = BatchedMLP(groups, [feat + extra + n_agents * act_dim, hidden, hidden, 1])

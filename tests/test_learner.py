@@ -246,6 +246,45 @@ def test_target_actor_chunking_does_not_change_the_update():
     assert np.allclose(tds[0], tds[2], atol=1e-6) and np.allclose(tds[1], tds[2], atol=1e-6)
 
 
+@pytest.mark.parametrize("channels_last", [True, False])
+def test_convolutions_apart_compute_the_grouped_function_and_gradients(channels_last):
+    """conv_apart runs each group's convolutions as their own calls on that group's slice of
+    the same parameters: outputs and every gradient match the one grouped call (equal to
+    rounding; on the AMD EPYC bit for bit, which scripts/bench_conv_apart.py reports)."""
+    from algorithms.layers import APART_MIN_SAMPLES, BatchedPaperCNN
+
+    torch.manual_seed(0)
+    grouped = BatchedPaperCNN(3, 5, channels_last=channels_last)
+    apart = copy.deepcopy(grouped)
+    apart.apart = True
+    for n in (APART_MIN_SAMPLES - 1, APART_MIN_SAMPLES + 8):  # below the threshold it stays grouped
+        frames = torch.randn(n, 7, 7, 3, 5).permute(3, 0, 4, 1, 2)  # (G, N, C, H, W), as the replay hands out
+        outs = []
+        for cnn in (grouped, apart):
+            cnn.zero_grad()
+            out = cnn(frames)
+            (out * torch.linspace(-1, 1, out.shape[-1])).sum().backward()
+            outs.append((out.detach(), [p.grad.clone() for p in cnn.parameters()]))
+        assert outs[0][0].shape == outs[1][0].shape == (3, n, 32 * 3 * 3)
+        assert torch.allclose(outs[0][0], outs[1][0], rtol=1e-5, atol=1e-6)
+        for g0, g1 in zip(outs[0][1], outs[1][1]):
+            assert torch.allclose(g0, g1, rtol=1e-5, atol=1e-5)
+    with torch.no_grad():  # the passes without a gradient, compiled pooling or not
+        frames = torch.randn(3, 40, 5, 7, 7)
+        assert torch.allclose(grouped(frames), apart(frames), rtol=1e-5, atol=1e-6)
+
+
+def test_convolutions_apart_leave_the_update_unchanged():
+    torch.set_num_threads(1)
+    runs = []
+    for apart in (False, True):
+        learner = _filled_learner("per_cmaddpg", n=3, conv_apart=apart)
+        tds = [learner.update_on_batch(learner.buffer.sample(np.random.default_rng(20 + k), 40))[1] for k in range(3)]
+        runs.append(tds + [p.detach().numpy() for p in (*learner.actor.parameters(), *learner.critic.parameters())])
+    for a, b in zip(*runs):
+        assert np.allclose(a, b, rtol=1e-4, atol=1e-5)
+
+
 def _three_updates(learner):
     tds = [learner.update_on_batch(learner.buffer.sample(np.random.default_rng(20 + k), 16))[1] for k in range(3)]
     return tds, [p.detach().clone() for p in learner.actor.parameters()]
