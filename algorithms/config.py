@@ -89,9 +89,12 @@ class LearnerConfig(fieldspec.Config):
                                   "pose planes as numbers: enough to tell whose action is whose, 25x fewer inputs)",
                            source="ours", enum=("all", "pose"))
     pose_input: str = spec("planes", "how the networks read the pose planes of an observation (AgentSpec."
-                                     "pose_channels): as planes through the encoder, or as numbers joining the "
-                                     "head after it (and stored once per frame, not once per cell, in the replay)",
-                           source="ours", enum=("planes", "vector"))
+                                     "pose_channels): as planes through the encoder; as numbers joining the "
+                                     "head after it (another function); or folded: the planes' function and "
+                                     "parameters, computed from the numbers (a constant plane's convolution is a "
+                                     "bias map, its flattened cells share one gradient), rounded differently. "
+                                     "With vector or folded the replay stores the pose once per frame",
+                           source="ours", enum=("planes", "vector", "folded"))
     eval_interval: int = spec(10, "training episodes between noise-free evaluations on fixed seeds; 0 disables",
                               source="ours", minimum=0)
     eval_episodes: int = spec(2, "episodes of each periodic evaluation (fixed seeds, no exploration noise)",
@@ -105,7 +108,7 @@ class LearnerConfig(fieldspec.Config):
     channels_last: bool = spec(True, "channels-last layout for the batched convolutions", source="ours")
     conv_apart: bool = spec(True, "each agent's convolutions as their own ungrouped calls instead of one grouped "
                                   "call over the agents (the same parameters and function; oneDNN's grouped CPU "
-                                  "kernel is slow at a few channels per group: python -m scripts.bench_conv_apart)",
+                                  "kernel is slow at a few channels per group: python -m scripts.bench_variants)",
                             source="ours")
     compile_pooling: bool = spec(True, "torch.compile the pooling, ReLU and flatten of the update's passes that "
                                        "need no gradient (exact operations: the numbers equal eager ones; eager, "
@@ -131,8 +134,8 @@ class LearnerConfig(fieldspec.Config):
     def pose_numbers(self, pose_channels: int) -> int:
         """How many of an observation's trailing constant pose planes (AgentSpec.pose_channels)
         the networks read as numbers, and the replay stores once per frame: all with
-        ``pose_input: vector``, none with ``planes``."""
-        return pose_channels if self.pose_input == "vector" else 0
+        ``pose_input: vector`` or ``folded``, none with ``planes``."""
+        return pose_channels if self.pose_input in ("vector", "folded") else 0
 
     @classmethod
     def for_method(cls, method: str, **overrides: Any) -> "LearnerConfig":

@@ -134,10 +134,13 @@ class MADDPG:
         torch.set_num_threads(cfg.threads)
         if cfg.keep_freed_memory:
             keep_freed_memory()
-        if (cfg.pose_input == "vector" or (cfg.critic_obs == "pose" and cfg.critic_reads_obs
+        if (cfg.pose_input != "planes" or (cfg.critic_obs == "pose" and cfg.critic_reads_obs
                                            and cfg.encoder == "cnn")) and spec.pose_channels <= 0:
-            raise ValueError("LearnerConfig.pose_input 'vector' and critic_obs 'pose' need observations with pose "
-                             "channels (EnvConfig.obs_pose)")
+            raise ValueError(f"LearnerConfig.pose_input '{cfg.pose_input}' and critic_obs 'pose' need observations "
+                             "with pose channels (EnvConfig.obs_pose)")
+        if cfg.pose_input == "folded" and cfg.encoder != "cnn":
+            raise ValueError("LearnerConfig.pose_input 'folded' is for the CNN encoder (encoder: cnn); the MLP "
+                             "learners read the pose planes as planes or as numbers (vector)")
         self.cfg, self.spec = cfg, spec
         self.pose_dim = cfg.pose_numbers(spec.pose_channels)  # poses read as numbers
         self.map_shape = ((spec.obs_shape[0] - self.pose_dim, *spec.obs_shape[1:]) if self.pose_dim
@@ -187,7 +190,8 @@ class MADDPG:
         cfg, spec = self.cfg, self.spec
         return self._small_last_layer(BatchedActor(groups, cfg.encoder, spec.obs_shape, spec.act_dim, cfg.hidden,
                                                    spec.act_high, cfg.channels_last, pose_dim=self.pose_dim,
-                                                   conv_apart=cfg.conv_apart).to(self.device))
+                                                   conv_apart=cfg.conv_apart,
+                                                   pose_fold=cfg.pose_input == "folded").to(self.device))
 
     def critic_extra_width(self) -> int:
         """Numbers the critic reads beside its encoder's features (:meth:`_critic_extra`)."""
@@ -204,7 +208,15 @@ class MADDPG:
         cfg, spec = self.cfg, self.spec
         return self._small_last_layer(BatchedCritic(
             groups, cfg.encoder, spec.n_agents, self.map_shape, spec.state_shape, spec.act_dim, cfg.hidden,
-            cfg.channels_last, cfg.compile_pooling, self.critic_extra_width(), cfg.conv_apart).to(self.device))
+            cfg.channels_last, cfg.compile_pooling, self.critic_extra_width(), cfg.conv_apart,
+            self._critic_pose_fold()).to(self.device))
+
+    def _critic_pose_fold(self) -> tuple[int, int] | None:
+        """``(k, cells)`` where the CNN critic reads every observation with its pose folded."""
+        cfg, spec = self.cfg, self.spec
+        if cfg.pose_input != "folded" or not cfg.critic_reads_obs or cfg.critic_obs != "all":
+            return None
+        return spec.pose_channels, int(np.prod(spec.obs_shape[1:]))
 
     def _critic_extra(self, obs: torch.Tensor, pose: torch.Tensor | None) -> torch.Tensor | None:
         """What the critic reads beside its encoder's features, ``(G, B, extra)``, from the

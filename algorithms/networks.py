@@ -101,22 +101,29 @@ class BatchedActor(nn.Module):
 
     With ``pose_dim`` > 0 the observation's last ``pose_dim`` channels are constant planes
     (the AUV's pose) and the actor reads them as ``pose_dim`` numbers joining the head after
-    the encoder, not as planes through it (``LearnerConfig.pose_input: vector``); ``forward``
-    takes either the whole observation or its maps and pose apart."""
+    the encoder, not as planes through it (``LearnerConfig.pose_input: vector``), or, with
+    ``pose_fold``, as the planes they are, their convolution computed from the numbers
+    (``folded``: the planes' parameters and function); ``forward`` takes either the whole
+    observation or its maps and pose apart."""
 
     def __init__(self, groups: int, encoder: str, obs_shape, act_dim: int, hidden: int, high: float,
-                 channels_last: bool = True, compiled: bool = False, pose_dim: int = 0, conv_apart: bool = False):
+                 channels_last: bool = True, compiled: bool = False, pose_dim: int = 0, conv_apart: bool = False,
+                 pose_fold: bool = False):
         super().__init__()
-        self.high, self.pose_dim = high, pose_dim
-        maps = (obs_shape[0] - pose_dim, *obs_shape[1:]) if pose_dim else tuple(obs_shape)
+        if pose_fold and (encoder != "cnn" or not pose_dim):
+            raise ValueError("pose_input 'folded' is for the CNN encoder with pose planes")
+        self.high, self.pose_dim, self.pose_fold = high, pose_dim, pose_fold
+        maps = (obs_shape[0] - pose_dim, *obs_shape[1:]) if pose_dim and not pose_fold else tuple(obs_shape)
         self.cnn, feat = _encoder(encoder, maps, maps, groups, channels_last, compiled, conv_apart)
         self.feature_shape = cnn_feature_shape(*maps[1:]) if self.cnn is not None else None
-        self.head = BatchedMLP(groups, [feat + pose_dim, hidden, hidden, act_dim])
+        self.head = BatchedMLP(groups, [feat + (0 if pose_fold else pose_dim), hidden, hidden, act_dim])
 
     def pre_activation(self, obs: torch.Tensor, pose: torch.Tensor | None = None) -> torch.Tensor:
         """``(G, N, act_dim)`` before ``tanh``."""
         if self.pose_dim and pose is None:
             obs, pose = split_pose(obs, self.pose_dim)
+        if self.pose_fold:
+            return self.head(self.cnn(obs, pose))
         x = self.cnn(obs) if self.cnn is not None else obs.flatten(2)
         if self.pose_dim:
             x = torch.cat([x, pose], dim=-1)
@@ -166,13 +173,27 @@ class BatchedCritic(nn.Module):
 
     def __init__(self, groups: int, encoder: str, n_agents: int, obs_shape, state_shape, act_dim: int,
                  hidden: int, channels_last: bool = True, compiled: bool = False, extra: int = 0,
-                 conv_apart: bool = False):
+                 conv_apart: bool = False, pose_fold: tuple[int, int] | None = None):
         super().__init__()
         self.cnn, feat = _encoder(encoder, state_shape, (n_agents, *obs_shape), groups, channels_last, compiled,
                                   conv_apart)
         self.feature_shape = cnn_feature_shape(*state_shape[1:]) if self.cnn is not None else None
         self.extra = extra
-        self.head = BatchedMLP(groups, [feat + extra + n_agents * act_dim, hidden, hidden, 1])
+        # pose_fold = (k, cells): the extra inputs are every agent's maps and then their k pose numbers,
+        # read as the k constant planes of `cells` cells each that the first layer's rows are for
+        self.pose_fold, self.n_agents, self.features = pose_fold, n_agents, feat
+        rows = extra + (n_agents * pose_fold[0] * (pose_fold[1] - 1) if pose_fold else 0)
+        self.head = BatchedMLP(groups, [feat + rows + n_agents * act_dim, hidden, hidden, 1])
+
+    def _folded(self, w_x: torch.Tensor) -> torch.Tensor:
+        """The first layer's rows for ``[features, maps, pose]`` from its rows for ``[features,
+        observations with pose planes]``: a plane's cells all hold the pose number, so its rows
+        act as their sum (and each gets the gradient the planes would give it)."""
+        (k, cells), a = self.pose_fold, self.n_agents
+        obs_rows = w_x[:, self.features:].unflatten(1, (a, -1, cells))  # (G, A, C, cells, out)
+        maps = obs_rows[:, :, :-k].flatten(1, 3)
+        pose = obs_rows[:, :, -k:].sum(3).flatten(1, 2)
+        return torch.cat([w_x[:, :self.features], maps, pose], dim=1)
 
     def forward(self, critic_input: torch.Tensor, joint_action: torch.Tensor,
                 extra: torch.Tensor | None = None) -> torch.Tensor:
@@ -184,8 +205,10 @@ class BatchedCritic(nn.Module):
         # 0.2% from its single-seed run within 5 episodes: tests/test_training.py. The same
         # product, whose backward skips the extra inputs' gradient, is _ExtraWithoutGradient.)
         first = self.head.layers[0]
-        width = x.shape[-1] + self.extra
+        width = first.weight.shape[1] - joint_action.shape[-2] * joint_action.shape[-1]
         w_x, w_a = first.weight.split([width, first.weight.shape[1] - width], dim=1)
+        if self.pose_fold:
+            w_x = self._folded(w_x)
         base = torch.baddbmm(first.bias, joint_action.flatten(2), w_a)
         if self.extra and x.requires_grad and not extra.requires_grad:  # the critic's own update
             h = _ExtraWithoutGradient.apply(base, x, extra, w_x)

@@ -507,12 +507,15 @@ properties:
         default: all
       pose_input:
         description: 'how the networks read the pose planes of an observation (AgentSpec.pose_channels):
-          as planes through the encoder, or as numbers joining the head after it (and stored once per
-          frame, not once per cell, in the replay)'
+          as planes through the encoder; as numbers joining the head after it (another function); or folded:
+          the planes'' function and parameters, computed from the numbers (a constant plane''s convolution
+          is a bias map, its flattened cells share one gradient), rounded differently. With vector or
+          folded the replay stores the pose once per frame'
         type: string
         enum:
         - planes
         - vector
+        - folded
         default: planes
       eval_interval:
         description: training episodes between noise-free evaluations on fixed seeds; 0 disables
@@ -554,6 +557,12 @@ properties:
         default: cpu
       channels_last:
         description: channels-last layout for the batched convolutions
+        type: boolean
+        default: true
+      conv_apart:
+        description: 'each agent''s convolutions as their own ungrouped calls instead of one grouped call
+          over the agents (the same parameters and function; oneDNN''s grouped CPU kernel is slow at a
+          few channels per group: python -m scripts.bench_variants)'
         type: boolean
         default: true
       compile_pooling:

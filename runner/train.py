@@ -322,7 +322,8 @@ class LearnedPolicy:
         torch.set_num_threads(threads)
         self.actor = BatchedActor(self.spec.n_agents, cfg.encoder, self.spec.obs_shape, self.spec.act_dim,
                                   cfg.hidden, self.spec.act_high, cfg.channels_last,
-                                  pose_dim=cfg.pose_numbers(self.spec.pose_channels), conv_apart=cfg.conv_apart)
+                                  pose_dim=cfg.pose_numbers(self.spec.pose_channels), conv_apart=cfg.conv_apart,
+                                  pose_fold=cfg.pose_input == "folded")
         self.actor.load_state_dict(payload["policy"]["actor"])
         self.device = torch.device("cpu")
         self.env_cfg = payload["env"]

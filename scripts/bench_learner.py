@@ -158,13 +158,18 @@ def main() -> None:
     for n in args.agents:
         env = AUVSearchEnv(EnvConfig(n_agents=n, max_cycles=10_000))
         cfg = LearnerConfig.for_method(args.method, **{"buffer_capacity": 5000, "threads": args.threads, **overrides})
+        # the per-agent loop computes the same function as the batched learner: with folded poses,
+        # the planes' (a per-agent loop has no folded form)
+        ref_cfg = cfg.replace(pose_input="planes") if cfg.pose_input == "folded" else cfg
+        planes = not cfg.pose_numbers(agent_spec(env).pose_channels)
         ms = interleaved_ms({
             "batched": batched_stepper(env, cfg),
             "shared": batched_stepper(env, cfg.replace(shared_minibatch=True)),
-            "whole frames": batched_stepper(env, cfg, whole_frames=True),
-            "reference": reference_stepper(env, cfg, tuned=False),
-            "tuned loop": reference_stepper(env, cfg, tuned=True),
+            **({"whole frames": batched_stepper(env, cfg, whole_frames=True)} if planes else {}),
+            "reference": reference_stepper(env, ref_cfg, tuned=False),
+            "tuned loop": reference_stepper(env, ref_cfg, tuned=True),
         }, args.steps, args.rounds)
+        ms.setdefault("whole frames", float("nan"))  # the networks read the pose apart: no planes to store
         batched, ref = ms["batched"], ms["reference"]
         hours = batched * 1000 * 500 / 3.6e6
         print(f"N_A={n}: batched {batched:8.1f} ms/step | reference loop {ref:8.1f} ms/step | "

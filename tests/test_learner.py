@@ -514,6 +514,7 @@ def test_the_learner_stores_the_pose_apart_and_updates_as_on_whole_observations(
 
 @pytest.mark.parametrize("keys, width", [({}, 3 * 8 * 49), ({"critic_obs": "pose"}, 3 * 4),
                                          ({"pose_input": "vector"}, 3 * (4 * 49 + 4)),
+                                         ({"pose_input": "folded"}, 3 * (4 * 49 + 4)),
                                          ({"pose_input": "vector", "critic_obs": "pose"}, 3 * 4),
                                          ({"critic_reads_obs": False}, 0)])
 def test_what_the_cnn_critic_reads_beside_the_state(keys, width):
@@ -525,6 +526,38 @@ def test_what_the_cnn_critic_reads_beside_the_state(keys, width):
     if keys.get("critic_obs") == "pose" and "pose_input" not in keys:  # planes: the pose read off any cell
         extra = learner._critic_extra(torch.as_tensor(batch.obs), None)
         np.testing.assert_array_equal(extra.numpy(), batch.obs[..., 4:, 0, 0].reshape(3, 16, -1))
+
+
+@pytest.mark.parametrize("batch", [16, 40])  # below and above conv_apart's threshold: grouped, then apart
+def test_folded_pose_is_the_planes_function_with_the_planes_parameters(batch):
+    """pose_input: folded computes the planes' convolution and the critic's rows on them from
+    the four numbers: the same parameters, drawn the same; the same updates to rounding."""
+    torch.set_num_threads(1)
+    runs = []
+    for pose_input in ("planes", "folded"):
+        learner, frames = _pose_learner(pose_input=pose_input)
+        start = {k: v.clone() for k, v in (*learner.actor.state_dict().items(),
+                                           *(("critic." + k, v) for k, v in learner.critic.state_dict().items()))}
+        x = torch.as_tensor(frames[5])[:, None]  # acting reads the whole observation, planes included
+        acts = learner.actor(x).detach()
+        tds = [learner.update_on_batch(learner.buffer.sample(np.random.default_rng(20 + k), batch))[1]
+               for k in range(3)]
+        runs.append((start, acts, tds, [p.detach().numpy() for p in (*learner.actor.parameters(),
+                                                                     *learner.critic.parameters())]))
+    (start0, acts0, tds0, after0), (start1, acts1, tds1, after1) = runs
+    assert start0.keys() == start1.keys() and all(torch.equal(start0[k], start1[k]) for k in start0)
+    torch.testing.assert_close(acts0, acts1, rtol=1e-5, atol=1e-6)
+    for a, b in zip(tds0, tds1):
+        np.testing.assert_allclose(a, b, rtol=1e-4, atol=1e-5)
+    for a, b in zip(after0, after1):
+        np.testing.assert_allclose(a, b, rtol=1e-4, atol=1e-5)
+
+
+def test_folded_pose_is_for_the_cnn_encoder():
+    spec = AgentSpec(n_agents=2, obs_shape=POSE_OBS, act_dim=1, act_high=np.pi / 6, state_shape=STATE,
+                     pose_channels=4)
+    with pytest.raises(ValueError, match="'folded' is for the CNN encoder"):
+        MADDPG(LearnerConfig.for_method("maddpg", pose_input="folded", threads=1), spec, 0)
 
 
 def test_compact_inputs_need_pose_channels():
