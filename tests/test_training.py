@@ -236,3 +236,18 @@ def test_the_update_profile_lists_the_operators_of_most_self_time_first():
     assert first[1].strip() == "`aten::mm`" and float(first[2]) == 20  # calls per update
     shares = [float(row.split("|")[4].strip().rstrip("%")) for row in table[2:]]
     assert shares == sorted(shares, reverse=True) and sum(shares) <= 100
+
+
+def test_the_variants_benchmark_times_configurations_and_says_which_keep_the_numbers():
+    """scripts/bench_variants.py: the same configuration twice gives the same parameters; a
+    change of the rounding (a different learning rate, here) is reported as one."""
+    from scripts.bench_variants import compare, parse_variant
+
+    torch.set_num_threads(1)
+    assert parse_variant("default") == {} and parse_variant("conv_apart=false,batch_size=64") == {
+        "conv_apart": False, "batch_size": 64}
+    r = compare(agents=2, batch=32, rounds=1, method="per_cmaddpg",
+                variants=["default", "conv_apart=true", "critic_lr=0.002"])
+    assert r["default"]["bit_identical"] and r["conv_apart=true"]["bit_identical"]
+    assert not r["critic_lr=0.002"]["bit_identical"]
+    assert all(r[v]["ms"] > 0 for v in ("default", "conv_apart=true", "critic_lr=0.002")) and r["updates"] == 6
