@@ -9,11 +9,13 @@ updates every parameter is compared with the first variant's, which says whether
 that should keep the function also keeps the rounding on this CPU. Usage::
 
     python -m scripts.bench_variants [--agents 3 6 9] [--batch 256] [--rounds 5] [--method per_cmaddpg]
-        [--variant KEY=VALUE[,KEY=VALUE ...] ...]
+        [--seeds 1] [--variant KEY=VALUE[,KEY=VALUE ...] ...]
 
 Each ``--variant`` is one configuration (comma-separated LearnerConfig overrides; ``default``
 for none); the default is ``conv_apart=false`` against ``conv_apart=true``. One thread; median
-ms per update over ``--rounds`` blocks of 3 updates each.
+ms per update over ``--rounds`` blocks of 3 updates each. With ``--seeds S`` each learner
+trains ``S`` seeds as one grouped computation (``S x N`` groups), every seed's replay filled
+with the same transitions.
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ from algorithms.maddpg import MADDPG
 from benchmark.config import EnvConfig
 from benchmark.env import AUVSearchEnv
 from runner.cli import parse_pairs
+from runner.generic import stack_obs
 from runner.train import agent_spec
 
 NETWORKS = ("actor", "critic", "target_actor", "target_critic")
@@ -43,25 +46,40 @@ def same_parameters(a: MADDPG, b: MADDPG) -> bool:
                for p, q in zip(getattr(a, name).parameters(), getattr(b, name).parameters(), strict=True))
 
 
-def compare(agents: int, batch: int, rounds: int, method: str, variants: list[str]) -> dict[str, dict]:
-    from scripts.bench_learner import _fill  # the benchmark's own replay filler
+def fill(learner: MADDPG, env: AUVSearchEnv, steps: int) -> None:
+    """Every seed's replay with the same ``steps`` transitions of one random-action episode."""
+    obs, _ = env.reset(seed=0)
+    o = stack_obs(env, obs)
+    for buf in learner.buffers:
+        buf.start_episode(o, env.state())
+    rng = np.random.default_rng(0)
+    high = learner.spec.act_high
+    for _ in range(steps):
+        a = rng.uniform(-high, high, (learner.spec.n_agents, learner.spec.act_dim))
+        obs, r, *_ = env.step({n: a[i] for i, n in enumerate(env.possible_agents)})
+        o = stack_obs(env, obs)
+        for buf in learner.buffers:
+            buf.add(a, np.array(list(r.values())), False, o, env.state())
 
+
+def compare(agents: int, batch: int, rounds: int, method: str, variants: list[str],
+            seeds: int = 1) -> dict[str, dict]:
     learners = {}
     for text in variants:
         env = AUVSearchEnv(EnvConfig.from_mapping({"n_agents": agents, "max_cycles": 10_000}))
         cfg = LearnerConfig.for_method(method, **{"buffer_capacity": 5000, "batch_size": batch, "threads": 1,
                                                   **parse_variant(text)})
-        learner = MADDPG(cfg, agent_spec(env), seed=0)
-        _fill(learner, env, 2 * batch)
+        learner = MADDPG(cfg, agent_spec(env), seed=0 if seeds == 1 else list(range(seeds)))
+        fill(learner, env, 2 * batch)
         for _ in range(3):  # compiled pooling, oneDNN primitive caches, allocations
-            learner.update(0.5)
+            learner.update_seeds(0.5)
         learners[text] = learner
     times: dict[str, list[float]] = {text: [] for text in variants}
     for _ in range(rounds):
         for text, learner in learners.items():
             start = time.perf_counter()
             for _ in range(3):
-                learner.update(0.5)
+                learner.update_seeds(0.5)
             times[text].append((time.perf_counter() - start) / 3 * 1e3)
     first = learners[variants[0]]
     return {text: {"ms": float(np.median(times[text])), "bit_identical": same_parameters(first, learner)}
@@ -74,6 +92,7 @@ def main() -> None:
     parser.add_argument("--batch", type=int, default=256)
     parser.add_argument("--rounds", type=int, default=5)
     parser.add_argument("--method", default="per_cmaddpg")
+    parser.add_argument("--seeds", type=int, default=1, help="seeds trained as one grouped learner")
     parser.add_argument("--variant", action="append", metavar="KEY=VALUE[,...]",
                         help="one learner configuration (repeat; 'default' for none)")
     args = parser.parse_args()
@@ -83,12 +102,12 @@ def main() -> None:
     for text in variants:
         parse_variant(text)  # a bad key fails before anything runs
     torch.set_num_threads(1)
-    print(f"{args.method}, batch {args.batch}, 1 thread, torch {torch.__version__}, CPU capability "
+    print(f"{args.method}, batch {args.batch}, {args.seeds} seed(s) a learner, 1 thread, torch {torch.__version__}, CPU capability "
           f"{torch.backends.cpu.get_cpu_capability()}; median of {args.rounds} interleaved blocks of 3 updates")
     print(f"| AUVs | {' | '.join(variants)} | speed-up, last against first | parameters as the first's after |")
     print(f"|---|{'---|' * len(variants)}---|---|")
     for n in args.agents:
-        r = compare(n, args.batch, args.rounds, args.method, variants)
+        r = compare(n, args.batch, args.rounds, args.method, variants, args.seeds)
         cells = [f"{r[v]['ms']:.1f} ms" for v in variants]
         same = ", ".join(f"{v}: {'bit-identical' if r[v]['bit_identical'] else 'not bit-identical'}"
                          for v in variants[1:])
