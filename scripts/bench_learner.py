@@ -39,14 +39,19 @@ from runner.train import agent_spec
 
 
 def _fill(learner, env, steps: int) -> np.ndarray:
+    """Every seed's replay with the same ``steps`` transitions of one random-action episode
+    (the first seed's actions)."""
     obs, _ = env.reset(seed=0)
     o = stack_obs(env, obs)
-    learner.buffer.start_episode(o, env.state())
+    for buf in learner.buffers:
+        buf.start_episode(o, env.state())
     for _ in range(steps):
         a = learner.random_actions()
+        a = a if learner.n_seeds == 1 else a[0]
         obs, r, *_ = env.step({n: a[i] for i, n in enumerate(env.possible_agents)})
         o = stack_obs(env, obs)
-        learner.buffer.add(a, np.array(list(r.values())), False, o, env.state())
+        for buf in learner.buffers:
+            buf.add(a, np.array(list(r.values())), False, o, env.state())
     return o
 
 
@@ -161,7 +166,8 @@ def main() -> None:
         # the per-agent loop computes the same function as the batched learner: with folded poses,
         # the planes' (a per-agent loop has no folded form)
         ref_cfg = cfg.replace(pose_input="planes") if cfg.pose_input == "folded" else cfg
-        planes = not cfg.pose_numbers(agent_spec(env).pose_channels)
+        spec = agent_spec(env)
+        planes = not cfg.pose_numbers(spec.pose_channels)  # the networks read planes: whole frames can be stored
         ms = interleaved_ms({
             "batched": batched_stepper(env, cfg),
             "shared": batched_stepper(env, cfg.replace(shared_minibatch=True)),
@@ -169,20 +175,19 @@ def main() -> None:
             "reference": reference_stepper(env, ref_cfg, tuned=False),
             "tuned loop": reference_stepper(env, ref_cfg, tuned=True),
         }, args.steps, args.rounds)
-        ms.setdefault("whole frames", float("nan"))  # the networks read the pose apart: no planes to store
         batched, ref = ms["batched"], ms["reference"]
         hours = batched * 1000 * 500 / 3.6e6
         print(f"N_A={n}: batched {batched:8.1f} ms/step | reference loop {ref:8.1f} ms/step | "
               f"speed-up {ref / batched:4.2f}x | paper-scale run {hours:5.1f} h")
         print(f"N_A={n}: shared-minibatch option (not the paper's Algorithm 1): {ms['shared']:8.1f} ms/step "
               f"({ref / ms['shared']:4.2f}x the reference)")
-        print(f"N_A={n}: the replay storing whole observations (each pose plane 49 times), otherwise the same: "
-              f"{ms['whole frames']:8.1f} ms/step")
+        if planes:
+            print(f"N_A={n}: the replay storing whole observations (each pose plane 49 times), otherwise the same: "
+                  f"{ms['whole frames']:8.1f} ms/step")
         print(f"N_A={n}: per-agent loop with the batched learner's layout and layer order, not batched: "
               f"{ms['tuned loop']:8.1f} ms/step (batching and the other choices: {ms['tuned loop'] / batched:4.2f}x)")
-        spec = agent_spec(env)
         buf = ReplayBuffer(500_000, n, spec.obs_shape, spec.act_dim, spec.state_shape, groups=n, prioritized=True,
-                           pose_channels=spec.pose_channels, pose_as_planes=not cfg.pose_numbers(spec.pose_channels),
+                           pose_channels=spec.pose_channels, pose_as_planes=planes,
                            state_binary_channels=spec.state_binary_channels)
         print(f"N_A={n}: replay buffer at capacity 5e5 (pose once per frame, state positions as bytes, priorities): "
               f"{buf.nbytes() / 2**30:.2f} GiB")
@@ -193,7 +198,7 @@ def main() -> None:
                   f"{entry['update_gflops_per_s']:.1f} GFLOP/s = {entry['update_gflops_per_s'] / peak:.0%} of the "
                   f"fp32 sgemm peak {peak:.0f} GFLOP/s")
         record["agents"][str(n)] = entry | {"batched_ms_per_step": batched, "reference_ms_per_step": ref,
-                                    "shared_ms_per_step": ms["shared"], "whole_frames_ms_per_step": ms["whole frames"],
+                                    "shared_ms_per_step": ms["shared"], "whole_frames_ms_per_step": ms.get("whole frames"),
                                     "tuned_loop_ms_per_step": ms["tuned loop"],
                                     "paper_scale_hours": hours, "replay_gib_at_5e5": buf.nbytes() / 2**30}
     if args.record:

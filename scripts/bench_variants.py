@@ -31,7 +31,6 @@ from algorithms.maddpg import MADDPG
 from benchmark.config import EnvConfig
 from benchmark.env import AUVSearchEnv
 from runner.cli import parse_pairs
-from runner.generic import stack_obs
 from runner.train import agent_spec
 
 NETWORKS = ("actor", "critic", "target_actor", "target_critic")
@@ -46,31 +45,17 @@ def same_parameters(a: MADDPG, b: MADDPG) -> bool:
                for p, q in zip(getattr(a, name).parameters(), getattr(b, name).parameters(), strict=True))
 
 
-def fill(learner: MADDPG, env: AUVSearchEnv, steps: int) -> None:
-    """Every seed's replay with the same ``steps`` transitions of one random-action episode."""
-    obs, _ = env.reset(seed=0)
-    o = stack_obs(env, obs)
-    for buf in learner.buffers:
-        buf.start_episode(o, env.state())
-    rng = np.random.default_rng(0)
-    high = learner.spec.act_high
-    for _ in range(steps):
-        a = rng.uniform(-high, high, (learner.spec.n_agents, learner.spec.act_dim))
-        obs, r, *_ = env.step({n: a[i] for i, n in enumerate(env.possible_agents)})
-        o = stack_obs(env, obs)
-        for buf in learner.buffers:
-            buf.add(a, np.array(list(r.values())), False, o, env.state())
-
-
 def compare(agents: int, batch: int, rounds: int, method: str, variants: list[str],
             seeds: int = 1) -> dict[str, dict]:
+    from scripts.bench_learner import _fill  # the benchmark's own replay filler
+
     learners = {}
     for text in variants:
         env = AUVSearchEnv(EnvConfig.from_mapping({"n_agents": agents, "max_cycles": 10_000}))
         cfg = LearnerConfig.for_method(method, **{"buffer_capacity": 5000, "batch_size": batch, "threads": 1,
                                                   **parse_variant(text)})
         learner = MADDPG(cfg, agent_spec(env), seed=0 if seeds == 1 else list(range(seeds)))
-        fill(learner, env, 2 * batch)
+        _fill(learner, env, 2 * batch)
         for _ in range(3):  # compiled pooling, oneDNN primitive caches, allocations
             learner.update_seeds(0.5)
         learners[text] = learner

@@ -247,28 +247,36 @@ def test_target_actor_chunking_does_not_change_the_update():
 
 
 @pytest.mark.parametrize("channels_last", [True, False])
-def test_convolutions_apart_compute_the_grouped_function_and_gradients(channels_last):
+def test_convolutions_apart_compute_the_grouped_function_and_gradients(channels_last, monkeypatch):
     """conv_apart runs each group's convolutions as their own calls on that group's slice of
     the same parameters: outputs and every gradient match the one grouped call (equal to
-    rounding; on the AMD EPYC bit for bit, which python -m scripts.bench_variants reports)."""
+    rounding; on the AMD EPYC bit for bit, which python -m scripts.bench_variants reports).
+    Passes of fewer than APART_MIN_SAMPLES samples a group (acting) take the grouped call."""
     from algorithms.layers import APART_MIN_SAMPLES, BatchedPaperCNN
 
     torch.manual_seed(0)
     grouped = BatchedPaperCNN(3, 5, channels_last=channels_last)
     apart = copy.deepcopy(grouped)
     apart.apart = True
-    for n in (APART_MIN_SAMPLES - 1, APART_MIN_SAMPLES + 8):  # below the threshold it stays grouped
-        frames = torch.randn(n, 7, 7, 3, 5).permute(3, 0, 4, 1, 2)  # (G, N, C, H, W), as the replay hands out
-        outs = []
-        for cnn in (grouped, apart):
-            cnn.zero_grad()
-            out = cnn(frames)
-            (out * torch.linspace(-1, 1, out.shape[-1])).sum().backward()
-            outs.append((out.detach(), [p.grad.clone() for p in cnn.parameters()]))
-        assert outs[0][0].shape == outs[1][0].shape == (3, n, 32 * 3 * 3)
-        assert torch.allclose(outs[0][0], outs[1][0], rtol=1e-5, atol=1e-6)
-        for g0, g1 in zip(outs[0][1], outs[1][1]):
-            assert torch.allclose(g0, g1, rtol=1e-5, atol=1e-5)
+    calls = []
+    forward_apart = BatchedPaperCNN._forward_apart
+    monkeypatch.setattr(BatchedPaperCNN, "_forward_apart",
+                        lambda self, *args: calls.append(args[0].shape[1]) or forward_apart(self, *args))
+    with torch.no_grad():
+        apart(torch.randn(3, APART_MIN_SAMPLES - 1, 5, 7, 7))
+    assert calls == []
+    n = APART_MIN_SAMPLES + 8
+    frames = torch.randn(n, 7, 7, 3, 5).permute(3, 0, 4, 1, 2)  # (G, N, C, H, W), as the replay hands out
+    outs = []
+    for cnn in (grouped, apart):
+        out = cnn(frames)
+        (out * torch.linspace(-1, 1, out.shape[-1])).sum().backward()
+        outs.append((out.detach(), [p.grad.clone() for p in cnn.parameters()]))
+    assert calls == [n]
+    assert outs[0][0].shape == outs[1][0].shape == (3, n, 32 * 3 * 3)
+    assert torch.allclose(outs[0][0], outs[1][0], rtol=1e-5, atol=1e-6)
+    for g0, g1 in zip(outs[0][1], outs[1][1]):
+        assert torch.allclose(g0, g1, rtol=1e-5, atol=1e-5)
     with torch.no_grad():  # the passes without a gradient, compiled pooling or not
         frames = torch.randn(3, 40, 5, 7, 7)
         assert torch.allclose(grouped(frames), apart(frames), rtol=1e-5, atol=1e-6)

@@ -239,8 +239,9 @@ def test_the_update_profile_lists_the_operators_of_most_self_time_first():
 
 
 def test_the_variants_benchmark_times_configurations_and_says_which_keep_the_numbers():
-    """scripts/bench_variants.py: the same configuration twice gives the same parameters; a
-    change of the rounding (a different learning rate, here) is reported as one."""
+    """scripts/bench_variants.py: the same configuration twice (the default, and the default's
+    conv_apart spelled out) gives the same parameters, with batched seeds too; a change of the
+    numbers (a different learning rate, here) is reported as one."""
     from scripts.bench_variants import compare, parse_variant
 
     torch.set_num_threads(1)
@@ -251,3 +252,6 @@ def test_the_variants_benchmark_times_configurations_and_says_which_keep_the_num
     assert r["default"]["bit_identical"] and r["conv_apart=true"]["bit_identical"]
     assert not r["critic_lr=0.002"]["bit_identical"]
     assert all(r[v]["ms"] > 0 for v in ("default", "conv_apart=true", "critic_lr=0.002")) and r["updates"] == 6
+    seeds = compare(agents=2, batch=32, rounds=1, method="per_cmaddpg", variants=["default", "conv_apart=true"],
+                    seeds=2)
+    assert seeds["conv_apart=true"]["bit_identical"]
