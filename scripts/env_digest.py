@@ -3,8 +3,9 @@
 Usage: ``python scripts/env_digest.py``, before and after a change, on the same machine (float
 kernels differ between CPUs, so the digest is only comparable on one CPU kind). It steps two
 episodes of each of several scenarios (3, 6, 9 AUVs; random targets; no pose planes; the
-``most_informed`` fleet map) with seeded random actions and hashes every observation, reward,
-info and global state, and the per-AUV figures at the end of each episode.
+``most_informed`` fleet map; the exponential sonar; random starts; one AUV) with seeded random
+actions and hashes every observation, reward, info and global state, and the per-AUV figures
+at the end of each episode.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from benchmark import auv_search_v1
 SCENARIOS = (
     (3, {}), (6, {}), (9, {}),
     (6, {"target_policy": "random"}), (6, {"obs_pose": False}), (6, {"fleet_map": "most_informed"}),
+    (6, {"sensor_model": "exponential"}), (6, {"start_layout": "random"}), (1, {}),
 )
 
 
@@ -38,6 +40,7 @@ def digest(episodes: int = 2) -> str:
                     h.update(obs[agent].tobytes())
                     h.update(np.float64(rewards[agent]).tobytes())
                 h.update(repr(sorted(infos[env.possible_agents[0]]["metrics"].items())).encode())
+                h.update(env.state().tobytes())
             h.update(repr(sorted(env.auv_figures().items())).encode())
             h.update(env.state().tobytes())
     return h.hexdigest()
