@@ -1,45 +1,11 @@
-"""Public, versioned face of the task (PettingZoo convention).
+"""``auv_search_v1``: superseded by :mod:`benchmark.auv_search_v2` (see its docstring for what
+changed, and the key that gives v1's task).
 
-Any change of behaviour (dynamics, rewards, observations, metrics) bumps the suffix so that
-published numbers stay tied to the code that produced them; the older version then refuses
-to load, naming this one (as PettingZoo's deprecated environments do).
-
-``v1`` (this version), against ``v0``, the model of MODEL.md as first implemented:
-
-* the observation gained four pose planes after the four maps, ``(8, L_o, L_o)``
-  (``obs_pose``; ``obs_pose=False`` gives v0's and the paper's ``(4, L_o, L_o)``);
-* the bottom-edge start line moved 50 m into the area (``start_margin``; 0 gives v0's);
-* the true sonar returns with the filter's constant ``P_D`` (``sensor_model="constant"``;
-  ``"exponential"`` gives v0's Eq. 6);
-* the penalty weights ``w4``, ``w5`` fell from 5 to 1 (``w_collision``, ``w_boundary``);
-* episodes count per-AUV figures (own coverage, path, turns at the limit).
-
-``parallel_env(obs_pose=False, start_margin=0.0, sensor_model="exponential", w_collision=5.0,
-w_boundary=5.0)`` is v0's task.
+Importing this module raises, as PettingZoo's deprecated environment versions do, so that
+no result is silently produced by another version's behaviour than the one it names.
 """
 
-from __future__ import annotations
-
-from typing import Any
-
-from pettingzoo.utils import parallel_to_aec, wrappers
-
-from benchmark.config import EnvConfig
-from benchmark.env import AUVSearchEnv
-
-__all__ = ["EnvConfig", "env", "parallel_env", "raw_env"]
-
-
-def parallel_env(**kwargs: Any) -> AUVSearchEnv:
-    """The task as a ``ParallelEnv``; keywords are :class:`EnvConfig` fields plus ``render_mode``."""
-    return AUVSearchEnv(**kwargs)
-
-
-def raw_env(**kwargs: Any):
-    """The task as an AEC env, for tools that want PettingZoo's turn-based API."""
-    return parallel_to_aec(parallel_env(**kwargs))
-
-
-def env(**kwargs: Any):
-    """The AEC env with PettingZoo's standard input checks."""
-    return wrappers.OrderEnforcingWrapper(raw_env(**kwargs))
+raise ImportError(
+    "auv_search_v1 is superseded by auv_search_v2 (targets reflect only off the edges they cross: see "
+    "benchmark.auv_search_v2's docstring); v1's task is auv_search_v2.parallel_env(target_reflection='rounding')"
+)

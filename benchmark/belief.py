@@ -58,16 +58,36 @@ def neighbours(distances: np.ndarray, radius: float) -> np.ndarray:
     return (distances <= radius) & _off_diagonal(len(distances))
 
 
+class CommGraph:
+    """The communication graph and what Eqs. 12-21 derive from it, built once per graph.
+
+    AUVs move a few metres a step, so the graph changes a few times an episode, not every
+    step; the env builds one of these only when the adjacency changes (``key``).
+    """
+
+    def __init__(self, adjacency: np.ndarray, weight: float):
+        self.adjacency = adjacency
+        self.key = adjacency.tobytes()
+        self.reach = with_self(adjacency)  # Eqs. 18 and 20: neighbours and self
+        self.weights = adjacency * weight  # Eq. 13's w on each link
+        self.own_weight = (1.0 - np.add.reduce(self.weights, axis=1))[:, None]
+        self.two_hop = np.nonzero(self.reach @ self.reach)  # boolean matmul: (rows, AUVs) within two hops
+
+
+def fuse(h: np.ndarray, graph: CommGraph, q_clip: float) -> np.ndarray:
+    """:func:`fuse_log_odds` with the graph's weights built already."""
+    q = graph.weights @ h
+    q += graph.own_weight * h
+    np.minimum(q, q_clip, out=q)
+    return np.maximum(q, -q_clip, out=q)
+
+
 def fuse_log_odds(h: np.ndarray, adjacency: np.ndarray, weight: float, q_clip: float) -> np.ndarray:
     """Eqs. 12-13: ``Q_j = (1 - sum_k w) H_j + sum_k w H_k`` over neighbours, ``w = 1/N_A``.
 
     The result is clipped to ``[-q_clip, q_clip]``.
     """
-    a = adjacency * weight
-    q = a @ h
-    q += (1.0 - np.add.reduce(a, axis=1))[:, None] * h
-    np.minimum(q, q_clip, out=q)
-    return np.maximum(q, -q_clip, out=q)
+    return fuse(h, CommGraph(adjacency, weight), q_clip)
 
 
 def uncertainty(q: np.ndarray) -> np.ndarray:
@@ -106,7 +126,12 @@ def position_map(cells: np.ndarray, adjacency: np.ndarray, n_cells: int, reach: 
     """
     if reach is None:
         reach = with_self(adjacency)
-    rows, auvs = np.nonzero(reach @ reach)  # boolean matmul: linked within two hops
+    return position_map_of_links(cells, np.nonzero(reach @ reach), n_cells)
+
+
+def position_map_of_links(cells: np.ndarray, two_hop: tuple[np.ndarray, np.ndarray], n_cells: int) -> np.ndarray:
+    """:func:`position_map` from the graph's two-hop links (``CommGraph.two_hop``)."""
+    rows, auvs = two_hop
     p = np.zeros((len(cells), n_cells), dtype=bool)
     p[rows, cells[auvs]] = True
     return p

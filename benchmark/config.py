@@ -16,6 +16,7 @@ SENSOR_MODELS = ("exponential", "constant")
 FLEET_MAPS = ("mean", "most_informed")
 TARGET_POLICIES = ("evasive", "random")
 START_LAYOUTS = ("bottom_edge", "random")
+TARGET_REFLECTIONS = ("edges", "rounding")
 
 
 @dataclass(frozen=True)
@@ -52,6 +53,12 @@ class EnvConfig(fieldspec.Config):
         math.pi / 12, "largest heading change of an evading target per step (rad)", source="ours", minimum=0
     )
     target_separation: float = spec(100.0, "distance targets keep from each other (m)", source="ours", minimum=0)
+    target_reflection: str = spec(
+        "edges", "where a target's velocity reflects: only off an edge it crossed (edges), or also wherever the "
+                 "reflection formula's rounding moved it, as auv_search_v1 did (rounding: about a third of the "
+                 "components each step, a fault kept to reproduce v1's numbers)",
+        source="ours", enum=TARGET_REFLECTIONS,
+    )
     eta: float = spec(0.98, "log-odds decay for cells not sensed on consecutive steps", source="ours",
                       exclusive_minimum=0, maximum=1)
     xi: float = spec(0.9, "TPM threshold for a detection", source="ours", exclusive_minimum=0.5, exclusive_maximum=1)

@@ -60,7 +60,7 @@ class AUVSearchEnv(ParallelEnv):
     :meth:`metric_history`; each AUV's maps in :meth:`agent_maps`.
     """
 
-    metadata = {"name": "auv_search_v1", "render_modes": ["rgb_array", "human"], "render_fps": 10}
+    metadata = {"name": "auv_search_v2", "render_modes": ["rgb_array", "human"], "render_fps": 10}
 
     def __init__(self, config: EnvConfig | None = None, render_mode: str | None = None, **kwargs: Any):
         if config is not None and kwargs:
@@ -86,6 +86,10 @@ class AUVSearchEnv(ParallelEnv):
         self.action_spaces = {a: self._act_space for a in self.possible_agents}
 
         self._delta_hit, self._delta_miss = belief.measurement_deltas(cfg.p_detect, cfg.p_false)
+        # the constant sonar's P_D for every AUV and target, which needs no distances (read-only)
+        self._constant_p_detect = (None if cfg.sensor_model == "exponential" else
+                                   sensing.target_probability(np.zeros((n_a, cfg.n_targets)), cfg.sonar_radius,
+                                                              cfg.p_detect, cfg.sensor_model))
         self._weights = np.array(
             [cfg.w_uncertainty, cfg.w_exploration, cfg.w_detection, cfg.w_collision, cfg.w_boundary]
         )
@@ -97,16 +101,21 @@ class AUVSearchEnv(ParallelEnv):
         self._turn_tolerance = cfg.max_turn * (1 + _ACTION_TOLERANCE)
         self._at_limit = AT_LIMIT * cfg.max_turn
         self._live: frozenset[str] = frozenset()
-        self._pose = np.empty((n_a, len(POSE_CHANNELS)))  # float64, rounded once into each observation
         self._pose_scale = np.array([cfg.area_width, cfg.area_height])
-        # Stacked maps with one padding slot per channel, so a crop is one fancy index.
-        self._obs_maps = np.zeros((n_a, 4, n_c + 1), dtype=np.float32)
+        # One float32 table per AUV, so an observation is one gather from it: the four maps,
+        # each with a padding slot, then one slot per pose channel.
+        n_pose = len(POSE_CHANNELS) if cfg.obs_pose else 0
+        width = 4 * (n_c + 1) + n_pose
+        self._obs_table = np.zeros((n_a, width), dtype=np.float32)
+        self._obs_maps = self._obs_table[:, : 4 * (n_c + 1)].reshape(n_a, 4, n_c + 1)  # a view
         self._obs_maps[:, :, n_c] = OBS_PADDING
-        # each AUV's crop indices into that table, by the AUV's cell: (C, 4, L_o, L_o) for the
-        # first AUV's four rows, and every later AUV's rows one offset on
-        self._crop_rows = (np.arange(4) * (n_c + 1))[None, :, None] + self.grid.crop_index[:, None, :]
-        self._crop_rows = self._crop_rows.reshape(n_c, 4, lo, lo)
-        self._agent_offsets = (np.arange(n_a) * 4 * (n_c + 1)).reshape(n_a, 1, 1, 1)
+        self._obs_pose = self._obs_table[:, 4 * (n_c + 1):]  # (A, n_pose) view, written in float32 once a step
+        # each AUV's gather indices into its table row, by the AUV's cell: (C, n_ch, L_o, L_o) for
+        # the first AUV (a pose plane reads its one slot at every cell), every later AUV's one row on
+        crop = (np.arange(4) * (n_c + 1))[None, :, None] + self.grid.crop_index[:, None, :]
+        pose = np.broadcast_to(4 * (n_c + 1) + np.arange(n_pose)[None, :, None], (n_c, n_pose, lo * lo))
+        self._crop_rows = np.concatenate([crop, pose], axis=1).reshape(n_c, n_ch, lo, lo)
+        self._agent_offsets = (np.arange(n_a) * width).reshape(n_a, 1, 1, 1)
         self._rng: np.random.Generator | None = None
         self.last_reward_terms = np.zeros((n_a, len(REWARD_TERMS)))
         self._renderer = None
@@ -141,9 +150,11 @@ class AUVSearchEnv(ParallelEnv):
         self._e = np.zeros((n_a, n_c))
         self._footprint = np.zeros((n_a, n_c), dtype=bool)
         self._beta = np.zeros(n_a)
-        self._cells = self.grid.cell_of(self._pos)
-        self._adjacency = belief.neighbours(distances(self._pos, self._pos), cfg.comm_radius)
-        self._p = belief.position_map(self._cells, self._adjacency, n_c)
+        self._set_cells(self.grid.cell_of(self._pos))
+        self._graph = belief.CommGraph(belief.neighbours(distances(self._pos, self._pos), cfg.comm_radius),
+                                       cfg.neighbour_weight)
+        self._adjacency = self._graph.adjacency
+        self._p = belief.position_map_of_links(self._cells, self._graph.two_hop, n_c)
         self._metrics = EpisodeMetrics(n_a, n_t, n_c, self.max_cycles, cfg.q_threshold, cfg.fleet_map)
         self._hit = self._q <= cfg.q_threshold  # Eq. 34's cells at xi, carried to the next step
         self._metrics.record(0, self._e, self._q, self.grid.cell_of(self._target_pos), None, 0, 0, self._hit)
@@ -164,37 +175,45 @@ class AUVSearchEnv(ParallelEnv):
         self._heading = wrap_angle(self._heading + dpsi)
         moved = self._pos + self._step_len * np.exp(1j * self._heading).view(np.float64).reshape(-1, 2)
         prev, self._pos = self._pos, np.minimum(np.maximum(moved, 0.0), self._bounds)
-        out_of_bounds = (self._pos != moved).any(axis=1)
+        out_of_bounds = np.logical_or.reduce(self._pos != moved, axis=1)
         self._metrics.record_motion(
-            np.hypot(*(self._pos - prev).T) if out_of_bounds.any() else self._full_step,
+            np.hypot(*(self._pos - prev).T) if np.logical_or.reduce(out_of_bounds) else self._full_step,
             np.abs(dpsi) >= self._at_limit,
         )
 
         new_heading = self._target_policy(self._rng, self._target_pos, self._target_heading, self._pos)
         self._target_pos, self._target_heading = move_targets(
-            self._target_pos, new_heading, cfg.target_speed, cfg.dt, self._bounds
+            self._target_pos, new_heading, cfg.target_speed, cfg.dt, self._bounds, cfg.target_reflection
         )
 
-        # Sensing (Eqs. 3-6) and the belief update (Eqs. 10-15).
-        self._cells = grid.cell_of(self._pos)
+        # Sensing (Eqs. 3-6) and the belief update (Eqs. 10-15). An AUV crosses a 100 m cell
+        # every 50 steps or so: what its cell decides is looked up again only when one moved.
+        cells = grid.cell_of(self._pos)
+        moved_cell = cells.tobytes() != self._cells_key
+        if moved_cell:
+            self._set_cells(cells)
         target_cells = grid.cell_of(self._target_pos)
-        footprint = grid.footprints[self._cells]
+        footprint = self._cell_footprint
         auv = as_complex(self._pos)
-        p_one = sensing.detection_probability(
-            np.abs(auv[:, None] - as_complex(self._target_pos)[None, :]), target_cells, grid.n_cells,
-            cfg.sonar_radius, cfg.p_detect, cfg.p_false, cfg.sensor_model,
-        )
+        p_target = (self._constant_p_detect if self._constant_p_detect is not None else sensing.target_probability(
+            np.abs(auv[:, None] - as_complex(self._target_pos)[None, :]), cfg.sonar_radius, cfg.p_detect, cfg.sensor_model))
+        p_one = sensing.cell_probability(p_target, target_cells, grid.n_cells, cfg.p_false)
         returns = sensing.sonar_returns(self._rng, p_one, footprint)
         h = belief.local_update(
             self._q, footprint, self._footprint, returns, cfg.eta, self._delta_hit, self._delta_miss
         )
         dist = np.abs(auv[:, None] - auv[None, :])
-        self._adjacency = adjacency = belief.neighbours(dist, cfg.comm_radius)
-        self._q = belief.fuse_log_odds(h, adjacency, cfg.neighbour_weight, cfg.q_clip)
+        adjacency = belief.neighbours(dist, cfg.comm_radius)
+        graph = self._graph
+        new_graph = adjacency.tobytes() != graph.key
+        if new_graph:  # the graph, like the cells, changes a few times an episode
+            self._graph = graph = belief.CommGraph(adjacency, cfg.neighbour_weight)
+            self._adjacency = adjacency
+        self._q = belief.fuse(h, graph, cfg.q_clip)
         u_prev, self._u = self._u, belief.uncertainty(self._q)
-        reach = belief.with_self(adjacency)
-        self._e = belief.update_search_map(self._e, footprint, t, adjacency, reach)
-        self._p = belief.position_map(self._cells, adjacency, grid.n_cells, reach)
+        self._e = belief.update_search_map(self._e, footprint, t, graph.adjacency, graph.reach)
+        if new_graph or moved_cell:
+            self._p = belief.position_map_of_links(self._cells, graph.two_hop, grid.n_cells)
         self._footprint = footprint
 
         # Rewards (Eqs. 32-37), one column per term.
@@ -205,9 +224,9 @@ class AUVSearchEnv(ParallelEnv):
         self._beta = beta
         was_hit, self._hit = self._hit, self._q <= cfg.q_threshold
         # cells at xi now, in no AUV's map before: hit and not (own or any map's earlier hit)
-        np.add.reduce(self._hit > (was_hit | was_hit.any(axis=0)), axis=1, out=terms[:, 2])
+        np.add.reduce(self._hit > (was_hit | self._metrics.any_hit), axis=1, out=terms[:, 2])  # any_hit: was_hit's
         too_close = belief.neighbours(dist, cfg.safe_distance)
-        np.subtract(0.0, too_close.any(axis=1), out=terms[:, 3])  # -1 where too close, else 0
+        np.subtract(0.0, np.logical_or.reduce(too_close, axis=1), out=terms[:, 3])  # -1 where too close, else 0
         np.subtract(0.0, out_of_bounds, out=terms[:, 4])
         reward = (terms @ self._weights).tolist()
 
@@ -318,13 +337,16 @@ class AUVSearchEnv(ParallelEnv):
                 raise ValueError(f"missing action for agent {missing[0]}")
             raise ValueError(f"actions for unknown or finished agent(s) {sorted(set(actions) - set(self.agents))}")
         try:  # fast path: the common case of one (1,)-array per agent
-            dpsi = np.concatenate([actions[a] for a in self.agents]).astype(np.float64, copy=False)
+            dpsi = np.concatenate([actions[a] for a in self.agents], dtype=np.float64)
             if dpsi.shape != (len(self.agents),):
                 raise ValueError
         except (TypeError, ValueError):
             dpsi = self._parse_actions_one_by_one(actions)
+        largest = np.maximum.reduce(np.abs(dpsi))
+        if largest <= self.cfg.max_turn:  # the common case: nothing to clip (NaN compares False)
+            return dpsi
         # one comparison refuses NaN and infinities too (they never compare <= a bound)
-        if not (np.abs(dpsi) <= self._turn_tolerance).all():
+        if not largest <= self._turn_tolerance:
             bad = ~np.isfinite(dpsi) | (np.abs(dpsi) > self._turn_tolerance)
             i = int(np.argmax(bad))
             raise ValueError(
@@ -347,26 +369,25 @@ class AUVSearchEnv(ParallelEnv):
         return dpsi
 
     def _observe(self) -> np.ndarray:
-        """Section 4.3: each AUV's four maps cropped around its cell, ``(A, 4, L_o, L_o)``."""
+        """Section 4.3: each AUV's four maps cropped around its cell, then its pose planes,
+        ``(A, n_ch, L_o, L_o)``: one gather into a fresh array (observations handed out must
+        not alias the next step's). Each value is computed in float64 and rounded once."""
         n_c = self.grid.n_cells
         maps = self._obs_maps
-        maps[:, 0, :n_c] = belief.target_probability(self._q)
+        np.divide(1.0, 1.0 + np.exp(self._q), out=maps[:, 0, :n_c])  # belief.target_probability, rounded once
         maps[:, 1, :n_c] = self._u
         np.multiply(self._e, 1.0 / self.t if self.t > 0 else 0.0, out=maps[:, 2, :n_c])
         maps[:, 3, :n_c] = self._p
-        # one flat gather: each AUV's crop of its four rows
-        index = self._crop_rows[self._cells] + self._agent_offsets
-        lo, n = self.cfg.obs_size, len(self._cells)
-        if not self.cfg.obs_pose:
-            return maps.ravel().take(index)
-        # one fresh array (observations handed out must not alias the next step's), filled in
-        # place: the crops in its first four channels, the pose planes after (the same values
-        # as joining the two: computed in float64, rounded once to float32)
-        out = np.empty((n, 8, lo, lo), dtype=np.float32)
-        out[:, :4] = maps.ravel().take(index)
-        pose = self._pose
-        np.cos(self._heading, out=pose[:, 0])
-        np.sin(self._heading, out=pose[:, 1])
-        np.divide(self._pos, self._pose_scale, out=pose[:, 2:])
-        out[:, 4:] = pose[:, :, None, None]
-        return out
+        if self.cfg.obs_pose:
+            pose = self._obs_pose
+            np.cos(self._heading, out=pose[:, 0])
+            np.sin(self._heading, out=pose[:, 1])
+            np.divide(self._pos, self._pose_scale, out=pose[:, 2:])
+        return self._obs_table.ravel().take(self._obs_index)
+
+    def _set_cells(self, cells: np.ndarray) -> None:
+        """The AUVs' cells and what they decide: the footprints, the observations' gather indices."""
+        self._cells = cells
+        self._cells_key = cells.tobytes()
+        self._cell_footprint = self.grid.footprints[cells]
+        self._obs_index = self._crop_rows[cells] + self._agent_offsets

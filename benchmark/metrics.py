@@ -25,6 +25,7 @@ GROUND_TRUTH_METRICS = (
     "boundary_hits",
 )
 METRIC_NAMES = PAPER_METRICS + GROUND_TRUTH_METRICS
+_UNDEFINED_UNTIL_DETECTED = ("first_detection_step", "mean_detection_step")
 # Per-AUV figures of a whole episode (EpisodeMetrics.per_auv), beside the fleet's metrics.
 PER_AUV_FIGURES = ("auv_coverage_min", "auv_coverage_mean", "auv_path_min", "auv_path_mean", "turn_limit_share",
                    "turn_limit_share_max")
@@ -81,6 +82,7 @@ class EpisodeMetrics:
         self._boundary_hits = 0
         self.t = 0
         self.fleet: tuple[np.ndarray, np.ndarray] | None = None  # (E_fleet, Q_fleet) after step t
+        self.any_hit: np.ndarray | None = None  # (C,) bool after step t: the cell at xi in some AUV's map
 
     def record(
         self,
@@ -100,7 +102,8 @@ class EpisodeMetrics:
         # a target counts once its current cell reaches xi in any AUV's map
         if hit is None:
             hit = q <= self.q_threshold
-        seen_now = hit[:, target_cells].any(axis=0)
+        self.any_hit = any_hit = np.logical_or.reduce(hit, axis=0)  # cells at xi in any AUV's map
+        seen_now = any_hit[target_cells]
         new = seen_now > self._detected  # seen now and not before
         n_new = int(np.count_nonzero(new))
         if n_new:
@@ -128,7 +131,7 @@ class EpisodeMetrics:
             n_false,
             self._first_step,
             self._detection_step_sum / n_detected if n_detected else math.nan,
-            np.count_nonzero(self._covered_by.any(axis=0)) / self._covered_by.shape[1],
+            np.count_nonzero(np.logical_or.reduce(self._covered_by, axis=0)) / self._covered_by.shape[1],
             self._collisions,
             self._boundary_hits,
         )
@@ -156,7 +159,11 @@ class EpisodeMetrics:
 
         ``None`` rather than NaN keeps infos comparable with ``==`` (PettingZoo's seed test).
         """
-        return {name: (None if v != v else v) for name, v in zip(METRIC_NAMES, self.table[self.t].tolist())}
+        figures = dict(zip(METRIC_NAMES, self.table[self.t].tolist()))
+        for name in _UNDEFINED_UNTIL_DETECTED:  # the only figures that can be NaN in a recorded row
+            if figures[name] != figures[name]:
+                figures[name] = None
+        return figures
 
     def history(self) -> dict[str, np.ndarray]:
         """Every figure for steps ``0..t`` (copies; NaN where undefined)."""

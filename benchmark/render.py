@@ -92,7 +92,7 @@ class Renderer:
     def show(self, frame: np.ndarray) -> None:
         """``human`` mode: an interactive window when a display exists."""
         if self._window is None:
-            self._window = self._plt.figure("auv_search_v1")
+            self._window = self._plt.figure("auv_search_v2")
         self._window.clf()
         self._window.figimage(frame)
         self._plt.pause(0.001)

@@ -30,12 +30,20 @@ def detection_probability(
     nearest of them: ``exp(-d / R_s)`` for ``model="exponential"`` (the paper), or the
     nominal ``P_D`` for ``"constant"``. Empty cells return ``P_F``.
     """
-    n_agents = len(auv_target_dist)
+    return cell_probability(target_probability(auv_target_dist, sonar_radius, p_detect, model), target_cells,
+                            n_cells, p_false)
+
+
+def target_probability(auv_target_dist: np.ndarray, sonar_radius: float, p_detect: float, model: str) -> np.ndarray:
+    """``P_D(d)`` of each AUV for each target's cell, ``(A, T)`` (read-only for ``"constant"``)."""
     if model == "exponential":
-        p_target = np.exp(auv_target_dist * (-1.0 / sonar_radius))  # (A, T), falls with distance
-    else:
-        p_target = np.full(auv_target_dist.shape, p_detect)
-    p = _filled(n_agents, n_cells, p_false).copy()
+        return np.exp(auv_target_dist * (-1.0 / sonar_radius))  # falls with distance
+    return _filled(*auv_target_dist.shape, p_detect)
+
+
+def cell_probability(p_target: np.ndarray, target_cells: np.ndarray, n_cells: int, p_false: float) -> np.ndarray:
+    """``P(D=1)`` for every AUV and cell from each target's ``P_D(d)`` (:func:`detection_probability`)."""
+    p = _filled(len(p_target), n_cells, p_false).copy()
     if len(set(target_cells.tolist())) == len(target_cells):
         p[:, target_cells] = p_target  # the common case: at most one target per cell
     else:

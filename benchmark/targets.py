@@ -47,12 +47,13 @@ def evasive_policy(cfg: EnvConfig) -> TargetPolicy:
         sep = target[:, None] - target[None, :]
         d_sep = np.abs(sep)
         close = (d_sep < cfg.target_separation) & (d_sep > 0)
-        steer = threatened | close.any(axis=1)
-        if not steer.any():  # every target wanders (the same values as the general case)
+        crowded = np.logical_or.reduce(close, axis=None)
+        steer = threatened | np.logical_or.reduce(close, axis=1) if crowded else threatened
+        if not np.logical_or.reduce(steer):  # every target wanders (the same values as the general case)
             return wander
         # unit vector away from the nearest AUV, plus unit vectors away from crowding targets
         push = away[idx, nearest] * (threatened / np.maximum(d_nearest, 1e-9))
-        if close.any():
+        if crowded:
             push = push + np.add.reduce(sep * (close / np.where(close, d_sep, 1.0)), axis=1)
         else:  # the sum above is exactly +0 then (each row holds its own +0 + 0j): adding it
             push = push + 0j  # only turns a -0 into +0, which arctan2 would tell apart
@@ -73,17 +74,27 @@ def make_target_policy(cfg: EnvConfig) -> TargetPolicy:
 
 
 def move_targets(
-    pos: np.ndarray, heading: np.ndarray, speed: float, dt: float, bounds: np.ndarray
+    pos: np.ndarray, heading: np.ndarray, speed: float, dt: float, bounds: np.ndarray, reflection: str = "edges"
 ) -> tuple[np.ndarray, np.ndarray]:
     """Advance at constant speed; reflect position and heading off the area's edges.
 
     ``L - |L - |x||`` folds a position that overshot either edge back inside (one step is
-    always shorter than the area); the velocity component normal to that edge flips.
+    always shorter than the area), and the velocity component normal to that edge flips.
+    ``reflection="rounding"`` is auv_search_v1's fault: it applied the fold to every
+    coordinate and flipped each component the fold moved, and inside the area the fold's two
+    subtractions move about a third of them by rounding, so a target's heading was mirrored
+    at random most steps instead of wandering (docs/model.md, "Targets").
     """
     velocity = np.exp(1j * heading).view(np.float64).reshape(-1, 2)
     new = pos + (speed * dt) * velocity
-    folded = bounds - np.abs(bounds - np.abs(new))
-    bounced = folded != new
-    if np.logical_or.reduce(bounced, axis=None):
-        velocity = np.where(bounced, -velocity, velocity)
-    return folded, np.arctan2(velocity[:, 1], velocity[:, 0])
+    if reflection == "rounding":
+        folded = bounds - np.abs(bounds - np.abs(new))
+        bounced = folded != new
+        if np.logical_or.reduce(bounced, axis=None):
+            velocity = np.where(bounced, -velocity, velocity)
+        return folded, np.arctan2(velocity[:, 1], velocity[:, 0])
+    bounced = (new < 0.0) | (new > bounds)
+    if not np.logical_or.reduce(bounced, axis=None):  # the common step: no target reached an edge
+        return new, np.arctan2(velocity[:, 1], velocity[:, 0])
+    velocity = np.where(bounced, -velocity, velocity)
+    return np.where(bounced, bounds - np.abs(bounds - np.abs(new)), new), np.arctan2(velocity[:, 1], velocity[:, 0])

@@ -18,7 +18,7 @@ checkpoint_every: 5
 batch_seeds: false
 gif: false
 evaluate_best: true
-scenario: {}
+scenario: {target_reflection: rounding}   # auv_search_v1's targets, as this study's committed runs had (benchmark.auv_search_v2)
 sweep_learners: [per_cmaddpg]
 sweeps:
   n_agents: [6]

@@ -113,7 +113,7 @@ properties:
   scenario:
     type: object
     additionalProperties: false
-    properties: &id007
+    properties: &id008
       n_agents:
         description: fleet size N_A
         type: integer
@@ -233,6 +233,15 @@ properties:
         type: number
         minimum: 0
         default: 100.0
+      target_reflection:
+        description: 'where a target''s velocity reflects: only off an edge it crossed (edges), or also
+          wherever the reflection formula''s rounding moved it, as auv_search_v1 did (rounding: about
+          a third of the components each step, a fault kept to reproduce v1''s numbers)'
+        type: string
+        enum: &id004
+        - edges
+        - rounding
+        default: edges
       eta:
         description: log-odds decay for cells not sensed on consecutive steps
         type: number
@@ -256,7 +265,7 @@ properties:
         description: 'the fleet''s log-odds map for f2, f3: the mean of the AUVs'' maps, or per cell the
           map of the AUV most certain about it (largest |Q|)'
         type: string
-        enum: &id004
+        enum: &id005
         - mean
         - most_informed
         default: mean
@@ -302,7 +311,7 @@ properties:
         type: number
         default: 1.0
     description: EnvConfig keys common to every scenario
-    default: &id008 {}
+    default: &id009 {}
   sweeps:
     type: object
     additionalProperties: false
@@ -364,7 +373,7 @@ properties:
   learner:
     type: object
     additionalProperties: false
-    properties: &id005
+    properties: &id006
       episodes:
         description: training episodes N1
         type: integer
@@ -583,7 +592,7 @@ properties:
         minimum: 1
         default: 6144
     description: LearnerConfig keys for every MADDPG-family method (the training budget)
-    default: &id006 {}
+    default: &id007 {}
   ppo:
     type: object
     additionalProperties: false
@@ -869,6 +878,13 @@ properties:
         items:
           type: number
           minimum: 0
+      target_reflection:
+        type: array
+        minItems: 2
+        uniqueItems: true
+        items:
+          type: string
+          enum: *id004
       eta:
         type: array
         minItems: 2
@@ -899,7 +915,7 @@ properties:
         uniqueItems: true
         items:
           type: string
-          enum: *id004
+          enum: *id005
       q_clip:
         type: array
         minItems: 2
@@ -1035,12 +1051,12 @@ properties:
         learner:
           type: object
           additionalProperties: false
-          properties: *id005
-          default: *id006
+          properties: *id006
+          default: *id007
         env:
           type: object
           additionalProperties: false
-          properties: *id007
-          default: *id008
+          properties: *id008
+          default: *id009
 $schema: https://json-schema.org/draft/2020-12/schema
 description: Config of the multi-AUV search benchmark pipeline (generated; do not edit).

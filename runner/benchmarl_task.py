@@ -1,4 +1,4 @@
-"""``auv_search_v1`` as a BenchMARL task, so BenchMARL's algorithms (MAPPO, IPPO, MADDPG,
+"""``auv_search_v2`` as a BenchMARL task, so BenchMARL's algorithms (MAPPO, IPPO, MADDPG,
 MASAC, ...) train on it through TorchRL: an independent implementation beside ours.
 
 Optional: ``pip install -e '.[benchmarl]'`` (BenchMARL, TorchRL, TensorDict; the CPU torch
@@ -82,7 +82,7 @@ class FlatObservations(BaseParallelWrapper):
 
 
 class AUVSearchClass(TaskClass):
-    """The BenchMARL task class of ``auv_search_v1``; ``config`` holds EnvConfig keys."""
+    """The BenchMARL task class of ``auv_search_v2``; ``config`` holds EnvConfig keys."""
 
     def get_env_fun(self, num_envs: int, continuous_actions: bool, seed: int | None,
                     device) -> Callable[[], EnvBase]:

@@ -47,14 +47,14 @@ def main() -> None:
     parser.add_argument("--rounds", type=int, default=3, help="interleaved rounds; each figure is the best")
     args = parser.parse_args()
 
-    from benchmark import auv_search_v1
+    from benchmark import auv_search_v2
 
     try:
         from mpe2 import simple_spread_v3
     except ImportError:
         simple_spread_v3 = None
         print("mpe2 is not installed (pip install -e '.[bench]'); no reference figure")
-    envs = {n: auv_search_v1.parallel_env(n_agents=n) for n in (3, 6, 9)}
+    envs = {n: auv_search_v2.parallel_env(n_agents=n) for n in (3, 6, 9)}
     reference = (simple_spread_v3.parallel_env(N=6, continuous_actions=True, max_cycles=500)
                  if simple_spread_v3 is not None else None)
     results = dict.fromkeys(envs, 0.0)
@@ -65,11 +65,11 @@ def main() -> None:
         if reference is not None:
             ref = max(ref, steps_per_second(reference, args.steps))
     for n, rate in results.items():
-        print(f"auv_search_v1      N_A={n}: {rate:9.0f} steps/s")
+        print(f"auv_search_v2      N_A={n}: {rate:9.0f} steps/s")
     if reference is None:
         return
     print(f"mpe2 simple_spread_v3 N=6: {ref:9.0f} steps/s (reference, continuous actions)")
-    print(f"ratio auv_search_v1 N_A=6 / reference: {results[6] / ref:.2f}x")
+    print(f"ratio auv_search_v2 N_A=6 / reference: {results[6] / ref:.2f}x")
 
 
 if __name__ == "__main__":

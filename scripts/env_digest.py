@@ -1,6 +1,6 @@
 """A digest of everything the env hands out, to check that a change to the step is bit-identical.
 
-Usage: ``python scripts/env_digest.py``, before and after a change, on the same machine (float
+Usage: ``python scripts/env_digest.py [--env KEY=VALUE ...]``, before and after a change, on the same machine (float
 kernels differ between CPUs, so the digest is only comparable on one CPU kind). It steps two
 episodes of each of several scenarios (3, 6, 9 AUVs; random targets; no pose planes; the
 ``most_informed`` fleet map; the exponential sonar; random starts; one AUV) with seeded random
@@ -10,11 +10,13 @@ at the end of each episode.
 
 from __future__ import annotations
 
+import argparse
 import hashlib
 
 import numpy as np
+import yaml
 
-from benchmark import auv_search_v1
+from benchmark import auv_search_v2
 
 SCENARIOS = (
     (3, {}), (6, {}), (9, {}),
@@ -23,10 +25,11 @@ SCENARIOS = (
 )
 
 
-def digest(episodes: int = 2) -> str:
+def digest(episodes: int = 2, common: dict | None = None) -> str:
+    """The hash over every scenario, each with ``common``'s keys set too."""
     h = hashlib.sha256()
     for n_agents, overrides in SCENARIOS:
-        env = auv_search_v1.parallel_env(n_agents=n_agents, **overrides)
+        env = auv_search_v2.parallel_env(n_agents=n_agents, **{**overrides, **(common or {})})
         rng = np.random.default_rng(1)
         for episode in range(episodes):
             obs, _ = env.reset(seed=10 + episode)
@@ -47,4 +50,8 @@ def digest(episodes: int = 2) -> str:
 
 
 if __name__ == "__main__":
-    print(digest())
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--env", action="append", default=[], metavar="KEY=VALUE",
+                        help="an EnvConfig key set in every scenario (repeatable), e.g. target_reflection=rounding")
+    args = parser.parse_args()
+    print(digest(common={k: yaml.safe_load(v) for k, v in (item.split("=", 1) for item in args.env)}))

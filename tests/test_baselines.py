@@ -16,14 +16,14 @@ import torch
 from baselines import FormationPolicy, GreedyPolicy, LawnmowerPolicy, RandomPolicy
 from baselines.heuristics import lawnmower_routes
 from baselines.ppo import PPOConfig, PPOPolicy
-from benchmark import auv_search_v1
+from benchmark import auv_search_v2
 from benchmark.config import EnvConfig
 from runner.evaluate import evaluate_policy, evaluation_seeds
 from runner.train_ppo import train_ppo
 
 
 def _run(policy, seed=0, **env_kwargs):
-    env = auv_search_v1.parallel_env(**env_kwargs)
+    env = auv_search_v2.parallel_env(**env_kwargs)
     obs, _ = env.reset(seed=seed)
     policy.reset(env, seed=seed)
     turns, inside = [], True
@@ -194,7 +194,7 @@ def test_ppo_policy_files_that_are_corrupt_foreign_or_would_run_code_are_refused
     PPOPolicy(tmp_path / "evil_data.zip")  # loads: the pickled data member is never read
     assert not marker.exists()
     with pytest.raises(ValueError, match="trained on observations"):
-        PPOPolicy(tmp_path / "run/policy.zip").reset(auv_search_v1.parallel_env(n_agents=3, obs_size=5))
+        PPOPolicy(tmp_path / "run/policy.zip").reset(auv_search_v2.parallel_env(n_agents=3, obs_size=5))
 
 
 def test_ppo_acts_on_the_unit_interval_scaled_to_the_turn_limit():

@@ -1,4 +1,4 @@
-"""auv_search_v1 as a BenchMARL task: one of BenchMARL's algorithms trains on it."""
+"""auv_search_v2 as a BenchMARL task: one of BenchMARL's algorithms trains on it."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""PettingZoo conformance, spaces, seeding and bad input of auv_search_v1."""
+"""PettingZoo conformance, spaces, seeding and bad input of auv_search_v2."""
 
 from __future__ import annotations
 
@@ -8,23 +8,23 @@ import numpy as np
 import pytest
 from pettingzoo.test import parallel_api_test, parallel_seed_test
 
-from benchmark import EnvConfig, auv_search_v1
+from benchmark import EnvConfig, auv_search_v2
 from benchmark.metrics import METRIC_NAMES
 
 
 @pytest.mark.parametrize("n_agents", [3, 6, 9])
 def test_parallel_api(n_agents):
-    parallel_api_test(auv_search_v1.parallel_env(n_agents=n_agents), num_cycles=600)
+    parallel_api_test(auv_search_v2.parallel_env(n_agents=n_agents), num_cycles=600)
 
 
 @pytest.mark.parametrize("n_agents", [3, 6, 9])
 def test_parallel_seed(n_agents):
-    parallel_seed_test(lambda: auv_search_v1.parallel_env(n_agents=n_agents, max_cycles=120), num_cycles=120)
+    parallel_seed_test(lambda: auv_search_v2.parallel_env(n_agents=n_agents, max_cycles=120), num_cycles=120)
 
 
 @pytest.mark.parametrize("kwargs", [{}, {"n_agents": 3, "obs_size": 5}, {"n_agents": 9, "sonar_radius": 300.0}])
 def test_observations_and_state_in_their_spaces(kwargs):
-    env = auv_search_v1.parallel_env(max_cycles=200, **kwargs)
+    env = auv_search_v2.parallel_env(max_cycles=200, **kwargs)
     obs, _ = env.reset(seed=3)
     rng = np.random.default_rng(0)
     for _ in range(400):
@@ -44,7 +44,7 @@ def test_observations_and_state_in_their_spaces(kwargs):
 
 def test_identical_seeds_give_identical_episodes():
     def run(seed):
-        env = auv_search_v1.parallel_env(max_cycles=100)
+        env = auv_search_v2.parallel_env(max_cycles=100)
         env.reset(seed=seed)
         rng = np.random.default_rng(1)
         trace = []
@@ -60,7 +60,7 @@ def test_identical_seeds_give_identical_episodes():
 
 
 def test_episode_truncates_at_max_cycles_and_refuses_more_steps():
-    env = auv_search_v1.parallel_env(max_cycles=5)
+    env = auv_search_v2.parallel_env(max_cycles=5)
     env.reset(seed=0)
     for i in range(5):
         _, _, term, trunc, _ = env.step({a: np.zeros(1) for a in env.agents})
@@ -72,7 +72,7 @@ def test_episode_truncates_at_max_cycles_and_refuses_more_steps():
 
 
 def test_metrics_are_in_infos_and_history():
-    env = auv_search_v1.parallel_env(max_cycles=10)
+    env = auv_search_v2.parallel_env(max_cycles=10)
     _, infos = env.reset(seed=0)
     assert set(infos["auv_0"]["metrics"]) == set(METRIC_NAMES)
     for _ in range(10):
@@ -84,7 +84,7 @@ def test_metrics_are_in_infos_and_history():
 
 
 def test_agent_maps_accessor_shapes():
-    env = auv_search_v1.parallel_env(n_agents=3)
+    env = auv_search_v2.parallel_env(n_agents=3)
     env.reset(seed=0)
     env.step({a: np.zeros(1) for a in env.agents})
     maps = env.agent_maps()
@@ -97,7 +97,7 @@ def test_agent_maps_accessor_shapes():
 def test_rgb_array_render_and_gif(tmp_path):
     from benchmark.render import save_gif
 
-    env = auv_search_v1.parallel_env(render_mode="rgb_array", max_cycles=6)
+    env = auv_search_v2.parallel_env(render_mode="rgb_array", max_cycles=6)
     env.reset(seed=0)
     frame = env.render()
     assert frame.ndim == 3 and frame.shape[2] == 3 and frame.dtype == np.uint8
@@ -134,7 +134,7 @@ def test_rgb_array_render_and_gif(tmp_path):
 )
 def test_invalid_parameters_name_the_field(kwargs, field):
     with pytest.raises(ValueError, match=field):
-        auv_search_v1.parallel_env(**kwargs)
+        auv_search_v2.parallel_env(**kwargs)
 
 
 def test_config_rejects_unknown_keys_from_mappings():
@@ -147,7 +147,7 @@ def test_config_rejects_unknown_keys_from_mappings():
     [np.array([np.nan]), np.array([np.inf]), np.array([0.6]), np.array([-1.0]), None, "left", np.zeros(2)],
 )
 def test_bad_actions_name_the_agent_and_change_nothing(bad):
-    env = auv_search_v1.parallel_env(n_agents=3)
+    env = auv_search_v2.parallel_env(n_agents=3)
     env.reset(seed=0)
     env.step({a: np.zeros(1) for a in env.agents})
     before = (env.state().copy(), env.auv_poses()[0], env.target_positions(), env.t)
@@ -160,7 +160,7 @@ def test_bad_actions_name_the_agent_and_change_nothing(bad):
 
 
 def test_missing_and_unknown_agent_actions():
-    env = auv_search_v1.parallel_env(n_agents=3)
+    env = auv_search_v2.parallel_env(n_agents=3)
     env.reset(seed=0)
     with pytest.raises(ValueError, match="auv_1"):
         env.step({"auv_0": np.zeros(1), "auv_2": np.zeros(1)})
@@ -169,7 +169,7 @@ def test_missing_and_unknown_agent_actions():
 
 
 def test_actions_at_the_float32_bound_are_accepted():
-    env = auv_search_v1.parallel_env(n_agents=3)
+    env = auv_search_v2.parallel_env(n_agents=3)
     env.reset(seed=0)
     high = env.action_space("auv_0").high  # float32(pi/6) rounds above pi/6
     env.step({a: high for a in env.agents})
@@ -180,10 +180,11 @@ def test_the_superseded_version_refuses_to_load_and_names_its_successor():
     import importlib
     import sys
 
-    sys.modules.pop("benchmark.auv_search_v0", None)
-    with pytest.raises(ImportError, match="auv_search_v1"):
-        importlib.import_module("benchmark.auv_search_v0")
-    from benchmark import auv_search_v1
+    for old in ("auv_search_v0", "auv_search_v1"):
+        sys.modules.pop(f"benchmark.{old}", None)
+        with pytest.raises(ImportError, match="auv_search_v2"):
+            importlib.import_module(f"benchmark.{old}")
+    from benchmark import auv_search_v2
 
-    paper = auv_search_v1.parallel_env(obs_pose=False, start_margin=0.0)
+    paper = auv_search_v2.parallel_env(obs_pose=False, start_margin=0.0)
     assert paper.observation_space(paper.possible_agents[0]).shape == (4, 7, 7)  # the paper's observation

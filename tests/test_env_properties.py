@@ -8,7 +8,7 @@ import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from benchmark import auv_search_v1
+from benchmark import auv_search_v2
 
 scenarios = st.fixed_dictionaries(
     {
@@ -30,7 +30,7 @@ scenarios = st.fixed_dictionaries(
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(params=scenarios, seed=st.integers(0, 2**31 - 1))
 def test_invariants_hold_for_random_scenarios(params, seed):
-    env = auv_search_v1.parallel_env(max_cycles=40, **params)
+    env = auv_search_v2.parallel_env(max_cycles=40, **params)
     env.reset(seed=seed)
     rng = np.random.default_rng(seed)
     limit = env.cfg.max_turn

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from benchmark import auv_search_v1, belief, sensing
+from benchmark import auv_search_v2, belief, sensing
 from benchmark.config import EnvConfig
 from benchmark.grid import build_grid, crop_indices, detection_area
 from benchmark.metrics import EpisodeMetrics, METRIC_NAMES
@@ -135,7 +135,7 @@ def test_crop_is_centred_and_padded():
 
 
 def test_observation_padding_values_outside_the_area():
-    env = auv_search_v1.parallel_env(n_agents=1, obs_size=7)
+    env = auv_search_v2.parallel_env(n_agents=1, obs_size=7)
     obs, _ = env.reset(seed=0)
     o = obs["auv_0"][:4]  # the maps; AUV in cell (0, 0): the 3 rows below and columns left lie outside
     assert (o[:, :3, :] == np.array([0, 0, 1, 0], dtype=np.float32)[:, None, None]).all()
@@ -144,14 +144,14 @@ def test_observation_padding_values_outside_the_area():
 
 
 def test_pose_planes_hold_heading_and_position_and_can_be_switched_off():
-    env = auv_search_v1.parallel_env(n_agents=2, start_margin=50.0)
+    env = auv_search_v2.parallel_env(n_agents=2, start_margin=50.0)
     obs, _ = env.reset(seed=0)
     o = obs["auv_1"]
     assert o.shape == env.observation_space("auv_1").shape == (8, 7, 7)
     assert np.allclose(o[4:, 0, 0], [0.0, 1.0, 0.75, 0.05], atol=1e-6)  # heading north, (750, 50) m
     assert (o[4:] == o[4:, :1, :1]).all()  # constant over the crop
     assert env.observation_space("auv_1").contains(o)
-    paper = auv_search_v1.parallel_env(n_agents=2, obs_pose=False)
+    paper = auv_search_v2.parallel_env(n_agents=2, obs_pose=False)
     assert paper.reset(seed=0)[0]["auv_1"].shape == (4, 7, 7)
 
 
@@ -159,13 +159,13 @@ def _frozen_env(monkeypatch, **kwargs):
     """An env whose sonar says D=1 on every footprint cell, so a step is deterministic."""
     monkeypatch.setattr(sensing, "sonar_returns", lambda rng, p, fp: fp.copy())
     kwargs.setdefault("target_speed", 0.0)
-    env = auv_search_v1.parallel_env(**kwargs)
+    env = auv_search_v2.parallel_env(**kwargs)
     env.reset(seed=0)
     return env
 
 
 def test_kinematics_follow_eq7():
-    env = auv_search_v1.parallel_env(n_agents=2, auv_speed=3.0, dt=2.0)
+    env = auv_search_v2.parallel_env(n_agents=2, auv_speed=3.0, dt=2.0)
     env.reset(seed=0)
     pos0, psi0 = env.auv_poses()
     env.step({"auv_0": np.array([0.1]), "auv_1": np.array([-0.2])})
@@ -243,7 +243,7 @@ def test_undefined_detection_times_are_none_before_any_detection():
 
 
 def test_state_channels():
-    env = auv_search_v1.parallel_env(n_agents=2)
+    env = auv_search_v2.parallel_env(n_agents=2)
     env.reset(seed=0)
     env.step({a: np.zeros(1) for a in env.agents})
     s = env.state()
@@ -289,3 +289,24 @@ def test_evasive_targets_wander_when_unthreatened_and_turn_away_when_threatened(
     new = policy(np.random.default_rng(0), far_apart, np.array([np.pi / 2, 1.0]), auv_near)
     assert new[0] == pytest.approx(np.pi / 2 - cfg.target_turn_rate)  # turned towards 0, by the limit
     assert new[1] == wander[1]
+
+
+def test_targets_keep_their_heading_inside_the_area_and_reflect_off_the_edges():
+    from benchmark.targets import move_targets
+
+    bounds = np.array([1000.0, 1000.0])
+    rng = np.random.default_rng(3)
+    pos = rng.uniform(10.0, 990.0, (500, 2))  # a 2 m step cannot reach an edge from here
+    heading = rng.uniform(-np.pi, np.pi, 500)
+    new, new_heading = move_targets(pos, heading, 2.0, 1.0, bounds)
+    np.testing.assert_array_equal(new_heading, np.arctan2(np.sin(heading), np.cos(heading)))
+    np.testing.assert_allclose(np.hypot(*(new - pos).T), 2.0)
+    # v1's fault, kept selectable: the fold's rounding mirrored many headings inside the area
+    _, v1_heading = move_targets(pos, heading, 2.0, 1.0, bounds, reflection="rounding")
+    assert np.mean(np.abs(v1_heading - new_heading) > 1e-9) > 0.2
+
+    # 1 m east from x = 999.5 folds back to 999.5, heading west; 1 m south from y = 0.5 likewise
+    new, new_heading = move_targets(np.array([[999.5, 500.0], [500.0, 0.5]]), np.array([0.0, -np.pi / 2]),
+                                    1.0, 1.0, bounds)
+    np.testing.assert_allclose(new, [[999.5, 500.0], [500.0, 0.5]])
+    np.testing.assert_allclose(new_heading, [np.pi, np.pi / 2])

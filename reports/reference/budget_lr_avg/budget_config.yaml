@@ -29,7 +29,8 @@ ppo:
   eval_interval: 5
   n_epochs: 5
   n_steps: 500
-scenario: {}
+scenario:
+  target_reflection: rounding
 sensitivity:
   methods: []
   sweeps: []

@@ -1,4 +1,4 @@
-# BenchMARL task config of auv_search_v1 (runner.benchmarl_task): every EnvConfig key at its default.
+# BenchMARL task config of auv_search_v2 (runner.benchmarl_task): every EnvConfig key at its default.
 # BenchMARL and Hydra read it as their own tasks' YAML (AUVSearchTask.<TASK>.get_from_yaml(),
 # `python -m benchmarl.run task=auv_search/auv_search` with the searchpath plugin of hydra_plugins/).
 defaults:
