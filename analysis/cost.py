@@ -12,6 +12,8 @@ torch thread, the thread count they were measured at.
 
 from __future__ import annotations
 
+import json
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -106,6 +108,38 @@ def paper_projection(curves: pd.DataFrame, cfg: PipelineConfig, paper: PipelineC
             continue
         total += base * scale
     return measured, total, runs
+
+
+REFERENCE = Path(__file__).resolve().parents[1] / "reports" / "reference"
+FIRST_RECORD = "bench_learner.json"  # the project's first machine's (Intel Xeon, AVX512)
+
+
+def run_cpu_model(results: Path) -> str | None:
+    """The CPU most of a results folder's jobs ran on (their provenance files), or None."""
+    models = Counter()
+    for path in results.rglob("provenance.json"):
+        try:
+            models[json.loads(path.read_text()).get("numerics", {}).get("cpu_model") or None] += 1
+        except (OSError, ValueError):
+            continue
+    models.pop(None, None)
+    return models.most_common(1)[0][0] if models else None
+
+
+def benchmark_record(cpu_model: str | None, folder: Path = REFERENCE) -> tuple[Path, dict] | None:
+    """The committed quiet learner benchmark (``scripts/bench_learner.py --record``) of the CPU
+    named, else the first machine's: a run's cost is projected from its own kind of machine
+    where one was measured, since the two measured kinds differ by half."""
+    records = []
+    for path in sorted(folder.glob("bench_learner*.json")):
+        try:
+            records.append((path, json.loads(path.read_text())))
+        except (OSError, ValueError):
+            continue
+    for path, record in records:
+        if cpu_model and record.get("machine", {}).get("cpu_model") == cpu_model:
+            return path, record
+    return next(((p, r) for p, r in records if p.name == FIRST_RECORD), None)
 
 
 def quiet_projection(record: dict, paper: PipelineConfig) -> tuple[pd.DataFrame, float, int]:

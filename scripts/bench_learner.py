@@ -147,7 +147,10 @@ def main() -> None:
     parser.add_argument("--learner", nargs="*", metavar="KEY=VALUE",
                         help="LearnerConfig overrides, e.g. forward_chunk=100000000 or keep_freed_memory=false")
     parser.add_argument("--record", metavar="JSON", help="also write the figures, with the machine and date, to this "
-                        "file (the reports project the paper's cost from reports/reference/bench_learner.json)")
+                        "file (the reports project the paper's cost from reports/reference/bench_learner*.json, "
+                        "the one of their machine's CPU)")
+    parser.add_argument("--conditions", default=None, help="what else ran on the machine, kept in the record "
+                        "and quoted by the reports (e.g. 'beside one single-thread training job')")
     parser.add_argument("--flops", action="store_true", help="also the update's GFLOP/s against the sgemm peak")
     args = parser.parse_args()
     record = {"script": "scripts/bench_learner.py", "method": args.method, "threads": args.threads,
@@ -209,6 +212,8 @@ def main() -> None:
 
         record.update(overrides=overrides, batch_size=cfg.batch_size, machine=numerics(), git_commit=git_commit(),
                       date=datetime.now(timezone.utc).isoformat(timespec="seconds"))
+        if args.conditions:
+            record["conditions"] = args.conditions
         write_json(args.record, record)
         print(f"wrote {args.record}")
 

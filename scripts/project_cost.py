@@ -5,8 +5,9 @@ run costs its warm-up and learning episodes at the measured seconds per env step
 update (``analysis.cost.measured_costs``: median episodes of the measured runs, the same
 method on the default scenario, the update scaled by the batch), plus its periodic
 evaluation episodes at the env's cost per step. Another fleet size scales the run by the
-quiet benchmark record's ratio (``reports/reference/bench_learner.json``: ms per training
-step at that fleet size over 6 AUVs); speed and sonar radius are taken at the default's
+benchmark record's ratio (``reports/reference/bench_learner*.json``, the one of the measured
+run's CPU where one is committed, else the first machine's: ms per training step at that fleet
+size over 6 AUVs); speed and sonar radius are taken at the default's
 cost. Evaluation jobs, heuristics and PS-PPO are not projected: the run's report times them.
 Usage::
 
@@ -17,20 +18,16 @@ Usage::
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 import pandas as pd
 import yaml
 
 from algorithms.config import LearnerConfig
-from analysis.cost import measured_costs
+from analysis.cost import benchmark_record, measured_costs, run_cpu_model
 from analysis.load import load_results
 from benchmark.config import EnvConfig
 from runner.pipeline_config import LEARNERS, PipelineConfig
-
-RECORD = Path(__file__).resolve().parents[1] / "reports" / "reference" / "bench_learner.json"
-
 
 def run_seconds(row: pd.Series, learner: dict, env: EnvConfig, fleet_scale: float) -> float:
     """One training run's projected seconds (one thread)."""
@@ -57,7 +54,11 @@ def main() -> None:
     target = PipelineConfig.from_mapping(yaml.safe_load(args.config.read_text()))
     costs = measured_costs(load_results(args.measured, kind="curves"), measured_cfg, args.measured / "benchmarks")
     costs = costs[costs.scenario == "default"].set_index("method")
-    record = json.loads(RECORD.read_text())["agents"]
+    found = benchmark_record(run_cpu_model(args.measured))
+    if found is None:
+        raise SystemExit("project_cost: no learner benchmark record in reports/reference/")
+    print(f"fleet sizes scaled by reports/reference/{found[0].name} ({found[1].get('machine', {}).get('cpu_model')})")
+    record = found[1]["agents"]
     overrides = {k: yaml.safe_load(v) for k, v in (item.split("=", 1) for item in args.learner)}
     scenarios = target.all_scenarios()
     rows = []
