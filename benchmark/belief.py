@@ -66,12 +66,14 @@ class CommGraph:
     """
 
     def __init__(self, adjacency: np.ndarray, weight: float):
-        self.adjacency = adjacency
+        self.adjacency = adjacency.view()  # a read-only view: the caller's array keeps its flags
         self.key = adjacency.tobytes()
         self.reach = with_self(adjacency)  # Eqs. 18 and 20: neighbours and self
         self.weights = adjacency * weight  # Eq. 13's w on each link
         self.own_weight = (1.0 - np.add.reduce(self.weights, axis=1))[:, None]
         self.two_hop = np.nonzero(self.reach @ self.reach)  # boolean matmul: (rows, AUVs) within two hops
+        for table in (self.adjacency, self.reach, self.weights, self.own_weight, *self.two_hop):  # reused: read-only
+            table.flags.writeable = False
 
 
 def fuse(h: np.ndarray, graph: CommGraph, q_clip: float) -> np.ndarray:

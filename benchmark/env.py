@@ -155,6 +155,7 @@ class AUVSearchEnv(ParallelEnv):
                                        cfg.neighbour_weight)
         self._adjacency = self._graph.adjacency
         self._p = belief.position_map_of_links(self._cells, self._graph.two_hop, n_c)
+        self._p.flags.writeable = False
         self._metrics = EpisodeMetrics(n_a, n_t, n_c, self.max_cycles, cfg.q_threshold, cfg.fleet_map)
         self._hit = self._q <= cfg.q_threshold  # Eq. 34's cells at xi, carried to the next step
         self._metrics.record(0, self._e, self._q, self.grid.cell_of(self._target_pos), None, 0, 0, self._hit)
@@ -214,6 +215,7 @@ class AUVSearchEnv(ParallelEnv):
         self._e = belief.update_search_map(self._e, footprint, t, graph.adjacency, graph.reach)
         if new_graph or moved_cell:
             self._p = belief.position_map_of_links(self._cells, graph.two_hop, grid.n_cells)
+            self._p.flags.writeable = False  # reused while the cells and the graph stay
         self._footprint = footprint
 
         # Rewards (Eqs. 32-37), one column per term.
@@ -391,3 +393,5 @@ class AUVSearchEnv(ParallelEnv):
         self._cells_key = cells.tobytes()
         self._cell_footprint = self.grid.footprints[cells]
         self._obs_index = self._crop_rows[cells] + self._agent_offsets
+        for table in (self._cell_footprint, self._obs_index):  # reused across steps: read-only
+            table.flags.writeable = False

@@ -208,7 +208,7 @@ def test_first_detection_reward_not_paid_twice(monkeypatch):
     q[0, :] = math.log(1 / 0.95 - 1)
     env._q = q
     env._pos = np.array([[150.0, 150.0], [150.0, 160.0]])
-    env._footprint[:] = False
+    env._footprint = np.zeros_like(env._footprint)  # no cell sensed on the step before
     env.step({a: np.zeros(1) for a in env.agents})
     assert env.last_reward_terms[1, 2] == 0.0
 
@@ -310,3 +310,29 @@ def test_targets_keep_their_heading_inside_the_area_and_reflect_off_the_edges():
                                     1.0, 1.0, bounds)
     np.testing.assert_allclose(new, [[999.5, 500.0], [500.0, 0.5]])
     np.testing.assert_allclose(new_heading, [np.pi, np.pi / 2])
+
+
+def test_the_step_recomputes_what_the_cells_and_the_graph_decide_when_they_change():
+    """The env reuses footprints, gather indices and the graph's matrices while the AUVs' cells
+    and the communication graph stay; moved by hand, the next step must see the new ones."""
+    env = auv_search_v2.parallel_env(n_agents=3, max_cycles=20)
+    env.reset(seed=0)
+    for _ in range(2):
+        env.step({a: np.zeros(1, dtype=np.float32) for a in env.agents})
+    adj = np.ones((3, 3), dtype=bool)
+    belief.fuse_log_odds(np.zeros((3, 4)), adj, 0.3, 20.0)
+    assert adj.flags.writeable  # the caller's array is left as it was
+    env._pos = np.array([[50.0, 50.0], [950.0, 950.0], [960.0, 950.0]])  # AUV 0 far from the others
+    obs, *_ = env.step({a: np.zeros(1, dtype=np.float32) for a in env.agents})
+    cells = env.grid.cell_of(env._pos)
+    np.testing.assert_array_equal(env.footprints().reshape(3, -1), env.grid.footprints[cells])
+    assert env.neighbour_matrix().tolist() == [[False, False, False], [False, False, True], [False, True, False]]
+    fresh = auv_search_v2.parallel_env(n_agents=3, max_cycles=20)
+    fresh.reset(seed=0)
+    fresh._pos, fresh._heading = env._pos.copy(), env._heading.copy()
+    fresh._cells = cells  # the same cells, looked up from scratch by a fresh env's observation
+    fresh._set_cells(cells)
+    fresh._p = belief.position_map(cells, env.neighbour_matrix(), env.grid.n_cells)
+    fresh._q, fresh._u, fresh._e, fresh.t = env._q, env._u, env._e, env.t
+    for a, o in zip(env.agents, fresh._observe()):
+        np.testing.assert_array_equal(obs[a], o)
