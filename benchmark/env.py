@@ -196,8 +196,10 @@ class AUVSearchEnv(ParallelEnv):
         target_cells = grid.cell_of(self._target_pos)
         footprint = self._cell_footprint
         auv = as_complex(self._pos)
-        p_target = (self._constant_p_detect if self._constant_p_detect is not None else sensing.target_probability(
-            np.abs(auv[:, None] - as_complex(self._target_pos)[None, :]), cfg.sonar_radius, cfg.p_detect, cfg.sensor_model))
+        p_target = self._constant_p_detect
+        if p_target is None:  # Eq. 6's exponential sonar: P_D falls with each AUV's distance to each target
+            p_target = sensing.target_probability(np.abs(auv[:, None] - as_complex(self._target_pos)[None, :]),
+                                                  cfg.sonar_radius, cfg.p_detect, cfg.sensor_model)
         p_one = sensing.cell_probability(p_target, target_cells, grid.n_cells, cfg.p_false)
         returns = sensing.sonar_returns(self._rng, p_one, footprint)
         h = belief.local_update(

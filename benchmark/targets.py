@@ -48,7 +48,7 @@ def evasive_policy(cfg: EnvConfig) -> TargetPolicy:
         d_sep = np.abs(sep)
         close = (d_sep < cfg.target_separation) & (d_sep > 0)
         crowded = np.logical_or.reduce(close, axis=None)
-        steer = threatened | np.logical_or.reduce(close, axis=1) if crowded else threatened
+        steer = (threatened | np.logical_or.reduce(close, axis=1)) if crowded else threatened
         if not np.logical_or.reduce(steer):  # every target wanders (the same values as the general case)
             return wander
         # unit vector away from the nearest AUV, plus unit vectors away from crowding targets
@@ -83,7 +83,7 @@ def move_targets(
     ``reflection="rounding"`` is auv_search_v1's fault: it applied the fold to every
     coordinate and flipped each component the fold moved, and inside the area the fold's two
     subtractions move about a third of them by rounding, so a target's heading was mirrored
-    at random most steps instead of wandering (docs/model.md, "Targets").
+    at random most steps instead of wandering (docs/model.md, "Targets: the reflection fault of v1").
     """
     velocity = np.exp(1j * heading).view(np.float64).reshape(-1, 2)
     new = pos + (speed * dt) * velocity
