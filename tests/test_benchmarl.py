@@ -220,3 +220,18 @@ def test_benchmarls_evaluation_logs_the_search_metrics(tmp_path):
     experiment.run()
     assert {"eval/auv/exploration_rate", "eval/auv/uncertainty", "eval/auv/targets_detected"} <= set(callback.last)
     assert 0.0 < callback.last["eval/auv/exploration_rate"] <= 1.0
+
+
+def test_the_task_yamls_list_every_env_key_at_its_default():
+    """They say they hold every EnvConfig key at its default; a key added to the env must appear."""
+    import dataclasses
+    from pathlib import Path
+
+    import yaml
+
+    from benchmark.config import EnvConfig
+
+    defaults = {f.name: getattr(EnvConfig(), f.name) for f in dataclasses.fields(EnvConfig)}
+    for path in (Path(__file__).resolve().parents[1] / "runner/benchmarl_conf/task/auv_search").glob("*.yaml"):
+        keys = {k: v for k, v in yaml.safe_load(path.read_text()).items() if k != "defaults"}
+        assert keys == defaults, path.name

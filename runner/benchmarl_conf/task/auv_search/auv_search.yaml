@@ -27,6 +27,7 @@ target_policy: evasive
 target_wander: 0.2
 target_turn_rate: 0.2617993877991494
 target_separation: 100.0
+target_reflection: edges
 eta: 0.98
 xi: 0.9
 fusion_weight: 0.0
