@@ -153,9 +153,7 @@ class AUVSearchEnv(ParallelEnv):
         self._set_cells(self.grid.cell_of(self._pos))
         self._graph = belief.CommGraph(belief.neighbours(distances(self._pos, self._pos), cfg.comm_radius),
                                        cfg.neighbour_weight)
-        self._adjacency = self._graph.adjacency
-        self._p = belief.position_map_of_links(self._cells, self._graph.two_hop, n_c)
-        self._p.flags.writeable = False
+        self._set_position_map()
         self._metrics = EpisodeMetrics(n_a, n_t, n_c, self.max_cycles, cfg.q_threshold, cfg.fleet_map)
         self._hit = self._q <= cfg.q_threshold  # Eq. 34's cells at xi, carried to the next step
         self._metrics.record(0, self._e, self._q, self.grid.cell_of(self._target_pos), None, 0, 0, self._hit)
@@ -211,13 +209,11 @@ class AUVSearchEnv(ParallelEnv):
         new_graph = adjacency.tobytes() != graph.key
         if new_graph:  # the graph, like the cells, changes a few times an episode
             self._graph = graph = belief.CommGraph(adjacency, cfg.neighbour_weight)
-            self._adjacency = adjacency
         self._q = belief.fuse(h, graph, cfg.q_clip)
         u_prev, self._u = self._u, belief.uncertainty(self._q)
         self._e = belief.update_search_map(self._e, footprint, t, graph.adjacency, graph.reach)
         if new_graph or moved_cell:
-            self._p = belief.position_map_of_links(self._cells, graph.two_hop, grid.n_cells)
-            self._p.flags.writeable = False  # reused while the cells and the graph stay
+            self._set_position_map()
         self._footprint = footprint
 
         # Rewards (Eqs. 32-37), one column per term.
@@ -323,7 +319,7 @@ class AUVSearchEnv(ParallelEnv):
 
     def neighbour_matrix(self) -> np.ndarray:
         """``(A, A)`` bool adjacency of the communication graph (no self-loops)."""
-        return self._adjacency.copy()
+        return self._graph.adjacency.copy()
 
     def footprints(self) -> np.ndarray:
         """``(A, grid_y, grid_x)`` bool detection areas of the latest step."""
@@ -388,6 +384,11 @@ class AUVSearchEnv(ParallelEnv):
             np.sin(self._heading, out=pose[:, 1])
             np.divide(self._pos, self._pose_scale, out=pose[:, 2:])
         return self._obs_table.ravel().take(self._obs_index)
+
+    def _set_position_map(self) -> None:
+        """Eqs. 19-21 from the current cells and graph; reused, read-only, while both stay."""
+        self._p = belief.position_map_of_links(self._cells, self._graph.two_hop, self.grid.n_cells)
+        self._p.flags.writeable = False
 
     def _set_cells(self, cells: np.ndarray) -> None:
         """The AUVs' cells and what they decide: the footprints, the observations' gather indices."""

@@ -88,7 +88,7 @@ def move_targets(
     velocity = np.exp(1j * heading).view(np.float64).reshape(-1, 2)
     new = pos + (speed * dt) * velocity
     if reflection == "rounding":
-        folded = bounds - np.abs(bounds - np.abs(new))
+        folded = _fold(new, bounds)
         bounced = folded != new
         if np.logical_or.reduce(bounced, axis=None):
             velocity = np.where(bounced, -velocity, velocity)
@@ -97,4 +97,9 @@ def move_targets(
     if not np.logical_or.reduce(bounced, axis=None):  # the common step: no target reached an edge
         return new, np.arctan2(velocity[:, 1], velocity[:, 0])
     velocity = np.where(bounced, -velocity, velocity)
-    return np.where(bounced, bounds - np.abs(bounds - np.abs(new)), new), np.arctan2(velocity[:, 1], velocity[:, 0])
+    return np.where(bounced, _fold(new, bounds), new), np.arctan2(velocity[:, 1], velocity[:, 0])
+
+
+def _fold(x: np.ndarray, bounds: np.ndarray) -> np.ndarray:
+    """``L - |L - |x||``: a coordinate that overshot either edge, folded back inside."""
+    return bounds - np.abs(bounds - np.abs(x))

@@ -336,3 +336,23 @@ def test_the_step_recomputes_what_the_cells_and_the_graph_decide_when_they_chang
     fresh._q, fresh._u, fresh._e, fresh.t = env._q, env._u, env._e, env.t
     for a, o in zip(env.agents, fresh._observe()):
         np.testing.assert_array_equal(obs[a], o)
+
+
+def test_the_drift_and_step_profile_scripts_measure_what_they_say():
+    from scripts.profile_env import instrumented_step
+    from scripts.target_drift import drift
+
+    edges, rounding = drift("edges", 200, 50), drift("rounding", 200, 50)
+    assert edges[0] == 0.0 and rounding[0] > 0.2  # v1's fault flips headings inside the area
+    labels, acc = [], np.zeros(200)
+    timed = auv_search_v2.parallel_env(n_agents=3, max_cycles=30)
+    timed.step = instrumented_step(acc, labels).__get__(timed)
+    plain = auv_search_v2.parallel_env(n_agents=3, max_cycles=30)
+    for env in (timed, plain):
+        env.reset(seed=1)
+    for _ in range(30):
+        a = {n: np.full(1, 0.3, dtype=np.float32) for n in plain.agents}
+        o1, r1, *_ = timed.step(a)
+        o2, r2, *_ = plain.step(a)
+        assert r1 == r2 and all(np.array_equal(o1[n], o2[n]) for n in o1)  # the same step, only timed
+    assert acc[: len(labels)].sum() > 0 and len(labels) > 20
