@@ -15,6 +15,7 @@ from __future__ import annotations
 import json
 from collections import Counter
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import pandas as pd
@@ -114,22 +115,54 @@ REFERENCE = Path(__file__).resolve().parents[1] / "reports" / "reference"
 FIRST_RECORD = "bench_learner.json"  # the project's first machine's (Intel Xeon, AVX512)
 
 
-def run_cpu_model(results: Path) -> str | None:
-    """The CPU most of a results folder's jobs ran on (their provenance files), or None."""
-    models = Counter()
+class MachineKind(NamedTuple):
+    """What decides a learner's speed on a CPU: ``/proc/cpuinfo``'s model name alone does not
+    (a hypervisor shows "AMD EPYC" for AVX2 and AVX-512 parts, whose updates differ by a
+    quarter), torch's kernel capability beside it does."""
+
+    cpu_model: str
+    capability: str | None = None
+
+    def describe(self) -> str:
+        return f"{self.cpu_model} ({self.capability or 'capability not recorded'})"
+
+
+def _kind(numerics: dict) -> MachineKind | None:
+    model = numerics.get("cpu_model") or None
+    return MachineKind(model, numerics.get("torch_cpu_capability") or None) if model else None
+
+
+def run_machine(results: Path) -> MachineKind | None:
+    """The kind of CPU most of a results folder's jobs ran on (their provenance files), or None."""
+    kinds = Counter()
     for path in results.rglob("provenance.json"):
         try:
-            models[json.loads(path.read_text()).get("numerics", {}).get("cpu_model") or None] += 1
-        except (OSError, ValueError):
+            kind = _kind(json.loads(path.read_text()).get("numerics", {}))
+        except (OSError, ValueError, AttributeError):
             continue
-    models.pop(None, None)
-    return models.most_common(1)[0][0] if models else None
+        if kind is not None:
+            kinds[kind] += 1
+    return kinds.most_common(1)[0][0] if kinds else None
 
 
-def benchmark_record(cpu_model: str | None, folder: Path = REFERENCE) -> tuple[Path, dict] | None:
-    """The committed quiet learner benchmark (``scripts/bench_learner.py --record``) of the CPU
-    named, else the first machine's: a run's cost is projected from its own kind of machine
-    where one was measured, since the two measured kinds differ by half."""
+def record_machine(record: dict) -> MachineKind | None:
+    """The kind of CPU a learner benchmark record was measured on."""
+    return _kind(record.get("machine", {}))
+
+
+def same_kind(record: dict, machine: MachineKind | None) -> bool:
+    """Whether a record was measured on ``machine``'s kind of CPU: the same model name, and the
+    same torch capability where both are known."""
+    measured = record_machine(record)
+    if machine is None or measured is None or measured.cpu_model != machine.cpu_model:
+        return False
+    return measured.capability is None or machine.capability is None or measured.capability == machine.capability
+
+
+def benchmark_record(machine: MachineKind | None, folder: Path = REFERENCE) -> tuple[Path, dict] | None:
+    """The committed quiet learner benchmark (``scripts/bench_learner.py --record``) of the
+    kind of CPU given, else the first machine's: a run's cost is projected from its own kind
+    of machine where one was measured, since the measured kinds differ by half."""
     records = []
     for path in sorted(folder.glob("bench_learner*.json")):
         try:
@@ -137,7 +170,7 @@ def benchmark_record(cpu_model: str | None, folder: Path = REFERENCE) -> tuple[P
         except (OSError, ValueError):
             continue
     for path, record in records:
-        if cpu_model and record.get("machine", {}).get("cpu_model") == cpu_model:
+        if same_kind(record, machine):
             return path, record
     return next(((p, r) for p, r in records if p.name == FIRST_RECORD), None)
 

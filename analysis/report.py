@@ -162,7 +162,7 @@ def model_difference_lines(cfg: PipelineConfig) -> list[str]:
 
 
 def paper_cost_lines(curves: pd.DataFrame, cfg: PipelineConfig, benchmarks: Path,
-                     cpu_model: str | None = None) -> list[str]:
+                     machine: cost.MachineKind | None = None) -> list[str]:
     """The cost of ``config/paper.yaml``, projected from this run's measured times, and from
     the quiet benchmark of the run's kind of CPU (``cost.benchmark_record``)."""
     paper_path = Path(__file__).resolve().parents[1] / "config" / "paper.yaml"
@@ -170,20 +170,20 @@ def paper_cost_lines(curves: pd.DataFrame, cfg: PipelineConfig, benchmarks: Path
         return []
     paper = load(paper_path)
     lines = []
-    found = cost.benchmark_record(cpu_model)
+    found = cost.benchmark_record(machine)
     if found is not None:
         record_path, record = found
         quiet, quiet_total, quiet_runs = cost.quiet_projection(record, paper)
         if not quiet.empty:
-            machine = record.get("machine", {})
+            measured = cost.record_machine(record)
             per_n = quiet.groupby("n_agents").core_hours_per_run.first()
             lines += ["## What the paper's budget costs (config/paper.yaml)", "",
-                      ("From the learner benchmark of the machine this run's jobs ran on" if machine.get("cpu_model")
-                       == cpu_model else "From the learner benchmark of the project's first machine (none of this"
-                       " run's CPU is committed)")
+                      ("From the learner benchmark of the kind of machine this run's jobs ran on"
+                       if cost.same_kind(record, machine) else "From the learner benchmark of the project's first"
+                       " machine (none of this run's kind of CPU is committed)")
                       + f", `reports/reference/{record_path.name}` (`{record.get('script')} --record`,"
                       f" {record.get('date', '?')}, on"
-                      f" {machine.get('cpu_model', '?')} ({machine.get('torch_cpu_capability', '?')}),"
+                      f" {measured.describe() if measured else '?'},"
                       f" {record.get('threads')} thread; {record.get('conditions', 'conditions not recorded')}):"
                       " a full training step of"
                       f" {record.get('method')} at batch {record.get('batch_size')}, one update per step, takes "
@@ -312,7 +312,7 @@ def main() -> None:
                                                                                      else ")") if ppo_eps else "")
                + ": their numbers show what this budget buys, not what the paper's budget would."
                " `config/paper.yaml` runs the paper's budget.", ""]
-    md += paper_cost_lines(curves, cfg, args.results / "benchmarks", cost.run_cpu_model(args.results))
+    md += paper_cost_lines(curves, cfg, args.results / "benchmarks", cost.run_machine(args.results))
     md += ["## Tables 3-5 regenerated", "",
            "Mean with a 95% percentile-bootstrap confidence interval over runs (column n says how many and"
            " which unit). f1-f3 are the paper's objectives on the fleet map (f3 counts cells at TPM >= xi);"

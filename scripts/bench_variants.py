@@ -9,13 +9,19 @@ updates every parameter is compared with the first variant's, which says whether
 that should keep the function also keeps the rounding on this CPU. Usage::
 
     python -m scripts.bench_variants [--agents 3 6 9] [--batch 256] [--rounds 5] [--method per_cmaddpg]
-        [--seeds 1] [--variant KEY=VALUE[,KEY=VALUE ...] ...]
+        [--seeds 1] [--variant KEY=VALUE[,KEY=VALUE ...] ...] [--flops]
 
 Each ``--variant`` is one configuration (comma-separated LearnerConfig overrides; ``default``
 for none); the default is ``conv_apart=false`` against ``conv_apart=true``. One thread; median
 ms per update over ``--rounds`` blocks of 3 updates each. With ``--seeds S`` each learner
 trains ``S`` seeds as one grouped computation (``S x N`` groups), every seed's replay filled
 with the same transitions.
+
+With ``--flops``, also each variant's arithmetic: the GFLOP of one update
+(:func:`algorithms.flops.count_flops`), the milliseconds it would take at 100% of this
+machine's measured fp32 ``sgemm`` peak (a floor no kernel tuning goes below), and the share
+of that peak its timed update reached. A step target below a configuration's floor can only
+be met by fewer FLOPs (issue 22; docs/model.md, "The floor of each configuration").
 """
 
 from __future__ import annotations
@@ -27,6 +33,7 @@ import numpy as np
 import torch
 
 from algorithms.config import LearnerConfig
+from algorithms.flops import count_flops, sgemm_peak_gflops
 from algorithms.maddpg import MADDPG
 from benchmark.config import EnvConfig
 from benchmark.env import AUVSearchEnv
@@ -46,7 +53,10 @@ def same_parameters(a: MADDPG, b: MADDPG) -> bool:
 
 
 def compare(agents: int, batch: int, rounds: int, method: str, variants: list[str],
-            seeds: int = 1) -> dict[str, dict]:
+            seeds: int = 1, flops: bool = False) -> dict[str, dict]:
+    """Median ms per update of each variant, whether its parameters equal the first's after
+    the same updates, and with ``flops`` the GFLOP of one more update (counted after the
+    comparison, so it moves neither)."""
     from scripts.bench_learner import _fill  # the benchmark's own replay filler
 
     learners = {}
@@ -67,8 +77,12 @@ def compare(agents: int, batch: int, rounds: int, method: str, variants: list[st
                 learner.update_seeds(0.5)
             times[text].append((time.perf_counter() - start) / 3 * 1e3)
     first = learners[variants[0]]
-    return {text: {"ms": float(np.median(times[text])), "bit_identical": same_parameters(first, learner)}
-            for text, learner in learners.items()} | {"updates": 3 * (rounds + 1)}
+    result = {text: {"ms": float(np.median(times[text])), "bit_identical": same_parameters(first, learner)}
+              for text, learner in learners.items()}
+    if flops:
+        for text, learner in learners.items():
+            result[text]["gflop"] = count_flops(lambda: learner.update_seeds(0.5)) / 1e9
+    return result | {"updates": 3 * (rounds + 1)}
 
 
 def main() -> None:
@@ -80,24 +94,36 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=1, help="seeds trained as one grouped learner")
     parser.add_argument("--variant", action="append", metavar="KEY=VALUE[,...]",
                         help="one learner configuration (repeat; 'default' for none)")
+    parser.add_argument("--flops", action="store_true",
+                        help="also each variant's GFLOP per update, its floor at the sgemm peak and the share reached")
     args = parser.parse_args()
     variants = args.variant or ["conv_apart=false", "conv_apart=true"]
     if len(variants) < 2:
         parser.error("give at least two --variant configurations")
     for text in variants:
         parse_variant(text)  # a bad key fails before anything runs
+    peak = sgemm_peak_gflops(1) if args.flops else None  # sets the thread count too
     torch.set_num_threads(1)
     print(f"{args.method}, batch {args.batch}, {args.seeds} seed(s) a learner, 1 thread, torch {torch.__version__}, CPU capability "
           f"{torch.backends.cpu.get_cpu_capability()}; median of {args.rounds} interleaved blocks of 3 updates")
     print(f"| AUVs | {' | '.join(variants)} | speed-up, last against first | parameters as the first's after |")
     print(f"|---|{'---|' * len(variants)}---|---|")
+    floors = []
     for n in args.agents:
-        r = compare(n, args.batch, args.rounds, args.method, variants, args.seeds)
+        r = compare(n, args.batch, args.rounds, args.method, variants, args.seeds, flops=args.flops)
+        floors += [(n, v, r[v]) for v in variants] if args.flops else []
         cells = [f"{r[v]['ms']:.1f} ms" for v in variants]
         same = ", ".join(f"{v}: {'bit-identical' if r[v]['bit_identical'] else 'not bit-identical'}"
                          for v in variants[1:])
         print(f"| {n} | {' | '.join(cells)} | {r[variants[0]]['ms'] / r[variants[-1]]['ms']:.2f}x | "
               f"{same} ({r['updates']} updates) |", flush=True)
+    if floors:
+        print(f"\nfp32 sgemm peak at 1 thread: {peak:.1f} GFLOP/s (2048 x 2048)\n")
+        print("| AUVs | variant | GFLOP per update | ms at 100% of the peak | timed ms | share of the peak reached |")
+        print("|---|---|---|---|---|---|")
+        for n, v, e in floors:
+            print(f"| {n} | {v} | {e['gflop']:.2f} | {e['gflop'] / peak * 1e3:.1f} | {e['ms']:.1f} | "
+                  f"{e['gflop'] / e['ms'] * 1e3 / peak:.0%} |")
 
 
 if __name__ == "__main__":

@@ -24,7 +24,7 @@ import pandas as pd
 import yaml
 
 from algorithms.config import LearnerConfig
-from analysis.cost import benchmark_record, measured_costs, run_cpu_model
+from analysis.cost import benchmark_record, measured_costs, record_machine, run_machine
 from analysis.load import load_results
 from benchmark.config import EnvConfig
 from runner.pipeline_config import LEARNERS, PipelineConfig
@@ -54,10 +54,11 @@ def main() -> None:
     target = PipelineConfig.from_mapping(yaml.safe_load(args.config.read_text()))
     costs = measured_costs(load_results(args.measured, kind="curves"), measured_cfg, args.measured / "benchmarks")
     costs = costs[costs.scenario == "default"].set_index("method")
-    found = benchmark_record(run_cpu_model(args.measured))
+    found = benchmark_record(run_machine(args.measured))
     if found is None:
         raise SystemExit("project_cost: no learner benchmark record in reports/reference/")
-    print(f"fleet sizes scaled by reports/reference/{found[0].name} ({found[1].get('machine', {}).get('cpu_model')})")
+    measured = record_machine(found[1])
+    print(f"fleet sizes scaled by reports/reference/{found[0].name} ({measured.describe() if measured else '?'})")
     record = found[1]["agents"]
     overrides = {k: yaml.safe_load(v) for k, v in (item.split("=", 1) for item in args.learner)}
     scenarios = target.all_scenarios()

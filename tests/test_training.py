@@ -255,3 +255,16 @@ def test_the_variants_benchmark_times_configurations_and_says_which_keep_the_num
     seeds = compare(agents=2, batch=32, rounds=1, method="per_cmaddpg", variants=["default", "conv_apart=true"],
                     seeds=2)
     assert seeds["conv_apart=true"]["bit_identical"]
+
+
+def test_the_variants_benchmark_counts_each_configurations_arithmetic_after_comparing():
+    """--flops: every variant's GFLOP per update, counted after the parameters were compared
+    (so counting moves neither the comparison nor the timing); the folded pose does less
+    arithmetic than the planes it computes."""
+    from scripts.bench_variants import compare
+
+    torch.set_num_threads(1)
+    r = compare(agents=2, batch=32, rounds=1, method="per_cmaddpg",
+                variants=["default", "conv_apart=true", "pose_input=folded"], flops=True)
+    assert r["conv_apart=true"]["bit_identical"] and r["updates"] == 6
+    assert r["default"]["gflop"] == r["conv_apart=true"]["gflop"] > r["pose_input=folded"]["gflop"] > 0
