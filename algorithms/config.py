@@ -85,9 +85,13 @@ class LearnerConfig(fieldspec.Config):
                                         "the global state (section 4.6); without them it cannot tell whose "
                                         "action is whose (the MLP critic always reads them)", source="ours")
     critic_obs: str = spec("all", "what the CNN critic reads of the agents' observations with critic_reads_obs: "
-                                  "all of them, flattened, or only each agent's pose (the observation's constant "
-                                  "pose planes as numbers: enough to tell whose action is whose, 25x fewer inputs)",
-                           source="ours", enum=("all", "pose"))
+                                  "all of them, flattened; only each agent's pose (the observation's constant "
+                                  "pose planes as numbers: enough to tell whose action is whose, 25x fewer inputs); "
+                                  "or all of them, each agent's embedded to critic_obs_width numbers by weights of "
+                                  "its own (a low-rank first layer: fewer FLOPs, another function)",
+                           source="ours", enum=("all", "pose", "embedded"))
+    critic_obs_width: int = spec(16, "numbers each agent's observation is embedded to with critic_obs: embedded",
+                                 source="ours", minimum=1)
     pose_input: str = spec("planes", "how the networks read the pose planes of an observation (AgentSpec."
                                      "pose_channels): as planes through the encoder; as numbers joining the "
                                      "head after it (another function); or folded: the planes' function and "

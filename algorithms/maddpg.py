@@ -209,7 +209,13 @@ class MADDPG:
         return self._small_last_layer(BatchedCritic(
             groups, cfg.encoder, spec.n_agents, self.map_shape, spec.state_shape, spec.act_dim, cfg.hidden,
             cfg.channels_last, cfg.compile_pooling, self.critic_extra_width(), cfg.conv_apart,
-            self._critic_pose_fold()).to(self.device))
+            self._critic_pose_fold(), self._critic_embed_width()).to(self.device))
+
+    def _critic_embed_width(self) -> int:
+        """Numbers each agent's observation is embedded to where the CNN critic reads them so."""
+        cfg = self.cfg
+        embedded = cfg.encoder == "cnn" and cfg.critic_reads_obs and cfg.critic_obs == "embedded"
+        return cfg.critic_obs_width if embedded else 0
 
     def _critic_pose_fold(self) -> tuple[int, int] | None:
         """``(k, cells)`` where the CNN critic reads every observation with its pose folded."""
@@ -230,7 +236,11 @@ class MADDPG:
             if pose is None:  # planes: each plane is constant, any cell holds the pose
                 _, pose = split_pose(obs, self.spec.pose_channels)
             return pose.flatten(2)
-        return obs.flatten(2) if pose is None else torch.cat([obs.flatten(2), pose.flatten(2)], dim=-1)
+        if pose is None:
+            return obs.flatten(2)
+        if cfg.critic_obs == "embedded":  # each agent's maps and pose side by side, for its own embedding
+            return torch.cat([obs.flatten(3), pose], dim=-1).flatten(2)
+        return torch.cat([obs.flatten(2), pose.flatten(2)], dim=-1)
 
     @torch.no_grad()
     def _small_last_layer(self, module):

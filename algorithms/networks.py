@@ -173,7 +173,7 @@ class BatchedCritic(nn.Module):
 
     def __init__(self, groups: int, encoder: str, n_agents: int, obs_shape, state_shape, act_dim: int,
                  hidden: int, channels_last: bool = True, compiled: bool = False, extra: int = 0,
-                 conv_apart: bool = False, pose_fold: tuple[int, int] | None = None):
+                 conv_apart: bool = False, pose_fold: tuple[int, int] | None = None, embed_width: int = 0):
         super().__init__()
         self.cnn, feat = _encoder(encoder, state_shape, (n_agents, *obs_shape), groups, channels_last, compiled,
                                   conv_apart)
@@ -183,6 +183,17 @@ class BatchedCritic(nn.Module):
         # read as the k constant planes of `cells` cells each that the first layer's rows are for
         self.pose_fold, self.n_agents, self.features = pose_fold, n_agents, feat
         rows = extra + (n_agents * pose_fold[0] * (pose_fold[1] - 1) if pose_fold else 0)
+        if embed_width:
+            # critic_obs 'embedded': each agent slot's observation projected to embed_width numbers
+            # by weights of its own (a rank-embed_width factor of the first layer's rows for it)
+            if pose_fold or extra % n_agents:
+                raise ValueError("BatchedCritic: an embedding reads every agent's whole observation, unfolded")
+            per_agent = extra // n_agents
+            self.embed = nn.Parameter(torch.empty(groups, n_agents, per_agent, embed_width))
+            nn.init.uniform_(self.embed, -1.0 / math.sqrt(per_agent), 1.0 / math.sqrt(per_agent))  # nn.Linear's
+            rows = n_agents * embed_width
+        else:
+            self.embed = None
         self.head = BatchedMLP(groups, [feat + rows + n_agents * act_dim, hidden, hidden, 1])
 
     def _folded(self, w_x: torch.Tensor) -> torch.Tensor:
@@ -210,6 +221,8 @@ class BatchedCritic(nn.Module):
         if self.pose_fold:
             w_x = self._folded(w_x)
         base = torch.baddbmm(first.bias, joint_action.flatten(2), w_a)
+        if self.embed is not None:
+            extra = torch.einsum("gbaf,gafr->gbar", extra.unflatten(2, (self.n_agents, -1)), self.embed).flatten(2)
         if self.extra and x.requires_grad and not extra.requires_grad:  # the critic's own update
             h = _ExtraWithoutGradient.apply(base, x, extra, w_x)
         else:
@@ -217,6 +230,8 @@ class BatchedCritic(nn.Module):
         return self.head(h, start=1).squeeze(-1)
 
     def load_agents(self, critics: Sequence[Critic]) -> None:
+        if self.embed is not None:
+            raise ValueError("BatchedCritic.load_agents: the per-agent Critic has no observation embedding")
         self.head.load_agents([c.head for c in critics])
         if self.cnn is not None:
             self.cnn.load_agents([c.encoder for c in critics])

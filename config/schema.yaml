@@ -507,13 +507,21 @@ properties:
         default: true
       critic_obs:
         description: 'what the CNN critic reads of the agents'' observations with critic_reads_obs: all
-          of them, flattened, or only each agent''s pose (the observation''s constant pose planes as numbers:
-          enough to tell whose action is whose, 25x fewer inputs)'
+          of them, flattened; only each agent''s pose (the observation''s constant pose planes as numbers:
+          enough to tell whose action is whose, 25x fewer inputs); or all of them, each agent''s embedded
+          to critic_obs_width numbers by weights of its own (a low-rank first layer: fewer FLOPs, another
+          function)'
         type: string
         enum:
         - all
         - pose
+        - embedded
         default: all
+      critic_obs_width:
+        description: 'numbers each agent''s observation is embedded to with critic_obs: embedded'
+        type: integer
+        minimum: 1
+        default: 16
       pose_input:
         description: 'how the networks read the pose planes of an observation (AgentSpec.pose_channels):
           as planes through the encoder; as numbers joining the head after it (another function); or folded:

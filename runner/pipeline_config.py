@@ -41,8 +41,8 @@ NAME_RE = re.compile(r"[A-Za-z0-9_.-]+")
 ABLATION_KEYS = ("name", "method", "learner", "env")
 # Keys that change what the paper's method is (its networks' inputs, its loss, its sampling)
 # rather than a setting the paper leaves open; an ablation setting one is labelled so.
-METHOD_KEYS = frozenset({"critic_reads_obs", "critic_obs", "pose_input", "target_noise", "critic_loss",
-                         "shared_minibatch"})
+METHOD_KEYS = frozenset({"critic_reads_obs", "critic_obs", "critic_obs_width", "pose_input", "target_noise",
+                         "critic_loss", "shared_minibatch"})
 # Env keys that change what the agents observe, rather than the scenario.
 OBSERVATION_KEYS = frozenset({"obs_pose", "obs_size"})
 

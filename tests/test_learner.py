@@ -524,6 +524,8 @@ def test_the_learner_stores_the_pose_apart_and_updates_as_on_whole_observations(
                                          ({"pose_input": "vector"}, 3 * (4 * 49 + 4)),
                                          ({"pose_input": "folded"}, 3 * (4 * 49 + 4)),
                                          ({"pose_input": "vector", "critic_obs": "pose"}, 3 * 4),
+                                         ({"critic_obs": "embedded"}, 3 * 8 * 49),
+                                         ({"critic_obs": "embedded", "pose_input": "folded"}, 3 * (4 * 49 + 4)),
                                          ({"critic_reads_obs": False}, 0)])
 def test_what_the_cnn_critic_reads_beside_the_state(keys, width):
     learner, _ = _pose_learner(**keys)
@@ -534,6 +536,35 @@ def test_what_the_cnn_critic_reads_beside_the_state(keys, width):
     if keys.get("critic_obs") == "pose" and "pose_input" not in keys:  # planes: the pose read off any cell
         extra = learner._critic_extra(torch.as_tensor(batch.obs), None)
         np.testing.assert_array_equal(extra.numpy(), batch.obs[..., 4:, 0, 0].reshape(3, 16, -1))
+
+
+@pytest.mark.parametrize("pose_input", ["planes", "vector"])
+def test_an_embedded_critic_reads_each_agents_observation_through_weights_of_its_own(pose_input):
+    """critic_obs: embedded projects each agent slot's whole observation (maps and pose side by
+    side) to critic_obs_width numbers with its own weights, which learn; the head reads those
+    instead of every observation flattened, so its first layer has that many rows fewer."""
+    torch.set_num_threads(1)
+    learner, _ = _pose_learner(pose_input=pose_input, critic_obs="embedded", critic_obs_width=5)
+    full, _ = _pose_learner(pose_input=pose_input)
+    per_agent = 8 * 49 if pose_input == "planes" else 4 * 49 + 4
+    assert learner.critic.embed.shape == (3, 3, per_agent, 5)  # (critics, agent slots, inputs, width)
+    rows = lambda lrn: lrn.critic.head.layers[0].weight.shape[1]  # noqa: E731
+    assert rows(full) - rows(learner) == 3 * per_agent - 3 * 5
+    batch = learner.buffer.sample(np.random.default_rng(0), 16)
+    obs = torch.as_tensor(batch.obs)  # (G, B, A, maps); with vector poses the pose apart, (G, B, A, 4)
+    pose = None if batch.pose is None else torch.as_tensor(batch.pose)
+    assert (pose is None) == (pose_input == "planes")
+    extra = learner._critic_extra(obs, pose).unflatten(2, (3, -1))
+    if pose is not None:  # agent a's block is its maps, then its own pose
+        torch.testing.assert_close(extra[..., -4:], pose, rtol=0, atol=0)
+        torch.testing.assert_close(extra[..., :-4], obs.flatten(3), rtol=0, atol=0)
+    before = learner.critic.embed.detach().clone()
+    _, td = learner.update_on_batch(batch)
+    assert np.isfinite(td).all()
+    moved = (learner.critic.embed.detach() - before).abs().amax(dim=(2, 3))
+    assert (moved > 0).all()  # every critic's every slot learns
+    with pytest.raises(ValueError, match="no observation embedding"):
+        learner.critic.load_agents([])
 
 
 @pytest.mark.parametrize("batch", [16, 40])  # below and above conv_apart's threshold: grouped, then apart
