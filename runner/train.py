@@ -26,7 +26,7 @@ from benchmark.env import POSE_CHANNELS, STATE_BINARY_CHANNELS, AUVSearchEnv
 from benchmark.metrics import METRIC_NAMES
 from runner.files import load_checkpoint, save_checkpoint, write_json, write_table
 from runner.generic import episode_seed, learn_step, play_episodes, stack_obs
-from runner.provenance import provenance
+from runner.provenance import numerics, provenance
 
 
 # Per-episode means of the update's diagnostics (MADDPG.update_on_batch): losses, the share
@@ -186,6 +186,12 @@ def train_learners(
     curves: list[list[dict[str, Any]]] = [[] for _ in seeds]
     start_episode = 0
     earlier_segments: list[list[float]] = []  # [start, end] (epoch seconds) of the sessions before this one
+    earlier_machines: list[dict[str, Any]] = []  # the numerics (CPU kind) of each session before this one
+
+    def machines() -> list[dict[str, Any]]:
+        """Each session's CPU kind, this one last: a run resumed on another kind is no longer
+        bit-reproducible, and its provenance says so (``resumed_on_other_cpu``)."""
+        return [*earlier_machines, numerics()]
 
     def sessions() -> list[list[float]]:
         """When the run's sessions ran, this one up to now (analysis.walltime reads it): a run
@@ -205,6 +211,7 @@ def train_learners(
         learner.load_state_dict(ckpt["learner_state"])
         curves, start_episode = ckpt["curves"], ckpt["episode"]
         earlier_segments = ckpt.get("segments", [])
+        earlier_machines = ckpt.get("machines", [])
         print(f"resuming {label} from episode {start_episode}", flush=True)
 
     cfg = learner_cfg
@@ -255,7 +262,7 @@ def train_learners(
                 "method": method, "seed": identity_seed, "episode": ep + 1, "curves": curves,
                 "learner": fieldspec.to_dict(learner_cfg), "env": fieldspec.to_dict(env_cfg),
                 "learner_state": learner.state_dict(), "best": best,
-                "segments": sessions(),
+                "segments": sessions(), "machines": machines(),
             })
     progress.close()
     for w in writers:
@@ -284,6 +291,8 @@ def train_learners(
             write_table(out_dir / "curve.csv", frames[k])
             prov = provenance(config, seed, learner_cfg.threads)
             prov["segments"] = segments
+            prov["machines"] = machines()
+            prov["resumed_on_other_cpu"] = any(m != prov["numerics"] for m in prov["machines"])
             if len(seeds) > 1:
                 prov["trained_with_seeds"] = list(seeds)  # one learner, one grouped computation
             write_json(out_dir / "provenance.json", prov)

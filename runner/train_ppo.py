@@ -27,7 +27,7 @@ import fieldspec
 from baselines.ppo import PPOConfig, PPOPolicy, build_ppo, make_vec_env, policy_zip
 from benchmark.config import EnvConfig
 from runner.files import atomic_write_bytes, load_checkpoint, save_checkpoint, write_json, write_table
-from runner.provenance import provenance
+from runner.provenance import numerics, provenance
 from runner.train import due_for_evaluation, periodic_evaluation
 
 # SB3's statistics of each update (train/*), copied into the curve row of the episode before it
@@ -74,6 +74,8 @@ def train_ppo(env_cfg: EnvConfig, cfg: PPOConfig, seed: int, out_dir: str | Path
             raise ValueError(f"checkpoint {checkpoint_path} belongs to a different run; remove it to start afresh, "
                              "or use --checkpoint-dir")
     start = state["episodes"] if state else 0
+    # each session's CPU kind, this one last (runner.train: a run resumed on another kind says so)
+    machines = [*(state or {}).get("machines", []), numerics()]
     vec = make_vec_env(env_cfg, seed, first_episode=start)
     model = build_ppo(vec, cfg)
     curve: list[dict] = []
@@ -115,7 +117,7 @@ def train_ppo(env_cfg: EnvConfig, cfg: PPOConfig, seed: int, out_dir: str | Path
                     "identity": identity, "episodes": done, "curve": curve,
                     "policy": self.model.policy.state_dict(), "optimizer": self.model.policy.optimizer.state_dict(),
                     "num_timesteps": int(self.model.num_timesteps), "n_updates": int(self.model._n_updates),
-                    "random": _random_streams(),
+                    "random": _random_streams(), "machines": machines,
                 })
 
         def _on_step(self) -> bool:
@@ -164,6 +166,9 @@ def train_ppo(env_cfg: EnvConfig, cfg: PPOConfig, seed: int, out_dir: str | Path
     config = {"method": "ps_ppo", "env": fieldspec.to_dict(env_cfg), "ppo": fieldspec.to_dict(cfg)}
     atomic_write_bytes(out_dir / "policy.zip", policy_zip(model, config))
     write_table(out_dir / "curve.csv", df)
-    write_json(out_dir / "provenance.json", provenance(config, seed, cfg.threads))
+    prov = provenance(config, seed, cfg.threads)
+    prov["machines"] = machines
+    prov["resumed_on_other_cpu"] = any(m != prov["numerics"] for m in machines)
+    write_json(out_dir / "provenance.json", prov)
     return df
 

@@ -1,0 +1,238 @@
+"""Run the headline study (studies/headline/PROTOCOL.md): every run in the protocol's order, a
+few at a time, each stored with its files' SHA-256 hashes and committed as it finishes.
+
+    python studies/headline/run.py --tree .study-headline --commit     # from the repository root
+
+``--tree`` is a checkout fixed at the study's commit (``git worktree add .study-headline
+<commit>``): every run is computed there by the pipeline (one ``snakemake`` per run, so the
+protocol's order holds and a finished run is stored at once), while the store
+(``studies/headline/runs/``) and its commits are this checkout's. A run already in the store
+(hashes checked) is skipped, so the same command resumes in a later session, on a fresh clone
+too; a stored file whose hash does not match its manifest is refused. A run killed midway
+resumes from its checkpoint in the tree (``checkpoints/``) where the tree survives.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import os
+import queue
+import shutil
+import subprocess
+import sys
+import threading
+import time
+from dataclasses import dataclass
+from datetime import datetime, timezone
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parents[1]
+ARM_A = ("studies/headline/config.yaml",)
+ARM_B = (*ARM_A, "studies/headline/paper_text.yaml")
+NAMES = {ARM_A: "headline", ARM_B: "headline_paper_text"}
+LEARNERS = ("maddpg", "cmaddpg", "per_cmaddpg", "per_maddpg")
+HEURISTICS = ("lawnmower", "greedy", "formation", "random")
+ENV_VERSION = "auv_search_v2"
+
+
+@dataclass(frozen=True)
+class Run:
+    configs: tuple[str, ...]
+    method: str
+    seed: int
+
+    @property
+    def name(self) -> str:
+        return NAMES[self.configs]
+
+    @property
+    def trained(self) -> bool:
+        return self.method not in HEURISTICS
+
+    @property
+    def label(self) -> str:
+        return f"{self.name} {self.method} seed {self.seed}"
+
+    def folder(self, kind: str) -> str:
+        return f"results/{self.name}/{kind}/method~{self.method}/scenario~default/seed~{self.seed}"
+
+    def targets(self) -> list[str]:
+        out = [f"{self.folder('eval')}/episodes.csv"]
+        if self.trained and self.method != "ps_ppo":
+            out.append(f"{self.folder('eval_best')}/episodes.csv")
+        return out
+
+    def files(self) -> dict[str, str]:
+        """Stored name -> the file in the tree a finished run leaves."""
+        files = {"final_episodes.csv": f"{self.folder('eval')}/episodes.csv",
+                 "final_provenance.json": f"{self.folder('eval')}/provenance.json"}
+        if self.trained:
+            base = "ps_ppo" if self.method == "ps_ppo" else self.method
+            files |= {"curve.csv": f"{self.folder('train')}/curve.csv",
+                      "train_provenance.json": f"{self.folder('train')}/provenance.json",
+                      "train_benchmark.tsv": f"results/{self.name}/benchmarks/train/{base}/default/seed{self.seed}.tsv",
+                      "train.log": f"logs/{self.name}/train/{base}/default/seed{self.seed}.log"}
+            if self.method != "ps_ppo":
+                files |= {"best_episodes.csv": f"{self.folder('eval_best')}/episodes.csv"}
+        return files
+
+
+def protocol_queue() -> list[Run]:
+    """The runs in PROTOCOL.md's order (section 4)."""
+    runs = [Run(ARM_A, h, 0) for h in HEURISTICS]
+    runs += [Run(ARM_A, m, s) for s in range(10) for m in (*LEARNERS, "ps_ppo")]
+    runs += [Run(ARM_B, h, 0) for h in ("lawnmower", "random")]
+    runs += [Run(ARM_B, m, s) for s in range(5) for m in ("per_cmaddpg", "maddpg")]
+    runs += [Run(ARM_A, "per_cmaddpg_grouped", s) for s in range(10)]
+    return runs
+
+
+def sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def stored(store: Path, run: Run) -> Path:
+    return store / run.name / run.method / f"seed{run.seed}"
+
+
+def held(store: Path, run: Run) -> bool:
+    """Whether the store holds the run whole; a file that does not match its hash is refused."""
+    folder = stored(store, run)
+    manifest = folder / "MANIFEST.json"
+    if not manifest.exists():
+        return False
+    for name, digest in json.loads(manifest.read_text())["files"].items():
+        if not (folder / name).exists() or sha256(folder / name) != digest:
+            raise SystemExit(f"{folder / name}: missing or not the file its MANIFEST.json hashed; "
+                             "a stored result is never recomputed over or read as it is")
+    return True
+
+
+def git(tree: Path, *args: str) -> str:
+    return subprocess.run(["git", "-C", str(tree), *args], check=True, capture_output=True, text=True).stdout.strip()
+
+
+def store_run(tree: Path, store: Path, run: Run) -> Path:
+    """Copy a finished run's files into the store with a manifest (written last: a folder
+    without one is not a result)."""
+    folder = stored(store, run)
+    tmp = folder.with_name(folder.name + ".tmp")
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir(parents=True)
+    for name, src in run.files().items():
+        shutil.copy2(tree / src, tmp / name)
+    train_prov = json.loads((tmp / "train_provenance.json").read_text()) if run.trained else None
+    eval_prov = json.loads((tmp / "final_provenance.json").read_text())
+    wall = None
+    if run.trained:
+        lines = (tmp / "train_benchmark.tsv").read_text().splitlines()
+        wall = float(lines[1].split("\t")[0])
+    manifest = {
+        "run": {"config": run.name, "configs": list(run.configs), "method": run.method, "seed": run.seed},
+        "env_version": ENV_VERSION,
+        "git_commit": (train_prov or eval_prov)["git_commit"],
+        "cpu": (train_prov or eval_prov)["numerics"],
+        "resumed_on_other_cpu": bool(train_prov and train_prov.get("resumed_on_other_cpu")),
+        "train_wall_s": wall,
+        "stored": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "files": {name: sha256(tmp / name) for name in sorted(run.files())},
+    }
+    (tmp / "MANIFEST.json").write_text(json.dumps(manifest, indent=1, sort_keys=True) + "\n")
+    shutil.rmtree(folder, ignore_errors=True)
+    tmp.rename(folder)
+    return folder
+
+
+def commit(repo: Path, folder: Path, message: str) -> None:
+    """Commit one stored run alone (other changes in the checkout stay as they are)."""
+    for attempt in range(30):
+        try:
+            git(repo, "add", "--", str(folder))
+            git(repo, "commit", "-q", "-m", message, "--", str(folder))
+            return
+        except subprocess.CalledProcessError as err:  # another git command holds the index
+            if "index.lock" not in (err.stderr or "") or attempt == 29:
+                raise
+            time.sleep(2)
+
+
+def snakemake(tree: Path, run: Run, log: Path) -> int:
+    cmd = [sys.executable, "-m", "snakemake", "--cores", "1", "--nolock", "--rerun-incomplete",
+           "--rerun-triggers", "mtime", "--configfile", *run.configs, "--", *run.targets()]
+    env = {**os.environ, "PYTHONPATH": str(tree)}
+    with open(log, "a") as f:
+        f.write(f"\n# {datetime.now(timezone.utc).isoformat(timespec='seconds')} {' '.join(cmd)}\n")
+        f.flush()
+        return subprocess.run(cmd, cwd=tree, env=env, stdout=f, stderr=subprocess.STDOUT).returncode
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--tree", type=Path, required=True, help="the checkout fixed at the study's commit")
+    ap.add_argument("--store", type=Path, default=HERE / "runs", help="where finished runs are stored")
+    ap.add_argument("--jobs", type=int, default=2, help="runs at a time (one core each)")
+    ap.add_argument("--commit", action="store_true", help="commit each stored run in the store's repository")
+    ap.add_argument("--dry-run", action="store_true", help="print the runs still to compute and stop")
+    args = ap.parse_args(argv)
+    tree, store = args.tree.resolve(), args.store.resolve()
+    store.mkdir(parents=True, exist_ok=True)
+    todo = [r for r in protocol_queue() if not held(store, r)]
+    print(f"headline study: {len(protocol_queue()) - len(todo)} runs stored, {len(todo)} to compute "
+          f"(tree {tree} at {git(tree, 'rev-parse', '--short', 'HEAD')})", flush=True)
+    if args.dry_run or not todo:
+        for r in todo:
+            print(f"  {r.label}")
+        return
+    logs = tree / "logs" / "headline_driver"
+    logs.mkdir(parents=True, exist_ok=True)
+    for configs in NAMES:  # the files every run reads, made once before runs share them
+        name = NAMES[configs]
+        prep = Run(configs, "lawnmower", 0)
+        subprocess.run([sys.executable, "-m", "snakemake", "--cores", "1", "--nolock", "--configfile", *configs, "--",
+                        f"results/{name}/scenarios/default.yaml", f"results/{name}/pipeline_config.yaml"],
+                       cwd=tree, env={**os.environ, "PYTHONPATH": str(tree)}, check=True,
+                       stdout=open(logs / f"{prep.name}_prepare.log", "a"), stderr=subprocess.STDOUT)
+    work: queue.Queue[Run] = queue.Queue()
+    for r in todo:
+        work.put(r)
+    lock = threading.Lock()
+    failed: list[Run] = []
+
+    def worker() -> None:
+        while True:
+            try:
+                run = work.get_nowait()
+            except queue.Empty:
+                return
+            start = time.time()
+            print(f"[{time.strftime('%H:%M:%S')}] start  {run.label}", flush=True)
+            rc = snakemake(tree, run, logs / f"{run.name}_{run.method}_seed{run.seed}.log")
+            with lock:
+                if rc != 0:
+                    failed.append(run)
+                    print(f"[{time.strftime('%H:%M:%S')}] FAILED {run.label} (rc {rc}; "
+                          f"{logs}/{run.name}_{run.method}_seed{run.seed}.log)", flush=True)
+                    continue
+                folder = store_run(tree, store, run)
+                minutes = (time.time() - start) / 60
+                if args.commit:
+                    cpu = json.loads((folder / "MANIFEST.json").read_text())["cpu"]
+                    commit(Path(git(store, "rev-parse", "--show-toplevel")), folder,
+                           f"Headline study: {run.label} ({ENV_VERSION}, {cpu['cpu_model']} "
+                           f"{cpu['torch_cpu_capability']}, {minutes:.1f} min)")
+                print(f"[{time.strftime('%H:%M:%S')}] stored {run.label} ({minutes:.1f} min)", flush=True)
+
+    threads = [threading.Thread(target=worker) for _ in range(args.jobs)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    if failed:
+        raise SystemExit(f"{len(failed)} runs failed: {', '.join(r.label for r in failed)}")
+
+
+if __name__ == "__main__":
+    main()
