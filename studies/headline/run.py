@@ -155,7 +155,7 @@ def commit(repo: Path, folder: Path, message: str) -> None:
             return
         except subprocess.CalledProcessError as err:  # another git command holds the index
             if "index.lock" not in (err.stderr or "") or attempt == 29:
-                raise
+                raise SystemExit(f"git {' '.join(err.cmd[3:])}: {err.stderr.strip()}") from err
             time.sleep(2)
 
 
