@@ -1,0 +1,95 @@
+"""Digests of what the suite computes, to prove that a change computes the same bits.
+
+A refactor is safe when, on one CPU kind, the env's digest (:func:`benchmark.digest.env_digest`)
+and each learner's digest below are the same before and after it. A learner's digest trains it
+briefly through the same loop every run uses (:func:`runner.train.train_learner`: acting with
+noise, the env, the replay, the updates, the schedules, the averaged policy, the periodic
+evaluation) and hashes the deployed and best policies' weights and every number of the curve
+but its wall time. The values recorded for each CPU kind live in ``tests/data/identity.json``
+(``auv-bench identity --record`` writes them; ``tests/test_identity.py`` compares).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import torch
+
+from algorithms.config import LearnerConfig
+from benchmark.config import EnvConfig
+
+METHODS = ("maddpg", "cmaddpg", "per_cmaddpg", "per_maddpg")
+# small and quick (a few seconds a method), yet every part of the loop runs: warm-up, updates
+# every 5 steps, PER, the noise and learning-rate schedules, the policy average, evaluations
+ENV = {"n_agents": 3, "n_targets": 3, "max_cycles": 40}
+LEARNER = {"episodes": 4, "warmup_episodes": 1, "batch_size": 32, "update_every": 5, "buffer_capacity": 1000,
+           "eval_interval": 2, "eval_episodes": 1, "noise_final": 0.2, "lr_final": 0.1, "policy_average": 0.01,
+           "threads": 1}
+TIMING = ("wall_s",)
+
+
+def cpu_kind() -> str:
+    from runner.provenance import cpu_model
+
+    return f"{cpu_model()} ({torch.backends.cpu.get_cpu_capability()})"
+
+
+def _hash_state(h: "hashlib._Hash", state: dict[str, Any]) -> None:
+    for name in sorted(state):
+        value = state[name]
+        if isinstance(value, dict):
+            _hash_state(h, value)
+        elif isinstance(value, torch.Tensor):
+            h.update(name.encode())
+            h.update(value.detach().cpu().contiguous().numpy().tobytes())
+
+
+# the headline study's other arms (studies/headline/PROTOCOL.md): the paper's text, the rounding control
+VARIANTS: dict[str, tuple[str, dict[str, Any], dict[str, Any]]] = {
+    "per_cmaddpg_paper_text": ("per_cmaddpg",
+                               {"sensor_model": "exponential", "obs_pose": False, "start_margin": 0.0,
+                                "w_collision": 5.0, "w_boundary": 5.0},
+                               {"noise_std": 0.1, "noise_final": 1.0, "critic_reads_obs": False, "policy_reg": 0.0,
+                                "grad_clip": 0.0, "lr_final": 1.0, "policy_average": 0.0}),
+    "per_cmaddpg_grouped": ("per_cmaddpg", {}, {"conv_apart": False}),
+}
+
+
+def learner_digest(method: str, env_overrides: dict[str, Any] | None = None, **overrides: Any) -> str:
+    """The hash of a short training run of ``method`` (policies and curve, no wall times)."""
+    from runner.files import load_checkpoint
+    from runner.train import train_learner
+
+    env = EnvConfig.from_mapping({**ENV, **(env_overrides or {})})
+    cfg = LearnerConfig.for_method(method, **{**LEARNER, **overrides})
+    with tempfile.TemporaryDirectory() as tmp:
+        curve = train_learner(method, env, cfg, seed=3, out_dir=tmp, checkpoint_path=Path(tmp) / "ckpt.pt")
+        h = hashlib.sha256()
+        for name in ("policy.pt", "policy_best.pt"):
+            _hash_state(h, load_checkpoint(Path(tmp) / name)["policy"])
+    numbers = curve.drop(columns=[c for c in TIMING if c in curve]).select_dtypes("number")
+    h.update(",".join(numbers.columns).encode())
+    h.update(np.ascontiguousarray(numbers.to_numpy(np.float64)).tobytes())
+    return h.hexdigest()
+
+
+def digests() -> dict[str, str]:
+    """Every digest this module knows, by name."""
+    from benchmark.digest import env_digest
+
+    out = {"env": env_digest(), "env_v1": env_digest(common={"target_reflection": "rounding"})}
+    out |= {f"learner_{m}": learner_digest(m) for m in METHODS}
+    out |= {f"learner_{name}": learner_digest(m, env, **learner) for name, (m, env, learner) in VARIANTS.items()}
+    return out
+
+
+def table_digest(path: str | Path) -> str:
+    """A result table's digest: its rows in their order, without timing columns."""
+    df = pd.read_csv(path)
+    df = df.drop(columns=[c for c in df.columns if c in TIMING or c.endswith("_s")])
+    return hashlib.sha256(df.to_csv(index=False).encode()).hexdigest()
