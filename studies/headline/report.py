@@ -1,0 +1,269 @@
+"""The headline study's report (PROTOCOL.md section 8), computed from the stored runs alone.
+
+    python studies/headline/report.py              # writes studies/headline/report/
+
+Reads every run in ``studies/headline/runs/`` (each file checked against its manifest's
+SHA-256: a mismatch is refused), and writes, beside ``report.md``: every test episode
+(``test_episodes.csv.gz``: method, seed, policy, episode and the metrics), the per-seed
+endpoints, the endpoint table, the comparisons with each pre-registered verdict, every run's
+provenance and Figure 5. Verdicts are computed only where both methods have all 10 seeds.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parents[1]))
+from analysis.aggregates import stratified_bootstrap  # noqa: E402
+from analysis.paired import all_of, compare, holm, verdict  # noqa: E402
+from analysis.stats import bootstrap_ci, iqm  # noqa: E402
+from runner.files import atomic_write_bytes, write_table  # noqa: E402
+from studies.headline.run import HEURISTICS, LEARNERS, held  # noqa: E402
+
+METRICS = {"exploration_rate": False, "uncertainty": True, "targets_detected": False}  # lower is better?
+LABEL = {"exploration_rate": "f1", "uncertainty": "f2", "targets_detected": "targets found"}
+DELTA = {"exploration_rate": 0.03, "uncertainty": 2.0, "targets_detected": 0.3}  # PROTOCOL.md section 7
+SEEDS = 10
+PAPER = {"method": "per_cmaddpg (paper)", "exploration_rate": 0.8932, "uncertainty": 39.0417, "targets_detected": 6.0}
+COMPARISONS = [  # (family, first, second)
+    ("C1 PER effect, CNN", "per_cmaddpg", "cmaddpg"),
+    ("C2 PER effect, MLP", "per_maddpg", "maddpg"),
+    ("C3 CNN effect", "cmaddpg", "maddpg"),
+    ("C4 PER-CMADDPG best", "per_cmaddpg", "maddpg"),
+    ("C4 PER-CMADDPG best", "per_cmaddpg", "cmaddpg"),
+    ("C4 PER-CMADDPG best", "per_cmaddpg", "per_maddpg"),
+]
+EPISODE_COLUMNS = ["config", "method", "seed", "policy", "episode", "eval_seed", "exploration_rate", "uncertainty",
+                   "targets_detected", "detected_cells", "true_coverage", "auv_coverage_min", "collisions",
+                   "boundary_hits"]
+
+
+def load(store: Path) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
+    """Every stored run's test episodes, curves and manifest."""
+    from studies.headline.run import protocol_queue
+
+    episodes, curves, runs = [], [], []
+    for run in protocol_queue():
+        if not held(store, run):
+            runs.append({"config": run.name, "method": run.method, "seed": run.seed, "stored": False})
+            continue
+        folder = store / run.name / run.method / f"seed{run.seed}"
+        manifest = json.loads((folder / "MANIFEST.json").read_text())
+        for policy, name in (("final", "final_episodes.csv"), ("best", "best_episodes.csv")):
+            if (folder / name).exists():
+                e = pd.read_csv(folder / name).assign(config=run.name, policy=policy, method=run.method)
+                episodes.append(e[[c for c in EPISODE_COLUMNS if c in e.columns]])
+        if (folder / "curve.csv").exists():
+            curves.append(pd.read_csv(folder / "curve.csv").assign(config=run.name, method=run.method))
+        cpu = manifest["cpu"]
+        runs.append({"config": run.name, "method": run.method, "seed": run.seed, "stored": True,
+                     "env_version": manifest["env_version"], "git_commit": manifest["git_commit"][:10],
+                     "cpu_kind": f"{cpu['cpu_model']} ({cpu['torch_cpu_capability']})",
+                     "resumed_on_other_cpu": manifest["resumed_on_other_cpu"],
+                     "train_wall_min": (manifest["train_wall_s"] or 0) / 60 if manifest["train_wall_s"] else None})
+    eps = pd.concat(episodes, ignore_index=True) if episodes else pd.DataFrame(columns=EPISODE_COLUMNS)
+    return eps, (pd.concat(curves, ignore_index=True) if curves else pd.DataFrame()), pd.DataFrame(runs)
+
+
+def per_seed(episodes: pd.DataFrame) -> pd.DataFrame:
+    """One row per config, method, policy and seed: the mean over its test episodes."""
+    return (episodes.groupby(["config", "method", "policy", "seed"])[list(METRICS)].mean().reset_index())
+
+
+def endpoint_table(seeds: pd.DataFrame, episodes: pd.DataFrame, config: str, policy: str) -> pd.DataFrame:
+    rows = []
+    s = seeds[(seeds.config == config) & (seeds.policy == policy)]
+    for method, g in s.groupby("method", sort=False):
+        if method in HEURISTICS:  # no training seed: its runs are its test episodes
+            g = episodes[(episodes.config == config) & (episodes.method == method) & (episodes.policy == "final")]
+            unit = f"{len(g)} episodes"
+        else:
+            unit = f"{len(g)} seeds"
+        row = {"method": method, "n": unit}
+        for metric in METRICS:
+            x = g[metric].to_numpy(float)
+            lo, hi = bootstrap_ci(x)
+            row |= {f"{metric}_mean": x.mean(), f"{metric}_iqm": iqm(x), f"{metric}_low": lo, f"{metric}_high": hi}
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def comparisons(seeds: pd.DataFrame, config: str = "headline", policy: str = "final") -> pd.DataFrame:
+    s = seeds[(seeds.config == config) & (seeds.policy == policy)]
+    rows = []
+    for family, first, second in COMPARISONS:
+        a, b = s[s.method == first].set_index("seed"), s[s.method == second].set_index("seed")
+        common = sorted(set(a.index) & set(b.index))
+        if len(common) < 2:
+            continue
+        for metric, lower in METRICS.items():
+            c = compare(first, second, metric, a.loc[common, metric].to_numpy(), b.loc[common, metric].to_numpy(),
+                        lower)
+            whole = len(common) >= SEEDS
+            rows.append({"family": family, **c.row(),
+                         "verdict": verdict(c, DELTA[metric]) if whole else f"interim, {len(common)} of {SEEDS} seeds",
+                         "primary": metric == "exploration_rate"})
+    out = pd.DataFrame(rows)
+    if len(out):
+        out["p_holm"] = np.nan
+        for metric in METRICS:  # the four families of the primary and of each secondary endpoint
+            idx = out.index[out.metric == metric]
+            out.loc[idx, "p_holm"] = holm(out.loc[idx, "p_permutation"].tolist())
+    return out
+
+
+def claim_verdicts(table: pd.DataFrame) -> dict[str, str]:
+    """Each family's verdict on the primary endpoint (C4: all three of its comparisons)."""
+    out: dict[str, str] = {}
+    if not len(table):
+        return out
+    primary = table[table.primary]
+    for family, g in primary.groupby("family", sort=False):
+        verdicts = g.verdict.tolist()
+        if any(v.startswith("interim") for v in verdicts):
+            out[family] = verdicts[0]
+        else:
+            out[family] = all_of(verdicts) if len(verdicts) > 1 else verdicts[0]
+    return out
+
+
+def figure5(curves: pd.DataFrame, levels: pd.DataFrame, path: Path) -> None:
+    """Validation f1 against training episodes: mean and 95% band over seeds, heuristics beside."""
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    if len(curves):
+        c = curves[(curves.config == "headline") & curves.eval_exploration_rate.notna()]
+        for method, g in c.groupby("method", sort=False):
+            by_ep = g.groupby("episode").eval_exploration_rate
+            mean = by_ep.mean()
+            band = by_ep.apply(lambda x: pd.Series(stratified_bootstrap(np.mean, x.to_numpy()[:, None], reps=1000)
+                                                   if len(x) > 1 else (x.iloc[0], x.iloc[0])))
+            band = band.unstack()
+            n = g.seed.nunique()
+            ax.plot(mean.index + 1, mean.values, label=f"{method} ({n} seeds)")
+            ax.fill_between(mean.index + 1, band[0].values, band[1].values, alpha=0.2)
+    for _, row in levels.iterrows():
+        ax.axhline(row.exploration_rate_mean, ls="--", lw=0.9, color="grey")
+        ax.text(1, row.exploration_rate_mean, f" {row.method} (test)", fontsize=7, va="bottom", color="grey")
+    ax.set_xlabel("training episode")
+    ax.set_ylabel("f1, noise-free, 10 validation episodes")
+    ax.set_title("Figure 5: validation f1 over training (auv_search_v2, mean and 95% band over seeds)", fontsize=9)
+    ax.legend(fontsize=7, loc="lower right")
+    fig.tight_layout()
+    for ext in ("png", "pdf"):
+        fig.savefig(path.with_suffix(f".{ext}"), dpi=130)
+    plt.close(fig)
+
+
+def fmt(x: float, digits: int = 3) -> str:
+    return "" if x is None or (isinstance(x, float) and np.isnan(x)) else f"{x:.{digits}f}"
+
+
+def endpoint_md(table: pd.DataFrame, paper: bool) -> list[str]:
+    lines = ["| method | n | f1 mean [95% CI] (IQM) | f2 mean [95% CI] (IQM) | targets found mean [95% CI] (IQM) |",
+             "|---|---|---|---|---|"]
+    for _, r in table.iterrows():
+        cells = [f"{fmt(r[f'{m}_mean'], 3 if m != 'uncertainty' else 1)} [{fmt(r[f'{m}_low'], 3 if m != 'uncertainty' else 1)}, "
+                 f"{fmt(r[f'{m}_high'], 3 if m != 'uncertainty' else 1)}] ({fmt(r[f'{m}_iqm'], 3 if m != 'uncertainty' else 1)})"
+                 for m in METRICS]
+        lines.append(f"| {r.method} | {r.n} | " + " | ".join(cells) + " |")
+    if paper:
+        lines.append(f"| {PAPER['method']} | the paper, Table 3 | {PAPER['exploration_rate']} | {PAPER['uncertainty']} | "
+                     f"{PAPER['targets_detected']} |")
+    return lines
+
+
+def comparison_md(table: pd.DataFrame) -> list[str]:
+    lines = ["| comparison | endpoint | seeds | mean diff [95% CI] | IQM diff | P(first > second) [95% CI] | "
+             "paired wins | permutation p (Holm) | verdict |", "|---|---|---|---|---|---|---|---|---|"]
+    for _, r in table.iterrows():
+        d = 1 if r.metric == "uncertainty" else 3
+        lines.append(f"| {r.family}: {r['first']} - {r['second']} | {LABEL[r.metric]}{'' if r.primary else ' (secondary)'} "
+                     f"| {r.seeds} | {fmt(r['mean'], d)} [{fmt(r.low, d)}, {fmt(r.high, d)}] | {fmt(r.iqm, d)} | "
+                     f"{fmt(r.p_improvement, 2)} [{fmt(r.p_improvement_low, 2)}, {fmt(r.p_improvement_high, 2)}] | "
+                     f"{fmt(r.paired_wins, 2)} | {fmt(r.p_permutation, 4)} ({fmt(r.p_holm, 4)}) | {r.verdict} |")
+    return lines
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--store", type=Path, default=HERE / "runs")
+    ap.add_argument("--out", type=Path, default=HERE / "report")
+    args = ap.parse_args(argv)
+    out = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    episodes, curves, runs = load(args.store)
+    seeds = per_seed(episodes)
+    write_table(out / "test_episodes.csv.gz", episodes.sort_values(["config", "method", "seed", "policy", "episode"]))
+    write_table(out / "endpoints_by_seed.csv", seeds)
+    write_table(out / "runs.csv", runs)
+    if len(curves):
+        keep = ["config", "method", "seed", "episode", "team_return", "noise_std", "q_abs", "q_bias", "wall_s",
+                *[c for c in curves.columns if c.startswith("eval_")]]
+        write_table(out / "curves.csv.gz", curves[[c for c in keep if c in curves.columns]])
+    main_final = endpoint_table(seeds, episodes, "headline", "final")
+    main_best = endpoint_table(seeds, episodes, "headline", "best")
+    paper_final = endpoint_table(seeds, episodes, "headline_paper_text", "final")
+    write_table(out / "endpoints.csv", pd.concat([main_final.assign(config="headline", policy="final"),
+                                                 main_best.assign(config="headline", policy="best"),
+                                                 paper_final.assign(config="headline_paper_text", policy="final")]))
+    table = comparisons(seeds)
+    write_table(out / "comparisons.csv", table)
+    claims = claim_verdicts(table)
+    levels = main_final[main_final.method.isin(HEURISTICS)]
+    figure5(curves, levels, out / "fig5_validation_curves")
+
+    stored = runs[runs.stored]
+    kinds = sorted(set(stored.cpu_kind.dropna()))
+    learner_seeds = {m: int(((stored.config == "headline") & (stored.method == m)).sum()) for m in LEARNERS}
+    lines = ["# The headline study: does PER-CMADDPG win? (auv_search_v2)", "",
+             f"Env version: **auv_search_v2**. CPU kind of the runs: {', '.join(kinds) or 'none yet'}. "
+             f"Protocol: [PROTOCOL.md](../PROTOCOL.md) (committed before the first run). "
+             f"Runs stored: {len(stored)} of {len(runs)} "
+             f"(learners of arm A: {', '.join(f'{m} {n}' for m, n in learner_seeds.items())} of {SEEDS} seeds).", ""]
+    lines += ["## Verdicts (primary endpoint: the final policy's f1 on the 20 test episodes)", ""]
+    if not claims:
+        lines += ["No comparison has two seeds of both methods yet.", ""]
+    for family, v in claims.items():
+        lines.append(f"- **{family}**: {v}")
+    lines += ["", "Rule (PROTOCOL.md section 7): reproduces when the 95% interval of the mean paired difference is above 0, "
+              "the mean at least delta (f1 0.03) and the permutation p below 0.05; contradicts when the interval is "
+              "below 0 or lies whole inside +-delta; inconclusive otherwise. Verdicts only with 10 seeds of both.", ""]
+    lines += ["## Endpoints: arm A, final policies", ""] + endpoint_md(main_final, paper=True) + [""]
+    lines += ["Heuristics: one deterministic fleet (random: one seed), their runs are the 20 test episodes; "
+              "learners' runs are their training seeds (each the mean of its 20 test episodes).", ""]
+    lines += ["## Comparisons (paired by seed, final policies)", ""] + comparison_md(table) + [""]
+    lines += ["## Figure 5", "", "![Figure 5](fig5_validation_curves.png)", "",
+              "Validation f1 (10 validation episodes, noise-free) every 10 episodes; the dashed lines are the heuristics' "
+              "test-episode levels. The paper's Figure 5 reports convergence at 400 (PER-CMADDPG), 690 (CMADDPG) and "
+              "750 (MADDPG) of 1000 episodes; this study's budget is 200.", ""]
+    lines += ["## Best-on-validation policies (reported, never decided on)", ""] + endpoint_md(main_best, False) + [""]
+    lines += ["## Arm B: the paper's text (5 seeds, descriptive, no verdict)", ""] + endpoint_md(paper_final, False)
+    lines += ["", "Arm B sets every departure of PROTOCOL.md section 1 back to the paper's value except the budget "
+              "(an update every 5 steps, as arm A).", ""]
+    missing = runs[~runs.stored]
+    lines += ["## Runs", "", f"Stored: {len(stored)}; still to run: {len(missing)}"
+              + (f" (next: {', '.join(f'{r.config} {r.method} {r.seed}' for r in missing.head(6).itertuples())})"
+                 if len(missing) else "") + ".", ""]
+    if len(stored):
+        lines += ["| config | method | seed | env | commit | CPU kind | resumed on another CPU | training wall (min) |",
+                  "|---|---|---|---|---|---|---|---|"]
+        for r in stored.itertuples():
+            lines.append(f"| {r.config} | {r.method} | {r.seed} | {r.env_version} | {r.git_commit} | {r.cpu_kind} | "
+                         f"{'yes' if r.resumed_on_other_cpu else 'no'} | {fmt(r.train_wall_min, 1)} |")
+    atomic_write_bytes(out / "report.md", ("\n".join(lines) + "\n").encode())
+    print(f"wrote {out / 'report.md'}")
+
+
+if __name__ == "__main__":
+    main()
