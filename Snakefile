@@ -19,9 +19,8 @@ import yaml
 from snakemake.utils import Paramspace, validate
 
 from baselines.heuristics import HEURISTICS
-from algorithms.config import LearnerConfig
 from benchmark.config import EnvConfig
-from runner.pipeline_config import LEARNERS, PipelineConfig
+from runner.pipeline_config import LEARNERS, PipelineConfig, learner_configs
 from runner.resources import train_mem_mb, train_runtime_min
 
 configfile: "config/config.yaml"
@@ -55,7 +54,7 @@ TB = (lambda w: f"--tensorboard logs/{NAME}/tensorboard/{w.scenario}") if PC.ten
 
 def _train_configs(w):
     env = EnvConfig.from_mapping({**SCENARIOS[w.scenario]["env"], **PC.variant_env(w.method)})
-    return env, LearnerConfig.for_method(PC.base_method(w.method), **PC.learner_for(w.scenario, w.method))
+    return env, learner_configs(PC.learner_keys(w.method), PC.base_method(w.method))[0]
 
 
 def variant_env(w):
@@ -150,7 +149,7 @@ if not PC.batch_seeds:
         params:
             out=lambda w, output: str(output.policy).rsplit("/", 1)[0],
             ckpt=lambda w: f"{CKPT}/{w.method}/{w.scenario}/seed{w.seed}",
-            learner=lambda w: pairs(PC.learner_for(w.scenario, w.method), {"threads": PC.threads}),
+            learner=lambda w: pairs(PC.learner_keys(w.method), {"threads": PC.threads}),
             every=PC.checkpoint_every,
             tb=TB,
             base=lambda w: PC.base_method(w.method),
@@ -183,7 +182,7 @@ else:  # batch_seeds: one job, one learner of every training seed (runner.train.
             out=lambda w: shlex.quote(f"{RES}/train/method~{w.method}/scenario~{w.scenario}/seed~{{seed}}"),
             seeds=" ".join(map(str, PC.train_seeds)),
             ckpt=lambda w: f"{CKPT}/{w.method}/{w.scenario}/seeds",
-            learner=lambda w: pairs(PC.learner_for(w.scenario, w.method), {"threads": PC.threads}),
+            learner=lambda w: pairs(PC.learner_keys(w.method), {"threads": PC.threads}),
             every=PC.checkpoint_every,
             tb=TB,
             base=lambda w: PC.base_method(w.method),

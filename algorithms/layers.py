@@ -122,7 +122,7 @@ def _wide_contiguous(x: torch.Tensor) -> torch.Tensor:
 
     Interleaving agents' frames into ``(N, H, W, G*C)`` moves runs of ``C`` channels, 16
     bytes for the paper's 4 maps; with each run reinterpreted as one 16-byte element the copy
-    is several times faster (``scripts/bench_kernels.py``). A copy moves bits, so the values
+    is several times faster (``bench/kernels.py``). A copy moves bits, so the values
     are exactly those of ``x``. Tensors that need a gradient take the ordinary copy.
     """
     if x.is_contiguous() or x.requires_grad or x.stride(-1) != 1:
@@ -206,13 +206,13 @@ class BatchedPaperCNN(nn.Module):
 
     With ``compiled`` set, passes that need no gradient run pooling, ReLU and the flatten
     compiled (:class:`_CompiledOnUse`): eager ``max_pool2d`` on CPU always also computes
-    the argmax indices only its backward reads (``scripts/bench_kernels.py`` times both).
+    the argmax indices only its backward reads (``bench/kernels.py`` times both).
     Passes that need a gradient stay eager.
 
     With ``apart`` set, each group's convolutions run as their own ungrouped calls on that
     group's slice of the stacked weights (``LearnerConfig.conv_apart``): the same parameters
     and function. oneDNN's grouped kernel for a few channels per group is slow on CPU; the
-    ungrouped one computes the same sums faster (``python -m scripts.bench_variants``).
+    ungrouped one computes the same sums faster (``python -m bench.variants``).
     Passes of fewer than :data:`APART_MIN_SAMPLES` samples a group (acting) stay grouped.
     """
 
@@ -231,42 +231,15 @@ class BatchedPaperCNN(nn.Module):
         """Whether pooling may run compiled on this first convolution's output."""
         return self.compiled and not x.requires_grad and x.device.type == "cpu"
 
-    def _bias_maps(self, k: int, h: int, w: int) -> torch.Tensor:
-        """What a constant plane of value 1 in each of the last ``k`` input channels adds to the
-        first convolution's output, ``(G, k, H*W*C1)`` in ``(h, w, C1)`` order: the sum of its
-        kernel's taps that fall inside the image at each cell (zero padding cuts them at the
-        border). One small convolution of unit planes, so gradients reach the pose channels'
-        kernels as through the planes."""
-        g, c1 = self.groups, CONV_CHANNELS[0]
-        weight = self.conv1.weight[:, -k:]  # (G*C1, k, 3, 3): the pose channels' kernels
-        units = torch.eye(k, dtype=weight.dtype, device=weight.device).repeat(1, g)[:, :, None, None]
-        maps = F.conv2d(units.expand(k, g * k, h, w), weight, padding=1, groups=g)  # (k, G*C1, H, W)
-        return maps.unflatten(1, (g, c1)).permute(1, 0, 3, 4, 2).flatten(2)
-
-    def _conv1(self, x: torch.Tensor, k: int | None, pose: torch.Tensor | None,
-               bias_maps: torch.Tensor | None) -> torch.Tensor:
-        """The first convolution of group ``k`` (all groups when ``None``) on its maps ``x``,
-        plus, when the pose comes apart, its planes' share: ``pose`` ``(G, N, k)`` times the
-        bias maps."""
+    def _conv1(self, x: torch.Tensor, k: int | None) -> torch.Tensor:
+        """The first convolution of group ``k`` (all groups when ``None``) on ``x``."""
         c1 = CONV_CHANNELS[0]
         weight, bias, groups = self.conv1.weight, self.conv1.bias, self.groups
         if k is not None:
             weight, bias, groups = weight[k * c1:(k + 1) * c1], bias[k * c1:(k + 1) * c1], 1
-        if pose is None:
-            return F.conv2d(x, weight, bias, padding=1, groups=groups)
-        y = F.conv2d(x, weight[:, :x.shape[1] // groups], bias, padding=1, groups=groups)
-        n, _, h, w = y.shape
-        if k is not None:
-            rows = y.permute(0, 2, 3, 1)  # (N, H, W, C1): y's memory order when channels-last
-            if rows.is_contiguous():  # added in place, one pass over the output
-                rows.view(n, -1).addmm_(pose[k], bias_maps[k])
-                return y
-            return y + (pose[k] @ bias_maps[k]).view(n, h, w, c1).permute(0, 3, 1, 2)
-        terms = torch.bmm(pose, bias_maps).view(self.groups, n, h, w, c1)
-        return y + terms.permute(1, 2, 3, 0, 4).reshape(n, h, w, -1).permute(0, 3, 1, 2)
+        return F.conv2d(x, weight, bias, padding=1, groups=groups)
 
-    def _forward_apart(self, x: torch.Tensor, pose: torch.Tensor | None,
-                       bias_maps: torch.Tensor | None) -> torch.Tensor:
+    def _forward_apart(self, x: torch.Tensor) -> torch.Tensor:
         """The groups one after another: ``(G, N, C, H, W) -> (G, N, F)``."""
         c2, w2, b2 = CONV_CHANNELS[1], self.conv2.weight, self.conv2.bias
         features = []
@@ -274,26 +247,23 @@ class BatchedPaperCNN(nn.Module):
             xk = x[k]
             if self.channels_last:  # (N, H, W, C) memory; a group's frames are a strided view of the stack's
                 xk = _wide_contiguous(xk.permute(0, 2, 3, 1)).permute(0, 3, 1, 2)
-            y = self._conv1(xk, k, pose, bias_maps)
+            y = self._conv1(xk, k)
             compiled = self._no_gradient(y)
             y = (_compiled_pool_relu if compiled else _pool_relu)(y)
             y = F.conv2d(y, w2[k * c2:(k + 1) * c2], b2[k * c2:(k + 1) * c2], padding=1)
             features.append((_compiled_pool_relu_flatten if compiled else _pool_relu_flatten)(y, 1)[:, 0])
         return torch.stack(features)
 
-    def forward(self, x: torch.Tensor, pose: torch.Tensor | None = None) -> torch.Tensor:
-        """The features of ``x`` ``(G, N, C, H, W)``; with ``pose`` ``(G, N, k)``, of ``x`` joined
-        by ``k`` constant planes holding it (``x`` then has the first ``C - k`` channels this
-        CNN was built for), computed without the planes (``LearnerConfig.pose_input: folded``)."""
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        """The features of ``x`` ``(G, N, C, H, W)``."""
         g, n, c, h, w = x.shape
-        bias_maps = None if pose is None else self._bias_maps(pose.shape[-1], h, w)
         if self.apart and n >= APART_MIN_SAMPLES:
-            return self._forward_apart(x, pose, bias_maps)
+            return self._forward_apart(x)
         if self.channels_last:  # at most one copy, straight into (N, H, W, G*C) memory
             x = _wide_contiguous(x.permute(1, 3, 4, 0, 2)).view(n, h, w, g * c).permute(0, 3, 1, 2)
         else:
             x = x.transpose(0, 1).reshape(n, g * c, h, w)
-        x = self._conv1(x, None, pose, bias_maps)
+        x = self._conv1(x, None)
         if self._no_gradient(x):
             x = _compiled_pool_relu_flatten(self.conv2(_compiled_pool_relu(x)), g)
         else:

@@ -31,7 +31,8 @@ from torch.profiler import record_function
 
 from algorithms.allocator import keep_freed_memory
 from algorithms.config import LearnerConfig
-from algorithms.networks import BatchedActor, BatchedCritic, split_pose
+from algorithms.networks import BatchedActor, BatchedCritic
+from algorithms.speed import SpeedConfig
 from algorithms.replay import Batch, ReplayBuffer
 
 # An action within 10% of the bound counts as saturated (a capped pre-activation of 1.5
@@ -51,8 +52,7 @@ class AgentSpec:
     act_high: float
     state_shape: tuple[int, ...] | None = None  # needed by the CNN critic
     # trailing channels of an image observation that are constant planes (the env's pose):
-    # the networks may read them as numbers (LearnerConfig.pose_input) and the replay stores
-    # them once per frame
+    # the replay stores them once per frame and rebuilds the planes in each minibatch
     pose_channels: int = 0
     # trailing channels of the state that hold only 0 and 1 (the env's true AUV positions):
     # the replay stores them as bytes
@@ -100,7 +100,7 @@ class UpdateStats(Mapping):
 
 def resolve_device(name: str) -> torch.device:
     if name == "cuda" and not torch.cuda.is_available():
-        raise ValueError("LearnerConfig.device: 'cuda' was asked for but no CUDA device is available")
+        raise ValueError("SpeedConfig.device (--learner device=...): 'cuda' was asked for but no CUDA device is available")
     return torch.device(name)
 
 
@@ -123,29 +123,18 @@ def _seed_slice(state: dict[str, torch.Tensor], k: int, n_seeds: int) -> dict[st
 
 
 class MADDPG:
-    def __init__(self, cfg: LearnerConfig, spec: AgentSpec, seed: int | Sequence[int]):
+    def __init__(self, cfg: LearnerConfig, spec: AgentSpec, seed: int | Sequence[int], speed: SpeedConfig | None = None):
         if cfg.encoder == "cnn" and (spec.state_shape is None or len(spec.state_shape) != 3 or len(spec.obs_shape) != 3):
             raise ValueError("encoder 'cnn' needs image observations (C, H, W) and an image global state")
         self.seeds = [int(seed)] if np.isscalar(seed) else [int(s) for s in seed]
         if not self.seeds:
             raise ValueError("MADDPG: at least one seed")
-        if cfg.shared_minibatch and len(self.seeds) > 1:
-            raise ValueError("LearnerConfig.shared_minibatch: not available with several seeds in one learner")
         torch.set_num_threads(cfg.threads)
-        if cfg.keep_freed_memory:
+        self.speed = speed = speed or SpeedConfig()
+        if speed.keep_freed_memory:
             keep_freed_memory()
-        if (cfg.pose_input != "planes" or (cfg.critic_obs == "pose" and cfg.critic_reads_obs
-                                           and cfg.encoder == "cnn")) and spec.pose_channels <= 0:
-            raise ValueError(f"LearnerConfig.pose_input '{cfg.pose_input}' and critic_obs 'pose' need observations "
-                             "with pose channels (EnvConfig.obs_pose)")
-        if cfg.pose_input == "folded" and cfg.encoder != "cnn":
-            raise ValueError("LearnerConfig.pose_input 'folded' is for the CNN encoder (encoder: cnn); the MLP "
-                             "learners read the pose planes as planes or as numbers (vector)")
         self.cfg, self.spec = cfg, spec
-        self.pose_dim = cfg.pose_numbers(spec.pose_channels)  # poses read as numbers
-        self.map_shape = ((spec.obs_shape[0] - self.pose_dim, *spec.obs_shape[1:]) if self.pose_dim
-                          else tuple(spec.obs_shape))
-        self.device = resolve_device(cfg.device)
+        self.device = resolve_device(speed.device)
         self.n_seeds, n = len(self.seeds), spec.n_agents
         self.groups = g = self.n_seeds * n  # group (s, i): seed s's agent i
         self.rngs = [np.random.default_rng(s) for s in self.seeds]
@@ -161,7 +150,7 @@ class MADDPG:
         # the CNN: they may run compiled; the actor, which also acts one step at a time, stays eager
         self.target_actor = copy.deepcopy(self.actor).requires_grad_(False)
         if self.target_actor.cnn is not None:
-            self.target_actor.cnn.compiled = cfg.compile_pooling
+            self.target_actor.cnn.compiled = speed.compile_pooling
         self.target_critic = copy.deepcopy(self.critic).requires_grad_(False)
         # the deployed policy: the actor itself, or its moving average (cfg.policy_average)
         self.policy_actor = (copy.deepcopy(self.actor).requires_grad_(False) if cfg.policy_average > 0
@@ -174,9 +163,9 @@ class MADDPG:
             cfg.buffer_capacity, n, spec.obs_shape, spec.act_dim,
             spec.state_shape if cfg.encoder == "cnn" else None, groups=n,
             prioritized=cfg.replay == "prioritized", alpha=cfg.per_alpha, eps=cfg.per_eps,
-            # the pose stored once per frame whatever the networks read (as planes, the minibatches
-            # rebuild them bit for bit): half of a 6-AUV frame's bytes were its constant planes
-            pose_channels=spec.pose_channels, pose_as_planes=not self.pose_dim,
+            # the pose stored once per frame, the minibatches rebuild its planes bit for bit: half
+            # of a 6-AUV frame's bytes were its constant planes
+            pose_channels=spec.pose_channels,
             state_binary_channels=spec.state_binary_channels,
         ) for _ in self.seeds]
         self.buffer = self.buffers[0]
@@ -187,70 +176,28 @@ class MADDPG:
         self.progress = 0.0  # share of the learning steps done (the schedules' clock), set by update_seeds
 
     def _actor(self, groups: int) -> BatchedActor:
-        cfg, spec = self.cfg, self.spec
-        return self._small_last_layer(BatchedActor(groups, cfg.encoder, spec.obs_shape, spec.act_dim, cfg.hidden,
-                                                   spec.act_high, cfg.channels_last, pose_dim=self.pose_dim,
-                                                   conv_apart=cfg.conv_apart,
-                                                   pose_fold=cfg.pose_input == "folded").to(self.device))
+        cfg, spec, speed = self.cfg, self.spec, self.speed
+        return BatchedActor(groups, cfg.encoder, spec.obs_shape, spec.act_dim, cfg.hidden, spec.act_high,
+                            speed.channels_last, conv_apart=speed.conv_apart).to(self.device)
 
     def critic_extra_width(self) -> int:
-        """Numbers the critic reads beside its encoder's features (:meth:`_critic_extra`)."""
-        cfg, spec, n = self.cfg, self.spec, self.spec.n_agents
-        if cfg.encoder == "mlp":
-            return n * self.pose_dim
-        if not cfg.critic_reads_obs:
+        """Numbers the critic reads beside its encoder's features (:meth:`_critic_extra`): with
+        ``critic_reads_obs``, the CNN critic reads every agent's observation, flattened."""
+        cfg, spec = self.cfg, self.spec
+        if cfg.encoder == "mlp" or not cfg.critic_reads_obs:
             return 0
-        if cfg.critic_obs == "pose":
-            return n * spec.pose_channels
-        return n * (int(np.prod(self.map_shape)) + self.pose_dim)
+        return spec.n_agents * int(np.prod(spec.obs_shape))
 
     def _critic(self, groups: int) -> BatchedCritic:
-        cfg, spec = self.cfg, self.spec
-        return self._small_last_layer(BatchedCritic(
-            groups, cfg.encoder, spec.n_agents, self.map_shape, spec.state_shape, spec.act_dim, cfg.hidden,
-            cfg.channels_last, cfg.compile_pooling, self.critic_extra_width(), cfg.conv_apart,
-            self._critic_pose_fold(), self._critic_embed_width()).to(self.device))
+        cfg, spec, speed = self.cfg, self.spec, self.speed
+        return BatchedCritic(groups, cfg.encoder, spec.n_agents, tuple(spec.obs_shape), spec.state_shape, spec.act_dim,
+                             cfg.hidden, speed.channels_last, speed.compile_pooling, self.critic_extra_width(),
+                             speed.conv_apart).to(self.device)
 
-    def _critic_embed_width(self) -> int:
-        """Numbers each agent's observation is embedded to where the CNN critic reads them so."""
-        cfg = self.cfg
-        embedded = cfg.encoder == "cnn" and cfg.critic_reads_obs and cfg.critic_obs == "embedded"
-        return cfg.critic_obs_width if embedded else 0
-
-    def _critic_pose_fold(self) -> tuple[int, int] | None:
-        """``(k, cells)`` where the CNN critic reads every observation with its pose folded."""
-        cfg, spec = self.cfg, self.spec
-        if cfg.pose_input != "folded" or not cfg.critic_reads_obs or cfg.critic_obs != "all":
-            return None
-        return spec.pose_channels, int(np.prod(spec.obs_shape[1:]))
-
-    def _critic_extra(self, obs: torch.Tensor, pose: torch.Tensor | None) -> torch.Tensor | None:
+    def _critic_extra(self, obs: torch.Tensor) -> torch.Tensor | None:
         """What the critic reads beside its encoder's features, ``(G, B, extra)``, from the
-        joint observations ``(G, B, A, *maps)`` and, with vector poses, poses ``(G, B, A, k)``."""
-        cfg = self.cfg
-        if cfg.encoder == "mlp":
-            return pose.flatten(2) if self.pose_dim else None
-        if not cfg.critic_reads_obs:
-            return None
-        if cfg.critic_obs == "pose":
-            if pose is None:  # planes: each plane is constant, any cell holds the pose
-                _, pose = split_pose(obs, self.spec.pose_channels)
-            return pose.flatten(2)
-        if pose is None:
-            return obs.flatten(2)
-        if cfg.critic_obs == "embedded":  # each agent's maps and pose side by side, for its own embedding
-            return torch.cat([obs.flatten(3), pose], dim=-1).flatten(2)
-        return torch.cat([obs.flatten(2), pose.flatten(2)], dim=-1)
-
-    @torch.no_grad()
-    def _small_last_layer(self, module):
-        """DDPG's initialisation of the output layer (``final_layer_init``)."""
-        bound = self.cfg.final_layer_init
-        if bound > 0:
-            last = module.head.layers[-1]
-            last.weight.uniform_(-bound, bound)
-            last.bias.uniform_(-bound, bound)
-        return module
+        joint observations ``(G, B, A, *obs)``."""
+        return obs.flatten(2) if self.critic_extra_width() else None
 
     def seed_actor(self, k: int = 0) -> BatchedActor:
         """Seed ``k``'s deployed actors (the policy: the actor, or its moving average) as a module
@@ -324,7 +271,7 @@ class MADDPG:
             self._set_learning_rates()
         beta = cfg.per_beta0 + (1.0 - cfg.per_beta0) * min(max(progress, 0.0), 1.0)
         with record_function("replay_gather"):
-            batches = [buf.sample(rng, cfg.batch_size, beta=beta, shared=cfg.shared_minibatch)
+            batches = [buf.sample(rng, cfg.batch_size, beta=beta)
                        for buf, rng in zip(self.buffers, self.rngs)]
             batch = batches[0] if self.n_seeds == 1 else Batch.concat(batches)
         losses, td = self._update(batch)
@@ -342,7 +289,7 @@ class MADDPG:
         if x is None:
             return None
         if not x.flags.writeable or min(x.strides, default=1) <= 0:
-            x = np.ascontiguousarray(x)  # broadcast (shared-minibatch) arrays
+            x = np.ascontiguousarray(x)  # read-only or broadcast views
         return self._to_device(torch.from_numpy(x))
 
     def _to_device(self, t: torch.Tensor) -> torch.Tensor:
@@ -368,14 +315,13 @@ class MADDPG:
         not_done = 1.0 - self._tensor(batch.terminated).float()
         weights = self._tensor(batch.weights)
         groups = torch.arange(g, device=self.device)
-        pose, next_pose = self._tensor(batch.pose), self._tensor(batch.next_pose)  # (G, B, A, k) or None
         critic_in = self._tensor(batch.state) if cfg.encoder == "cnn" else obs
         next_critic_in = self._tensor(batch.next_state) if cfg.encoder == "cnn" else next_obs
-        extra, next_extra = self._critic_extra(obs, pose), self._critic_extra(next_obs, next_pose)
+        extra, next_extra = self._critic_extra(obs), self._critic_extra(next_obs)
 
         with torch.no_grad():
             with record_function("target_actors"):
-                next_joint = self._target_actions(next_obs, next_pose)
+                next_joint = self._target_actions(next_obs)
                 if cfg.target_noise > 0:
                     next_joint = self._smoothed(next_joint)
             with record_function("target_critic"):
@@ -399,9 +345,8 @@ class MADDPG:
             self.critic_opt.step()
 
         own_obs = self._own_slot(obs)
-        own_pose = self._own_slot(pose) if pose is not None else None
         with record_function("actor_forward"):
-            pre = self.actor.pre_activation(own_obs, own_pose)  # (G, B, act)
+            pre = self.actor.pre_activation(own_obs)  # (G, B, act)
         mine = torch.tanh(pre) * self.actor.high
         mask = self._mask  # agent g's own slot in minibatch g
         joint = actions * (1 - mask) + mine[:, :, None, :] * mask
@@ -441,31 +386,25 @@ class MADDPG:
         # group (k, i) reads agent i's slot of its own minibatches
         return torch.diagonal(x.unflatten(0, (s, n)), dim1=1, dim2=3).movedim(-1, 1).flatten(0, 1)
 
-    def _target_actions(self, next_obs: torch.Tensor, next_pose: torch.Tensor | None = None) -> torch.Tensor:
+    def _target_actions(self, next_obs: torch.Tensor) -> torch.Tensor:
         """``mu'_j(o'_j)`` for every agent ``j`` of every minibatch: ``(G, B, A, act)``.
 
         Target actor ``j`` runs on agent ``j``'s next observations of all ``G`` minibatches at
         once, ``G * B`` samples, in chunks of ``forward_chunk`` samples over all actors: one
         pass over all of them allocates hundreds of MB of activations that fault in afresh
-        (``scripts/bench_learner.py --agents 9 --learner forward_chunk=100000000`` times the
+        (``bench/learner.py --agents 9 --learner forward_chunk=100000000`` times the
         whole step without chunks). With the replay's channels-last frames,
         ``(G, B, H, W, A, C)`` in memory, every chunk is a view: no copy.
         """
         g, b = next_obs.shape[:2]
         s, n = self.n_seeds, self.spec.n_agents
-        if self.cfg.shared_minibatch:  # one minibatch, repeated: run it once
-            acts = self.target_actor(next_obs[0].transpose(0, 1),
-                                     None if next_pose is None else next_pose[0].transpose(0, 1))  # (A, B, act)
-            return acts.transpose(0, 1)[None].expand(g, -1, -1, -1)
-
         def per_actor(x: torch.Tensor) -> torch.Tensor:
             # actor (k, j) reads agent j's next observations in all n minibatches of seed k
             return x.unflatten(0, (s, n)).movedim(3, 1).reshape(g, n * b, *x.shape[3:])
 
-        rows = max(1, self.cfg.forward_chunk // n)  # per actor, as many as one seed alone would take
+        rows = max(1, self.speed.forward_chunk // n)  # per actor, as many as one seed alone would take
         chunks = per_actor(next_obs).split(rows, dim=1)
-        poses = per_actor(next_pose).split(rows, dim=1) if next_pose is not None else [None] * len(chunks)
-        acts = torch.cat([self.target_actor(c, p) for c, p in zip(chunks, poses)], dim=1)
+        acts = torch.cat([self.target_actor(c) for c in chunks], dim=1)
         return acts.reshape(s, n, n, b, -1).permute(0, 2, 3, 1, 4).reshape(g, b, n, -1)
 
     def _smoothed(self, joint: torch.Tensor) -> torch.Tensor:
@@ -493,9 +432,8 @@ class MADDPG:
             return t[None].expand(g, *t.shape)
 
         obs = rep(buf.frames(slots))
-        pose = rep(buf.pose[slots]) if buf.pose_apart else None
         critic_in = rep(buf.states(slots)) if self.cfg.encoder == "cnn" else obs
-        q = self.critic(critic_in, rep(buf.actions[slots]), self._critic_extra(obs, pose))  # (G, T)
+        q = self.critic(critic_in, rep(buf.actions[slots]), self._critic_extra(obs))  # (G, T)
         n = self.spec.n_agents
         return q[k * n:(k + 1) * n].cpu().numpy()
 
@@ -547,8 +485,8 @@ class MADDPG:
         self.critic.load_state_dict(d["critic"])
         self.target_actor.load_state_dict(d["target_actor"])
         self.target_critic.load_state_dict(d["target_critic"])
-        if self.policy_actor is not self.actor:  # a checkpoint without an average starts it afresh
-            self.policy_actor.load_state_dict(d.get("policy_actor", d["actor"]))
+        if self.policy_actor is not self.actor:
+            self.policy_actor.load_state_dict(d["policy_actor"])
         self.actor_opt.load_state_dict(d["actor_opt"])
         self.critic_opt.load_state_dict(d["critic_opt"])
         for buf, state in zip(self.buffers, d["buffers"], strict=True):
@@ -557,7 +495,7 @@ class MADDPG:
             rng.bit_generator.state = state
         torch.set_rng_state(d["torch_rng"])
         self.updates = d["updates"]
-        self.progress = d.get("progress", 0.0)
+        self.progress = d["progress"]
         if self.cfg.lr_final < 1.0:
             self._set_learning_rates()
 

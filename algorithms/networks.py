@@ -89,48 +89,24 @@ class Critic(nn.Module):
         return self.head(torch.cat([*parts, joint_action.flatten(1)], dim=1)).squeeze(-1)
 
 
-def split_pose(obs: torch.Tensor, pose_dim: int) -> tuple[torch.Tensor, torch.Tensor]:
-    """An image observation ``(..., C, H, W)`` whose last ``pose_dim`` channels are constant
-    planes, as its maps ``(..., C - pose_dim, H, W)`` and the planes' values ``(..., pose_dim)``
-    (both views, no copy)."""
-    return obs[..., :-pose_dim, :, :], obs[..., -pose_dim:, 0, 0]
-
-
 class BatchedActor(nn.Module):
-    """``G`` actors: ``(G, N, *obs_shape) -> (G, N, act_dim)``.
-
-    With ``pose_dim`` > 0 the observation's last ``pose_dim`` channels are constant planes
-    (the AUV's pose) and the actor reads them as ``pose_dim`` numbers joining the head after
-    the encoder, not as planes through it (``LearnerConfig.pose_input: vector``), or, with
-    ``pose_fold``, as the planes they are, their convolution computed from the numbers
-    (``folded``: the planes' parameters and function); ``forward`` takes either the whole
-    observation or its maps and pose apart."""
+    """``G`` actors: ``(G, N, *obs_shape) -> (G, N, act_dim)``."""
 
     def __init__(self, groups: int, encoder: str, obs_shape, act_dim: int, hidden: int, high: float,
-                 channels_last: bool = True, compiled: bool = False, pose_dim: int = 0, conv_apart: bool = False,
-                 pose_fold: bool = False):
+                 channels_last: bool = True, compiled: bool = False, conv_apart: bool = False):
         super().__init__()
-        if pose_fold and (encoder != "cnn" or not pose_dim):
-            raise ValueError("pose_input 'folded' is for the CNN encoder with pose planes")
-        self.high, self.pose_dim, self.pose_fold = high, pose_dim, pose_fold
-        maps = (obs_shape[0] - pose_dim, *obs_shape[1:]) if pose_dim and not pose_fold else tuple(obs_shape)
-        self.cnn, feat = _encoder(encoder, maps, maps, groups, channels_last, compiled, conv_apart)
-        self.feature_shape = cnn_feature_shape(*maps[1:]) if self.cnn is not None else None
-        self.head = BatchedMLP(groups, [feat + (0 if pose_fold else pose_dim), hidden, hidden, act_dim])
+        self.high = high
+        self.cnn, feat = _encoder(encoder, tuple(obs_shape), tuple(obs_shape), groups, channels_last, compiled,
+                                  conv_apart)
+        self.feature_shape = cnn_feature_shape(*obs_shape[1:]) if self.cnn is not None else None
+        self.head = BatchedMLP(groups, [feat, hidden, hidden, act_dim])
 
-    def pre_activation(self, obs: torch.Tensor, pose: torch.Tensor | None = None) -> torch.Tensor:
+    def pre_activation(self, obs: torch.Tensor) -> torch.Tensor:
         """``(G, N, act_dim)`` before ``tanh``."""
-        if self.pose_dim and pose is None:
-            obs, pose = split_pose(obs, self.pose_dim)
-        if self.pose_fold:
-            return self.head(self.cnn(obs, pose))
-        x = self.cnn(obs) if self.cnn is not None else obs.flatten(2)
-        if self.pose_dim:
-            x = torch.cat([x, pose], dim=-1)
-        return self.head(x)
+        return self.head(self.cnn(obs) if self.cnn is not None else obs.flatten(2))
 
-    def forward(self, obs: torch.Tensor, pose: torch.Tensor | None = None) -> torch.Tensor:
-        return torch.tanh(self.pre_activation(obs, pose)) * self.high
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        return torch.tanh(self.pre_activation(obs)) * self.high
 
     def load_agents(self, actors: Sequence[Actor]) -> None:
         self.head.load_agents([a.head for a in actors])
@@ -167,44 +143,18 @@ class _ExtraWithoutGradient(torch.autograd.Function):
 
 class BatchedCritic(nn.Module):
     """``G`` critics: ``(G, N, *input), (G, N, A, act_dim) -> (G, N)``; with ``extra`` > 0
-    also ``(G, N, extra)`` numbers beside the encoder's features (for the CNN critic, what it
-    reads of the agents' observations: all of them flattened, as :class:`Critic`, or each
-    agent's pose; for the MLP critic with vector poses, the poses beside the maps)."""
+    also ``(G, N, extra)`` numbers beside the encoder's features (for the CNN critic with
+    ``critic_reads_obs``: every agent's observation, flattened, as :class:`Critic`)."""
 
     def __init__(self, groups: int, encoder: str, n_agents: int, obs_shape, state_shape, act_dim: int,
                  hidden: int, channels_last: bool = True, compiled: bool = False, extra: int = 0,
-                 conv_apart: bool = False, pose_fold: tuple[int, int] | None = None, embed_width: int = 0):
+                 conv_apart: bool = False):
         super().__init__()
         self.cnn, feat = _encoder(encoder, state_shape, (n_agents, *obs_shape), groups, channels_last, compiled,
                                   conv_apart)
         self.feature_shape = cnn_feature_shape(*state_shape[1:]) if self.cnn is not None else None
         self.extra = extra
-        # pose_fold = (k, cells): the extra inputs are every agent's maps and then their k pose numbers,
-        # read as the k constant planes of `cells` cells each that the first layer's rows are for
-        self.pose_fold, self.n_agents, self.features = pose_fold, n_agents, feat
-        rows = extra + (n_agents * pose_fold[0] * (pose_fold[1] - 1) if pose_fold else 0)
-        if embed_width:
-            # critic_obs 'embedded': each agent slot's observation projected to embed_width numbers
-            # by weights of its own (a rank-embed_width factor of the first layer's rows for it)
-            if pose_fold or extra % n_agents:
-                raise ValueError("BatchedCritic: an embedding reads every agent's whole observation, unfolded")
-            per_agent = extra // n_agents
-            self.embed = nn.Parameter(torch.empty(groups, n_agents, per_agent, embed_width))
-            nn.init.uniform_(self.embed, -1.0 / math.sqrt(per_agent), 1.0 / math.sqrt(per_agent))  # nn.Linear's
-            rows = n_agents * embed_width
-        else:
-            self.embed = None
-        self.head = BatchedMLP(groups, [feat + rows + n_agents * act_dim, hidden, hidden, 1])
-
-    def _folded(self, w_x: torch.Tensor) -> torch.Tensor:
-        """The first layer's rows for ``[features, maps, pose]`` from its rows for ``[features,
-        observations with pose planes]``: a plane's cells all hold the pose number, so its rows
-        act as their sum (and each gets the gradient the planes would give it)."""
-        (k, cells), a = self.pose_fold, self.n_agents
-        obs_rows = w_x[:, self.features:].unflatten(1, (a, -1, cells))  # (G, A, C, cells, out)
-        maps = obs_rows[:, :, :-k].flatten(1, 3)
-        pose = obs_rows[:, :, -k:].sum(3).flatten(1, 2)
-        return torch.cat([w_x[:, :self.features], maps, pose], dim=1)
+        self.head = BatchedMLP(groups, [feat + extra + n_agents * act_dim, hidden, hidden, 1])
 
     def forward(self, critic_input: torch.Tensor, joint_action: torch.Tensor,
                 extra: torch.Tensor | None = None) -> torch.Tensor:
@@ -218,11 +168,7 @@ class BatchedCritic(nn.Module):
         first = self.head.layers[0]
         width = first.weight.shape[1] - joint_action.shape[-2] * joint_action.shape[-1]
         w_x, w_a = first.weight.split([width, first.weight.shape[1] - width], dim=1)
-        if self.pose_fold:
-            w_x = self._folded(w_x)
         base = torch.baddbmm(first.bias, joint_action.flatten(2), w_a)
-        if self.embed is not None:
-            extra = torch.einsum("gbaf,gafr->gbar", extra.unflatten(2, (self.n_agents, -1)), self.embed).flatten(2)
         if self.extra and x.requires_grad and not extra.requires_grad:  # the critic's own update
             h = _ExtraWithoutGradient.apply(base, x, extra, w_x)
         else:
@@ -230,8 +176,6 @@ class BatchedCritic(nn.Module):
         return self.head(h, start=1).squeeze(-1)
 
     def load_agents(self, critics: Sequence[Critic]) -> None:
-        if self.embed is not None:
-            raise ValueError("BatchedCritic.load_agents: the per-agent Critic has no observation embedding")
         self.head.load_agents([c.head for c in critics])
         if self.cnn is not None:
             self.cnn.load_agents([c.encoder for c in critics])

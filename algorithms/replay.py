@@ -35,8 +35,6 @@ class Batch(NamedTuple):
     next_obs: np.ndarray
     next_state: np.ndarray | None
     weights: np.ndarray  # (G, B) importance weights (ones for uniform replay)
-    pose: np.ndarray | None = None  # (G, B, A, k): the pose channels' values, when handed out apart
-    next_pose: np.ndarray | None = None
 
     @classmethod
     def concat(cls, batches: "list[Batch]") -> "Batch":
@@ -70,14 +68,12 @@ class ReplayBuffer:
         alpha: float = 0.6,
         eps: float = 1e-6,
         pose_channels: int = 0,
-        pose_as_planes: bool = False,
         state_binary_channels: int = 0,
     ):
         """With ``pose_channels`` = k > 0 the observations' last k channels are constant
-        planes: each frame stores its maps and the k values, not k planes of H x W copies.
-        With ``pose_as_planes`` the minibatches hand the planes back, rebuilt from the k values
-        (bit for bit what was stored: each plane is constant), for networks that read them as
-        planes; otherwise they hand out the maps and the values apart (``Batch.pose``).
+        planes: each frame stores its maps and the k values, not k planes of H x W copies, and
+        the minibatches hand the planes back, rebuilt from the k values (bit for bit what was
+        stored: each plane is constant).
 
         With ``state_binary_channels`` = m > 0 the state's last m channels hold only 0 and 1
         (the env's true AUV positions): they are stored as bytes, a quarter of their float32
@@ -90,8 +86,6 @@ class ReplayBuffer:
         self.eps = eps
         cap = self.capacity
         self.pose_channels = k = pose_channels
-        self.pose_as_planes = bool(pose_as_planes and k)
-        self.pose_apart = bool(k) and not self.pose_as_planes  # minibatches carry Batch.pose
         maps = (obs_shape[0] - k, *obs_shape[1:]) if k else tuple(obs_shape)
         self._obs, self.obs = _frames(cap, (n_agents, *maps))  # raw storage, logical view
         self.pose = np.zeros((cap, n_agents, k), dtype=np.float32) if k else None
@@ -177,11 +171,11 @@ class ReplayBuffer:
             self.trees.update(np.array([k, nxt]), new)
         self._last = nxt
 
-    def sample(self, rng: np.random.Generator, batch: int, beta: float = 1.0, shared: bool = False) -> Batch:
-        """``groups`` minibatches (or one, repeated, with ``shared=True``) of ``batch`` transitions."""
+    def sample(self, rng: np.random.Generator, batch: int, beta: float = 1.0) -> Batch:
+        """``groups`` minibatches (one per agent, Algorithm 1) of ``batch`` transitions."""
         if len(self) == 0:
             raise RuntimeError("the replay buffer holds no transition yet")
-        groups = 1 if shared else self.groups
+        groups = self.groups
         if self.trees is not None:
             slots = self.trees.sample(rng, batch)[:groups]
             probs = self.trees.leaves()[np.arange(groups)[:, None], slots] / self.trees.totals[:groups, None]
@@ -195,9 +189,6 @@ class ReplayBuffer:
                     break
                 slots[bad] = rng.integers(0, self.filled, size=int(bad.sum()))
             weights = np.ones((groups, batch))
-        if shared:
-            slots = np.broadcast_to(slots, (self.groups, batch))
-            weights = np.broadcast_to(weights, (self.groups, batch))
         nxt = (slots + 1) % self.capacity
         return Batch(
             slots=slots,
@@ -209,15 +200,12 @@ class ReplayBuffer:
             next_obs=self.frames(nxt),
             next_state=self.states(nxt) if self._state is not None else None,
             weights=weights.astype(np.float32),
-            pose=self.pose[slots] if self.pose_apart else None,
-            next_pose=self.pose[nxt] if self.pose_apart else None,
         )
 
     def frames(self, slots: np.ndarray) -> np.ndarray:
         """The joint observations at ``slots``, ``(*slots.shape, A, C, H, W)``, as the networks
-        read them: the maps alone when the pose is handed out apart, maps and rebuilt pose
-        planes with ``pose_as_planes`` (in the buffer's channels-last memory order either way)."""
-        if not self.pose_as_planes:
+        read them: maps and the pose planes rebuilt (in the buffer's channels-last memory order)."""
+        if not self.pose_channels:
             return _gather(self._obs, slots)
         idx = slots.reshape(-1)
         maps = torch.from_numpy(self._obs).index_select(0, torch.from_numpy(idx)).numpy()  # (N, H, W, A, C - k)
@@ -297,13 +285,9 @@ class ReplayBuffer:
             self.state[:n], self.bits[:n] = d["state"][:, :-m], d["state"][:, -m:]
         elif self.state is not None:
             self.state[:n] = d["state"]
-        if self.pose is not None and "pose" not in d:  # written before the pose was stored apart
-            c = self.pose_channels
-            self.obs[:n], self.pose[:n] = d["obs"][:, :, :-c], d["obs"][:, :, -c:, 0, 0]
-        else:
-            self.obs[:n] = d["obs"]
-            if self.pose is not None:
-                self.pose[:n] = d["pose"]
+        self.obs[:n] = d["obs"]
+        if self.pose is not None:
+            self.pose[:n] = d["pose"]
         if self.trees is not None:
             self.trees.nodes[:] = 0.0
             self.trees.update(np.arange(n), d["priorities"])
@@ -353,7 +337,7 @@ def _gather(raw: np.ndarray, slots: np.ndarray) -> np.ndarray:
     """Frames at ``slots``, in logical order (a strided view of one contiguous gather).
 
     torch's ``index_select`` on the shared memory is faster than numpy's fancy indexing for
-    these row gathers (``scripts/bench_kernels.py``); the result is handed back as a numpy array, no copy.
+    these row gathers (``bench/kernels.py``); the result is handed back as a numpy array, no copy.
     """
     rows = torch.from_numpy(raw).index_select(0, torch.from_numpy(slots.reshape(-1)))
     out = rows.numpy().reshape(*slots.shape, *raw.shape[1:])

@@ -9,7 +9,7 @@ seed), ``budget_test.csv``, the figure ``budget_curves.png`` and the curves them
 runs' ``curve.csv`` at full precision), every test episode (``budget_episodes.csv.gz``) and
 the row's settings (``budget_config.yaml``): a committed row can then be compared, episode for
 episode, with a rerun or with another row after the runs' own files are gone
-(``scripts/compare_budget_rows.py --retrace``), and a later session carries its runs into the
+(``studies/budget/compare_rows.py --retrace``), and a later session carries its runs into the
 row's report and trains only the rest (``--carry``, ``--partial``: analysis.budget_runs).
 
 The stability bar (issue 20): for every learner, the mean over seeds of the evaluated f1 at
@@ -237,7 +237,7 @@ def render(cfg: PipelineConfig, stab: pd.DataFrame, summary: pd.DataFrame, test:
     lines += ["", "![evaluated curves](budget_curves.png)", "",
               "Files: `budget_stability.csv` (per learner and seed), `budget_test.csv` (test-seed table), "
               "`budget_behaviour.csv` (the critic and the actions), `budget_curves.csv.gz` (every run's curve, "
-              "one row per training episode: `scripts/compare_budget_rows.py --retrace` compares a rerun with it), "
+              "one row per training episode: `studies/budget/compare_rows.py --retrace` compares a rerun with it), "
               f"`{EPISODES_FILE}` (every test episode), `{CONFIG_FILE}` (the settings) and `{PROVENANCE_FILE}` "
               "(each run's commit and CPU kind): with them a later "
               "session carries these runs into the row's report (`--carry`).", ""]

@@ -9,7 +9,7 @@ and of the heuristics (``budget_episodes.csv.gz``), the settings the runs were t
 later session then trains only the runs the committed report lacks, and writes the report
 again from its own runs and the carried ones (``python -m analysis.budget ... --carry
 reports/reference/<row>``, or the pipeline's ``carry`` key). On the CPU kind that computed it
-a carried run is bit for bit what a rerun gives (``scripts/compare_budget_rows.py --retrace``
+a carried run is bit for bit what a rerun gives (``studies/budget/compare_rows.py --retrace``
 checks it, episode for episode); on another kind it is the same method, settings and seed,
 not the same bits, and the report says so. With ``--partial`` a run found nowhere is left out
 and the report names it, instead of failing.

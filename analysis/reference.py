@@ -4,7 +4,7 @@ Runs are bit-identical only on the same CPU kind at the same thread count (torch
 float kernels by instruction set, and training amplifies the last bit); on another machine,
 or after a change to the code, a rerun reproduces the reference statistically or not at all.
 The comparison says which, number by number: identical, within the reference's 95%
-interval, or with an overlapping interval. ``scripts/compare_reference.py`` prints it for any
+interval, or with an overlapping interval. ``analysis/compare_reference.py`` prints it for any
 two report folders; the pipeline's report carries it for its own config's reference.
 """
 
@@ -40,17 +40,44 @@ def counts_line(table: pd.DataFrame) -> str:
             f" reference's 95% interval, {int(table.intervals_overlap.sum())}/{n} with overlapping intervals")
 
 
-def reference_lines(summary: pd.DataFrame, name: str, out: Path, root: Path = REFERENCE_ROOT) -> list[str]:
+RUN_INFO = "run_info.json"  # a report's env version, CPU kind and commit (analysis.report writes it)
+
+
+def run_info(folder: Path) -> dict:
+    """A report folder's env version, CPU kind and commit; ``{}`` for a report made before
+    reports recorded them (those are auv_search_v1's)."""
+    import json
+
+    path = Path(folder) / RUN_INFO
+    return json.loads(path.read_text()) if path.is_file() else {}
+
+
+def reference_lines(summary: pd.DataFrame, name: str, out: Path, root: Path = REFERENCE_ROOT,
+                    info: dict | None = None) -> list[str]:
     """The report's section on how this run differs from ``root/<name>``, the committed
-    reference of its config (nothing when there is none, or when the report is that folder)."""
+    reference of its config (nothing when there is none, or when the report is that folder).
+    A reference of another env version is not compared: the section says so, loudly; one of
+    another CPU kind is compared, and the section says that it cannot be identical."""
     ref_dir = root / name
     if not (ref_dir / "summary.csv").is_file() or ref_dir.resolve() == Path(out).resolve():
         return []
-    table = compare(summary, pd.read_csv(ref_dir / "summary.csv"), METRICS)
     shown = f"reports/reference/{name}" if root == REFERENCE_ROOT else str(ref_dir)
-    lines = ["## Against the committed reference", "",
+    info = info or {}
+    ref = run_info(ref_dir)
+    ours_env, ref_env = info.get("env_version", "unrecorded"), ref.get("env_version", "auv_search_v1 (unrecorded)")
+    if ours_env != ref.get("env_version"):
+        return ["## Against the committed reference", "",
+                f"**Not compared: `{shown}` is `{ref_env}`, this run `{ours_env}`.** Results of two env versions "
+                "are two tasks; no number of one is read against the other.", ""]
+    table = compare(summary, pd.read_csv(ref_dir / "summary.csv"), METRICS)
+    lines = ["## Against the committed reference", ""]
+    if info.get("cpu_kind") != ref.get("cpu_kind"):
+        lines += [f"The reference ran on {ref.get('cpu_kind', 'an unrecorded CPU kind')}, this run on "
+                  f"{info.get('cpu_kind', 'an unrecorded CPU kind')}: float kernels differ between CPU kinds, so "
+                  "no number can be identical; each should fall within the reference's interval.", ""]
+    lines += [
              f"This run's f1, f2 and targets found beside `{shown}/summary.csv`, method by method and"
-             " scenario by scenario (the same comparison as `python scripts/compare_reference.py`). On the"
+             " scenario by scenario (the same comparison as `auv-bench compare-reference`). On the"
              " reference's CPU kind, thread count and code a rerun is identical; elsewhere it should fall"
              " within the reference's intervals.", ""]
     if table.empty:

@@ -19,7 +19,7 @@ from baselines.heuristics import HEURISTICS
 from benchmark.config import EnvConfig
 from benchmark.metrics import METRIC_NAMES, PAPER_METRICS, PER_AUV_FIGURES
 from runner.files import atomic_write_bytes, write_table
-from runner.pipeline_config import SENSITIVITY_KEYS, SWEEP_KEYS, PipelineConfig, load
+from runner.pipeline_config import SENSITIVITY_KEYS, SWEEP_KEYS, PipelineConfig, learner_configs, load
 from runner.provenance import git_commit, provenance
 
 PAPER_BUDGET = {"episodes": 1000, "warmup_episodes": 100, "max_cycles": 500, "batch_size": 256,
@@ -138,7 +138,7 @@ def budget_lines(cfg: PipelineConfig) -> list[str]:
     PS-PPO's episodes where it ran (the paper has no PPO)."""
     env = EnvConfig.from_mapping(cfg.scenario)
     defaults = LearnerConfig()
-    ours_cfg = cfg.learner_for("default")
+    ours_cfg = cfg.learner_keys()
     lines = ["| setting | paper | every scenario | against the paper |", "|---|---|---|---|"]
     for key, paper in PAPER_BUDGET.items():
         ours = env.max_cycles if key == "max_cycles" else ours_cfg.get(key, getattr(defaults, key))
@@ -151,7 +151,7 @@ def budget_lines(cfg: PipelineConfig) -> list[str]:
 def model_difference_lines(cfg: PipelineConfig) -> list[str]:
     """Every key of this run's model that differs from the paper's literal one (PAPER_LITERAL)."""
     env = fieldspec.to_dict(EnvConfig.from_mapping(cfg.scenario))
-    learner = fieldspec.to_dict(LearnerConfig.from_mapping(cfg.learner_for("default")))
+    learner = fieldspec.to_dict(learner_configs(cfg.learner_keys())[0])
     values = {**{f"env.{k}": v for k, v in env.items()}, **{f"learner.{k}": v for k, v in learner.items()}}
     rows = [f"| `{key}` | {values[key]} | {paper} ({meaning}) |" for key, (paper, meaning) in PAPER_LITERAL.items()
             if key in values and values[key] != paper]
@@ -181,7 +181,7 @@ def paper_cost_lines(curves: pd.DataFrame, cfg: PipelineConfig, benchmarks: Path
                       ("From the learner benchmark of the kind of machine this run's jobs ran on"
                        if cost.same_kind(record, machine) else "From the learner benchmark of the project's first"
                        " machine (none of this run's kind of CPU is committed)")
-                      + f", `reports/reference/{record_path.name}` (`{record.get('script')} --record`,"
+                      + f", `bench/records/{record_path.name}` (`{record.get('script')} --record`,"
                       f" {record.get('date', '?')}, on"
                       f" {measured.describe() if measured else '?'},"
                       f" {record.get('threads')} thread; {record.get('conditions', 'conditions not recorded')}):"
@@ -240,6 +240,24 @@ def report_arguments(description: str, extra: Callable[[argparse.ArgumentParser]
     return args, load(args.config)
 
 
+def results_info(results: Path) -> dict:
+    """The env version and CPU kind most of a results folder's jobs recorded, and its commit."""
+    from collections import Counter
+
+    from analysis.cost import run_machine
+
+    versions = Counter()
+    for path in results.rglob("provenance.json"):
+        try:
+            versions[json.loads(path.read_text()).get("env_version", "unrecorded")] += 1
+        except (OSError, ValueError):
+            continue
+    machine = run_machine(results)
+    return {"env_version": versions.most_common(1)[0][0] if versions else "unrecorded",
+            "env_versions": sorted(versions), "cpu_kind": machine.describe() if machine else "unrecorded",
+            "git_commit": code_line(results)}
+
+
 def main() -> None:
     args, cfg = report_arguments(__doc__.splitlines()[0])
     out = args.reports
@@ -268,7 +286,10 @@ def main() -> None:
 
     timing = run_time(args.results)
     prov = provenance(json.loads(json.dumps(cfg.__dict__, default=list)), None, cfg.threads)
-    md = [f"# Multi-AUV cooperative search benchmark: `{cfg.name}`", ""]
+    info = results_info(args.results)
+    atomic_write_bytes(out / reference.RUN_INFO, (json.dumps(info, indent=1, sort_keys=True) + "\n").encode())
+    md = [f"# Multi-AUV cooperative search benchmark: `{cfg.name}` ({info['env_version']})", "",
+          f"Env version **{info['env_version']}**; CPU kind of the runs: **{info['cpu_kind']}**.", ""]
     md += ["## What was run", "",
            f"- methods: {', '.join(cfg.methods)}"
            + ("; ablation variants: " + ", ".join(f"{k} ({v['method']})" for k, v in cfg.variants().items())
@@ -343,7 +364,7 @@ def main() -> None:
     md += stat_lines
     md += grid.grid_lines(summary, cfg, out)
     md += ablation.ablation_lines(ablations, cfg.evaluate_on)
-    md += reference.reference_lines(summary, cfg.name, out)
+    md += reference.reference_lines(summary, cfg.name, out, info=info)
     gifs = sorted((out / "gifs").glob("*.gif"))
     if gifs:
         md += ["## One seeded episode per method (default scenario)", "",

@@ -1,4 +1,25 @@
-"""The multi-AUV cooperative search task as a PettingZoo ``ParallelEnv``.
+"""The multi-AUV cooperative search task as a PettingZoo ``ParallelEnv`` (``auv_search_v2``).
+
+==================  ===========================================================================
+Import              ``from benchmark import auv_search_v2``; ``auv_search_v2.parallel_env(**keys)``
+Agents              ``auv_0`` ... ``auv_{N-1}``, ``N = n_agents`` (6); all act every step
+Action space        ``Box(-pi/6, pi/6, (1,), float32)``: the heading change of one step (section 4.4)
+Observation space   ``Box(-inf, inf, (8, L_o, L_o), float32)``: the AUV's own TPM, uncertainty,
+                    ``E/t`` and position maps cropped around it (section 4.3, ``L_o = obs_size`` 7),
+                    then its pose as four constant planes ``cos psi, sin psi, x/L_x, y/L_y``;
+                    ``(4, L_o, L_o)`` with ``obs_pose=False`` (the paper's)
+State               ``state()``: ``(4, grid_y, grid_x)`` = ``(4, 10, 10)``: the fleet's TPM,
+                    uncertainty, ``E/t`` and the true AUV positions (section 4.2)
+Reward              per AUV, ``w1 r1 + ... + w5 r5`` (Eqs. 32-37); the terms in ``last_reward_terms``
+Episode             ``max_cycles`` (500) steps of ``dt`` (1 s); truncation only
+Metrics             ``metrics()``: f1 (Eq. 22), f2 (Eq. 23), f3 (Eq. 24) and ground truth
+                    (targets found, recall, false positives, first detection, true coverage,
+                    collisions, boundary hits); ``metric_history()``: after every step
+Arguments           every field of :class:`benchmark.config.EnvConfig` (the paper's values by
+                    default): ``n_agents``, ``n_targets``, ``auv_speed``, ``sonar_radius``,
+                    ``comm_radius``, ``obs_size``, ``eta``, ``xi``, ``p_detect``, ``p_false``, the reward
+                    weights, ``sensor_model``, ``target_policy``, ``target_reflection``, ...
+==================  ===========================================================================
 
 One step is a fixed sequence of array operations over all AUVs and cells at once:
 kinematics (Eq. 7), target motion, sonar returns (Eqs. 3-6), the log-odds update and

@@ -7,6 +7,15 @@ properties:
     type: string
     default: default
     pattern: ^(?!\.\.?$)[A-Za-z0-9_.-]+$
+  study:
+    description: the study a base config belongs to (studies/<study>/); its overlays name it in overlay_of
+    type: string
+    default: ''
+  overlay_of:
+    description: 'set in an overlay: the study whose base config must come before it (--configfile BASE
+      OVERLAY); alone, over config/config.yaml, it is refused'
+    type: string
+    default: ''
   methods:
     description: methods to train and evaluate
     items:
@@ -74,8 +83,8 @@ properties:
     default: 10
   batch_seeds:
     description: 'train all train_seeds of a MADDPG-family method x scenario in one job, one learner of
-      S seeds (scripts/bench_seeds.py: 1.05x per core at S = 3 on a 2-core machine, so off by default;
-      it cuts the job count)'
+      S seeds (bench/seeds.py: 1.05x per core at S = 3 on a 2-core machine, so off by default; it cuts
+      the job count)'
     type: boolean
     default: false
   gif:
@@ -98,14 +107,15 @@ properties:
   evaluate_best:
     description: 'MADDPG-family runs also evaluate their best-on-validation policy (policy_best.pt, chosen
       on the periodic evaluation''s validation seeds) on the test seeds, beside the final policy, and
-      the report adds the budget study: final against best per learner and seed (config/budget.yaml)'
+      the report adds the budget study: final against best per learner and seed (studies/budget/budget.yaml)'
     type: boolean
     default: false
   carry:
-    description: 'committed budget reports of this row (reports/reference/<name>): a run such a report
-      holds in full (its curve and test episodes) is not trained again, and the budget report takes it
-      from there (analysis.budget --carry); the main report, which reads every job''s files, is then not
-      written. ''{name}'' stands for the config''s name (config/carry.yaml). Needs evaluate_best'
+    description: 'committed budget reports of this row (studies/budget/historical_v1/<name>): a run such
+      a report holds in full (its curve and test episodes) is not trained again, and the budget report
+      takes it from there (analysis.budget --carry); the main report, which reads every job''s files,
+      is then not written. ''{name}'' stands for the config''s name (studies/budget/carry.yaml). Needs
+      evaluate_best'
     items:
       type: string
     type: array
@@ -422,48 +432,44 @@ properties:
         minimum: 1
         default: 64
       noise_std:
-        description: Gaussian exploration noise, as a fraction of the largest action (MODEL.md's 0.1 cannot
-          move an actor off the turn limit; see docs/model.md)
+        description: Gaussian exploration noise as a fraction of the largest action (the paper's 0.1 cannot
+          move a saturated actor; docs/model.md)
         type: number
         minimum: 0
         default: 0.5
       noise_final:
-        description: exploration noise at the end of training as a fraction of noise_std, reached linearly
-          over the learning steps (1 keeps it constant)
+        description: 'exploration noise at the end of training as a fraction of noise_std, reached linearly
+          (1: constant)'
         type: number
         minimum: 0
         maximum: 1
         default: 1.0
       lr_final:
-        description: actor and critic learning rates at the end of training as a fraction of actor_lr
-          and critic_lr, reached linearly over the learning steps (1 keeps them constant)
+        description: 'both learning rates at the end of training as a fraction of their start, reached
+          linearly (1: constant)'
         type: number
         maximum: 1
         exclusiveMinimum: 0
         default: 1.0
       policy_average:
-        description: 'rate per update of an exponential moving average of the actor''s weights (Polyak
-          averaging of the policy); above 0 the periodic evaluations and the saved policies use the average,
-          while acting in training and every update use the actor itself: learning is unchanged, the deployed
-          policy is smoothed over about 1/rate updates (0: the actor is the policy)'
+        description: 'per-update rate of the moving average of the actor''s weights that is deployed (learning
+          unchanged; 0: the actor itself)'
         type: number
         minimum: 0
         maximum: 1
         default: 0.0
       target_noise:
-        description: 'target policy smoothing (TD3, Fujimoto et al. 2018): Gaussian noise on the target
-          actors'' actions in the critic''s target, as a fraction of the largest action; 0 disables'
+        description: 'TD3''s target policy smoothing noise, as a fraction of the largest action (0: off)'
         type: number
         minimum: 0
         default: 0.0
       target_noise_clip:
-        description: bound on the target policy smoothing noise, as a fraction of the largest action
+        description: bound on the target smoothing noise, as a fraction of the largest action
         type: number
         minimum: 0
         default: 0.5
       critic_loss:
-        description: 'the critic''s regression loss on the TD error: squared (the paper''s) or Huber (quadratic
-          within 1, linear beyond)'
+        description: 'the critic''s loss on the TD error: squared (the paper''s) or Huber'
         type: string
         enum:
         - mse
@@ -474,73 +480,28 @@ properties:
         type: integer
         minimum: 1
         default: 1
-      shared_minibatch:
-        description: one minibatch for all agents instead of one per agent (faster; not the paper's Algorithm
-          1)
-        type: boolean
-        default: false
       grad_clip:
-        description: max gradient norm per agent's network (actor and critic), as openai/maddpg's grad_norm_clipping;
-          0 disables
+        description: 'max gradient norm per agent''s network, as openai/maddpg''s (0: off)'
         type: number
         minimum: 0
         default: 0.5
       policy_reg:
-        description: 'weight of mean(pre-tanh action^2) in the actor''s loss (openai/maddpg''s p_reg,
-          there 1e-3, which here leaves most actions at the turn limit): keeps tanh out of saturation,
-          where the actor''s gradient vanishes'
+        description: weight of mean(pre-tanh action^2) in the actor's loss (openai/maddpg's p_reg)
         type: number
         minimum: 0
         default: 0.01
-      final_layer_init:
-        description: 'the actor''s and critic''s last layers start uniform in [-x, x] (DDPG, Lillicrap
-          et al. 2016, sec. 7: 3e-3), so every actor starts near a zero turn; 0 keeps torch''s default
-          (3e-3 did not help PER-CMADDPG''s seed 0: docs/model.md)'
-        type: number
-        minimum: 0
-        default: 0.0
       critic_reads_obs:
-        description: the CNN critic also reads all agents' observations, flattened, beside the global
-          state (section 4.6); without them it cannot tell whose action is whose (the MLP critic always
-          reads them)
+        description: the CNN critic also reads every agent's observation beside the global state, so it
+          can tell whose action is whose
         type: boolean
         default: true
-      critic_obs:
-        description: 'what the CNN critic reads of the agents'' observations with critic_reads_obs: all
-          of them, flattened; only each agent''s pose (the observation''s constant pose planes as numbers:
-          enough to tell whose action is whose, 25x fewer inputs); or all of them, each agent''s embedded
-          to critic_obs_width numbers by weights of its own (a low-rank first layer: fewer FLOPs, another
-          function)'
-        type: string
-        enum:
-        - all
-        - pose
-        - embedded
-        default: all
-      critic_obs_width:
-        description: 'numbers each agent''s observation is embedded to with critic_obs: embedded'
-        type: integer
-        minimum: 1
-        default: 16
-      pose_input:
-        description: 'how the networks read the pose planes of an observation (AgentSpec.pose_channels):
-          as planes through the encoder; as numbers joining the head after it (another function); or folded:
-          the planes'' function and parameters, computed from the numbers (a constant plane''s convolution
-          is a bias map, its flattened cells share one gradient), rounded differently. With vector or
-          folded the replay stores the pose once per frame'
-        type: string
-        enum:
-        - planes
-        - vector
-        - folded
-        default: planes
       eval_interval:
-        description: training episodes between noise-free evaluations on fixed seeds; 0 disables
+        description: 'training episodes between noise-free evaluations on the validation seeds (0: none)'
         type: integer
         minimum: 0
         default: 10
       eval_episodes:
-        description: episodes of each periodic evaluation (fixed seeds, no exploration noise)
+        description: episodes of each periodic evaluation
         type: integer
         minimum: 1
         default: 2
@@ -573,29 +534,23 @@ properties:
         - cuda
         default: cpu
       channels_last:
-        description: channels-last layout for the batched convolutions
+        description: channels-last memory for the batched convolutions
         type: boolean
         default: true
       conv_apart:
-        description: 'each agent''s convolutions as their own ungrouped calls instead of one grouped call
-          over the agents (the same parameters and function; oneDNN''s grouped CPU kernel is slow at a
-          few channels per group: python -m scripts.bench_variants)'
+        description: each agent's convolutions as their own ungrouped calls, not one grouped call
         type: boolean
         default: true
       compile_pooling:
-        description: 'torch.compile the pooling, ReLU and flatten of the update''s passes that need no
-          gradient (exact operations: the numbers equal eager ones; eager, with a warning, where compiling
-          fails)'
+        description: torch.compile pooling, ReLU and flatten where no gradient is needed (exact operations)
         type: boolean
         default: true
       keep_freed_memory:
-        description: glibc keeps freed large blocks for reuse instead of returning them to the OS (process-wide;
-          speed only)
+        description: glibc keeps freed large blocks for reuse (process-wide)
         type: boolean
         default: true
       forward_chunk:
-        description: samples, summed over agents, in one chunk of the target-actor pass (bounds the fresh
-          memory one pass faults in; the result does not depend on it)
+        description: samples over all agents in one chunk of the target-actor pass
         type: integer
         minimum: 1
         default: 6144

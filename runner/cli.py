@@ -103,13 +103,16 @@ def load_scenario(path: str | None, pairs: list[str] | None) -> EnvConfig:
     return EnvConfig.from_mapping(values)
 
 
-def keyed_checkpoint(args: argparse.Namespace, method: str, env_cfg: EnvConfig, cfg: Any, suffix: str) -> Path | None:
+def keyed_checkpoint(args: argparse.Namespace, method: str, env_cfg: EnvConfig, cfg: Any, suffix: str,
+                     speed: Any = None) -> Path | None:
     """``--checkpoint`` as given, or the file for this run's identity in ``--checkpoint-dir``."""
     if args.checkpoint_dir is None:
         return args.checkpoint
     from runner.files import run_key
 
     learner = {k: v for k, v in fieldspec.to_dict(cfg).items() if k != "checkpoint_every"}  # not what it computes
+    if speed is not None:  # a speed knob can round differently (algorithms.speed): part of the identity
+        learner |= fieldspec.to_dict(speed)
     seed = args.seed if getattr(args, "seeds", None) is None else list(args.seeds)
     key = run_key({"method": method, "seed": seed, "env": fieldspec.to_dict(env_cfg), "learner": learner})
     return args.checkpoint_dir / f"checkpoint-{key}{suffix}"
@@ -255,19 +258,24 @@ def _train_locked(args: argparse.Namespace, env_cfg: EnvConfig, overrides: dict,
     else:
         from runner.train import train_learner
 
-        cfg = LearnerConfig.for_method(args.method, **overrides)
+        from algorithms.speed import SpeedConfig, split_learner_keys
+
+        learner_keys, speed_keys = split_learner_keys(overrides)
+        cfg = LearnerConfig.for_method(args.method, **learner_keys)
+        speed = SpeedConfig.from_mapping(speed_keys)
         every = 5 if args.checkpoint_every is None else args.checkpoint_every
         if every < 1:
             raise ValueError("--checkpoint-every: must be >= 1")
-        ckpt = keyed_checkpoint(args, args.method, env_cfg, cfg, ".pt")
+        ckpt = keyed_checkpoint(args, args.method, env_cfg, cfg, ".pt", speed)
         remove_stale_temporaries(ckpt or outs[0] / "checkpoint.pt")
         if args.seeds is None:
-            train_learner(args.method, env_cfg, cfg, args.seed, args.out, ckpt, every, tensorboard=args.tensorboard)
+            train_learner(args.method, env_cfg, cfg, args.seed, args.out, ckpt, every, tensorboard=args.tensorboard,
+                          speed=speed)
         else:
             from runner.train import train_learners
 
             train_learners(args.method, env_cfg, cfg, list(args.seeds), outs, ckpt or outs[0] / "checkpoint.pt", every,
-                           tensorboard=args.tensorboard)
+                           tensorboard=args.tensorboard, speed=speed)
 
 
 def make_policy(method: str, policy_path: Path | None, threads: int = 1):
@@ -349,11 +357,59 @@ def _evaluate_locked(args: argparse.Namespace, env_cfg: EnvConfig, policy, label
     write_json(args.out / "provenance.json", provenance(config, args.seed, args.threads))
 
 
-def main() -> None:
-    if len(sys.argv) < 2 or sys.argv[1] not in ("train", "evaluate"):
-        raise SystemExit("usage: python -m runner.cli {train|evaluate} ...")
-    command, argv = sys.argv[1], sys.argv[2:]
-    (train_main if command == "train" else evaluate_main)(argv)
+def identity_main(argv: list[str] | None = None) -> None:
+    """Print (or, with --record, store) the digests that prove a change computes the same bits."""
+    import argparse
+    import json
+
+    from runner import identity
+
+    ap = argparse.ArgumentParser(prog="auv-bench identity", description=identity_main.__doc__)
+    ap.add_argument("--record", type=Path, help="add this CPU kind's digests to a record file (tests/data/identity.json)")
+    args = ap.parse_args(argv)
+    digests = identity.digests()
+    print(json.dumps({identity.cpu_kind(): digests}, indent=1))
+    if args.record:
+        record = json.loads(args.record.read_text()) if args.record.exists() else {"kinds": {}}
+        record["kinds"][identity.cpu_kind()] = digests
+        args.record.write_text(json.dumps(record, indent=1, sort_keys=True) + "\n")
+
+
+# `auv-bench COMMAND`: every user-facing tool, each a module's main (its own --help)
+COMMANDS = {
+    "train": ("runner.cli:train_main", "train a learned method (auv-train)"),
+    "evaluate": ("runner.cli:evaluate_main", "evaluate any method on the test or validation seeds (auv-evaluate)"),
+    "curve": ("analysis.curve_summary:main", "what a training run's curve.csv says about learning"),
+    "learning-check": ("runner.learning_check:main", "train a learner on a few seeds and set it beside the heuristics"),
+    "compare-reference": ("analysis.compare_reference:main", "a rerun's report against a committed reference"),
+    "trends": ("analysis.trend_signs:main", "signs of f1, f2 and targets found along each sweep, where intervals part"),
+    "cost": ("analysis.projection:main", "a config's training cost, projected from measured runs"),
+    "marl-eval": ("analysis.marl_eval_check:main", "check a report's marl-eval exports with marl-eval's own pipeline"),
+    "identity": ("runner.cli:identity_main", "the digests that prove a change computes the same bits"),
+}
+
+
+def main(argv: list[str] | None = None) -> None:
+    """``auv-bench COMMAND ...`` (also ``python -m runner.cli COMMAND ...``)."""
+    import importlib
+
+    argv = sys.argv[1:] if argv is None else argv
+    if not argv or argv[0] in ("-h", "--help") or argv[0] not in COMMANDS:
+        lines = ["usage: auv-bench COMMAND [options]   (auv-bench COMMAND --help for each)", "", "commands:"]
+        lines += [f"  {name:<18} {help}" for name, (_, help) in COMMANDS.items()]
+        text = "\n".join(lines)
+        if argv and argv[0] not in ("-h", "--help"):
+            raise SystemExit(f"auv-bench: unknown command {argv[0]!r}\n\n{text}")
+        print(text)
+        return
+    target, _ = COMMANDS[argv[0]]
+    module, func = target.split(":")
+    fn = getattr(importlib.import_module(module), func)
+    if func == "main":  # a tool's own argparse reads sys.argv
+        sys.argv = [f"auv-bench {argv[0]}", *argv[1:]]
+        fn()
+    else:
+        fn(argv[1:])
 
 
 if __name__ == "__main__":

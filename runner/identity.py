@@ -65,10 +65,14 @@ def learner_digest(method: str, env_overrides: dict[str, Any] | None = None, **o
     from runner.files import load_checkpoint
     from runner.train import train_learner
 
+    from algorithms.speed import SpeedConfig, split_learner_keys
+
     env = EnvConfig.from_mapping({**ENV, **(env_overrides or {})})
-    cfg = LearnerConfig.for_method(method, **{**LEARNER, **overrides})
+    learner, speed = split_learner_keys({**LEARNER, **overrides})
+    cfg = LearnerConfig.for_method(method, **learner)
     with tempfile.TemporaryDirectory() as tmp:
-        curve = train_learner(method, env, cfg, seed=3, out_dir=tmp, checkpoint_path=Path(tmp) / "ckpt.pt")
+        curve = train_learner(method, env, cfg, seed=3, out_dir=tmp, checkpoint_path=Path(tmp) / "ckpt.pt",
+                              speed=SpeedConfig.from_mapping(speed))
         h = hashlib.sha256()
         for name in ("policy.pt", "policy_best.pt"):
             _hash_state(h, load_checkpoint(Path(tmp) / name)["policy"])

@@ -24,6 +24,7 @@ import yaml
 
 import fieldspec
 from algorithms.config import METHODS, LearnerConfig
+from algorithms.speed import SpeedConfig, split_learner_keys
 from baselines.heuristics import HEURISTICS
 from baselines.ppo import PPOConfig
 from benchmark.config import EnvConfig
@@ -41,10 +42,16 @@ NAME_RE = re.compile(r"[A-Za-z0-9_.-]+")
 ABLATION_KEYS = ("name", "method", "learner", "env")
 # Keys that change what the paper's method is (its networks' inputs, its loss, its sampling)
 # rather than a setting the paper leaves open; an ablation setting one is labelled so.
-METHOD_KEYS = frozenset({"critic_reads_obs", "critic_obs", "critic_obs_width", "pose_input", "target_noise",
-                         "critic_loss", "shared_minibatch"})
+METHOD_KEYS = frozenset({"critic_reads_obs", "target_noise", "critic_loss"})
 # Env keys that change what the agents observe, rather than the scenario.
 OBSERVATION_KEYS = frozenset({"obs_pose", "obs_size"})
+
+
+def learner_configs(mapping: Mapping[str, Any], method: str | None = None) -> tuple[LearnerConfig, SpeedConfig]:
+    """A ``learner:`` block as its learner and speed configs (a named method's, or the block's alone)."""
+    learner, speed = split_learner_keys(mapping)
+    cfg = LearnerConfig.for_method(method, **learner) if method else LearnerConfig.from_mapping(learner)
+    return cfg, SpeedConfig.from_mapping(speed)
 
 
 def is_path_component(name: Any) -> bool:
@@ -85,6 +92,9 @@ def _unique(where: str, values: list) -> None:
 @dataclass(frozen=True)
 class PipelineConfig(fieldspec.Config):
     name: str = spec("default", "run name: results/<name>/ and reports/<name>/")
+    study: str = spec("", "the study a base config belongs to (studies/<study>/); its overlays name it in overlay_of")
+    overlay_of: str = spec("", "set in an overlay: the study whose base config must come before it (--configfile "
+                               "BASE OVERLAY); alone, over config/config.yaml, it is refused")
     methods: tuple[str, ...] = spec(ALL_METHODS, "methods to train and evaluate", enum=ALL_METHODS, min_items=1)
     train_seeds: tuple[int, ...] = spec((0, 1, 2), "training seeds of learned methods", minimum=0, min_items=1)
     sweep_seeds: tuple[int, ...] = spec((), "training seeds of the sweep_learners on every scenario but the default "
@@ -96,7 +106,7 @@ class PipelineConfig(fieldspec.Config):
     threads: int = spec(1, "torch threads per job (results are bit-identical only at a fixed count)", minimum=1)
     checkpoint_every: int = spec(10, "training episodes between checkpoints", minimum=1)
     batch_seeds: bool = spec(False, "train all train_seeds of a MADDPG-family method x scenario in one job, one "
-                                    "learner of S seeds (scripts/bench_seeds.py: 1.05x per core at S = 3 on a "
+                                    "learner of S seeds (bench/seeds.py: 1.05x per core at S = 3 on a "
                                     "2-core machine, so off by default; it cuts the job count)")
     gif: bool = spec(True, "render one seeded episode per method at the default scenario")
     tensorboard: bool = spec(False, "training jobs also log their curves to TensorBoard under "
@@ -107,12 +117,12 @@ class PipelineConfig(fieldspec.Config):
     evaluate_best: bool = spec(False, "MADDPG-family runs also evaluate their best-on-validation policy "
                                       "(policy_best.pt, chosen on the periodic evaluation's validation seeds) on "
                                       "the test seeds, beside the final policy, and the report adds the budget "
-                                      "study: final against best per learner and seed (config/budget.yaml)")
-    carry: tuple[str, ...] = spec((), "committed budget reports of this row (reports/reference/<name>): a run such a "
+                                      "study: final against best per learner and seed (studies/budget/budget.yaml)")
+    carry: tuple[str, ...] = spec((), "committed budget reports of this row (studies/budget/historical_v1/<name>): a run such a "
                                       "report holds in full (its curve and test episodes) is not trained again, and "
                                       "the budget report takes it from there (analysis.budget --carry); the main "
                                       "report, which reads every job's files, is then not written. '{name}' "
-                                      "stands for the config's name (config/carry.yaml). Needs evaluate_best")
+                                      "stands for the config's name (studies/budget/carry.yaml). Needs evaluate_best")
     scenario: dict = spec({}, "EnvConfig keys common to every scenario")
     sweeps: dict = spec({"n_agents": [3, 6, 9], "auv_speed": [1.0, 2.0, 3.0], "sonar_radius": [100.0, 200.0, 300.0]},
                         "one-factor-at-a-time sweeps around the scenario (Tables 3-5)")
@@ -142,6 +152,10 @@ class PipelineConfig(fieldspec.Config):
         if self.carry and not self.evaluate_best:
             raise ValueError("PipelineConfig.carry: runs are carried from a budget report, which only a config with "
                              "evaluate_best: true writes")
+        if self.overlay_of and self.overlay_of != self.study:
+            raise ValueError(f"PipelineConfig.overlay_of: this config is an overlay on the base config of "
+                             f"studies/{self.overlay_of}/ (study: {self.overlay_of}); give that base first: "
+                             f"--configfile studies/{self.overlay_of}/<base>.yaml THIS.yaml")
         for folder in self.carry:
             try:
                 folder.format(name=self.name)
@@ -150,7 +164,7 @@ class PipelineConfig(fieldspec.Config):
             if Path(folder.format(name=self.name)) == Path("reports") / self.name:
                 raise ValueError(f"PipelineConfig.carry: {folder!r} is the folder this run writes its report to, whose "
                                  "files Snakemake removes before the report job runs; carry from the committed "
-                                 "reports/reference/{name}")
+                                 "studies/<study>/... folder it was committed to")
         for field in ("methods", "train_seeds", "sweep_seeds", "sweep_learners", "carry"):
             _unique(f"PipelineConfig.{field}", list(getattr(self, field)))
         outside = [s for s in self.sweep_seeds if s not in self.train_seeds]
@@ -179,7 +193,7 @@ class PipelineConfig(fieldspec.Config):
                 raise ValueError(f"PipelineConfig.sweeps.{key}: needs a non-empty list of values")
             for v in values:
                 EnvConfig.from_mapping({**self.scenario, key: v})  # each value must make a valid scenario
-        LearnerConfig.from_mapping(self.learner)
+        learner_configs(self.learner)
         PPOConfig.from_mapping(self.ppo)
         if self.sensitivity:
             unknown = set(self.sensitivity) - {"methods", "sweeps"}
@@ -224,7 +238,7 @@ class PipelineConfig(fieldspec.Config):
             if clash:
                 raise ValueError(f"{where}.learner: {sorted(clash)} are fixed by the method; choose another method")
             try:
-                LearnerConfig.for_method(method, **{**self.learner, **variant.get("learner", {})})
+                learner_configs({**self.learner, **variant.get("learner", {})}, method)
                 EnvConfig.from_mapping({**self.scenario, **variant.get("env", {})})
             except ValueError as err:
                 raise ValueError(f"{where}: {err}") from None
@@ -336,10 +350,9 @@ class PipelineConfig(fieldspec.Config):
     def all_scenarios(self) -> dict[str, dict[str, Any]]:
         return {**self.scenarios(), **self.sensitivity_scenarios()}
 
-    def learner_for(self, scenario_id: str, label: str | None = None) -> dict:
-        """The LearnerConfig keys of a scenario's runs: ``learner`` on every scenario, so every
-        point of a sweep (its centre, the default scenario, included) has the same budget; an
-        ablation variant's keys over them."""
+    def learner_keys(self, label: str | None = None) -> dict:
+        """The ``learner`` keys of a method's runs (an ablation variant's over them), the same on
+        every scenario: every point of a sweep, its centre included, trains at one budget."""
         return {**self.learner, **self.variants().get(label, {}).get("learner", {})}
 
     def seeds_for(self, scenario_id: str) -> tuple[int, ...]:
@@ -378,6 +391,8 @@ def json_schema() -> dict[str, Any]:
         sub = fieldspec.json_schema(cls)
         sub["properties"].pop("encoder", None)  # fixed by the method name
         sub["properties"].pop("replay", None)
+        if key == "learner":  # the speed knobs ride in the same block (algorithms.speed)
+            sub["properties"].update(fieldspec.json_schema(SpeedConfig)["properties"])
         props[key] = {**sub, "description": props[key]["description"], "default": {}}
     env_props = fieldspec.json_schema(EnvConfig)["properties"]
     props["sweeps"] = {

@@ -32,7 +32,7 @@ def git_commit() -> str:
 # Environment variables that change which float kernels run (and so the last bits of a
 # training run): torch's dispatch level, MKL's conditional numerical reproducibility,
 # oneDNN's ISA cap, OpenBLAS's core type, numpy's SIMD dispatch (the env's own arithmetic:
-# its digest changes with it, scripts/env_digest.py).
+# its digest changes with it, tools/env_digest.py).
 NUMERICS_ENV = ("ATEN_CPU_CAPABILITY", "MKL_CBWR", "ONEDNN_MAX_CPU_ISA", "DNNL_MAX_CPU_ISA", "OPENBLAS_CORETYPE",
                 "NPY_DISABLE_CPU_FEATURES", "NPY_ENABLE_CPU_FEATURES",
                 "OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS")
@@ -80,8 +80,11 @@ def provenance(config: dict[str, Any], seed: int | None, threads: int) -> dict[s
             versions[name] = metadata.version(name)
         except metadata.PackageNotFoundError:
             versions[name] = None
+    from benchmark.env import AUVSearchEnv
+
     return {
         "config": config,
+        "env_version": AUVSearchEnv.metadata["name"],  # the task's version: results of two versions never mix
         "seed": seed,
         "threads": threads,
         "torch_threads": torch.get_num_threads(),

@@ -21,6 +21,7 @@ import fieldspec
 from algorithms.config import LearnerConfig
 from algorithms.maddpg import MADDPG, AgentSpec
 from algorithms.networks import BatchedActor
+from algorithms.speed import SpeedConfig, split_learner_keys, without_retired
 from benchmark.config import EnvConfig
 from benchmark.env import POSE_CHANNELS, STATE_BINARY_CHANNELS, AUVSearchEnv
 from benchmark.metrics import METRIC_NAMES
@@ -152,10 +153,11 @@ def train_learner(
     checkpoint_every: int = 5,
     stop_after: int | None = None,
     tensorboard: str | Path | None = None,
+    speed: SpeedConfig | None = None,
 ) -> pd.DataFrame:
     """Train one learner; ``stop_after`` ends early after that many episodes (for tests)."""
     return train_learners(method, env_cfg, learner_cfg, [seed], [out_dir], checkpoint_path, checkpoint_every,
-                          stop_after, tensorboard)[0]
+                          stop_after, tensorboard, speed)[0]
 
 
 def train_learners(
@@ -168,6 +170,7 @@ def train_learners(
     checkpoint_every: int = 5,
     stop_after: int | None = None,
     tensorboard: str | Path | None = None,
+    speed: SpeedConfig | None = None,
 ) -> list[pd.DataFrame]:
     """Train ``len(seeds)`` independent seeds in one learner (one grouped computation,
     :class:`MADDPG` with several seeds), each seed's outputs in its own ``out_dirs`` entry,
@@ -182,7 +185,8 @@ def train_learners(
     torch.set_num_threads(learner_cfg.threads)
     envs = [AUVSearchEnv(env_cfg) for _ in seeds]
     spec = agent_spec(envs[0])
-    learner = MADDPG(learner_cfg, spec, seeds)
+    speed = speed or SpeedConfig()
+    learner = MADDPG(learner_cfg, spec, seeds, speed)
     curves: list[list[dict[str, Any]]] = [[] for _ in seeds]
     start_episode = 0
     earlier_segments: list[list[float]] = []  # [start, end] (epoch seconds) of the sessions before this one
@@ -206,7 +210,8 @@ def train_learners(
             raise ValueError(f"checkpoint {checkpoint_path} is a policy file (what evaluation reads), not a training "
                              "checkpoint; give a checkpoint.pt, or none to start afresh")
         if ckpt["method"] != method or ckpt["seed"] != identity_seed \
-                or ckpt["learner"] != fieldspec.to_dict(learner_cfg) or ckpt["env"] != fieldspec.to_dict(env_cfg):
+                or ckpt["learner"] != fieldspec.to_dict(learner_cfg) or ckpt["env"] != fieldspec.to_dict(env_cfg) \
+                or ckpt["speed"] != fieldspec.to_dict(speed):
             raise ValueError(f"checkpoint {checkpoint_path} belongs to a different run; remove it to start afresh")
         learner.load_state_dict(ckpt["learner_state"])
         curves, start_episode = ckpt["curves"], ckpt["episode"]
@@ -261,6 +266,7 @@ def train_learners(
             save_checkpoint(checkpoint_path, {
                 "method": method, "seed": identity_seed, "episode": ep + 1, "curves": curves,
                 "learner": fieldspec.to_dict(learner_cfg), "env": fieldspec.to_dict(env_cfg),
+                "speed": fieldspec.to_dict(speed),
                 "learner_state": learner.state_dict(), "best": best,
                 "segments": sessions(), "machines": machines(),
             })
@@ -275,7 +281,8 @@ def train_learners(
                 f"{cfg.warmup_episodes}, batch_size {cfg.batch_size}, update_every {cfg.update_every}); "
                 "no policy is written for an untrained actor"
             )
-        config = {"method": method, "env": fieldspec.to_dict(env_cfg), "learner": fieldspec.to_dict(learner_cfg)}
+        config = {"method": method, "env": fieldspec.to_dict(env_cfg), "learner": fieldspec.to_dict(learner_cfg),
+                  "speed": fieldspec.to_dict(speed)}
 
         def policy_file(path: Path, seed: int, actor: dict, episode: int, **extra) -> None:
             save_checkpoint(path, {"kind": "maddpg", **config, "seed": seed, "spec": spec.__dict__,
@@ -326,13 +333,13 @@ class LearnedPolicy:
                              "wrote")
         self.method = payload["method"]
         self.spec = AgentSpec(**{k: (tuple(v) if isinstance(v, list) else v) for k, v in payload["spec"].items()})
-        cfg = LearnerConfig.from_mapping({**payload["learner"], "buffer_capacity": payload["learner"]["batch_size"],
-                                          "threads": threads, "device": "cpu"})
+        # a policy of an earlier release holds the speed keys among the learner's (algorithms.speed)
+        stored, speed_keys = split_learner_keys(without_retired(payload["learner"], f"--policy {path}"))
+        cfg = LearnerConfig.from_mapping({**stored, "buffer_capacity": stored["batch_size"], "threads": threads})
+        speed = SpeedConfig.from_mapping({**speed_keys, **payload.get("speed", {}), "device": "cpu"})
         torch.set_num_threads(threads)
         self.actor = BatchedActor(self.spec.n_agents, cfg.encoder, self.spec.obs_shape, self.spec.act_dim,
-                                  cfg.hidden, self.spec.act_high, cfg.channels_last,
-                                  pose_dim=cfg.pose_numbers(self.spec.pose_channels), conv_apart=cfg.conv_apart,
-                                  pose_fold=cfg.pose_input == "folded")
+                                  cfg.hidden, self.spec.act_high, speed.channels_last, conv_apart=speed.conv_apart)
         self.actor.load_state_dict(payload["policy"]["actor"])
         self.device = torch.device("cpu")
         self.env_cfg = payload["env"]

@@ -184,7 +184,7 @@ def test_the_pipeline_computes_only_the_runs_a_carried_report_lacks(tmp_path):
     pipeline before any job runs."""
     root = Path(__file__).resolve().parents[1]
     overlay = {"name": "budget_carry_check", "methods": ["maddpg", "lawnmower"], "train_seeds": [0, 1]}
-    merged = _merged(*(yaml.safe_load((root / p).read_text()) for p in ("config/config.yaml", "config/budget.yaml")),
+    merged = _merged(*(yaml.safe_load((root / p).read_text()) for p in ("config/config.yaml", "studies/budget/budget.yaml")),
                      overlay)
     report = tmp_path / "committed"
     rng = np.random.default_rng(1)
@@ -198,7 +198,7 @@ def test_the_pipeline_computes_only_the_runs_a_carried_report_lacks(tmp_path):
     (report / CONFIG_FILE).write_text(yaml.safe_dump(merged))
     (tmp_path / "row.yaml").write_text(yaml.safe_dump({**overlay, "carry": [str(report)]}))
     res = subprocess.run([sys.executable, "-m", "snakemake", "-n", "--cores", "2", "--printshellcmds", "--configfile",
-                          "config/budget.yaml", str(tmp_path / "row.yaml")], cwd=root, capture_output=True, text=True,
+                          "studies/budget/budget.yaml", str(tmp_path / "row.yaml")], cwd=root, capture_output=True, text=True,
                          timeout=300)
     assert res.returncode == 0, res.stderr[-2000:]
     stats = dict(line.split() for line in res.stdout.split("Job stats:")[1].split("\n\n")[0].splitlines()[3:])
@@ -208,20 +208,20 @@ def test_the_pipeline_computes_only_the_runs_a_carried_report_lacks(tmp_path):
     assert f"--carry {report}" in res.stdout
     (report / CONFIG_FILE).write_text(yaml.safe_dump({**merged, "eval_episodes": n + 1}))
     res = subprocess.run([sys.executable, "-m", "snakemake", "-n", "--cores", "2", "--configfile",
-                          "config/budget.yaml", str(tmp_path / "row.yaml")], cwd=root, capture_output=True, text=True,
+                          "studies/budget/budget.yaml", str(tmp_path / "row.yaml")], cwd=root, capture_output=True, text=True,
                          timeout=300)
     assert res.returncode != 0 and "eval_episodes differ" in res.stdout + res.stderr
 
 
 def test_the_carry_overlay_finds_the_committed_fourth_row_of_the_same_settings():
-    """config/carry.yaml on the fourth row: its committed report is read, and its settings are
+    """studies/budget/carry.yaml on the fourth row: its committed report is read, and its settings are
     the config's (a drift between the two would stop the next session's run at once)."""
     root = Path(__file__).resolve().parents[1]
-    res = subprocess.run([sys.executable, "-m", "snakemake", "-n", "--cores", "2", "--configfile", "config/budget.yaml",
-                          "config/budget_lr_avg.yaml", "config/carry.yaml"], cwd=root, capture_output=True, text=True,
+    res = subprocess.run([sys.executable, "-m", "snakemake", "-n", "--cores", "2", "--configfile", "studies/budget/budget.yaml",
+                          "studies/budget/budget_lr_avg.yaml", "studies/budget/carry.yaml"], cwd=root, capture_output=True, text=True,
                          timeout=300)
     assert res.returncode == 0, res.stderr[-2000:]
-    assert "carried from reports/reference/budget_lr_avg: " in res.stderr and "budget_report" in res.stdout
+    assert "carried from studies/budget/historical_v1/budget_lr_avg: " in res.stderr and "budget_report" in res.stdout
 
 
 def test_a_row_may_not_carry_from_the_folder_its_report_is_written_to():

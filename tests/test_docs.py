@@ -2,9 +2,10 @@
 
 A quoted number carries an invisible marker right after it,
 ``0.783<!--ref:REPORT:METHOD/SCENARIO/METRIC/STAT-->``, naming the row of
-``reports/reference/REPORT/summary.csv`` and its column (``mean``, ``ci_low``, ``ci_high``,
-``iqm``, ``n``); this test checks every marker of the README and docs/ against that row,
-at the quoted number's own precision. A number with no marker is not a quote of a report.
+``REPORT/summary.csv`` (a committed report folder, from the repository's root) and its column
+(``mean``, ``ci_low``, ``ci_high``, ``iqm``, ``n``); this test checks every marker of the
+README, docs/ and the studies' pages against that row, at the quoted number's own precision.
+A number with no marker is not a quote of a report.
 """
 
 from __future__ import annotations
@@ -16,8 +17,13 @@ import pandas as pd
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
-MARKER = re.compile(r"([\d,]*\d(?:\.\d+)?)<!--ref:([\w.-]+):([\w.+=-]+)/([\w.+=-]+)/(\w+)/(\w+)-->")
+DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md")), *sorted((ROOT / "studies").glob("*/README.md"))]
+MARKER = re.compile(r"([\d,]*\d(?:\.\d+)?)<!--ref:([\w./-]+):([\w.+=-]+)/([\w.+=-]+)/(\w+)/(\w+)-->")
+
+
+def summary_path(report: str) -> Path:
+    """The summary.csv a marker's REPORT names (a folder from the repository's root)."""
+    return ROOT / report / "summary.csv"
 
 
 def _quotes():
@@ -35,7 +41,7 @@ def test_the_docs_quote_the_reference_report_through_markers():
 
 @pytest.mark.parametrize("doc, text, report, method, scenario, metric, stat", QUOTES)
 def test_a_quoted_number_equals_the_committed_report(doc, text, report, method, scenario, metric, stat):
-    summary = pd.read_csv(ROOT / "reports" / "reference" / report / "summary.csv")
+    summary = pd.read_csv(summary_path(report))
     row = summary[(summary.method == method) & (summary.scenario == scenario) & (summary.metric == metric)]
     assert len(row) == 1, f"{doc}: {report}/summary.csv has no row {method}/{scenario}/{metric}"
     digits = len(text.split(".")[1]) if "." in text else 0

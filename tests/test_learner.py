@@ -12,6 +12,7 @@ from algorithms.config import METHODS, LearnerConfig
 from algorithms.layers import PaperCNN, rows_to_paper_order
 from algorithms.maddpg import MADDPG, AgentSpec
 from algorithms.reference import ListedOrderCNN, ReferenceMADDPG
+from algorithms.speed import SpeedConfig, split_learner_keys
 from algorithms.replay import Batch, ReplayBuffer, replay_nbytes
 from algorithms.sumtree import SumTrees
 
@@ -23,9 +24,10 @@ def _spec(n):
 
 
 def _filled_learner(method, n=3, steps=80, seed=0, **overrides):
+    keys, speed = split_learner_keys(overrides)
     cfg = LearnerConfig.for_method(method, batch_size=16, buffer_capacity=500, threads=1, episodes=2,
-                                   warmup_episodes=0, **overrides)
-    learner = MADDPG(cfg, _spec(n), seed)
+                                   warmup_episodes=0, **keys)
+    learner = MADDPG(cfg, _spec(n), seed, SpeedConfig.from_mapping(speed))
     rng = np.random.default_rng(seed)
     learner.buffer.start_episode(rng.random((n, *OBS), dtype=np.float32), rng.random(STATE, dtype=np.float32))
     for _ in range(steps):
@@ -55,7 +57,7 @@ def test_batched_learner_matches_per_agent_reference(encoder, tuned):
         assert torch.allclose(out[i], ref.actors[i](own[i]), atol=1e-6)
     # gradients of one critic loss agree
     critic_in = torch.as_tensor(batch.state if encoder == "cnn" else batch.obs)
-    q = learner.critic(critic_in, torch.as_tensor(batch.actions), learner._critic_extra(obs, None))
+    q = learner.critic(critic_in, torch.as_tensor(batch.actions), learner._critic_extra(obs))
     q.sum().backward()
     for i in range(n):
         qi = ref.critics[i](critic_in[i], torch.as_tensor(batch.actions[i]), obs[i])
@@ -250,7 +252,7 @@ def test_target_actor_chunking_does_not_change_the_update():
 def test_convolutions_apart_compute_the_grouped_function_and_gradients(channels_last, monkeypatch):
     """conv_apart runs each group's convolutions as their own calls on that group's slice of
     the same parameters: outputs and every gradient match the one grouped call (equal to
-    rounding; on the AMD EPYC bit for bit, which python -m scripts.bench_variants reports).
+    rounding; on the AMD EPYC bit for bit, which python -m bench.variants reports).
     Passes of fewer than APART_MIN_SAMPLES samples a group (acting) take the grouped call."""
     from algorithms.layers import APART_MIN_SAMPLES, BatchedPaperCNN
 
@@ -351,19 +353,6 @@ def test_unknown_method_is_refused():
         LearnerConfig.for_method("qmix")
 
 
-@pytest.mark.parametrize("encoder", ["mlp", "cnn"])
-def test_final_layer_init_bounds_the_output_layers_of_actor_and_critic(encoder):
-    cfg = LearnerConfig(encoder=encoder, buffer_capacity=64, batch_size=8, threads=1, final_layer_init=3e-3)
-    learner = MADDPG(cfg, _spec(3), seed=0)
-    for net in (learner.actor, learner.critic, learner.target_actor, learner.target_critic):
-        last = net.head.layers[-1]
-        assert last.weight.abs().max() <= 3e-3 and last.bias.abs().max() <= 3e-3
-    obs = np.random.default_rng(0).random((3, *OBS)).astype(np.float32)
-    assert np.abs(learner.act(obs, explore=False)).max() < 0.05  # every actor starts near a zero turn
-    default = MADDPG(cfg.replace(final_layer_init=0.0), _spec(3), seed=0)
-    assert default.actor.head.layers[-1].weight.abs().max() > 3e-3  # torch's default initialisation
-
-
 # -- the stability options and the compact inputs -------------------------------------------
 
 POSE_OBS = (8, 7, 7)  # four maps, then four constant pose planes (EnvConfig.obs_pose)
@@ -417,19 +406,14 @@ def test_target_smoothing_and_huber_loss_change_the_update_and_stay_finite(optio
     assert a["critic_loss"] != pytest.approx(b["critic_loss"])
 
 
-def test_the_replay_stores_pose_planes_as_numbers_and_the_actor_reads_them_either_way():
-    learner, frames = _pose_learner(pose_input="vector")
+def test_the_replay_stores_pose_planes_as_numbers_and_hands_them_back_as_planes():
+    learner, frames = _pose_learner()
     buf = learner.buffer
     assert buf.obs.shape[1:] == (3, 4, 7, 7) and buf.pose.shape[1:] == (3, 4)
-    planes = _pose_learner()[0].buffer  # networks reading planes: stored the same way, handed out as planes
-    assert planes.obs.shape[1:] == (3, 4, 7, 7) and planes.nbytes() == buf.nbytes()
     np.testing.assert_array_equal(buf.obs[1], frames[0][:, :4])
     np.testing.assert_array_equal(buf.pose[1], frames[0][:, 4:, 0, 0])
-    x = torch.as_tensor(frames[3])[:, None]  # (A, 1, 8, 7, 7): acting reads the whole observation
-    split = learner.actor(x[:, :, :4], x[:, :, 4:, 0, 0])
-    torch.testing.assert_close(learner.actor(x), split)
     batch = buf.sample(np.random.default_rng(0), 16)
-    assert batch.pose.shape == (3, 16, 3, 4) and batch.next_pose.shape == (3, 16, 3, 4)
+    assert batch.obs.shape == (3, 16, 3, *POSE_OBS)
     losses, td = learner.update_on_batch(batch)
     assert np.isfinite(td).all()
 
@@ -439,7 +423,7 @@ def _fill_both(pose_channels=4, prioritized=True, steps=40, n=3):
     the pose values apart, handing the planes back."""
     rng = np.random.default_rng(1)
     whole, apart = (ReplayBuffer(100, n, POSE_OBS, 1, STATE, groups=n, prioritized=prioritized,
-                                 pose_channels=k, pose_as_planes=True) for k in (0, pose_channels))
+                                 pose_channels=k) for k in (0, pose_channels))
 
     def frame():
         obs = rng.random((n, *POSE_OBS), dtype=np.float32)
@@ -474,7 +458,7 @@ def _assert_equal_batches(a, b, seed=0):
 
 def _assert_same_batches(a, b, seed=0):
     y = _assert_equal_batches(a, b, seed)
-    assert y.pose is None and y.obs.shape == (3, 16, 3, *POSE_OBS)
+    assert y.obs.shape == (3, 16, 3, *POSE_OBS)
     # the rebuilt planes keep the channels-last memory order the grouped convolutions read
     assert y.obs.transpose(0, 1, 4, 5, 2, 3).flags["C_CONTIGUOUS"]
 
@@ -490,21 +474,16 @@ def test_pose_stored_apart_hands_out_the_same_minibatches_as_whole_observations(
     np.testing.assert_array_equal(whole.frames(slots), apart.frames(slots))
 
 
-def test_a_checkpoint_of_whole_observations_loads_into_a_buffer_storing_the_pose_apart():
+def test_a_checkpoint_of_a_buffer_storing_the_pose_apart_loads_back_whole():
     whole, apart = _fill_both()
-    restored = ReplayBuffer(100, 3, POSE_OBS, 1, STATE, groups=3, prioritized=True, pose_channels=4,
-                            pose_as_planes=True)
-    restored.load_state_dict(whole.state_dict())  # written before the pose was stored apart
-    _assert_same_batches(whole, restored, seed=4)
-    again = ReplayBuffer(100, 3, POSE_OBS, 1, STATE, groups=3, prioritized=True, pose_channels=4,
-                         pose_as_planes=True)
+    again = ReplayBuffer(100, 3, POSE_OBS, 1, STATE, groups=3, prioritized=True, pose_channels=4)
     again.load_state_dict(apart.state_dict())
     _assert_same_batches(whole, again, seed=5)
 
 
 def test_the_learner_stores_the_pose_apart_and_updates_as_on_whole_observations():
     learner, frames = _pose_learner()
-    assert learner.buffer.pose is not None and learner.buffer.pose_as_planes and not learner.buffer.pose_apart
+    assert learner.buffer.pose is not None
     # the rebuilt frames are the observations that were stored (slot 0 holds the episode's first)
     np.testing.assert_array_equal(learner.buffer.frames(np.arange(1, 61)), np.stack(frames))
     twin = copy.deepcopy(learner)
@@ -520,88 +499,13 @@ def test_the_learner_stores_the_pose_apart_and_updates_as_on_whole_observations(
         assert torch.equal(p, q)
 
 
-@pytest.mark.parametrize("keys, width", [({}, 3 * 8 * 49), ({"critic_obs": "pose"}, 3 * 4),
-                                         ({"pose_input": "vector"}, 3 * (4 * 49 + 4)),
-                                         ({"pose_input": "folded"}, 3 * (4 * 49 + 4)),
-                                         ({"pose_input": "vector", "critic_obs": "pose"}, 3 * 4),
-                                         ({"critic_obs": "embedded"}, 3 * 8 * 49),
-                                         ({"critic_obs": "embedded", "pose_input": "folded"}, 3 * (4 * 49 + 4)),
-                                         ({"critic_reads_obs": False}, 0)])
+@pytest.mark.parametrize("keys, width", [({}, 3 * 8 * 49), ({"critic_reads_obs": False}, 0)])
 def test_what_the_cnn_critic_reads_beside_the_state(keys, width):
     learner, _ = _pose_learner(**keys)
     assert learner.critic_extra_width() == width
     batch = learner.buffer.sample(np.random.default_rng(0), 16)
     _, td = learner.update_on_batch(batch)  # the critic's input has that width
     assert np.isfinite(td).all()
-    if keys.get("critic_obs") == "pose" and "pose_input" not in keys:  # planes: the pose read off any cell
-        extra = learner._critic_extra(torch.as_tensor(batch.obs), None)
-        np.testing.assert_array_equal(extra.numpy(), batch.obs[..., 4:, 0, 0].reshape(3, 16, -1))
-
-
-@pytest.mark.parametrize("pose_input", ["planes", "vector"])
-def test_an_embedded_critic_reads_each_agents_observation_through_weights_of_its_own(pose_input):
-    """critic_obs: embedded projects each agent slot's whole observation (maps and pose side by
-    side) to critic_obs_width numbers with its own weights, which learn; the head reads those
-    instead of every observation flattened, so its first layer has that many rows fewer."""
-    torch.set_num_threads(1)
-    learner, _ = _pose_learner(pose_input=pose_input, critic_obs="embedded", critic_obs_width=5)
-    full, _ = _pose_learner(pose_input=pose_input)
-    per_agent = 8 * 49 if pose_input == "planes" else 4 * 49 + 4
-    assert learner.critic.embed.shape == (3, 3, per_agent, 5)  # (critics, agent slots, inputs, width)
-    rows = lambda lrn: lrn.critic.head.layers[0].weight.shape[1]  # noqa: E731
-    assert rows(full) - rows(learner) == 3 * per_agent - 3 * 5
-    batch = learner.buffer.sample(np.random.default_rng(0), 16)
-    obs = torch.as_tensor(batch.obs)  # (G, B, A, maps); with vector poses the pose apart, (G, B, A, 4)
-    pose = None if batch.pose is None else torch.as_tensor(batch.pose)
-    assert (pose is None) == (pose_input == "planes")
-    extra = learner._critic_extra(obs, pose).unflatten(2, (3, -1))
-    if pose is not None:  # agent a's block is its maps, then its own pose
-        torch.testing.assert_close(extra[..., -4:], pose, rtol=0, atol=0)
-        torch.testing.assert_close(extra[..., :-4], obs.flatten(3), rtol=0, atol=0)
-    before = learner.critic.embed.detach().clone()
-    _, td = learner.update_on_batch(batch)
-    assert np.isfinite(td).all()
-    moved = (learner.critic.embed.detach() - before).abs().amax(dim=(2, 3))
-    assert (moved > 0).all()  # every critic's every slot learns
-    with pytest.raises(ValueError, match="no observation embedding"):
-        learner.critic.load_agents([])
-
-
-@pytest.mark.parametrize("batch", [16, 40])  # below and above conv_apart's threshold: grouped, then apart
-def test_folded_pose_is_the_planes_function_with_the_planes_parameters(batch):
-    """pose_input: folded computes the planes' convolution and the critic's rows on them from
-    the four numbers: the same parameters, drawn the same; the same updates to rounding."""
-    torch.set_num_threads(1)
-    runs = []
-    for pose_input in ("planes", "folded"):
-        learner, frames = _pose_learner(pose_input=pose_input)
-        start = {k: v.clone() for k, v in (*learner.actor.state_dict().items(),
-                                           *(("critic." + k, v) for k, v in learner.critic.state_dict().items()))}
-        x = torch.as_tensor(frames[5])[:, None]  # acting reads the whole observation, planes included
-        acts = learner.actor(x).detach()
-        tds = [learner.update_on_batch(learner.buffer.sample(np.random.default_rng(20 + k), batch))[1]
-               for k in range(3)]
-        runs.append((start, acts, tds, [p.detach().numpy() for p in (*learner.actor.parameters(),
-                                                                     *learner.critic.parameters())]))
-    (start0, acts0, tds0, after0), (start1, acts1, tds1, after1) = runs
-    assert start0.keys() == start1.keys() and all(torch.equal(start0[k], start1[k]) for k in start0)
-    torch.testing.assert_close(acts0, acts1, rtol=1e-5, atol=1e-6)
-    for a, b in zip(tds0, tds1):
-        np.testing.assert_allclose(a, b, rtol=1e-4, atol=1e-5)
-    for a, b in zip(after0, after1):
-        np.testing.assert_allclose(a, b, rtol=1e-4, atol=1e-5)
-
-
-def test_folded_pose_is_for_the_cnn_encoder():
-    spec = AgentSpec(n_agents=2, obs_shape=POSE_OBS, act_dim=1, act_high=np.pi / 6, state_shape=STATE,
-                     pose_channels=4)
-    with pytest.raises(ValueError, match="'folded' is for the CNN encoder"):
-        MADDPG(LearnerConfig.for_method("maddpg", pose_input="folded", threads=1), spec, 0)
-
-
-def test_compact_inputs_need_pose_channels():
-    with pytest.raises(ValueError, match="pose channels"):
-        MADDPG(LearnerConfig.for_method("cmaddpg", pose_input="vector", threads=1), _spec(2), 0)
 
 
 def test_a_compiled_kernel_that_disagrees_with_eager_is_dropped_for_eager(monkeypatch):

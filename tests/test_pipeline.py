@@ -22,9 +22,9 @@ from runner.pipeline_config import SCHEMA_PATH, PipelineConfig, schema_text
 from baselines.heuristics import HEURISTICS as HEURISTIC_METHODS
 
 ROOT = Path(__file__).resolve().parents[1]
-CONFIGS = ["config/config.yaml", "config/tiny.yaml", "config/paper.yaml", "config/budget.yaml", "config/budget_lr.yaml",
-           "config/budget_avg.yaml", "config/budget_lr_avg.yaml", "config/budget_lr_slowavg.yaml", "config/budget_fit.yaml",
-           "config/ablations.yaml"]
+CONFIGS = ["config/config.yaml", "config/tiny.yaml", "config/paper.yaml", "studies/budget/budget.yaml", "studies/budget/budget_lr.yaml",
+           "studies/budget/budget_avg.yaml", "studies/budget/budget_lr_avg.yaml", "studies/budget/budget_lr_slowavg.yaml", "studies/budget_fit/budget_fit.yaml",
+           "studies/ablations/ablations.yaml"]
 
 
 def test_committed_schema_matches_the_python_configs():
@@ -217,18 +217,6 @@ def test_marl_eval_export_has_marl_evals_layout():
     assert greedy["run_0"]["step_0"]["step_count"] == 0 and greedy["run_0"]["step_0"]["return"] == [5.0, 6.0]
 
 
-@pytest.mark.parametrize("path", CONFIGS)
-def test_every_point_of_a_sweep_trains_at_the_same_budget(path):
-    """The centre of each sweep is the default scenario's runs; every point, centre included,
-    must have the same LearnerConfig, or a trend is the budget's."""
-    cfg = PipelineConfig.from_mapping(yaml.safe_load((ROOT / path).read_text()))
-    scenarios = cfg.scenarios()
-    for sweep in {s["sweep"] for s in scenarios.values()} - {"default"}:
-        points = ["default"] + [k for k, s in scenarios.items() if s["sweep"] == sweep]
-        budgets = {k: cfg.learner_for(k) for k in points}
-        assert len({yaml.safe_dump(b, sort_keys=True) for b in budgets.values()}) == 1, budgets
-
-
 def test_a_sweep_learner_block_is_refused():
     """The key that once gave the sweeps a budget of their own no longer exists."""
     with pytest.raises(ValueError, match="sweep_learner"):
@@ -290,9 +278,9 @@ def test_ablation_variants_resolve_to_jobs_of_their_own_with_only_their_keys_cha
         mine = jobs[jobs.method == name]
         assert set(mine.scenario) == {"default"} and sorted(mine.seed) == [0, 1]
         assert cfg.base_method(name) == "per_cmaddpg"
-    base = cfg.learner_for("default", "per_cmaddpg")
-    assert cfg.learner_for("default", "state_critic") == {**base, "critic_reads_obs": False}
-    assert cfg.learner_for("default", "no_pose") == base and cfg.variant_env("no_pose") == {"obs_pose": False}
+    base = cfg.learner_keys("per_cmaddpg")
+    assert cfg.learner_keys("state_critic") == {**base, "critic_reads_obs": False}
+    assert cfg.learner_keys("no_pose") == base and cfg.variant_env("no_pose") == {"obs_pose": False}
     kinds = {k: v["changes"] for k, v in cfg.variants().items()}
     assert kinds == {"no_pose": "observation", "state_critic": "method"}
 
@@ -422,7 +410,7 @@ def test_each_marl_eval_export_is_a_set_marl_eval_can_compare(tmp_path):
 
 
 @pytest.mark.skipif("AUV_MARL_EVAL_PYTHON" not in os.environ,
-                    reason="set AUV_MARL_EVAL_PYTHON to a python with marl-eval (scripts/marl_eval_check.py)")
+                    reason="set AUV_MARL_EVAL_PYTHON to a python with marl-eval (analysis/marl_eval_check.py)")
 def test_marl_evals_own_pipeline_loads_and_plots_the_exports(tmp_path):
     import subprocess
 
@@ -430,8 +418,8 @@ def test_marl_evals_own_pipeline_loads_and_plots_the_exports(tmp_path):
 
     episodes, curves = _export_inputs()
     write_marl_eval_json(tmp_path / "marl_eval.json", episodes, curves, {"default": 500, "n_agents-3": 500})
-    done = subprocess.run([os.environ["AUV_MARL_EVAL_PYTHON"], str(ROOT / "scripts/marl_eval_check.py"), str(tmp_path)],
-                          capture_output=True, text=True)
+    done = subprocess.run([os.environ["AUV_MARL_EVAL_PYTHON"], "-m", "analysis.marl_eval_check", str(tmp_path)],
+                          capture_output=True, text=True, cwd=ROOT)
     assert done.returncode == 0, done.stderr[-2000:]
     assert done.stdout.count(": ok,") == 4, done.stdout
 
@@ -559,14 +547,11 @@ def test_the_report_names_the_commits_its_jobs_ran_at(tmp_path, monkeypatch):
 
 
 def test_the_slurm_end_to_end_fault_config_is_a_valid_pipeline_config(tmp_path):
-    """scripts/slurm_e2e.py derives its fault config from config/tiny.yaml; a path tiny gained
+    """tools/slurm_e2e.py derives its fault config from config/tiny.yaml; a path tiny gained
     (its ablation of per_cmaddpg) once made that config invalid, and the live test waited ten
     minutes for a checkpoint that no job would write."""
-    sys.path.insert(0, str(ROOT / "scripts"))
-    try:
-        import slurm_e2e
-    finally:
-        sys.path.remove(str(ROOT / "scripts"))
+    from tools import slurm_e2e
+
     (tmp_path / "config").mkdir()
     (tmp_path / "config" / "tiny.yaml").write_text((ROOT / "config/tiny.yaml").read_text())
     path = slurm_e2e.fault_config(tmp_path)
@@ -576,21 +561,18 @@ def test_the_slurm_end_to_end_fault_config_is_a_valid_pipeline_config(tmp_path):
 
 
 def _compare_budget_rows():
-    """scripts/compare_budget_rows.py as a module (scripts/ is not a package)."""
-    import importlib.util
+    """studies/budget/compare_rows.py, the budget study's own script."""
+    from studies.budget import compare_rows
 
-    spec = importlib.util.spec_from_file_location("compare_budget_rows", ROOT / "scripts" / "compare_budget_rows.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return compare_rows
 
 
 def test_budget_rows_compare_on_the_committed_budget_report():
-    """scripts/compare_budget_rows.py on the committed study against itself: the bar as the
+    """studies/budget/compare_rows.py on the committed study against itself: the bar as the
     report computes it, and no change per seed."""
     module = _compare_budget_rows()
-    text = module.rows([ROOT / "reports/reference/budget"])
-    stab = pd.read_csv(ROOT / "reports/reference/budget/budget_stability.csv")
+    text = module.rows([ROOT / "studies/budget/historical_v1/budget"])
+    stab = pd.read_csv(ROOT / "studies/budget/historical_v1/budget/budget_stability.csv")
     for method, s in stab.groupby("method"):
         line = next(row for row in text.splitlines() if row.startswith(f"| {method} |"))
         assert f"| {s.last_f1.mean() / s.best_f1.mean():.3f} |" in line
@@ -600,7 +582,7 @@ def test_budget_rows_compare_a_row_over_a_subset_of_the_learners(tmp_path):
     """A row that ran one learner stands beside the base row's line for it; the base row's
     other learners keep their lines."""
     module = _compare_budget_rows()
-    base = ROOT / "reports/reference/budget"
+    base = ROOT / "studies/budget/historical_v1/budget"
     row = tmp_path / "budget_one"
     row.mkdir()
     for name in ("budget_stability.csv", "budget_test.csv"):
@@ -616,7 +598,7 @@ def test_budget_rows_compute_the_decision_rules_figures_over_the_learners(tmp_pa
     """The mean over learners of each learner's last / best and its mean last f1, per row, as
     the rows' decision rules read them; a learner whose runs kept no test episodes shows none."""
     module = _compare_budget_rows()
-    base = ROOT / "reports/reference/budget_lr"
+    base = ROOT / "studies/budget/historical_v1/budget_lr"
     row = tmp_path / "budget_carried"
     row.mkdir()
     stab = pd.read_csv(base / "budget_stability.csv")
@@ -707,7 +689,7 @@ def test_budget_rows_retrace_against_a_report_that_kept_only_its_behaviour_table
     kind is unknown; a base holding the row's own behaviour table is retraced by every run,
     and one changed number in it is found."""
     module = _compare_budget_rows()
-    base, row = ROOT / "reports/reference/budget_lr", ROOT / "reports/reference/budget_lr_avg"
+    base, row = ROOT / "studies/budget/historical_v1/budget_lr", ROOT / "studies/budget/historical_v1/budget_lr_avg"
     kinds = pd.read_csv(row / "budget_provenance.csv", dtype=str, keep_default_na=False)
     unrecorded = set(kinds[kinds.cpu_model == ""][["method", "seed"]].itertuples(index=False, name=None))
     # only the two runs committed before provenance was kept, trained on the second row's machine
@@ -745,16 +727,13 @@ def test_budget_rows_retrace_against_a_report_that_kept_only_its_behaviour_table
 
 
 def test_decay_correlates_ranks_the_committed_rows_runs():
-    """scripts/decay_correlates.py on the two committed budget rows: one row per diagnostic,
+    """studies/budget/decay_correlates.py on the two committed budget rows: one row per diagnostic,
     each correlation the rank correlation of the pooled runs."""
-    import importlib.util
-
     from scipy.stats import spearmanr
 
-    spec = importlib.util.spec_from_file_location("decay_correlates", ROOT / "scripts" / "decay_correlates.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    runs = module.pooled_runs([ROOT / "reports/reference/budget", ROOT / "reports/reference/budget_lr"])
+    from studies.budget import decay_correlates as module
+
+    runs = module.pooled_runs([ROOT / "studies/budget/historical_v1/budget", ROOT / "studies/budget/historical_v1/budget_lr"])
     assert len(runs) == 24 and runs.groupby("row").size().tolist() == [12, 12]
     text = module.correlations(runs)
     rho = spearmanr(runs.q_bias, runs.last_over_best)[0]

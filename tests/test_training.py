@@ -200,11 +200,11 @@ def test_tensorboard_logs_every_curve_column_of_both_learner_kinds(tmp_path):
 
 
 def test_the_device_benchmark_steps_every_batched_seed(tmp_path):
-    """scripts/bench_device.py (issue 22's device mode) on the CPU: each timed step of a learner
+    """bench/device.py (issue 22's device mode) on the CPU: each timed step of a learner
     of S seeds stores one transition in every seed's replay and updates them all."""
     import numpy as np
 
-    from scripts.bench_device import filled_learner, full_stepper, timed_ms
+    from bench.device import filled_learner, full_stepper, timed_ms
 
     cfg = _cfg(batch_size=8)
     learner, envs, obs = filled_learner(cfg, n_agents=3, n_seeds=2)
@@ -217,11 +217,11 @@ def test_the_device_benchmark_steps_every_batched_seed(tmp_path):
 
 
 def test_the_update_profile_lists_the_operators_of_most_self_time_first():
-    """scripts/profile_update.py --ops: which kernels an update spends its time in, the
+    """bench/profile_update.py --ops: which kernels an update spends its time in, the
     heaviest first, each as a share of everything profiled."""
     from torch.profiler import ProfilerActivity, profile, record_function
 
-    from scripts.profile_update import top_operators
+    from bench.profile_update import top_operators
 
     a, b = torch.randn(256, 256), torch.randn(8, 8)
     with profile(activities=[ProfilerActivity.CPU]) as prof:
@@ -239,10 +239,10 @@ def test_the_update_profile_lists_the_operators_of_most_self_time_first():
 
 
 def test_the_variants_benchmark_times_configurations_and_says_which_keep_the_numbers():
-    """scripts/bench_variants.py: the same configuration twice (the default, and the default's
+    """bench/variants.py: the same configuration twice (the default, and the default's
     conv_apart spelled out) gives the same parameters, with batched seeds too; a change of the
     numbers (a different learning rate, here) is reported as one."""
-    from scripts.bench_variants import compare, parse_variant
+    from bench.variants import compare, parse_variant
 
     torch.set_num_threads(1)
     assert parse_variant("default") == {} and parse_variant("conv_apart=false,batch_size=64") == {
@@ -261,10 +261,10 @@ def test_the_variants_benchmark_counts_each_configurations_arithmetic_after_comp
     """--flops: every variant's GFLOP per update, counted after the parameters were compared
     (so counting moves neither the comparison nor the timing); the folded pose does less
     arithmetic than the planes it computes."""
-    from scripts.bench_variants import compare
+    from bench.variants import compare
 
     torch.set_num_threads(1)
     r = compare(agents=2, batch=32, rounds=1, method="per_cmaddpg",
-                variants=["default", "conv_apart=true", "pose_input=folded"], flops=True)
+                variants=["default", "conv_apart=true", "critic_reads_obs=false"], flops=True)
     assert r["conv_apart=true"]["bit_identical"] and r["updates"] == 6
-    assert r["default"]["gflop"] == r["conv_apart=true"]["gflop"] > r["pose_input=folded"]["gflop"] > 0
+    assert r["default"]["gflop"] == r["conv_apart=true"]["gflop"] > r["critic_reads_obs=false"]["gflop"] > 0

@@ -5,7 +5,7 @@
 # With no account, snakemake-executor-plugin-slurm 2.8.0 warns "sacct: invalid option -- '1'"
 # once per run (its account guess hands a shell pipe to sacct as arguments, and it ignores
 # --slurm-no-account) and then submits without an account: harmless (README, SLURM section).
-# Tested end to end against a live single-node cluster: scripts/local_slurm.sh, scripts/slurm_e2e.py.
+# Tested end to end against a live single-node cluster: tools/local_slurm.sh, tools/slurm_e2e.py.
 #
 # Resources:
 #   training, MADDPG family: not set here; each job's mem_mb and runtime are computed from its
@@ -14,7 +14,7 @@
 #     costs), so the tiny config asks for little and config/paper.yaml for what it needs. A
 #     run over `runtime` is ended by SLURM (TIMEOUT) and resubmitted (`retries`), resuming
 #     from its checkpoint. One thread: two threads per process measured slower per core
-#     (scripts/bench_seeds.py: 0.76x), so cpus_per_task is 1.
+#     (bench/seeds.py: 0.76x), so cpus_per_task is 1.
 # The others come from the measured `benchmark:` files of the default run of 2026-12-13
 # (results/default/benchmarks/, config/config.yaml at commit c58c463, one thread per job):
 #   training, PS-PPO: 148 s and 390 MB for 100 episodes -> about 25 min for the paper's 1000.

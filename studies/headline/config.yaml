@@ -7,6 +7,7 @@
 # `--configfile` merges over config/config.yaml (nested dicts key by key, lists replace), so this
 # file restates every key config.yaml sets.
 name: headline
+study: headline      # arm B (paper_text.yaml) is an overlay on this file
 methods: [maddpg, cmaddpg, per_cmaddpg, per_maddpg, ps_ppo, lawnmower, formation, greedy, random]
 train_seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]
 sweep_seeds: []

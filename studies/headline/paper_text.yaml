@@ -5,6 +5,7 @@
 #
 #   snakemake --cores 2 --configfile studies/headline/config.yaml studies/headline/paper_text.yaml ...
 name: headline_paper_text
+overlay_of: headline  # refused unless studies/headline/config.yaml comes first
 methods: [per_cmaddpg, maddpg, lawnmower, random]
 train_seeds: [0, 1, 2, 3, 4]
 scenario:

@@ -99,6 +99,20 @@ def endpoint_table(seeds: pd.DataFrame, episodes: pd.DataFrame, config: str, pol
     return pd.DataFrame(rows)
 
 
+def summary_rows(main: pd.DataFrame, paper_text: pd.DataFrame) -> pd.DataFrame:
+    """The endpoints in the layout docs quote from (``method, scenario, metric, mean, ci_low,
+    ci_high, iqm, n``): arm A's methods as themselves, arm B's as ``paper_text.<method>``."""
+    rows = []
+    for prefix, table in (("", main), ("paper_text.", paper_text)):
+        for r in table.itertuples():
+            for metric in METRICS:
+                rows.append({"method": prefix + r.method, "scenario": "default", "metric": metric,
+                             "mean": getattr(r, f"{metric}_mean"), "ci_low": getattr(r, f"{metric}_low"),
+                             "ci_high": getattr(r, f"{metric}_high"), "iqm": getattr(r, f"{metric}_iqm"),
+                             "n": int(r.n.split()[0])})
+    return pd.DataFrame(rows, columns=["method", "scenario", "metric", "mean", "ci_low", "ci_high", "iqm", "n"])
+
+
 def comparisons(seeds: pd.DataFrame, config: str = "headline", policy: str = "final") -> pd.DataFrame:
     s = seeds[(seeds.config == config) & (seeds.policy == policy)]
     rows = []
@@ -217,6 +231,7 @@ def main(argv: list[str] | None = None) -> None:
     write_table(out / "endpoints.csv", pd.concat([main_final.assign(config="headline", policy="final"),
                                                  main_best.assign(config="headline", policy="best"),
                                                  paper_final.assign(config="headline_paper_text", policy="final")]))
+    write_table(out / "summary.csv", summary_rows(main_final, paper_final))
     table = comparisons(seeds)
     write_table(out / "comparisons.csv", table)
     claims = claim_verdicts(table)

@@ -1,0 +1,112 @@
+"""CI smoke run: the whole pipeline on config/tiny.yaml, then checks that the report holds
+what it must (every table with a row per method and sweep value, every figure, the report).
+
+Usage: ``python -m tools.smoke_pipeline`` (from the repository root; a few minutes, README).
+"""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+import yaml
+
+from baselines.heuristics import HEURISTICS
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def main() -> None:
+    cfg = yaml.safe_load((ROOT / "config/tiny.yaml").read_text())
+    name = cfg["name"]
+    for path in (ROOT / "results" / name, ROOT / "reports" / name, ROOT / "checkpoints" / name):
+        shutil.rmtree(path, ignore_errors=True)
+    cmd = [sys.executable, "-m", "snakemake", "--cores", "2", "--configfile", "config/tiny.yaml"]
+    print("+", " ".join(cmd), flush=True)
+    subprocess.run(cmd, cwd=ROOT, check=True)
+
+    reports = ROOT / "reports" / name
+    for f in ["report.md", "summary.csv", "fig5_training_curves.png", "fig5_training_curves.pdf",
+              "fig6_fleet_size.png", "table3_fleet_size.md", "table3_fleet_size.tex", "sensitivity.png"]:
+        assert (reports / f).exists(), f"missing {f}"
+    episodes = pd.read_csv(ROOT / "results" / name / "aggregate" / "episodes.csv")
+    n_learned = len(cfg["train_seeds"])
+    swept = sum(len(v) - 1 for v in cfg["sweeps"].values())
+    learned = [m for m in cfg["methods"] if m not in HEURISTICS]
+    swept_learned = [m for m in learned if m in cfg.get("sweep_learners", learned)]
+    heuristics = [m for m in cfg["methods"] if m in HEURISTICS]
+    sens = sum(len(s["values"]) for s in cfg["sensitivity"]["sweeps"]) * len(cfg["sensitivity"]["methods"])
+    variants = cfg.get("ablations", [])
+    runs = (len(learned) * n_learned + len(heuristics)) + swept * (len(swept_learned) * n_learned + len(heuristics))
+    runs += len(variants) * n_learned  # ablation variants: the default scenario, every seed
+    from runner.pipeline_config import PipelineConfig
+
+    pipeline = PipelineConfig.from_mapping(cfg)
+    grid_only = [s for s, v in pipeline.scenarios().items() if v["sweep"] == "grid"]  # cells that are no sweep point
+    runs += len(grid_only) * (len(swept_learned) * n_learned + len(heuristics))
+    plugins = cfg.get("plugins", [])
+    runs += len(plugins) * (1 + swept + len(grid_only))  # plug-ins: every scenario but the sensitivity points
+    expected = (runs + sens) * cfg["eval_episodes"]
+    assert len(episodes) == expected, f"aggregate has {len(episodes)} rows, expected {expected}"
+    table = pd.read_csv(reports / "table3_fleet_size.csv")
+    for method in heuristics + swept_learned:
+        for value in cfg["sweeps"]["n_agents"]:
+            rows = table[(table.method == method) & (table.value == value)]
+            assert len(rows) > 0, f"table3 has no row for {method} at n_agents={value}"
+    for method in cfg["methods"]:
+        assert (reports / "gifs" / f"{method}.gif").exists(), f"missing GIF of {method}"
+    summary = pd.read_csv(reports / "summary.csv")
+    # the report's numbers are an aggregation of the evaluated episodes: recompute every mean
+    for (method, scenario), g in episodes.groupby(["method", "scenario"]):
+        by_run = g.groupby("seed") if g.seed.nunique() > 1 else None
+        for metric in ("exploration_rate", "uncertainty", "targets_detected"):
+            expected = (by_run[metric].mean().mean() if by_run is not None else g[metric].mean())
+            row = summary[(summary.method == method) & (summary.scenario == scenario) & (summary.metric == metric)]
+            assert len(row) == 1 and abs(float(row["mean"].iloc[0]) - expected) < 1e-9, (method, scenario, metric)
+    for plugin in plugins:
+        assert plugin["name"] in set(summary.method), f"the summary has no row of plug-in {plugin['name']}"
+    if cfg.get("grid"):
+        assert (reports / "grid.csv").exists() and "## Factorial grid" in (reports / "report.md").read_text()
+        for metric in ("exploration_rate", "uncertainty"):
+            assert (reports / f"grid_{metric}.png").exists(), f"missing the grid's heat map of {metric}"
+    if variants:
+        import json
+
+        for variant in variants:  # a variant's run differs from its base's in its own keys only
+            def config(method):
+                folder = ROOT / "results" / name / "train" / f"method~{method}" / "scenario~default" / "seed~0"
+                return json.loads((folder / "provenance.json").read_text())["config"]
+
+            mine, base = config(variant["name"]), config(variant["method"])
+            for part in ("learner", "env"):
+                changed = {k for k in mine[part] if mine[part][k] != base[part].get(k)}
+                assert changed == set(variant.get(part, {})), (variant["name"], part, changed)
+        ablations = pd.read_csv(reports / "ablations.csv")
+        assert set(ablations.variant) == {v["name"] for v in variants}, "ablations.csv misses a variant"
+        assert "## Ablations" in (reports / "report.md").read_text(), "the report has no ablation section"
+    same_tables(name)
+    print(f"smoke pipeline ok: {len(episodes)} episode rows, report at {reports / 'report.md'}")
+
+
+def same_tables(name: str) -> None:
+    """The tiny pipeline's tables are the ones recorded for this CPU kind (tests/data/identity.json):
+    a change that moves them computes something else."""
+    import json
+
+    from runner.identity import cpu_kind, table_digest
+
+    recorded = json.loads((ROOT / "tests/data/identity.json").read_text())["kinds"].get(cpu_kind(), {})
+    tables = recorded.get("tiny_pipeline") if name == "tiny" else None
+    if not tables:
+        print(f"smoke pipeline: no recorded tables for CPU kind {cpu_kind()!r}; identity not checked")
+        return
+    moved = [t for t, digest in tables.items() if table_digest(ROOT / t) != digest]
+    assert not moved, f"the tiny pipeline's tables differ from the recorded ones on this CPU kind: {moved}"
+    print(f"smoke pipeline: {len(tables)} tables identical to the record for {cpu_kind()}")
+
+
+if __name__ == "__main__":
+    main()
