@@ -69,8 +69,20 @@ def train_mem(w, seeds=1):
 
 
 def train_runtime(w, seeds=1):
-    """Minutes of a training job, from its episodes and measured step costs (runner/resources.py)."""
-    return train_runtime_min(*_train_configs(w), seeds)
+    """Minutes a training job asks for: its estimate (runner/resources.py: episodes and measured
+    step costs), at most ``max_job_minutes``; a run longer than that is resubmitted (``retries``
+    below) and resumes from its checkpoint."""
+    return min(train_runtime_min(*_train_configs(w), seeds), PC.max_job_minutes)
+
+
+def train_segments() -> int:
+    """Submissions the longest training job needs at the per-job cap: its ``retries``."""
+    from types import SimpleNamespace
+
+    seeds = len(PC.train_seeds) if PC.batch_seeds else 1
+    longest = max((train_runtime_min(*_train_configs(SimpleNamespace(method=m, scenario=sc)), seeds)
+                   for m, sc, _ in TRAIN.dataframe.itertuples(index=False) if m != "ps_ppo"), default=0)
+    return max(2, -(-longest // PC.max_job_minutes) + 1)  # and one spare, as the profile's retries: 2
 
 
 def pairs(mapping, extra=None):
@@ -97,6 +109,34 @@ def run_files(kind, name, learners_only=False):
     """The result files of the runs a carried row computes itself."""
     return [f"{RES}/{kind}/method~{m}/scenario~default/seed~{s}/{name}" for m, s in OWN
             if not learners_only or m in LEARNERS]
+
+
+def _expected_training_minutes() -> tuple[int, float]:
+    """The config's MADDPG-family training jobs and their summed runtime estimates (minutes,
+    runner/resources.py, which includes its safety factor): what a run's length is made of."""
+    from types import SimpleNamespace
+
+    jobs = [SimpleNamespace(method=m, scenario=sc) for m, sc, _ in TRAIN.dataframe.itertuples(index=False)
+            if m != "ps_ppo"]
+    if PC.batch_seeds:
+        jobs = list({(j.method, j.scenario): j for j in jobs}.values())
+        return len(jobs), float(sum(train_runtime_min(*_train_configs(j), len(PC.train_seeds)) for j in jobs))
+    return len(jobs), float(sum(train_runtime_min(*_train_configs(j)) for j in jobs))
+
+
+onstart:
+    n, minutes = _expected_training_minutes()
+    if n:
+        cores = max(1, workflow.cores or 1)
+        print(f"auv-search-bench: {n} training jobs of the MADDPG family, estimated at most {minutes / 60:.1f} h of "
+              f"job time (runner/resources.py), about {minutes / 60 / cores:.1f} h on {cores} cores; finished jobs "
+              f"are skipped. A training job's progress: tail -f logs/{NAME}/train/<method>/<scenario>/seed<k>.log",
+              file=sys.stderr)
+
+
+onsuccess:
+    if not PC.carry:
+        print(f"auv-search-bench: the report is {REP}/report.md", file=sys.stderr)
 
 
 rule all:
@@ -141,6 +181,7 @@ if not PC.batch_seeds:
             f"logs/{NAME}/train/{{method}}/{{scenario}}/seed{{seed}}.log",
         benchmark:
             f"{RES}/benchmarks/train/{{method}}/{{scenario}}/seed{{seed}}.tsv"
+        retries: train_segments()
         threads: PC.threads
         resources:
             runtime=train_runtime,
@@ -157,7 +198,7 @@ if not PC.batch_seeds:
         shell:
             "{PY} -m runner.cli train --method {params.base} --scenario {input.scenario} {params.env} --seed {wildcards.seed}"
             " --out {params.out} --checkpoint-dir {params.ckpt} --checkpoint-every {params.every} {params.tb}"
-            " --learner {params.learner} > {log} 2>&1"
+            " --learner {params.learner} >> {log} 2>&1"
 
 else:  # batch_seeds: one job, one learner of every training seed (runner.train.train_learners)
 
@@ -173,6 +214,7 @@ else:  # batch_seeds: one job, one learner of every training seed (runner.train.
             f"logs/{NAME}/train/{{method}}/{{scenario}}/seeds.log",
         benchmark:
             f"{RES}/benchmarks/train/{{method}}/{{scenario}}/seeds.tsv"
+        retries: train_segments()
         threads: PC.threads
         resources:
             runtime=lambda w: train_runtime(w, len(PC.train_seeds)),
@@ -190,7 +232,7 @@ else:  # batch_seeds: one job, one learner of every training seed (runner.train.
         shell:
             "{PY} -m runner.cli train --method {params.base} --scenario {input.scenario} {params.env} --seeds {params.seeds}"
             " --out {params.out} --checkpoint-dir {params.ckpt} --checkpoint-every {params.every} {params.tb}"
-            " --learner {params.learner} > {log} 2>&1"
+            " --learner {params.learner} >> {log} 2>&1"
 
 
 rule train_ps_ppo:
@@ -215,7 +257,7 @@ rule train_ps_ppo:
         tb=TB,
     shell:
         "{PY} -m runner.cli train --method ps_ppo --scenario {input.scenario} --seed {wildcards.seed}"
-        " --out {params.out} --checkpoint-dir {params.ckpt} {params.tb} --learner {params.ppo} > {log} 2>&1"
+        " --out {params.out} --checkpoint-dir {params.ckpt} {params.tb} --learner {params.ppo} >> {log} 2>&1"
 
 
 def policy_path(method, scenario, seed):

@@ -17,7 +17,7 @@ import torch
 from torch import nn
 from torch.nn import functional as F
 
-# MODEL.md section 6: conv 16@3x3 s1 p1, ReLU, max-pool 2x2 s2, conv 32@3x3 s1 p1, ReLU,
+# The paper's §4.5: conv 16@3x3 s1 p1, ReLU, max-pool 2x2 s2, conv 32@3x3 s1 p1, ReLU,
 # max-pool 3x3 s1 p1, flatten. ReLU is monotone, so ReLU-then-pool equals pool-then-ReLU;
 # the code pools first, which applies ReLU to a quarter of the elements after the first pool.
 CONV_CHANNELS = (16, 32)

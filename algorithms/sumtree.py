@@ -1,7 +1,7 @@
 """``G`` sum trees over one set of slots, updated and sampled with numpy, no loop per sample.
 
-Prioritized replay keeps one tree per agent over the shared transitions (MODEL.md
-section 6). A tree is an implicit binary heap in an array: node ``i`` has children ``2i``
+Prioritized replay keeps one tree per agent over the shared transitions (Eqs. 41-43
+with Algorithm 1's per-agent minibatches). A tree is an implicit binary heap in an array: node ``i`` has children ``2i``
 and ``2i+1``; leaves start at ``size``. Updates rewrite every touched path one level at a
 time; sampling descends all ``G x B`` paths at once.
 """

@@ -4,7 +4,7 @@ A variant and its base ran on the same seeds, scenario and budget, so their diff
 taken seed by seed (variant minus base, each seed's evaluation mean on the same test seeds)
 and its interval is a percentile bootstrap over seeds of those paired differences; the
 probability of improvement is rliable's (P(a variant seed beats a base seed), ties half,
-lower uncertainty better) with the stratified bootstrap of :mod:`analysis.aggregates`.
+lower uncertainty better) with the stratified bootstrap of :mod:`analysis.rliable_stats`.
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ import numpy as np
 import pandas as pd
 from rliable import metrics as rly
 
-from analysis.aggregates import score_matrix, stratified_bootstrap
+from analysis.rliable_stats import score_matrix, stratified_bootstrap
 from analysis.schema import PAPER_LITERAL
 from analysis.stats import bootstrap_ci
 

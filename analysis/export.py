@@ -59,9 +59,13 @@ def _kinds(curves: pd.DataFrame) -> tuple[set[str], set[str]]:
     return evaluated, set(curves.method) - evaluated
 
 
-def comparable_sets(episodes: pd.DataFrame, curves: pd.DataFrame) -> dict[str, tuple[list[str], list[str]]]:
-    """Set name -> (methods, scenarios): groups marl-eval can compare as they are, every
-    method of a set having run every scenario of it with the same kind of runs and steps.
+def comparable_sets(episodes: pd.DataFrame,
+                    curves: pd.DataFrame) -> dict[str, tuple[list[str], list[str], list[int]]]:
+    """Set name -> (methods, scenarios, seeds): groups marl-eval can compare as they are, every
+    method of a set having run every scenario of it with the same kind of runs and steps, and
+    the same runs: the seeds every cell of the set has (marl-eval's ``DiagnoseData`` refuses a
+    task whose algorithms have unequal run counts; the default config trains 5 seeds on the
+    default scenario and 3 on the sweeps, so its sweep set holds seeds 0-2).
 
     ``learners``: the methods with periodic evaluations over the scenarios all of them ran;
     ``learners_grid``: those of them that ran every scenario any of them ran (the sweeps), where
@@ -86,11 +90,14 @@ def comparable_sets(episodes: pd.DataFrame, curves: pd.DataFrame) -> dict[str, t
                           ("untrained", [m for m in ran if m not in evaluated | trained])):
         if members:
             sets[name] = (sorted(members), common(members))
-    return sets
+    seeds = {cell: set(g.seed) for cell, g in episodes.groupby(["method", "scenario"])}
+    return {name: (methods, scenarios, sorted(set.intersection(*(seeds[(m, sc)] for m in methods for sc in scenarios))))
+            for name, (methods, scenarios) in sets.items()}
 
 
 def marl_eval_json(episodes: pd.DataFrame, curves: pd.DataFrame, max_cycles: dict[str, int],
-                   methods: list[str] | None = None, scenarios: list[str] | None = None) -> dict:
+                   methods: list[str] | None = None, scenarios: list[str] | None = None,
+                   seeds: list[int] | None = None) -> dict:
     """marl-eval's raw data of ``methods`` x ``scenarios`` (all by default); ``max_cycles``
     per scenario turns training episodes into env steps (``step_count``). A method without
     periodic evaluations has one step per run holding its final evaluation episodes, at its
@@ -101,6 +108,8 @@ def marl_eval_json(episodes: pd.DataFrame, curves: pd.DataFrame, max_cycles: dic
         keep = keep[keep.method.isin(methods)]
     if scenarios is not None:
         keep = keep[keep.scenario.isin(scenarios)]
+    if seeds is not None:
+        keep = keep[keep.seed.isin(seeds)]
     evaluated, _ = _kinds(curves)
     for (scenario, method), ep in keep.groupby(["scenario", "method"], sort=True):
         c = curves[(curves.method == method) & (curves.scenario == scenario)] if not curves.empty else curves
@@ -120,8 +129,8 @@ def write_marl_eval_json(path: Path, episodes: pd.DataFrame, curves: pd.DataFram
     """Every evaluation in one file (``path``), and one file per comparable set beside it
     (``marl_eval_<set>.json``, :func:`comparable_sets`), which marl-eval's own pipeline loads
     and plots as they are."""
-    for name, (methods, scenarios) in comparable_sets(episodes, curves).items():
-        data = marl_eval_json(episodes, curves, max_cycles, methods, scenarios)
+    for name, (methods, scenarios, seeds) in comparable_sets(episodes, curves).items():
+        data = marl_eval_json(episodes, curves, max_cycles, methods, scenarios, seeds)
         atomic_write_bytes(path.with_name(f"marl_eval_{name}.json"),
                            (json.dumps(data, indent=1, sort_keys=True) + "\n").encode())
     data = marl_eval_json(episodes, curves, max_cycles)

@@ -16,7 +16,7 @@ import seaborn as sns  # noqa: E402
 from analysis.schema import PAPER_TABLE  # noqa: E402
 from analysis.tables import COLUMN_TITLES, sweep_rows  # noqa: E402
 from benchmark.metrics import PAPER_METRICS  # noqa: E402
-from runner.cli import ALL_METHODS  # noqa: E402
+from runner.methods import ALL_METHODS  # noqa: E402
 
 # One colour per method in every figure (tab10 has one for each of the suite's methods).
 class _Colours(dict):
@@ -110,9 +110,9 @@ def figure5(curves: pd.DataFrame, out: Path, paper: dict[str, int],
     Mean and 95% CI over seeds. Convergence episodes are read off the evaluated f1 where a
     method has periodic evaluations (a collapse shows there as what it is), else off the
     training return."""
-    df = curves[curves.scenario == "default"].copy()
+    df = curves[curves.scenario == "default"].copy() if "scenario" in curves.columns else curves.iloc[:0]
     rows = []
-    if df.empty:
+    if df.empty:  # no learned method in the config: no training curves to draw
         return pd.DataFrame(columns=["method", "convergence_on", "convergence_episode", "converged",
                                      "paper_convergence_episode", "episodes"])
     window = max(1, int(df.episode.max()) // 20)

@@ -45,7 +45,7 @@ def check(path: Path, out: Path) -> list[str]:
     diagnosis = DiagnoseData(raw).check_data()
     bad = {env: {k: v for k, v in checks.items() if v is False} for env, checks in diagnosis.items()}
     if any(bad.values()):
-        raise SystemExit(f"{path.name}: marl-eval's DiagnoseData fails: {bad}")
+        raise ValueError(f"marl-eval's DiagnoseData fails: {bad}")
     processed = data_process_pipeline(raw_data=raw, metrics_to_normalize=[METRIC])
     comparison, efficiency = create_matrices_for_rliable(data_dictionary=processed, environment_name=ENV,
                                                          metrics_to_normalize=[METRIC])
@@ -81,8 +81,16 @@ def main() -> None:
     files = sorted(args.report.glob("marl_eval_*.json"))
     if not files:
         raise SystemExit(f"{args.report}: no marl_eval_<set>.json (a report of this suite)")
-    for path in files:
-        print(f"{path.name}: ok, wrote {', '.join(check(path, out))}", flush=True)
+    failed = []
+    for path in files:  # every file is checked and reported, whatever the others give
+        try:
+            print(f"{path.name}: ok, wrote {', '.join(check(path, out))}", flush=True)
+        except Exception as error:  # noqa: BLE001 - marl-eval's own failure, reported per file
+            failed.append(path.name)
+            print(f"{path.name}: FAILED: {error}", flush=True)
+    print(f"{len(files) - len(failed)} passed, {len(failed)} failed")
+    if failed:
+        raise SystemExit(1)
 
 
 if __name__ == "__main__":

@@ -3,7 +3,7 @@
 Seed ``s`` of one method is set against seed ``s`` of the other (both scored on the same test
 episodes), so each comparison is a vector of paired differences ``d_s``. For it: the mean and
 IQM, a 95% interval of the mean from the stratified bootstrap (one task, the seeds as runs:
-:func:`analysis.aggregates.stratified_bootstrap`), rliable's probability of improvement with
+:func:`analysis.rliable_stats.stratified_bootstrap`), rliable's probability of improvement with
 its interval, the paired share of seeds where the first is higher, and an exact paired
 permutation test (every sign flip of ``d``). :func:`verdict` reads them by the rule a study
 writes before its data (the headline study: studies/headline/PROTOCOL.md, section 7).
@@ -17,7 +17,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from rliable import metrics as rly
 
-from analysis.aggregates import stratified_bootstrap
+from analysis.rliable_stats import stratified_bootstrap
 
 BOOTSTRAP_REPS = 10_000
 REPRODUCES, CONTRADICTS, INCONCLUSIVE = "reproduces", "contradicts", "inconclusive"

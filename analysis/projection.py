@@ -56,7 +56,7 @@ def main() -> None:
     costs = costs[costs.scenario == "default"].set_index("method")
     found = benchmark_record(run_machine(args.measured))
     if found is None:
-        raise SystemExit("project_cost: no learner benchmark record in bench/records/")
+        raise SystemExit("auv-bench cost: no learner benchmark record in bench/records/")
     measured = record_machine(found[1])
     print(f"fleet sizes scaled by bench/records/{found[0].name} ({measured.describe() if measured else '?'})")
     record = found[1]["agents"]
@@ -80,7 +80,7 @@ def main() -> None:
     total = table.minutes.sum()
     print(f"\nMADDPG-family training: {len(table)} runs, {total:.0f} core-minutes, "
           f"{total / args.cores:.0f} min on {args.cores} cores at perfect packing "
-          f"(measured in {args.measured}; fleet sizes scaled by {RECORD.name})")
+          f"(measured in {args.measured}; fleet sizes scaled by {found[0].name})")
 
 
 if __name__ == "__main__":

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from analysis import ablation, aggregates, cost, export, figures, grid, reference, stats, tables
+from analysis import ablation, against_reference, cost, export, figures, grid, rliable_stats, stats, tables
 from analysis.schema import LOWER_IS_BETTER, PAPER_CONVERGENCE, PAPER_LITERAL
 from analysis.walltime import run_time
 import fieldspec
@@ -28,7 +28,7 @@ PAPER_BUDGET = {"episodes": 1000, "warmup_episodes": 100, "max_cycles": 500, "ba
 
 def aggregate_statistics(episodes: pd.DataFrame, cfg: PipelineConfig, out: Path) -> list[str]:
     """rliable's aggregates over scenarios, probabilities of improvement among learners, and
-    performance profiles (analysis.aggregates); the report's lines about them."""
+    performance profiles (analysis.rliable_stats); the report's lines about them."""
     grid = [s for s in cfg.scenarios() if s in set(episodes.scenario)]  # no sensitivity points
     untrained = set(HEURISTICS) | set(cfg.plugin_policies())  # runs: evaluation episodes
     tasks = {m: [s for s in grid if ((episodes.method == m) & (episodes.scenario == s)).any()]
@@ -45,7 +45,7 @@ def aggregate_statistics(episodes: pd.DataFrame, cfg: PipelineConfig, out: Path)
         panels[f"the methods that ran every scenario of the grid ({len(grid)})"] = full
     frames = []
     for title, panel in panels.items():
-        frames.append(aggregates.aggregate_table(episodes, panel, metrics).assign(panel=title))
+        frames.append(rliable_stats.aggregate_table(episodes, panel, metrics).assign(panel=title))
     agg = pd.concat(frames, ignore_index=True)
     write_table(out / "aggregate_iqm.csv", agg)
     learners = [m for m in tasks if m not in untrained]
@@ -63,14 +63,14 @@ def aggregate_statistics(episodes: pd.DataFrame, cfg: PipelineConfig, out: Path)
                   table.sort_index(level=["unit", "method"], ascending=[False, True]).reset_index()
                   .rename(columns={"exploration_rate": "f1 exploration", "uncertainty": "f2 uncertainty"})
                   .to_markdown(index=False), ""]
-    few = [m for m in learners if agg[(agg.method == m)].runs.max() < aggregates.FEW_SEEDS]
+    few = [m for m in learners if agg[(agg.method == m)].runs.max() < rliable_stats.FEW_SEEDS]
     if few:
-        lines += [f"**Few seeds:** {', '.join(few)} ran fewer than {aggregates.FEW_SEEDS} training seeds: with so few"
+        lines += [f"**Few seeds:** {', '.join(few)} ran fewer than {rliable_stats.FEW_SEEDS} training seeds: with so few"
                   " runs a bootstrap CI is little more than the range of the seeds and a probability of improvement"
                   " takes only a handful of values: the intervals here carry no weight.", ""]
     reference = "per_cmaddpg" if "per_cmaddpg" in learners else (learners[0] if learners else None)
     if reference and len(learners) > 1:
-        poi = aggregates.improvement_table(episodes, reference, [m for m in learners if m != reference], "default",
+        poi = rliable_stats.improvement_table(episodes, reference, [m for m in learners if m != reference], "default",
                                            metrics)
         write_table(out / "probability_of_improvement.csv", poi)
         poi = poi.assign(value=[f"{r.p_improvement:.2f} [{r.ci_low:.2f}, {r.ci_high:.2f}]" for r in poi.itertuples()])
@@ -82,8 +82,8 @@ def aggregate_statistics(episodes: pd.DataFrame, cfg: PipelineConfig, out: Path)
     taus = np.linspace(0.0, 1.0, 101)
     groups = {"learners (runs: training seeds)": [m for m in tasks if m not in untrained],
               "heuristics and plug-ins (runs: evaluation episodes)": [m for m in tasks if m in untrained]}
-    profiles = {title: {m: aggregates.performance_profile(
-        aggregates.score_matrix(episodes, m, "exploration_rate", tasks[m]), taus) for m in ms}
+    profiles = {title: {m: rliable_stats.performance_profile(
+        rliable_stats.score_matrix(episodes, m, "exploration_rate", tasks[m]), taus) for m in ms}
         for title, ms in groups.items()}
     figures.performance_profiles(profiles, taus, "exploration_rate", out)
     lines += ["### Performance profiles (f1)", "", "![performance profiles](performance_profiles.png)", "",
@@ -124,12 +124,12 @@ def sweep_seed_lines(episodes: pd.DataFrame, cfg: PipelineConfig) -> list[str]:
         if off.empty or counts.get("default", 0) <= 1:
             continue
         low, centre = int(off.min()), int(counts.get("default", 0))
-        if low != centre or low < aggregates.FEW_SEEDS:
+        if low != centre or low < rliable_stats.FEW_SEEDS:
             lines.append(f"{method}: {centre} training seeds at each sweep's centre (the default scenario), "
                          + (f"{low} at its other points" if low == off.max() else f"{low}-{int(off.max())} at its"
                             " other points")
                          + (f"; with {low} seed{'' if low == 1 else 's'} those rows' intervals carry no weight (below"
-                            f" {aggregates.FEW_SEEDS})" if low < aggregates.FEW_SEEDS else "") + ".")
+                            f" {rliable_stats.FEW_SEEDS})" if low < rliable_stats.FEW_SEEDS else "") + ".")
     return lines
 
 
@@ -287,7 +287,7 @@ def main() -> None:
     timing = run_time(args.results)
     prov = provenance(json.loads(json.dumps(cfg.__dict__, default=list)), None, cfg.threads)
     info = results_info(args.results)
-    atomic_write_bytes(out / reference.RUN_INFO, (json.dumps(info, indent=1, sort_keys=True) + "\n").encode())
+    atomic_write_bytes(out / against_reference.RUN_INFO, (json.dumps(info, indent=1, sort_keys=True) + "\n").encode())
     md = [f"# Multi-AUV cooperative search benchmark: `{cfg.name}` ({info['env_version']})", "",
           f"Env version **{info['env_version']}**; CPU kind of the runs: **{info['cpu_kind']}**.", ""]
     md += ["## What was run", "",
@@ -317,7 +317,7 @@ def main() -> None:
                " [95% bootstrap CI]; column n gives the unit of a CI: learners over training seeds (each seed's"
                " evaluation mean), heuristics over evaluation episodes. The two units are not pooled"
                + (f"; with {len(cfg.train_seeds)} training seeds a learner's CI carries no weight." if
-                  len(cfg.train_seeds) < aggregates.FEW_SEEDS else f"; {len(cfg.train_seeds)} training seeds.")
+                  len(cfg.train_seeds) < rliable_stats.FEW_SEEDS else f"; {len(cfg.train_seeds)} training seeds.")
                + (" Test seeds: every number here is scored on evaluation episodes whose seeds no training,"
                   " periodic evaluation or choice used." if cfg.evaluate_on == "test" else
                   " **Validation seeds** (evaluate_on: validation): a tuning study's numbers, scored on the seeds"
@@ -342,17 +342,21 @@ def main() -> None:
     for name, table in written.items():
         md += [f"### {name}", "", table.to_markdown(index=False), ""]
     md += ["Interquartile means and every other metric per method and scenario: `summary.csv`.", ""]
-    md += ["## Figure 5: training curves", "", "![fig5](fig5_training_curves.png)", "",
-           "Left: the noise-free evaluated exploration rate f1 at the periodic evaluations during training"
-           " (`eval_interval`; the first point is the untrained actor at the end of the warm-up), mean and 95%"
-           " CI over training seeds. Right: the training team return (with exploration noise), smoothed by a"
-           " trailing moving average where the run is long enough. Convergence is judged on the evaluated"
-           f" curves of every seed: a seed has converged at its first evaluation after which every evaluation"
-           f" lies within {figures.CONVERGENCE_TOLERANCE} (f1) of its final level (the mean of its last"
-           f" {figures.CONVERGENCE_FINAL} evaluations), with at least {figures.CONVERGENCE_AFTER} evaluations in"
-           " that stretch; a method has converged when every seed has (dotted lines, at the latest seed's"
-           " episode), else the table says it has not converged within its budget (the paper's episodes"
-           " beside, at its own budget).", ""]
+    if conv.empty and not (out / "fig5_training_curves.png").exists():
+        md += ["## Figure 5: training curves", "", "No learned method in this config (heuristics and evaluation "
+               "plug-ins only): there are no training curves, convergence episodes or learner statistics.", ""]
+    else:
+        md += ["## Figure 5: training curves", "", "![fig5](fig5_training_curves.png)", "",
+               "Left: the noise-free evaluated exploration rate f1 at the periodic evaluations during training"
+               " (`eval_interval`; the first point is the untrained actor at the end of the warm-up), mean and 95%"
+               " CI over training seeds. Right: the training team return (with exploration noise), smoothed by a"
+               " trailing moving average where the run is long enough. Convergence is judged on the evaluated"
+               f" curves of every seed: a seed has converged at its first evaluation after which every evaluation"
+               f" lies within {figures.CONVERGENCE_TOLERANCE} (f1) of its final level (the mean of its last"
+               f" {figures.CONVERGENCE_FINAL} evaluations), with at least {figures.CONVERGENCE_AFTER} evaluations in"
+               " that stretch; a method has converged when every seed has (dotted lines, at the latest seed's"
+               " episode), else the table says it has not converged within its budget (the paper's episodes"
+               " beside, at its own budget).", ""]
     if not conv.empty:
         md += [conv.to_markdown(index=False), ""]
     md += ["## Figures 6-8: metrics against fleet size, speed and sonar radius", ""]
@@ -364,7 +368,7 @@ def main() -> None:
     md += stat_lines
     md += grid.grid_lines(summary, cfg, out)
     md += ablation.ablation_lines(ablations, cfg.evaluate_on)
-    md += reference.reference_lines(summary, cfg.name, out, info=info)
+    md += against_reference.reference_lines(summary, cfg.name, out, info=info)
     gifs = sorted((out / "gifs").glob("*.gif"))
     if gifs:
         md += ["## One seeded episode per method (default scenario)", "",

@@ -14,7 +14,7 @@ LOWER_IS_BETTER = frozenset({"uncertainty", "false_positive_cells", "first_detec
                              "mean_detection_step", "collisions", "boundary_hits"})
 TABLE_METRICS = PAPER_METRICS + ("targets_detected", "detection_recall", "false_positive_cells")
 
-# MODEL.md section 7: PER-CMADDPG in the paper's Tables 3-5 (mean of five evaluation scenarios).
+# PER-CMADDPG in the paper's Tables 3-5 (mean of five evaluation scenarios).
 PAPER_TABLE = {
     ("n_agents", 3): (1.8, 0.8246, 55.0767),
     ("n_agents", 6): (6.0, 0.8932, 39.0417),
@@ -28,16 +28,16 @@ PAPER_TABLE = {
 }
 PAPER_CONVERGENCE = {"per_cmaddpg": 400, "cmaddpg": 690, "maddpg": 750}  # episodes, Figure 5
 
-# The paper's literal model where ours differs (MODEL.md and the paper's text): key ->
+# The paper's literal model where ours differs (the paper's text): key ->
 # (the paper's value, what it means). The report lists every key whose value in the run
 # differs, beside the paper's rows, so that no difference hides behind "the budget".
 PAPER_LITERAL = {
     "env.sensor_model": ("exponential", "the true sonar of Eq. 6, P_D(d) = exp(-d / R_s)"),
     "env.obs_pose": (False, "an observation of the four maps only"),
     "env.start_margin": (0.0, "AUVs start on the area's edge"),
-    "env.w_collision": (5.0, "MODEL.md's penalty weight w4"),
-    "env.w_boundary": (5.0, "MODEL.md's penalty weight w5"),
-    "learner.noise_std": (0.1, "MODEL.md's exploration noise, 0.1 of the turn limit"),
+    "env.w_collision": (5.0, "the paper's penalty weight w4"),
+    "env.w_boundary": (5.0, "the paper's penalty weight w5"),
+    "learner.noise_std": (0.1, "the paper's exploration noise, 0.1 of the turn limit"),
     "learner.noise_final": (1.0, "constant exploration noise"),
     "learner.critic_reads_obs": (False, "the CNN critic on the global state alone"),
     "learner.policy_reg": (0.0, "no policy regulariser"),

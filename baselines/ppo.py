@@ -50,7 +50,7 @@ def paper_cnn_extractor():
     from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 
     class PaperCNNFeatures(BaseFeaturesExtractor):
-        """The paper's CNN, then FC 64 and FC 64 with ReLU (MODEL.md section 6)."""
+        """The paper's CNN, then FC 64 and FC 64 with ReLU (the paper's §4.5)."""
 
         def __init__(self, observation_space: gym.spaces.Box, features_dim: int = 64):
             super().__init__(observation_space, features_dim)
@@ -114,7 +114,7 @@ class SeededEpisodes(BaseParallelWrapper):
         self.base_seed, self.episode = seed, first_episode
 
     def reset(self, seed=None, options=None):
-        # the training loop's formula (runner.generic.episode_seed), which baselines cannot import
+        # the training loop's formula (runner.loop.episode_seed), which baselines cannot import
         episode_seed = int(np.random.SeedSequence([self.base_seed, self.episode]).generate_state(1)[0])
         self.episode += 1
         return self.env.reset(seed=episode_seed, options=options)

@@ -34,7 +34,7 @@ from benchmark.config import EnvConfig
 from benchmark.env import AUVSearchEnv
 from runner.cli import parse_pairs
 from runner.pipeline_config import learner_configs
-from runner.generic import stack_obs
+from runner.loop import stack_obs
 from runner.train import agent_spec
 
 
@@ -123,7 +123,7 @@ def main() -> None:
           f"torch {torch.__version__}, {args.updates} timed steps after 5" + (f", overrides {overrides}" if overrides else ""))
     rows = []
     for s in args.seeds:
-        learner, envs, obs = filled_learner(cfg, args.agents, s)
+        learner, envs, obs = filled_learner(cfg, args.agents, s, speed)
         batch = learner.buffer.sample(learner.rng, cfg.batch_size, beta=0.5)
         moved = s * sum(a.nbytes for f, a in batch._asdict().items() if f != "slots" and a is not None) / 1e6
         update = timed_ms(lambda: learner.update_seeds(0.5), device, args.updates)

@@ -9,7 +9,7 @@ every agent (critic, actor, soft targets, priorities). Usage::
 Prints, per fleet size: the batched learner with per-agent minibatches (the paper's
 Algorithm 1, the default),
 the reference written like most public MADDPG code (a Python loop over per-agent
-modules, :class:`algorithms.reference.ReferenceMADDPG`), and that loop given the batched
+modules, :class:`algorithms.per_agent.PerAgentMADDPG`), and that loop given the batched
 learner's memory layout and layer order (what batching and the batched learner's other
 choices buy: fused Adam, compiled pooling, ...); the speed-up; the projected hours of a
 paper-scale run (1000 x 500 steps); and the replay buffer's memory at the paper's
@@ -28,12 +28,12 @@ import torch
 
 from algorithms.flops import count_flops, sgemm_peak_gflops
 from algorithms.maddpg import MADDPG
-from algorithms.reference import ReferenceMADDPG
+from algorithms.per_agent import PerAgentMADDPG
 from algorithms.replay import ReplayBuffer
 from benchmark.config import EnvConfig
 from benchmark.env import AUVSearchEnv
 from runner.cli import parse_pairs
-from runner.generic import stack_obs
+from runner.loop import stack_obs
 from runner.pipeline_config import learner_configs
 from runner.train import agent_spec
 
@@ -116,7 +116,7 @@ def update_rate(env, cfg, speed, updates: int = 10) -> dict[str, float]:
 
 def reference_stepper(env, cfg, tuned: bool):
     batched = MADDPG(cfg, agent_spec(env), seed=0)  # only for its replay buffer
-    ref = ReferenceMADDPG(cfg, agent_spec(env), seed=0, tuned=tuned)
+    ref = PerAgentMADDPG(cfg, agent_spec(env), seed=0, tuned=tuned)
     o = _fill(batched, env, 2 * cfg.batch_size)
     names = env.possible_agents
     rng = np.random.default_rng(0)

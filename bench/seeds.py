@@ -61,7 +61,7 @@ def update_gflops(method: str, config: Path, n_seeds: int, threads: int) -> tupl
     from algorithms.flops import count_flops
     from algorithms.maddpg import MADDPG
     from benchmark.env import AUVSearchEnv
-    from runner.generic import stack_obs
+    from runner.loop import stack_obs
     from runner.train import agent_spec
 
     cfg, speed = _learner_cfg(method, config, threads, 1)

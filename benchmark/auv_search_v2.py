@@ -11,7 +11,7 @@ mirrored at random most steps and they drifted about 120 m in an episode where v
 about 300 m (docs/model.md, "Targets"). ``parallel_env(target_reflection="rounding")`` is
 v1's task, and every result of the suite before 2026-12-18 was computed on it.
 
-``v1`` against ``v0``, the model of MODEL.md as first implemented:
+``v1`` against ``v0``, the paper's model as first implemented:
 
 * the observation gained four pose planes after the four maps, ``(8, L_o, L_o)``
   (``obs_pose``; ``obs_pose=False`` gives v0's and the paper's ``(4, L_o, L_o)``);

@@ -1,6 +1,6 @@
 """The scenario: every quantity of the model, validated once at construction.
 
-Defaults are the paper's values (MODEL.md section 1 and 5); fields marked ``source="ours"``
+Defaults are the paper's values (the paper's §3.1 and §5.1, Table 2); fields marked ``source="ours"``
 are choices the paper leaves open (documented in ``docs/model.md``).
 """
 

@@ -1,6 +1,6 @@
 """The paper's objectives (Eqs. 22-24) and the ground-truth figures a fair benchmark needs.
 
-Objectives are computed on the fleet map (MODEL.md section 4): ``E_fleet = max_j E_j`` and
+Objectives are computed on the fleet map (the paper scores "the" maps without saying whose): ``E_fleet = max_j E_j`` and
 ``Q_fleet = mean_j Q_j``. :class:`EpisodeMetrics` keeps every figure as a time series in
 arrays allocated once per episode.
 """

@@ -8,7 +8,7 @@ turns an episode into an animated GIF.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
 
@@ -105,7 +105,7 @@ class Renderer:
 
 def save_gif(
     env,
-    policy: Callable[[dict], dict],
+    policy: Callable[[dict], dict] | Any,
     path: str | Path,
     *,
     seed: int = 0,
@@ -114,11 +114,14 @@ def save_gif(
     on_reset: Callable[[], None] | None = None,
     caption: str | None = None,
 ) -> Path:
-    """Run one episode of ``policy`` (observations -> actions) and write every ``every``-th
-    frame to an animated GIF at ``path`` (written to a temp file, then renamed).
+    """Run one episode of ``policy`` and write every ``every``-th frame to an animated GIF at
+    ``path`` (written to a temp file, then renamed).
 
-    ``on_reset`` runs right after ``env.reset``, for policies that read the fresh episode;
-    ``caption`` (the method, say) heads every frame.
+    ``policy`` is either a function of the observations returning the actions, or a policy
+    object of the suite's protocol (``reset(env, seed)`` and ``act(obs)``: a heuristic, a
+    plug-in, a loaded learner), which is reset on the fresh episode. ``on_reset`` runs right
+    after ``env.reset``, for function policies that read the fresh episode; ``caption`` (the
+    method, say) heads every frame.
     """
     from PIL import Image
 
@@ -127,11 +130,20 @@ def save_gif(
     path = Path(path)
     env.render_caption = caption
     obs, _ = env.reset(seed=seed)
+    if hasattr(policy, "act"):  # the suite's policy protocol
+        if hasattr(policy, "reset"):
+            policy.reset(env, seed)
+        step = policy.act
+    elif callable(policy):
+        step = policy
+    else:
+        raise TypeError(f"save_gif: policy must be a function of the observations or have act(obs); got "
+                        f"{type(policy).__name__}")
     if on_reset is not None:
         on_reset()
     frames = [env.render()]
     while env.agents:
-        obs, *_ = env.step(policy(obs))
+        obs, *_ = env.step(step(obs))
         if env.t % every == 0 or not env.agents:
             frames.append(env.render())
     images = [Image.fromarray(f) for f in frames]

@@ -81,6 +81,12 @@ properties:
     type: integer
     minimum: 1
     default: 10
+  max_job_minutes:
+    description: the longest runtime a training job asks a scheduler for (a site's per-job limit); a longer
+      run is resubmitted and resumes from its checkpoint
+    type: integer
+    minimum: 10
+    default: 1440
   batch_seeds:
     description: 'train all train_seeds of a MADDPG-family method x scenario in one job, one learner of
       S seeds (bench/seeds.py: 1.05x per core at S = 3 on a 2-core machine, so off by default; it cuts
@@ -631,7 +637,8 @@ properties:
   sensitivity:
     type: object
     additionalProperties: false
-    description: 'optional: {methods: [...], sweeps: [{key, values}]} over keys MODEL.md marks ours'
+    description: 'optional: {methods: [...], sweeps: [{key, values}]} over keys the paper leaves open
+      (docs/model.md)'
     default: {}
     properties:
       methods:

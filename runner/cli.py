@@ -24,9 +24,7 @@ import fieldspec
 from algorithms.config import METHODS, LearnerConfig
 from baselines.heuristics import HEURISTICS
 from benchmark.config import EnvConfig
-
-LEARNED = tuple(METHODS) + ("ps_ppo",)
-ALL_METHODS = LEARNED + tuple(HEURISTICS)
+from runner.methods import ALL_METHODS, LEARNED  # noqa: F401  (re-exported: the CLI's choices)
 
 
 SEED_MAX = 2**32 - 1  # numpy's and torch's seeds both take it
@@ -313,7 +311,8 @@ def evaluate_main(argv: list[str] | None = None) -> None:
     parser.add_argument("--scenario-name", default="custom", help="label of the scenario in the tables")
     parser.add_argument("--method-name", help="label of the method in the tables (default: --method; the pipeline "
                         "labels an ablation variant's rows with its name)")
-    parser.add_argument("--threads", type=int, default=1)
+    parser.add_argument("--threads", type=int, default=1,
+                        help="torch threads (results are bit-identical only at a fixed count; default 1)")
     args = parser.parse_args(argv)
     run_command("auv-evaluate", lambda: _evaluate(args), interrupted="evaluation writes no checkpoint; the same "
                 "command starts it again from its first episode")
@@ -381,7 +380,7 @@ COMMANDS = {
     "evaluate": ("runner.cli:evaluate_main", "evaluate any method on the test or validation seeds (auv-evaluate)"),
     "curve": ("analysis.curve_summary:main", "what a training run's curve.csv says about learning"),
     "learning-check": ("runner.learning_check:main", "train a learner on a few seeds and set it beside the heuristics"),
-    "compare-reference": ("analysis.compare_reference:main", "a rerun's report against a committed reference"),
+    "compare-reference": ("analysis.against_reference:main", "a rerun's report against a committed reference"),
     "trends": ("analysis.trend_signs:main", "signs of f1, f2 and targets found along each sweep, where intervals part"),
     "cost": ("analysis.projection:main", "a config's training cost, projected from measured runs"),
     "marl-eval": ("analysis.marl_eval_check:main", "check a report's marl-eval exports with marl-eval's own pipeline"),

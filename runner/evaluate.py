@@ -14,7 +14,7 @@ from benchmark.env import AUVSearchEnv
 from benchmark.metrics import METRIC_NAMES
 
 # Two disjoint ranges of episode seeds, neither of which a training episode uses (those come
-# from SeedSequence hashes, runner.generic.episode_seed). Test seeds score the report and are
+# from SeedSequence hashes, runner.loop.episode_seed). Test seeds score the report and are
 # never used for a choice; validation seeds serve the periodic evaluation during training,
 # model selection (the best-on-validation policy) and any tuning.
 EVAL_SEED_BASE = 1_000_000  # test seeds: auv-evaluate and the report

@@ -8,7 +8,7 @@ drifts from the code.
 
 Scenarios follow the paper's Tables 3-5: the default scenario, then one factor at a time
 (fleet size, AUV speed, sonar radius); an optional sensitivity sweep varies one of the
-values MODEL.md marks as ours.
+values the paper leaves open (docs/model.md).
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ from baselines.heuristics import HEURISTICS
 from baselines.ppo import PPOConfig
 from benchmark.config import EnvConfig
 from fieldspec import spec
-from runner.cli import ALL_METHODS, LEARNED
+from runner.methods import ALL_METHODS, LEARNED
 
 LEARNERS = tuple(METHODS)
 SWEEP_KEYS = ("n_agents", "auv_speed", "sonar_radius")
@@ -105,6 +105,9 @@ class PipelineConfig(fieldspec.Config):
     eval_episodes: int = spec(10, "evaluation episodes per method, scenario and seed (seeds shared)", minimum=1)
     threads: int = spec(1, "torch threads per job (results are bit-identical only at a fixed count)", minimum=1)
     checkpoint_every: int = spec(10, "training episodes between checkpoints", minimum=1)
+    max_job_minutes: int = spec(1440, "the longest runtime a training job asks a scheduler for (a site's per-job "
+                                      "limit); a longer run is resubmitted and resumes from its checkpoint",
+                                minimum=10)
     batch_seeds: bool = spec(False, "train all train_seeds of a MADDPG-family method x scenario in one job, one "
                                     "learner of S seeds (bench/seeds.py: 1.05x per core at S = 3 on a "
                                     "2-core machine, so off by default; it cuts the job count)")
@@ -131,7 +134,7 @@ class PipelineConfig(fieldspec.Config):
         "scenario); the paper tabulates PER-CMADDPG alone over the sweeps", enum=LEARNED)
     learner: dict = spec({}, "LearnerConfig keys for every MADDPG-family method (the training budget)")
     ppo: dict = spec({}, "PPOConfig keys for ps_ppo (its training budget)")
-    sensitivity: dict = spec({}, "optional: {methods: [...], sweeps: [{key, values}]} over keys MODEL.md marks ours")
+    sensitivity: dict = spec({}, "optional: {methods: [...], sweeps: [{key, values}]} over keys the paper leaves open (docs/model.md)")
     grid: dict = spec({}, "a factorial grid, {EnvConfig key: [values], ...}: every combination is a scenario "
                           "(sharing ids with the sweeps' and the default scenario where they coincide), run by the "
                           "heuristics and sweep_learners, with a table and heat map per metric and method")

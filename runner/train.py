@@ -26,7 +26,7 @@ from benchmark.config import EnvConfig
 from benchmark.env import POSE_CHANNELS, STATE_BINARY_CHANNELS, AUVSearchEnv
 from benchmark.metrics import METRIC_NAMES
 from runner.files import load_checkpoint, save_checkpoint, write_json, write_table
-from runner.generic import episode_seed, learn_step, play_episodes, stack_obs
+from runner.loop import episode_seed, learn_step, play_episodes, stack_obs
 from runner.provenance import numerics, provenance
 
 

@@ -123,3 +123,16 @@ def test_evaluation_on_the_validation_seeds_is_asked_for_by_name(tmp_path):
     evaluate_main(["--method", "greedy", *TINY, "--episodes", "2", "--out", str(tmp_path / "t")])
     assert list(pd.read_csv(tmp_path / "v/episodes.csv").eval_seed) == [2_000_000, 2_000_001]
     assert list(pd.read_csv(tmp_path / "t/episodes.csv").eval_seed) == [1_000_000, 1_000_001]
+
+
+def test_auv_bench_lists_its_commands_and_refuses_an_unknown_one(capsys):
+    from runner.cli import COMMANDS, main
+
+    main(["--help"])
+    listed = capsys.readouterr().out
+    assert all(name in listed for name in COMMANDS) and "auv-bench COMMAND" in listed
+    with pytest.raises(SystemExit, match="unknown command 'bogus'"):
+        main(["bogus"])
+    with pytest.raises(SystemExit) as done:  # a tool's own --help, through the dispatcher
+        main(["trends", "--help"])
+    assert done.value.code == 0 and "where the endpoints' 95%" not in capsys.readouterr().err

@@ -104,6 +104,18 @@ def test_rgb_array_render_and_gif(tmp_path):
     assert frame.std() > 0
     path = save_gif(env, lambda obs: {a: np.zeros(1) for a in obs}, tmp_path / "ep.gif", every=2)
     assert path.exists() and path.stat().st_size > 0
+
+    class Plugin:  # the suite's policy protocol, as the README's plug-in example has it
+        def reset(self, env, seed=None):
+            self.names, self.was_reset = env.possible_agents, True
+
+        def act(self, obs):
+            return {a: np.full(1, 0.1, dtype=np.float32) for a in obs}
+
+    plugin = Plugin()
+    assert save_gif(env, plugin, tmp_path / "plugin.gif", every=2).stat().st_size > 0 and plugin.was_reset
+    with pytest.raises(TypeError, match="act"):
+        save_gif(env, object(), tmp_path / "bad.gif")
     env.close()
 
 

@@ -9,7 +9,7 @@ from gymnasium import spaces
 
 from algorithms.config import LearnerConfig
 from algorithms.maddpg import MADDPG
-from runner.generic import BoxActions, evaluate_parallel_env, spec_of, train_parallel_env
+from runner.loop import BoxActions, evaluate_parallel_env, spec_of, train_parallel_env
 
 simple_spread_v3 = pytest.importorskip("mpe2.simple_spread_v3")
 

@@ -11,7 +11,7 @@ import torch
 from algorithms.config import METHODS, LearnerConfig
 from algorithms.layers import PaperCNN, rows_to_paper_order
 from algorithms.maddpg import MADDPG, AgentSpec
-from algorithms.reference import ListedOrderCNN, ReferenceMADDPG
+from algorithms.per_agent import ListedOrderCNN, PerAgentMADDPG
 from algorithms.speed import SpeedConfig, split_learner_keys
 from algorithms.replay import Batch, ReplayBuffer, replay_nbytes
 from algorithms.sumtree import SumTrees
@@ -43,7 +43,7 @@ def test_batched_learner_matches_per_agent_reference(encoder, tuned):
     n = 3
     method = "maddpg" if encoder == "mlp" else "cmaddpg"
     learner = _filled_learner(method, n)
-    ref = ReferenceMADDPG(learner.cfg, learner.spec, seed=1, tuned=tuned)
+    ref = PerAgentMADDPG(learner.cfg, learner.spec, seed=1, tuned=tuned)
     for batched, modules in ((learner.actor, ref.actors), (learner.critic, ref.critics),
                              (learner.target_actor, ref.target_actors), (learner.target_critic, ref.target_critics)):
         batched.load_agents(modules)

@@ -13,7 +13,7 @@ import torch
 
 from algorithms.config import LearnerConfig
 from benchmark.config import EnvConfig
-from runner.generic import train_parallel_env, evaluate_parallel_env
+from runner.loop import train_parallel_env, evaluate_parallel_env
 from runner.train import train_learner
 from toy_reach import ToyReach, mean_team_return, random_policy, scripted_optimum
 

@@ -1,4 +1,4 @@
-"""Hand-computed checks of each equation of the model (MODEL.md sections 2-5)."""
+"""Hand-computed checks of each equation of the model (the paper's Eqs. 3-43)."""
 
 from __future__ import annotations
 

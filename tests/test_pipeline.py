@@ -22,18 +22,38 @@ from runner.pipeline_config import SCHEMA_PATH, PipelineConfig, schema_text
 from baselines.heuristics import HEURISTICS as HEURISTIC_METHODS
 
 ROOT = Path(__file__).resolve().parents[1]
-CONFIGS = ["config/config.yaml", "config/tiny.yaml", "config/paper.yaml", "studies/budget/budget.yaml", "studies/budget/budget_lr.yaml",
-           "studies/budget/budget_avg.yaml", "studies/budget/budget_lr_avg.yaml", "studies/budget/budget_lr_slowavg.yaml", "studies/budget_fit/budget_fit.yaml",
-           "studies/ablations/ablations.yaml"]
+# every config as a user runs it: a study's row is an overlay given after its base
+BUDGET = "studies/budget/budget.yaml"
+OVERLAYS = [(BUDGET, f"studies/budget/{row}.yaml") for row in
+            ("budget_lr", "budget_avg", "budget_lr_avg", "budget_lr_slowavg")]
+OVERLAYS += [("studies/headline/config.yaml", "studies/headline/paper_text.yaml")]
+CONFIGS = [("config/config.yaml",), ("config/tiny.yaml",), ("config/paper.yaml",), (BUDGET,),
+           ("studies/budget_fit/budget_fit.yaml",), ("studies/ablations/ablations.yaml",),
+           ("studies/headline/config.yaml",), *OVERLAYS]
+
+
+def _merged(paths):
+    """The configs as Snakemake merges them (nested dicts key by key, lists replace), without
+    config/config.yaml below: each shipped file restates what it must not inherit."""
+    def merge(a, b):
+        out = dict(a)
+        for k, v in b.items():
+            out[k] = merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+        return out
+
+    values = {}
+    for path in paths:
+        values = merge(values, yaml.safe_load((ROOT / path).read_text()))
+    return values
 
 
 def test_committed_schema_matches_the_python_configs():
     assert SCHEMA_PATH.read_text() == schema_text(), "run: python -m runner.pipeline_config --write-schema"
 
 
-@pytest.mark.parametrize("path", CONFIGS)
-def test_shipped_configs_are_valid_in_both_validators(path):
-    values = yaml.safe_load((ROOT / path).read_text())
+@pytest.mark.parametrize("paths", CONFIGS)
+def test_shipped_configs_are_valid_in_both_validators(paths):
+    values = _merged(paths)
     # as the Snakefile validates: set_default=True would write every schema default into the
     # nested dicts it shares with `values` (a learner block of 25 episodes would gain the
     # default warm-up of 100)
@@ -67,11 +87,21 @@ def _snakemake(*args, cwd=ROOT):
                           timeout=300)
 
 
-@pytest.mark.parametrize("path", CONFIGS)
-def test_dry_run_with_each_config(path):
-    res = _snakemake("-n", "--forceall", "--cores", "2", "--configfile", path)
+@pytest.mark.parametrize("paths", CONFIGS)
+def test_dry_run_with_each_config(paths):
+    res = _snakemake("-n", "--forceall", "--cores", "2", "--configfile", *paths)
     assert res.returncode == 0, res.stderr[-2000:]
     assert "report" in res.stdout
+
+
+@pytest.mark.parametrize("base, overlay", OVERLAYS)
+def test_a_studys_overlay_alone_is_refused_naming_its_base(base, overlay):
+    """An overlay run alone would merge over config/config.yaml and run the default pipeline with
+    a key or two changed; it is refused before any job, naming the study whose base it needs."""
+    res = _snakemake("-n", "--cores", "2", "--configfile", overlay)
+    assert res.returncode != 0
+    study = base.split("/")[1]
+    assert f"overlay on the base config of studies/{study}/" in res.stdout + res.stderr
 
 
 def test_dry_run_with_the_slurm_profile():
@@ -146,7 +176,7 @@ def test_bootstrap_uses_the_actual_number_of_runs():
 
 
 def test_rliable_estimators_and_the_stratified_bootstrap():
-    from analysis.aggregates import stratified_bootstrap
+    from analysis.rliable_stats import stratified_bootstrap
     from rliable import metrics as rly
 
     x, y = np.array([[2.0], [3.0]]), np.array([[1.0]])
@@ -161,7 +191,7 @@ def test_rliable_estimators_and_the_stratified_bootstrap():
 def test_an_aggregate_pairs_a_learners_seeds_that_every_scenario_has():
     """With sweep_seeds the centre holds seeds the other points lack: the matrix keeps the
     common ones (by seed, not by position)."""
-    from analysis.aggregates import score_matrix
+    from analysis.rliable_stats import score_matrix
 
     rows = [{"method": "m", "scenario": "default", "seed": s, "episode": 0, "f": float(s)} for s in range(5)]
     rows += [{"method": "m", "scenario": "far", "seed": s, "episode": 0, "f": 10.0 + s} for s in (1, 3)]
@@ -246,7 +276,7 @@ def test_sweep_seeds_outside_train_seeds_or_with_batch_seeds_are_refused(config,
 
 def test_validation_and_test_seeds_are_disjoint_ranges():
     from runner.evaluate import SEED_RANGE, evaluation_seeds, validation_seeds
-    from runner.generic import episode_seed
+    from runner.loop import episode_seed
 
     test, validation = set(evaluation_seeds(SEED_RANGE)), set(validation_seeds(SEED_RANGE))
     assert not test & validation
@@ -360,12 +390,17 @@ def test_a_factorial_grid_resolves_to_every_combination_sharing_existing_scenari
             PipelineConfig.from_mapping({"learner": ABLATED["learner"], "grid": bad})
 
 
-def _export_inputs():
+def _export_inputs(sweep_seeds=None):
+    """A report's episodes and curves; with ``sweep_seeds``, the default config's layout: the
+    sweep point trains fewer seeds than the default scenario."""
     rows, curves = [], []
     for method, seeds in (("per_cmaddpg", (0, 1)), ("maddpg", (0, 1)), ("ps_ppo", (0, 1)), ("lawnmower", (0,))):
+        if sweep_seeds is not None and method != "lawnmower":
+            seeds = (0, 1, 2, 3, 4)
         scenarios = ("default", "n_agents-3") if method in ("per_cmaddpg", "lawnmower") else ("default",)
         for scenario in scenarios:
-            for seed in seeds:
+            for seed in (sweep_seeds if sweep_seeds is not None and scenario != "default" and method != "lawnmower"
+                         else seeds):
                 for k in range(3):
                     rows.append({"method": method, "scenario": scenario, "seed": seed, "episode": k,
                                  "team_return": 100.0 + k, "exploration_rate": 0.5 + 0.01 * k + 0.1 * seed,
@@ -382,14 +417,16 @@ def _export_inputs():
     return pd.DataFrame(rows), pd.DataFrame(curves)
 
 
-def test_each_marl_eval_export_is_a_set_marl_eval_can_compare(tmp_path):
+@pytest.mark.parametrize("sweep_seeds", [None, (0, 1, 2)])
+def test_each_marl_eval_export_is_a_set_marl_eval_can_compare(tmp_path, sweep_seeds):
     """What marl-eval's DiagnoseData checks: in each file every algorithm ran every task, with
-    the same runs and the same number of steps, each step with a step_count."""
+    the same runs and the same number of steps, each step with a step_count; also in the
+    default config's layout, 5 seeds on the default scenario and 3 on each sweep point."""
     import json
 
     from analysis.export import write_marl_eval_json
 
-    episodes, curves = _export_inputs()
+    episodes, curves = _export_inputs(sweep_seeds)
     write_marl_eval_json(tmp_path / "marl_eval.json", episodes, curves, {"default": 500, "n_agents-3": 500})
     files = sorted(tmp_path.glob("marl_eval_*.json"))
     assert [f.stem for f in files] == ["marl_eval_learners", "marl_eval_learners_grid", "marl_eval_trained_final",
@@ -407,6 +444,11 @@ def test_each_marl_eval_export_is_a_set_marl_eval_can_compare(tmp_path):
                     assert all("step_count" in v for k, v in run.items() if k.startswith("step_")), f.name
     learners = json.loads((tmp_path / "marl_eval_learners.json").read_text())["auv_search"]["default"]
     assert [s["step_count"] for k, s in learners["maddpg"]["run_0"].items() if k != "absolute_metrics"] == [1000, 2000]
+    grid = json.loads((tmp_path / "marl_eval_learners_grid.json").read_text())["auv_search"]
+    expected = [f"run_{k}" for k in (sweep_seeds or (0, 1))]
+    assert all(sorted(runs) == expected for algos in grid.values() for runs in algos.values())
+    if sweep_seeds is not None:  # the default scenario's own set keeps all five seeds
+        assert sorted(learners["maddpg"]) == [f"run_{k}" for k in range(5)]
 
 
 @pytest.mark.skipif("AUV_MARL_EVAL_PYTHON" not in os.environ,
@@ -495,7 +537,7 @@ def test_the_report_counts_the_seeds_behind_each_sweep_row():
 
 
 def test_the_report_says_how_the_run_differs_from_its_committed_reference(tmp_path):
-    from analysis.reference import reference_lines
+    from analysis.against_reference import reference_lines
 
     def summary(means):
         return pd.DataFrame([{"method": m, "scenario": "default", "metric": "exploration_rate", "mean": v,
@@ -505,16 +547,28 @@ def test_the_report_says_how_the_run_differs_from_its_committed_reference(tmp_pa
     (root / "default").mkdir(parents=True)
     summary({"maddpg": 0.70, "random": 0.47, "lawnmower": 0.665}).to_csv(root / "default" / "summary.csv",
                                                                           index=False)
+    info = {"env_version": "auv_search_v2", "cpu_kind": "AMD EPYC (AVX512)"}
+    (root / "default" / "run_info.json").write_text(json.dumps(info))
     run = summary({"maddpg": 0.80, "random": 0.47, "lawnmower": 0.68})  # off by 0.10, identical, within 0.05
-    lines = reference_lines(run, "default", tmp_path / "reports" / "default", root=root)
+    lines = reference_lines(run, "default", tmp_path / "reports" / "default", root=root, info=info)
     text = "\n".join(lines)
     assert lines[0] == "## Against the committed reference"
+    assert "The reference ran on" not in text  # the same kind: no note
     assert "**1/3 identical, 2/3 within the reference's 95% interval, 3/3 with overlapping intervals.**" in text
     outside = text.split("Outside the reference's interval:")[1]
     assert "maddpg" in outside and "lawnmower" not in outside and "random" not in outside
     # no reference of that name, or the report is the reference itself: no section
     assert reference_lines(run, "tiny", tmp_path / "reports" / "tiny", root=root) == []
     assert reference_lines(run, "default", root / "default", root=root) == []
+    # another CPU kind is compared and said; another env version is not compared at all, loudly
+    other_cpu = "\n".join(reference_lines(run, "default", tmp_path / "r", root=root,
+                                          info={**info, "cpu_kind": "Intel Xeon (AVX512)"}))
+    assert "ran on AMD EPYC (AVX512), this run on Intel Xeon (AVX512)" in other_cpu and "1/3 identical" in other_cpu
+    v1 = reference_lines(run, "default", tmp_path / "r", root=root, info={**info, "env_version": "auv_search_v3"})
+    assert "**Not compared" in "\n".join(v1) and "auv_search_v2" in "\n".join(v1) and "identical" not in "\n".join(v1)
+    (root / "default" / "run_info.json").unlink()  # a report from before reports recorded their version
+    assert "auv_search_v1 (unrecorded)" in "\n".join(reference_lines(run, "default", tmp_path / "r", root=root,
+                                                                     info=info))
 
 
 def test_the_reports_budget_table_flags_each_setting_that_differs_from_the_paper():
@@ -738,3 +792,27 @@ def test_decay_correlates_ranks_the_committed_rows_runs():
     text = module.correlations(runs)
     rho = spearmanr(runs.q_bias, runs.last_over_best)[0]
     assert f"| Q - collected (overestimation) | {rho:+.2f} (" in text
+
+
+def test_a_config_of_heuristics_and_plug_ins_only_runs_to_a_report(tmp_path):
+    """No learned method: no training curves, and the report says so instead of failing at Figure 5."""
+    import shutil
+
+    name = "untrained_check"
+    cfg = {"name": name, "methods": ["lawnmower", "random"], "train_seeds": [0], "sweep_seeds": [], "eval_episodes": 2,
+           "gif": False, "scenario": {"max_cycles": 30}, "sweep_learners": [],
+           "sweeps": {"n_agents": [6], "auv_speed": [2.0], "sonar_radius": [200.0]},
+           "sensitivity": {"methods": [], "sweeps": []},
+           "plugins": [{"name": "spiral", "policy": "tests/plugin_policy.py:SpiralPolicy"}]}
+    path = tmp_path / "untrained.yaml"
+    path.write_text(yaml.safe_dump(cfg))
+    try:
+        res = _snakemake("--cores", "2", "--configfile", str(path))
+        assert res.returncode == 0, (res.stdout + res.stderr)[-3000:]
+        report = (ROOT / "reports" / name / "report.md").read_text()
+        assert "No learned method in this config" in report and "spiral" in report
+        summary = pd.read_csv(ROOT / "reports" / name / "summary.csv")
+        assert {"lawnmower", "random", "spiral"} <= set(summary.method)
+    finally:
+        for folder in ("results", "reports", "logs", "checkpoints"):
+            shutil.rmtree(ROOT / folder / name, ignore_errors=True)

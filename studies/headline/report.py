@@ -25,7 +25,7 @@ import pandas as pd  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parents[1]))
-from analysis.aggregates import stratified_bootstrap  # noqa: E402
+from analysis.rliable_stats import stratified_bootstrap  # noqa: E402
 from analysis.paired import all_of, compare, holm, verdict  # noqa: E402
 from analysis.stats import bootstrap_ci, iqm  # noqa: E402
 from runner.files import atomic_write_bytes, write_table  # noqa: E402
@@ -89,7 +89,7 @@ def endpoint_table(seeds: pd.DataFrame, episodes: pd.DataFrame, config: str, pol
             g = episodes[(episodes.config == config) & (episodes.method == method) & (episodes.policy == "final")]
             unit = f"{len(g)} episodes"
         else:
-            unit = f"{len(g)} seeds"
+            unit = f"{len(g)} seed" + ("s" if len(g) != 1 else "")
         row = {"method": method, "n": unit}
         for metric in METRICS:
             x = g[metric].to_numpy(float)
@@ -164,15 +164,15 @@ def figure5(curves: pd.DataFrame, levels: pd.DataFrame, path: Path) -> None:
                                                    if len(x) > 1 else (x.iloc[0], x.iloc[0])))
             band = band.unstack()
             n = g.seed.nunique()
-            ax.plot(mean.index + 1, mean.values, label=f"{method} ({n} seeds)")
+            ax.plot(mean.index + 1, mean.values, label=f"{method} ({n} seed{'s' if n != 1 else ''})")
             ax.fill_between(mean.index + 1, band[0].values, band[1].values, alpha=0.2)
-    for _, row in levels.iterrows():
-        ax.axhline(row.exploration_rate_mean, ls="--", lw=0.9, color="grey")
-        ax.text(1, row.exploration_rate_mean, f" {row.method} (test)", fontsize=7, va="bottom", color="grey")
+    for k, (_, row) in enumerate(levels.iterrows()):  # the heuristics' test-episode levels, for reference
+        ax.axhline(row.exploration_rate_mean, ls=("--", "-.", ":", (0, (1, 3)))[k % 4], lw=1, color="grey",
+                   label=f"{row.method} (test episodes)")
     ax.set_xlabel("training episode")
     ax.set_ylabel("f1, noise-free, 10 validation episodes")
     ax.set_title("Figure 5: validation f1 over training (auv_search_v2, mean and 95% band over seeds)", fontsize=9)
-    ax.legend(fontsize=7, loc="lower right")
+    ax.legend(fontsize=7, loc="lower right", ncol=2)
     fig.tight_layout()
     for ext in ("png", "pdf"):
         fig.savefig(path.with_suffix(f".{ext}"), dpi=130)
@@ -187,9 +187,13 @@ def endpoint_md(table: pd.DataFrame, paper: bool) -> list[str]:
     lines = ["| method | n | f1 mean [95% CI] (IQM) | f2 mean [95% CI] (IQM) | targets found mean [95% CI] (IQM) |",
              "|---|---|---|---|---|"]
     for _, r in table.iterrows():
-        cells = [f"{fmt(r[f'{m}_mean'], 3 if m != 'uncertainty' else 1)} [{fmt(r[f'{m}_low'], 3 if m != 'uncertainty' else 1)}, "
-                 f"{fmt(r[f'{m}_high'], 3 if m != 'uncertainty' else 1)}] ({fmt(r[f'{m}_iqm'], 3 if m != 'uncertainty' else 1)})"
-                 for m in METRICS]
+        def cell(m: str) -> str:
+            d = 1 if m == "uncertainty" else 3
+            low, high = r[f"{m}_low"], r[f"{m}_high"]
+            interval = "no interval" if np.isnan(low) else f"{fmt(low, d)}, {fmt(high, d)}"
+            return f"{fmt(r[f'{m}_mean'], d)} [{interval}] ({fmt(r[f'{m}_iqm'], d)})"
+
+        cells = [cell(m) for m in METRICS]
         lines.append(f"| {r.method} | {r.n} | " + " | ".join(cells) + " |")
     if paper:
         lines.append(f"| {PAPER['method']} | the paper, Table 3 | {PAPER['exploration_rate']} | {PAPER['uncertainty']} | "

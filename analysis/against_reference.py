@@ -4,12 +4,18 @@ Runs are bit-identical only on the same CPU kind at the same thread count (torch
 float kernels by instruction set, and training amplifies the last bit); on another machine,
 or after a change to the code, a rerun reproduces the reference statistically or not at all.
 The comparison says which, number by number: identical, within the reference's 95%
-interval, or with an overlapping interval. ``analysis/compare_reference.py`` prints it for any
-two report folders; the pipeline's report carries it for its own config's reference.
+interval, or with an overlapping interval. The pipeline's report carries it for its own
+config's reference; for any two report folders::
+
+    auv-bench compare-reference [--run reports/default] [--reference reports/reference/default]
+                                [--metrics exploration_rate uncertainty targets_detected] [--out FILE.md]
+
+Reports of two env versions are never compared; a CPU kind that differs is said.
 """
 
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
 
 import numpy as np
@@ -88,3 +94,35 @@ def reference_lines(summary: pd.DataFrame, name: str, out: Path, root: Path = RE
         return lines + ["Every number lies within the reference's 95% interval.", ""]
     return lines + ["Outside the reference's interval:", "", off.drop(columns=["identical"]).round(3).to_markdown(
         index=False), ""]
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--run", type=Path, default=Path("reports/default"))
+    parser.add_argument("--reference", type=Path, default=Path("reports/reference/default"))
+    parser.add_argument("--metrics", nargs="+", default=METRICS)
+    parser.add_argument("--out", type=Path, help="also write the table as Markdown here")
+    args = parser.parse_args()
+    for folder in (args.run, args.reference):
+        if not (folder / "summary.csv").is_file():
+            raise SystemExit(f"{folder}: no summary.csv (a report folder of the pipeline)")
+    run, ref = run_info(args.run), run_info(args.reference)
+    run_env, ref_env = run.get("env_version", "auv_search_v1 (unrecorded)"), ref.get("env_version", "auv_search_v1 (unrecorded)")
+    if run_env != ref_env:
+        raise SystemExit(f"not compared: {args.run} is {run_env}, {args.reference} {ref_env}; results of two env "
+                         "versions are two tasks")
+    if run.get("cpu_kind") != ref.get("cpu_kind"):
+        print(f"note: {args.run} ran on {run.get('cpu_kind', 'an unrecorded CPU kind')}, {args.reference} on "
+              f"{ref.get('cpu_kind', 'an unrecorded CPU kind')}: no number can be identical")
+    table = compare(pd.read_csv(args.run / "summary.csv"), pd.read_csv(args.reference / "summary.csv"), args.metrics)
+    if table.empty:
+        raise SystemExit("the two reports share no method x scenario x metric")
+    text = table.round(4).to_markdown(index=False)
+    print(text)
+    if args.out:
+        args.out.write_text(text + "\n")
+    print(counts_line(table))
+
+
+if __name__ == "__main__":
+    main()

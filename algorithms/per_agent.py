@@ -4,7 +4,7 @@ It is the yardstick for the batched learner: the tests load the same weights int
 and check they compute the same outputs, gradients and updates; the benchmark script
 times both. Public code's habits, kept on purpose: images arrive contiguous
 ``(N, C, H, W)`` (PyTorch's default, as its own buffers hand them out) and the CNN runs its
-layers in the order MODEL.md lists them, conv, ReLU, pool. ``tuned=True`` gives the loop
+layers in the order the paper lists them (§4.5), conv, ReLU, pool. ``tuned=True`` gives the loop
 the batched learner's memory layout and layer order (the replay's channels-last strides,
 pooling before ReLU), so the benchmark can show what batching and the batched learner's
 remaining choices buy.
@@ -26,7 +26,7 @@ from algorithms.replay import Batch
 
 
 class ListedOrderCNN(PaperCNN):
-    """:class:`PaperCNN` with ReLU before each pool, as MODEL.md lists the layers (the same
+    """:class:`PaperCNN` with ReLU before each pool, as the paper lists the layers (§4.5) (the same
     function: ReLU is monotone, so it commutes with max-pooling)."""
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
@@ -43,7 +43,7 @@ def _listed_order(module: Actor | Critic) -> Actor | Critic:
     return module
 
 
-class ReferenceMADDPG:
+class PerAgentMADDPG:
     def __init__(self, cfg: LearnerConfig, spec: AgentSpec, seed: int, tuned: bool = False):
         torch.manual_seed(seed)
         self.cfg, self.spec = cfg, spec

@@ -1,0 +1,52 @@
+"""A long study's stored runs (studies/headline/run.py): each finished run is copied with a
+manifest of SHA-256 hashes, held runs are skipped, and a stored file off its hash is refused."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from studies.headline.run import ARM_A, HEURISTICS, LEARNERS, Run, held, protocol_queue, store_run
+
+
+def _finished(tree, run):
+    """The files a finished run leaves in the study's checkout."""
+    for name, rel in run.files().items():
+        path = tree / rel
+        path.parent.mkdir(parents=True, exist_ok=True)
+        if name.endswith("provenance.json"):
+            path.write_text(json.dumps({"git_commit": "abc", "numerics": {"cpu_model": "AMD EPYC",
+                                                                          "torch_cpu_capability": "AVX512"},
+                                        "resumed_on_other_cpu": False}))
+        elif name.endswith(".tsv"):
+            path.write_text("s\th:m:s\n2130.5\t0:35:30\n")
+        else:
+            path.write_text(f"{name},seed\n1,{run.seed}\n")
+
+
+@pytest.mark.parametrize("method", ["lawnmower", "maddpg"])
+def test_a_stored_run_is_held_with_its_hashes_and_refused_when_a_file_changes(tmp_path, method):
+    tree, store = tmp_path / "tree", tmp_path / "store"
+    run = Run(ARM_A, method, 0)
+    _finished(tree, run)
+    assert not held(store, run)
+    folder = store_run(tree, store, run)
+    manifest = json.loads((folder / "MANIFEST.json").read_text())
+    assert manifest["env_version"] == "auv_search_v2" and manifest["git_commit"] == "abc"
+    assert set(manifest["files"]) == set(run.files()) and held(store, run)
+    assert (manifest["train_wall_s"] == 2130.5) == (method == "maddpg")
+    (folder / "final_episodes.csv").write_text("edited\n")
+    with pytest.raises(SystemExit, match="not the file its MANIFEST.json hashed"):
+        held(store, run)
+
+
+def test_the_protocols_order_puts_whole_seeds_first():
+    """PROTOCOL.md section 4: the heuristics, then seed by seed every learner and PS-PPO."""
+    queue = protocol_queue()
+    assert [r.method for r in queue[:4]] == list(HEURISTICS)
+    first_seed = queue[4:9]
+    assert [r.method for r in first_seed] == [*LEARNERS, "ps_ppo"] and {r.seed for r in first_seed} == {0}
+    arm_a = [r for r in queue if r.name == "headline" and r.method in LEARNERS]
+    assert len(arm_a) == 40 and sorted({r.seed for r in arm_a}) == list(range(10))
+    assert sum(r.name == "headline_paper_text" and r.trained for r in queue) == 10
