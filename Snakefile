@@ -13,6 +13,7 @@
 
 import shlex
 import sys
+from types import SimpleNamespace
 
 import pandas as pd
 import yaml
@@ -40,9 +41,10 @@ JOBS = pd.DataFrame(PC.jobs())
 EVAL = Paramspace(JOBS[["method", "scenario", "seed"]])
 VARIANTS = tuple(PC.variants())  # ablation variants: trained and evaluated like methods
 TRAIN = Paramspace(JOBS[JOBS.method.isin(PC.trained())][["method", "scenario", "seed"]])
-GIF_METHODS = list(PC.methods) if PC.gif else []
+GIF_METHODS = [*PC.methods, *PC.learned_plugins()] if PC.gif else []
 LEARNED_RE = "|".join(LEARNERS + VARIANTS)
 PLUGINS = PC.plugin_policies()  # your own evaluation policies, by import path
+LEARNED_PLUGINS = PC.learned_plugins()  # your own learned methods and BenchMARL's: trained, then evaluated
 
 wildcard_constraints:
     scenario="[A-Za-z0-9_.=+-]+",
@@ -77,11 +79,9 @@ def train_runtime(w, seeds=1):
 
 def train_segments() -> int:
     """Submissions the longest training job needs at the per-job cap: its ``retries``."""
-    from types import SimpleNamespace
-
     seeds = len(PC.train_seeds) if PC.batch_seeds else 1
     longest = max((train_runtime_min(*_train_configs(SimpleNamespace(method=m, scenario=sc)), seeds)
-                   for m, sc, _ in TRAIN.dataframe.itertuples(index=False) if m != "ps_ppo"), default=0)
+                   for m, sc, _ in TRAIN.dataframe.itertuples(index=False) if m in LEARNERS + VARIANTS), default=0)
     return max(2, -(-longest // PC.max_job_minutes) + 1)  # and one spare, as the profile's retries: 2
 
 
@@ -114,10 +114,8 @@ def run_files(kind, name, learners_only=False):
 def _expected_training_minutes() -> tuple[int, float]:
     """The config's MADDPG-family training jobs and their summed runtime estimates (minutes,
     runner/resources.py, which includes its safety factor): what a run's length is made of."""
-    from types import SimpleNamespace
-
     jobs = [SimpleNamespace(method=m, scenario=sc) for m, sc, _ in TRAIN.dataframe.itertuples(index=False)
-            if m != "ps_ppo"]
+            if m in LEARNERS + VARIANTS]
     if PC.batch_seeds:
         jobs = list({(j.method, j.scenario): j for j in jobs}.values())
         return len(jobs), float(sum(train_runtime_min(*_train_configs(j), len(PC.train_seeds)) for j in jobs))
@@ -132,6 +130,16 @@ onstart:
               f"job time (runner/resources.py), about {minutes / 60 / cores:.1f} h on {cores} cores; finished jobs "
               f"are skipped. A training job's progress: tail -f logs/{NAME}/train/<method>/<scenario>/seed<k>.log",
               file=sys.stderr)
+    if PC.progress_minutes > 0:
+        from runner.progress import pipeline_jobs, report_periodically
+
+        report_periodically(pipeline_jobs(PC), PC.progress_minutes)
+        print(f"auv-search-bench: a progress line every {PC.progress_minutes:g} min (progress_minutes), weighted by "
+              "the jobs' expected time; Ctrl-C stops the run and its jobs, and the same command resumes it",
+              file=sys.stderr)
+    if LEARNED_PLUGINS:
+        print(f"auv-search-bench: and {len(LEARNED_PLUGINS) * len(PC.train_seeds)} training jobs of learned plug-ins "
+              f"({', '.join(LEARNED_PLUGINS)}), whose length the suite cannot estimate", file=sys.stderr)
 
 
 onsuccess:
@@ -260,7 +268,44 @@ rule train_ps_ppo:
         " --out {params.out} --checkpoint-dir {params.ckpt} {params.tb} --learner {params.ppo} >> {log} 2>&1"
 
 
+if LEARNED_PLUGINS:
+
+    rule train_plugin:
+        """A learned plug-in (runner/plugin_training.py): its training function, given the
+        scenario's counted env and the learners' budget in environment steps."""
+        input:
+            scenario=f"{RES}/scenarios/{{scenario}}.yaml",
+        output:
+            plugin=f"{RES}/train/method~{{method}}/scenario~{{scenario}}/seed~{{seed}}/plugin.json",
+            curve=f"{RES}/train/method~{{method}}/scenario~{{scenario}}/seed~{{seed}}/curve.csv",
+        wildcard_constraints:
+            method="|".join(LEARNED_PLUGINS),
+        log:
+            f"logs/{NAME}/train/{{method}}/{{scenario}}/seed{{seed}}.log",
+        benchmark:
+            f"{RES}/benchmarks/train/{{method}}/{{scenario}}/seed{{seed}}.tsv"
+        threads: PC.threads
+        resources:
+            runtime=lambda w: train_runtime(SimpleNamespace(method="maddpg", scenario=w.scenario)),
+            mem_mb=4000,
+            cpus_per_task=PC.threads,
+        params:
+            out=lambda w, output: str(output.plugin).rsplit("/", 1)[0],
+            ckpt=lambda w: f"{CKPT}/{w.method}/{w.scenario}/seed{w.seed}",
+            train=lambda w: shlex.quote(LEARNED_PLUGINS[w.method]["train"]),
+            policy=lambda w: shlex.quote(LEARNED_PLUGINS[w.method]["policy"]),
+            options=lambda w: ("--option " + pairs(LEARNED_PLUGINS[w.method]["options"])
+                               if LEARNED_PLUGINS[w.method]["options"] else ""),
+            learner=lambda w: pairs(PC.learner_keys()),
+        shell:
+            "{PY} -m runner.cli train --method {params.policy} --train {params.train} --method-name {wildcards.method}"
+            " --scenario {input.scenario} --seed {wildcards.seed} --out {params.out} --checkpoint-dir {params.ckpt}"
+            " --threads {PC.threads} {params.options} --learner {params.learner} >> {log} 2>&1"
+
+
 def policy_path(method, scenario, seed):
+    if method in LEARNED_PLUGINS:
+        return f"{RES}/train/method~{method}/scenario~{scenario}/seed~{seed}/plugin.json"
     ext = "zip" if method == "ps_ppo" else "pt"
     return f"{RES}/train/method~{method}/scenario~{scenario}/seed~{seed}/policy.{ext}"
 
@@ -280,7 +325,7 @@ rule evaluate_learned:
         episodes=f"{RES}/{{evaluation}}/method~{{method}}/scenario~{{scenario}}/seed~{{seed}}/episodes.csv",
         series=f"{RES}/{{evaluation}}/method~{{method}}/scenario~{{scenario}}/seed~{{seed}}/series.csv.gz",
     wildcard_constraints:
-        method=LEARNED_RE + "|ps_ppo",
+        method="|".join([LEARNED_RE, "ps_ppo", *LEARNED_PLUGINS]),
         evaluation="eval|eval_best",
     log:
         f"logs/{NAME}/{{evaluation}}/{{method}}/{{scenario}}/seed{{seed}}.log",
@@ -297,7 +342,8 @@ rule evaluate_learned:
                                  if w.evaluation == "eval_best" else input.policy),
         episodes=PC.eval_episodes,
         seeds=PC.evaluate_on,
-        base=lambda w: PC.base_method(w.method),
+        base=lambda w: (shlex.quote(LEARNED_PLUGINS[w.method]["policy"]) if w.method in LEARNED_PLUGINS
+                        else PC.base_method(w.method)),
         env=variant_env,
     shell:
         "{PY} -m runner.cli evaluate --method {params.base} --method-name {wildcards.method} --policy {params.policy}"
@@ -357,15 +403,18 @@ rule aggregate:
 rule gif:
     input:
         scenario=f"{RES}/scenarios/default.yaml",
-        policy=lambda w: [] if w.method in HEURISTICS else policy_path(w.method, "default", PC.train_seeds[0]),
+        policy=lambda w: ([] if w.method in HEURISTICS or w.method in PLUGINS
+                          else policy_path(w.method, "default", PC.train_seeds[0])),
     output:
         f"{REP}/gifs/{{method}}.gif",
     log:
         f"logs/{NAME}/gif/{{method}}.log",
     params:
         policy=lambda w, input: f"--policy {input.policy}" if input.policy else "",
+        method=lambda w: shlex.quote({**PLUGINS, **{n: p["policy"] for n, p in LEARNED_PLUGINS.items()}}.get(
+            w.method, w.method)),
     shell:
-        "{PY} -m analysis.gif --method {wildcards.method} {params.policy} --scenario {input.scenario}"
+        "{PY} -m analysis.gif --method {params.method} --label {wildcards.method} {params.policy} --scenario {input.scenario}"
         " --out {output} > {log} 2>&1"
 
 

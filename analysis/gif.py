@@ -18,12 +18,13 @@ def main() -> None:
     parser.add_argument("--scenario", required=True)
     parser.add_argument("--out", required=True, type=Path)
     parser.add_argument("--every", type=int, default=10, help="render every n-th step")
+    parser.add_argument("--label", help="the method's name in the caption (default: --method)")
     args = parser.parse_args()
     env = AUVSearchEnv(load_scenario(args.scenario, None), render_mode="rgb_array")
     policy = make_policy(args.method, args.policy)
     seed = evaluation_seeds(1)[0]
     save_gif(env, policy.act, args.out, seed=seed, every=args.every, on_reset=lambda: policy.reset(env, seed=seed),
-             caption=f"{args.method} (test seed {seed})")
+             caption=f"{args.label or args.method} (test seed {seed})")
     print(f"wrote {args.out}")
 
 

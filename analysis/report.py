@@ -32,7 +32,7 @@ def aggregate_statistics(episodes: pd.DataFrame, cfg: PipelineConfig, out: Path)
     grid = [s for s in cfg.scenarios() if s in set(episodes.scenario)]  # no sensitivity points
     untrained = set(HEURISTICS) | set(cfg.plugin_policies())  # runs: evaluation episodes
     tasks = {m: [s for s in grid if ((episodes.method == m) & (episodes.scenario == s)).any()]
-             for m in [*cfg.methods, *cfg.plugin_policies()] if m in set(episodes.method)}
+             for m in [*cfg.methods, *cfg.plugin_specs()] if m in set(episodes.method)}
     tasks = {m: t for m, t in tasks.items() if t}
     metrics = {"exploration_rate": False, "uncertainty": True}
     # methods are compared only over the same task set: the scenarios every method ran, and

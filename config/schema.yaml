@@ -93,6 +93,12 @@ properties:
       the job count)'
     type: boolean
     default: false
+  progress_minutes:
+    description: 'minutes between the run''s progress lines (the share of the expected job time done,
+      the training jobs in flight; runner/progress.py); 0: none'
+    type: number
+    minimum: 0
+    default: 5.0
   gif:
     description: render one seeded episode per method at the default scenario
     type: boolean
@@ -945,16 +951,22 @@ properties:
           type: number
   plugins:
     type: array
-    description: 'your own evaluation policies, each {name, policy: ''package.module:Class'' or ''path/to/file.py:Class''}
-      (runner/plugins.py): evaluated on every scenario on the same test seeds, in every table, as a heuristic
-      is'
+    description: 'your own methods: {name, policy: ''package.module:Class'' or ''path/to/file.py:Class''}
+      is evaluated on every scenario, as a heuristic is (runner/plugins.py); with train: ''package.module:function''
+      (and options: {...}) it is a learned method, trained on the default scenario at every training seed
+      on the learners'' budget in environment steps (runner/plugin_training.py); {name, benchmarl: mappo}
+      trains one of BenchMARL''s algorithms so (runner/benchmarl_method.py)'
     default: []
     items:
       type: object
       additionalProperties: false
       required:
       - name
-      - policy
+      oneOf:
+      - required:
+        - policy
+      - required:
+        - benchmarl
       properties:
         name:
           type: string
@@ -973,6 +985,20 @@ properties:
         policy:
           type: string
           pattern: ':'
+        train:
+          type: string
+          pattern: ':'
+        benchmarl:
+          type: string
+          enum:
+          - mappo
+          - ippo
+          - masac
+          - isac
+          - maddpg
+          - iddpg
+        options:
+          type: object
   ablations:
     type: array
     description: 'learner and env variants, each {name, method, learner: {...}, env: {...}}: trained and

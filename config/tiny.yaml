@@ -37,8 +37,11 @@ sensitivity:
     - {key: eta, values: [0.9]}
 ablations:            # one variant, so CI covers the ablation path
   - {name: state_critic, method: per_cmaddpg, learner: {critic_reads_obs: false}}
-plugins:              # a policy from outside the package, by file path (runner/plugins.py)
+plugins:              # a policy from outside the package, by file path (runner/plugins.py), a learned
+                      # method from outside it (runner/plugin_training.py) and one of BenchMARL's
   - {name: spiral, policy: "tests/plugin_policy.py:SpiralPolicy"}
+  - {name: hillclimb, train: "tests/plugin_learner.py:train", policy: "tests/plugin_learner.py:ConstantTurnPolicy"}
+  - {name: benchmarl_mappo, benchmarl: mappo}
 grid:                 # a 2 x 2 factorial grid, so CI covers the grid path
   n_agents: [3, 6]
   sonar_radius: [100.0, 200.0]

@@ -200,6 +200,17 @@ def train_main(argv: list[str] | None = None) -> None:
                         help="also log every training-curve column to TensorBoard under DIR (MADDPG family: "
                              "losses, saturation, metrics, periodic evaluations; ps_ppo: SB3's own logger, with "
                              "entropy, approx. KL, explained variance)")
+    parser.add_argument("--train", metavar="SPEC",
+                        help="a learned plug-in's training function, package.module:function or path/to/file.py:"
+                             "function (runner/plugin_training.py); --method is then its policy class, built with "
+                             "--out, and --learner's episodes, eval_interval and eval_episodes set its budget "
+                             "(episodes x max_cycles environment steps) and validation schedule, as the learners'")
+    parser.add_argument("--option", nargs="*", action="extend", metavar="KEY=VALUE",
+                        help="options handed to a learned plug-in's training function (job.options)")
+    parser.add_argument("--method-name", help="label of a learned plug-in in its curve (default: plugin)")
+    parser.add_argument("--threads", type=int, default=1,
+                        help="torch threads of a learned plug-in's job (the MADDPG family and ps_ppo take "
+                             "--learner threads=N)")
     parser.add_argument("--checkpoint-every", type=int, default=None,
                         help="episodes between checkpoints (default 5: a few minutes of work at the paper's "
                              "settings; for ps_ppo it sets PPOConfig.checkpoint_every)")
@@ -228,8 +239,14 @@ def _train(args: argparse.Namespace) -> None:
         writable_folder(args.checkpoint.parent, "--checkpoint")
     from runner.plugins import is_plugin
 
+    if args.train is not None:
+        if not is_plugin(args.method):
+            raise ValueError(f"--train: names a learned plug-in's training function; --method must then be its "
+                             f"policy class (package.module:Class), not {args.method!r}")
+        return _train_plugin(args, env_cfg, overrides)
     if args.method in HEURISTICS or is_plugin(args.method):
-        raise ValueError(f"method {args.method!r} needs no training; evaluate it directly (auv-evaluate)")
+        raise ValueError(f"method {args.method!r} needs no training; evaluate it directly (auv-evaluate), or give a "
+                         "learned plug-in's training function with --train")
     from contextlib import ExitStack
 
     from runner.files import OutputLock
@@ -238,6 +255,27 @@ def _train(args: argparse.Namespace) -> None:
         for seed, out in zip(args.seeds or [args.seed], outs):
             locks.enter_context(OutputLock(out, {"command": "auv-train", "method": args.method, "seed": seed}))
         _train_locked(args, env_cfg, overrides, outs)
+
+
+def _train_plugin(args: argparse.Namespace, env_cfg: EnvConfig, overrides: dict) -> None:
+    """A learned plug-in on the learners' budget and validation schedule (runner/plugin_training.py)."""
+    from algorithms.speed import split_learner_keys
+    from runner.files import OutputLock
+    from runner.plugin_training import train_plugin
+
+    if args.threads < 1:
+        raise ValueError(f"--threads: must be >= 1, got {args.threads}")
+    keys = {k: v for k, v in split_learner_keys(overrides)[0].items()
+            if k in ("episodes", "eval_interval", "eval_episodes")}  # a plug-in's budget and schedule
+    learner = LearnerConfig.for_method("maddpg", **keys, warmup_episodes=0)
+    name = args.method_name or "plugin"
+    ckpt = args.checkpoint_dir or args.out / "checkpoint"
+    with OutputLock(args.out, {"command": "auv-train", "method": name, "seed": args.seed}):
+        train_plugin(name, args.train, args.method, env_cfg, args.seed, learner.episodes * env_cfg.max_cycles,
+                     args.out, ckpt, learner.eval_interval * env_cfg.max_cycles, learner.eval_episodes,
+                     args.threads, parse_pairs(args.option, "option"),
+                     fieldspec.to_dict(LearnerConfig.for_method("maddpg", **{**split_learner_keys(overrides)[0],
+                                                                             **keys, "warmup_episodes": 0})))
 
 
 def _train_locked(args: argparse.Namespace, env_cfg: EnvConfig, overrides: dict, outs: list[Path]) -> None:
@@ -282,8 +320,9 @@ def make_policy(method: str, policy_path: Path | None, threads: int = 1):
         return HEURISTICS[method]()
     from runner.plugins import is_plugin, load_plugin
 
-    if is_plugin(method):
-        return load_plugin(method)
+    if is_plugin(method):  # a learned plug-in's class is built with its training folder
+        folder = None if policy_path is None else (policy_path if policy_path.is_dir() else policy_path.parent)
+        return load_plugin(method, folder)
     if policy_path is None:
         raise ValueError(f"method {method!r} is learned: pass --policy with its trained policy file")
     if method == "ps_ppo":
@@ -384,6 +423,7 @@ COMMANDS = {
     "trends": ("analysis.trend_signs:main", "signs of f1, f2 and targets found along each sweep, where intervals part"),
     "cost": ("analysis.projection:main", "a config's training cost, projected from measured runs"),
     "marl-eval": ("analysis.marl_eval_check:main", "check a report's marl-eval exports with marl-eval's own pipeline"),
+    "progress": ("runner.progress:main", "where a pipeline run is, weighted by each job's expected time"),
     "identity": ("runner.cli:identity_main", "the digests that prove a change computes the same bits"),
 }
 

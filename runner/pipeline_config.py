@@ -29,7 +29,7 @@ from baselines.heuristics import HEURISTICS
 from baselines.ppo import PPOConfig
 from benchmark.config import EnvConfig
 from fieldspec import spec
-from runner.methods import ALL_METHODS, LEARNED
+from runner.methods import ALL_METHODS, BENCHMARL_ALGORITHMS, LEARNED
 
 LEARNERS = tuple(METHODS)
 SWEEP_KEYS = ("n_agents", "auv_speed", "sonar_radius")
@@ -40,6 +40,7 @@ SCHEMA_PATH = Path(__file__).resolve().parents[1] / "config" / "schema.yaml"
 
 NAME_RE = re.compile(r"[A-Za-z0-9_.-]+")
 ABLATION_KEYS = ("name", "method", "learner", "env")
+PLUGIN_KEYS = ("name", "policy", "train", "options", "benchmarl")
 # Keys that change what the paper's method is (its networks' inputs, its loss, its sampling)
 # rather than a setting the paper leaves open; an ablation setting one is labelled so.
 METHOD_KEYS = frozenset({"critic_reads_obs", "target_noise", "critic_loss"})
@@ -111,6 +112,9 @@ class PipelineConfig(fieldspec.Config):
     batch_seeds: bool = spec(False, "train all train_seeds of a MADDPG-family method x scenario in one job, one "
                                     "learner of S seeds (bench/seeds.py: 1.05x per core at S = 3 on a "
                                     "2-core machine, so off by default; it cuts the job count)")
+    progress_minutes: float = spec(5.0, "minutes between the run's progress lines (the share of the expected job "
+                                        "time done, the training jobs in flight; runner/progress.py); 0: none",
+                                   minimum=0)
     gif: bool = spec(True, "render one seeded episode per method at the default scenario")
     tensorboard: bool = spec(False, "training jobs also log their curves to TensorBoard under "
                                     "logs/<name>/tensorboard/<scenario>/ (tensorboard --logdir logs/<name>/tensorboard)")
@@ -138,9 +142,13 @@ class PipelineConfig(fieldspec.Config):
     grid: dict = spec({}, "a factorial grid, {EnvConfig key: [values], ...}: every combination is a scenario "
                           "(sharing ids with the sweeps' and the default scenario where they coincide), run by the "
                           "heuristics and sweep_learners, with a table and heat map per metric and method")
-    plugins: tuple[dict, ...] = spec((), "your own evaluation policies, each {name, policy: 'package.module:Class' "
-                                         "or 'path/to/file.py:Class'} (runner/plugins.py): evaluated on every "
-                                         "scenario on the same test seeds, in every table, as a heuristic is")
+    plugins: tuple[dict, ...] = spec((), "your own methods: {name, policy: 'package.module:Class' or "
+                                         "'path/to/file.py:Class'} is evaluated on every scenario, as a heuristic "
+                                         "is (runner/plugins.py); with train: 'package.module:function' (and "
+                                         "options: {...}) it is a learned method, trained on the default scenario "
+                                         "at every training seed on the learners' budget in environment steps "
+                                         "(runner/plugin_training.py); {name, benchmarl: mappo} trains one of "
+                                         "BenchMARL's algorithms so (runner/benchmarl_method.py)")
     ablations: tuple[dict, ...] = spec((), "learner and env variants, each {name, method, learner: {...}, env: "
                                            "{...}}: trained and evaluated like methods on the default scenario "
                                            "(same seeds, budget, tables), and set against their base method")
@@ -284,17 +292,46 @@ class PipelineConfig(fieldspec.Config):
         _unique("PipelineConfig.plugins[].name", [n for n in names if n is not None])
         for i, plugin in enumerate(self.plugins):
             where = f"PipelineConfig.plugins[{i}]"
-            if not isinstance(plugin, dict) or set(plugin) != {"name", "policy"}:
-                raise ValueError(f"{where}: expected {{name: ..., policy: 'package.module:Class'}}, got {plugin!r}")
-            name, policy = plugin["name"], plugin["policy"]
+            if not isinstance(plugin, dict) or "name" not in plugin or set(plugin) - set(PLUGIN_KEYS) or not (
+                    ("policy" in plugin) ^ ("benchmarl" in plugin)):
+                raise ValueError(f"{where}: expected {{name, policy: 'package.module:Class'}}, a learned plug-in "
+                                 f"{{name, train: 'package.module:function', policy, options: {{...}}}} or "
+                                 f"{{name, benchmarl: <algorithm>, options: {{...}}}}, got {plugin!r}")
+            name = plugin["name"]
             if not is_path_component(name) or name in taken:
                 raise ValueError(f"{where}.name: one path component, not a method's or variant's name, got {name!r}")
-            if not isinstance(policy, str) or ":" not in policy:
-                raise ValueError(f"{where}.policy: package.module:Class or path/to/file.py:Class, got {policy!r}")
+            for key in ("policy", "train"):
+                value = plugin.get(key)
+                if key in plugin and (not isinstance(value, str) or ":" not in value):
+                    raise ValueError(f"{where}.{key}: package.module:Name or path/to/file.py:Name, got {value!r}")
+            if "benchmarl" in plugin and plugin["benchmarl"] not in BENCHMARL_ALGORITHMS:
+                raise ValueError(f"{where}.benchmarl: one of {list(BENCHMARL_ALGORITHMS)} (BenchMARL's algorithms for "
+                                 f"continuous actions), got {plugin['benchmarl']!r}")
+            if not isinstance(plugin.get("options", {}), dict):
+                raise ValueError(f"{where}.options: a mapping of the training function's options")
+            if "options" in plugin and "train" not in plugin and "benchmarl" not in plugin:
+                raise ValueError(f"{where}.options: only a learned plug-in (train: or benchmarl:) takes options")
+
+    def plugin_specs(self) -> dict[str, dict[str, Any]]:
+        """Plug-in name -> ``{"policy", "train", "options"}`` (``train`` None: evaluated untrained);
+        ``benchmarl: <algorithm>`` is the learned plug-in runner/benchmarl_method.py provides."""
+        out = {}
+        for p in self.plugins:
+            if "benchmarl" in p:
+                out[p["name"]] = {"policy": "runner.benchmarl_method:BenchMARLPolicy",
+                                  "train": "runner.benchmarl_method:train",
+                                  "options": {**p.get("options", {}), "algorithm": p["benchmarl"]}}
+            else:
+                out[p["name"]] = {"policy": p["policy"], "train": p.get("train"), "options": dict(p.get("options", {}))}
+        return out
 
     def plugin_policies(self) -> dict[str, str]:
-        """Plug-in name -> its import path."""
-        return {p["name"]: p["policy"] for p in self.plugins}
+        """Untrained plug-in name -> its import path (evaluated as a heuristic is)."""
+        return {name: p["policy"] for name, p in self.plugin_specs().items() if p["train"] is None}
+
+    def learned_plugins(self) -> dict[str, dict[str, Any]]:
+        """Learned plug-ins (``train:`` or ``benchmarl:``): trained on the learners' budget."""
+        return {name: p for name, p in self.plugin_specs().items() if p["train"] is not None}
 
     # -- ablations ------------------------------------------------------------------------
 
@@ -314,8 +351,8 @@ class PipelineConfig(fieldspec.Config):
 
     def trained(self) -> tuple[str, ...]:
         """Every label with a training run (and a curve): the MADDPG family, PS-PPO and the
-        ablation variants; heuristics and plug-ins are evaluated untrained."""
-        return LEARNERS + ("ps_ppo",) + tuple(self.variants())
+        ablation variants and the learned plug-ins; heuristics and other plug-ins are evaluated untrained."""
+        return LEARNERS + ("ps_ppo",) + tuple(self.variants()) + tuple(self.learned_plugins())
 
     def variant_env(self, label: str) -> dict:
         """EnvConfig keys a variant sets over the scenario's (none for a method)."""
@@ -378,6 +415,8 @@ class PipelineConfig(fieldspec.Config):
                 rows += [{"method": method, "scenario": scen_id, "seed": s} for s in seeds]
         for name in self.plugin_policies():  # plug-ins: every non-sensitivity scenario, as a heuristic
             rows += [{"method": name, "scenario": s, "seed": 0} for s in self.scenarios()]
+        for name in self.learned_plugins():  # learned plug-ins: the default scenario, every training seed
+            rows += [{"method": name, "scenario": "default", "seed": s} for s in self.train_seeds]
         for name in self.variants():  # ablation variants: the default scenario, every training seed
             rows += [{"method": name, "scenario": "default", "seed": s} for s in self.train_seeds]
         return rows
@@ -433,10 +472,14 @@ def json_schema() -> dict[str, Any]:
     }
     props["plugins"] = {
         "type": "array", "description": props["plugins"]["description"], "default": [],
-        "items": {"type": "object", "additionalProperties": False, "required": ["name", "policy"],
+        "items": {"type": "object", "additionalProperties": False, "required": ["name"],
+                  "oneOf": [{"required": ["policy"]}, {"required": ["benchmarl"]}],
                   "properties": {"name": {"type": "string", "pattern": props["name"]["pattern"],
                                           "not": {"enum": list(ALL_METHODS)}},
-                                 "policy": {"type": "string", "pattern": ":"}}},
+                                 "policy": {"type": "string", "pattern": ":"},
+                                 "train": {"type": "string", "pattern": ":"},
+                                 "benchmarl": {"type": "string", "enum": list(BENCHMARL_ALGORITHMS)},
+                                 "options": {"type": "object"}}},
     }
     learner_schema = {k: v for k, v in props["learner"].items() if k != "description"}
     props["ablations"] = {

@@ -7,7 +7,9 @@ action}``. Name it as ``package.module:Class`` (importable from the working dire
 ``path/to/file.py:Class`` (a file anywhere). ``auv-evaluate --method SPEC`` evaluates it on
 the same test seeds as every method; the pipeline's ``plugins: [{name, policy: SPEC}]`` puts
 it in every table, statistic and figure under ``name``, as a heuristic is (it needs no
-training: its runs are the evaluation episodes).
+training: its runs are the evaluation episodes). A learned plug-in adds ``train:
+'package.module:function'`` and is trained on the learners' protocol first
+(runner/plugin_training.py); its class is then built with its training folder.
 """
 
 from __future__ import annotations
@@ -24,32 +26,43 @@ def is_plugin(method: str) -> bool:
     return ":" in method
 
 
-def load_plugin(spec: str) -> Any:
-    """An instance of the plug-in class ``spec`` names, checked for the policy protocol."""
+def import_target(spec: str, what: str = "--method") -> tuple[Any, str]:
+    """The module ``spec`` (``package.module:attr`` or ``path/to/file.py:attr``) names, and ``attr``."""
     target, _, attr = spec.rpartition(":")
     if not target or not attr:
-        raise ValueError(f"--method {spec!r}: a plug-in is given as package.module:Class or path/to/file.py:Class")
+        raise ValueError(f"{what} {spec!r}: a plug-in is given as package.module:Name or path/to/file.py:Name")
     try:
         if target.endswith(".py"):
             path = Path(target)
             if not path.is_file():
-                raise ValueError(f"--method {spec}: {path}: no such file")
+                raise ValueError(f"{what} {spec}: {path}: no such file")
             name = f"auv_plugin_{path.stem}"
-            module_spec = importlib.util.spec_from_file_location(name, path)
+            if name in sys.modules and getattr(sys.modules[name], "__file__", None) == str(path.resolve()):
+                return sys.modules[name], attr  # one module per file, shared by its train and policy
+            module_spec = importlib.util.spec_from_file_location(name, path.resolve())
             module = importlib.util.module_from_spec(module_spec)
             sys.modules[name] = module
             module_spec.loader.exec_module(module)
         else:
             module = importlib.import_module(target)
     except ImportError as err:
-        raise ValueError(f"--method {spec}: cannot import {target!r} ({err})") from None
+        raise ValueError(f"{what} {spec}: cannot import {target!r} ({err})") from None
+    return module, attr
+
+
+def load_plugin(spec: str, folder: str | Path | None = None) -> Any:
+    """An instance of the plug-in class ``spec`` names, checked for the policy protocol: built
+    with no arguments, or, for a learned plug-in, with its training folder (``Class(folder)``)."""
+    module, attr = import_target(spec)
+    target = spec.rpartition(":")[0]
     cls = getattr(module, attr, None)
     if cls is None:
         raise ValueError(f"--method {spec}: {target!r} has no {attr!r}")
     try:
-        policy = cls()
+        policy = cls() if folder is None else cls(Path(folder))
     except TypeError as err:
-        raise ValueError(f"--method {spec}: the class must be constructible with no arguments ({err})") from None
+        takes = "no arguments" if folder is None else "its training folder as its one argument"
+        raise ValueError(f"--method {spec}: the class must be constructible with {takes} ({err})") from None
     missing = [m for m in ("reset", "act") if not callable(getattr(policy, m, None))]
     if missing:
         raise ValueError(f"--method {spec}: the policy lacks {missing} (the protocol: reset(env, seed), act(obs))")

@@ -82,9 +82,21 @@ def test_bad_configs_fail_in_both_validators_naming_the_field(change, field):
         PipelineConfig.from_mapping(values)
 
 
-def _snakemake(*args, cwd=ROOT):
-    return subprocess.run([sys.executable, "-m", "snakemake", *args], cwd=cwd, capture_output=True, text=True,
-                          timeout=300)
+def _snakemake(*args, cwd=ROOT, full=True):
+    """Snakemake on the repository; ``full``: every job's rule and command printed (the tests read
+    them), not the workflow profile's compact console."""
+    extra = ["--workflow-profile", "none"] if full else []
+    return subprocess.run([sys.executable, "-m", "snakemake", *extra, *args], cwd=cwd, capture_output=True,
+                          text=True, timeout=300)
+
+
+def test_the_console_of_a_run_is_compact():
+    """The workflow profile (profiles/default) drops each job's input list: no 20 KB lines."""
+    res = _snakemake("-n", "--forceall", "--cores", "2", full=False)
+    assert res.returncode == 0, res.stderr[-2000:]
+    longest = max(len(line) for line in (res.stdout + res.stderr).splitlines())
+    assert longest < 1000, longest
+    assert "localrule aggregate" not in res.stdout + res.stderr
 
 
 @pytest.mark.parametrize("paths", CONFIGS)

@@ -48,7 +48,9 @@ def main() -> None:
     grid_only = [s for s, v in pipeline.scenarios().items() if v["sweep"] == "grid"]  # cells that are no sweep point
     runs += len(grid_only) * (len(swept_learned) * n_learned + len(heuristics))
     plugins = cfg.get("plugins", [])
-    runs += len(plugins) * (1 + swept + len(grid_only))  # plug-ins: every scenario but the sensitivity points
+    learned_plugins = [p for p in plugins if "train" in p or "benchmarl" in p]
+    runs += (len(plugins) - len(learned_plugins)) * (1 + swept + len(grid_only))  # every scenario but sensitivity
+    runs += len(learned_plugins) * n_learned  # learned plug-ins: the default scenario, every training seed
     expected = (runs + sens) * cfg["eval_episodes"]
     assert len(episodes) == expected, f"aggregate has {len(episodes)} rows, expected {expected}"
     table = pd.read_csv(reports / "table3_fleet_size.csv")
@@ -56,7 +58,7 @@ def main() -> None:
         for value in cfg["sweeps"]["n_agents"]:
             rows = table[(table.method == method) & (table.value == value)]
             assert len(rows) > 0, f"table3 has no row for {method} at n_agents={value}"
-    for method in cfg["methods"]:
+    for method in cfg["methods"] + [p["name"] for p in learned_plugins]:
         assert (reports / "gifs" / f"{method}.gif").exists(), f"missing GIF of {method}"
     summary = pd.read_csv(reports / "summary.csv")
     # the report's numbers are an aggregation of the evaluated episodes: recompute every mean
@@ -68,6 +70,11 @@ def main() -> None:
             assert len(row) == 1 and abs(float(row["mean"].iloc[0]) - expected) < 1e-9, (method, scenario, metric)
     for plugin in plugins:
         assert plugin["name"] in set(summary.method), f"the summary has no row of plug-in {plugin['name']}"
+    curves = pd.read_csv(ROOT / "results" / name / "aggregate" / "curves.csv")
+    for plugin in learned_plugins:  # trained on every seed, its curve ending in a validation
+        mine = curves[curves.method == plugin["name"]]
+        assert set(mine.seed) == set(cfg["train_seeds"]), f"curves of {plugin['name']}: seeds {set(mine.seed)}"
+        assert mine.groupby("seed").eval_exploration_rate.last().notna().all(), plugin["name"]
     if cfg.get("grid"):
         assert (reports / "grid.csv").exists() and "## Factorial grid" in (reports / "report.md").read_text()
         for metric in ("exploration_rate", "uncertainty"):

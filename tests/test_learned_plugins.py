@@ -1,0 +1,92 @@
+"""A learned method of one's own, and BenchMARL's, trained on the learners' protocol: the
+budget in environment steps is the learners', every training episode is recorded, the
+validation points land in the curve, and the saved policy is scored as every method is."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from benchmark.config import EnvConfig
+from runner.cli import evaluate_main, train_main
+from runner.pipeline_config import PipelineConfig
+from runner.plugin_training import BudgetSpent, TrainingJob, train_plugin
+
+HERE = Path(__file__).resolve().parent
+LEARNER = f"{HERE / 'plugin_learner.py'}"
+TINY = ["--env", "n_agents=2", "max_cycles=10"]
+
+
+def test_a_learned_plugin_trains_on_the_learners_budget_and_is_evaluated_from_its_folder(tmp_path):
+    out = tmp_path / "train"
+    train_main(["--method", f"{LEARNER}:ConstantTurnPolicy", "--train", f"{LEARNER}:train", "--method-name", "hill",
+                *TINY, "--seed", "3", "--learner", "episodes=6", "eval_interval=2", "eval_episodes=1",
+                "--out", str(out)])
+    curve = pd.read_csv(out / "curve.csv")
+    assert list(curve.episode) == list(range(6)) and list(curve.env_steps) == [10 * k for k in range(1, 7)]
+    assert set(curve.method) == {"hill"} and set(curve.seed) == {3}
+    validated = curve[curve.eval_exploration_rate.notna()]
+    assert list(validated.episode) == [1, 3, 5]  # every 2 episodes' steps, and the saved policy at the end
+    evaluate_main(["--method", f"{LEARNER}:ConstantTurnPolicy", "--policy", str(out / "plugin.json"), *TINY,
+                   "--episodes", "2", "--method-name", "hill", "--out", str(tmp_path / "eval")])
+    rows = pd.read_csv(tmp_path / "eval" / "episodes.csv")
+    assert list(rows.eval_seed) == [1_000_000, 1_000_001] and set(rows.method) == {"hill"}
+
+
+def test_a_plugin_that_steps_beyond_its_budget_is_stopped(tmp_path):
+    def greedy_trainer(job):
+        env = job.make_env()
+        while True:  # never stops by itself
+            env.reset(seed=0)
+            while env.agents:
+                env.step({a: env.action_space(a).sample() * 0 for a in env.agents})
+
+    job = TrainingJob(EnvConfig(n_agents=2, max_cycles=10), 0, 25, tmp_path, tmp_path / "ckpt")
+    with pytest.raises(BudgetSpent, match="25 environment steps"):
+        greedy_trainer(job)
+    assert job.steps_used == 25 and job._recorder.curve().episode.tolist() == [0, 1]
+
+
+def test_a_learned_plugins_wrong_entry_point_is_one_line(tmp_path):
+    from tests.test_cli import _fails
+
+    _fails(train_main, ["--method", f"{LEARNER}:ConstantTurnPolicy", "--train", f"{LEARNER}:nope", *TINY,
+                        "--out", str(tmp_path / "t")], "'nope' is not a function")
+    _fails(train_main, ["--method", "maddpg", "--train", f"{LEARNER}:train", *TINY, "--out", str(tmp_path / "t")],
+           "--method must then be its policy class")
+
+
+@pytest.mark.parametrize("plugin, needle", [
+    ({"name": "x", "benchmarl": "qmix"}, "plugins[0].benchmarl"),
+    ({"name": "x", "policy": "a:B", "benchmarl": "mappo"}, "plugins[0]: expected"),
+    ({"name": "x", "policy": "a:B", "options": {"k": 1}}, "only a learned plug-in"),
+    ({"name": "x", "policy": "a:B", "train": "nocolon"}, "plugins[0].train"),
+    ({"name": "maddpg", "policy": "a:B"}, "plugins[0].name"),
+])
+def test_bad_plugin_entries_are_refused_naming_the_field(plugin, needle):
+    with pytest.raises(ValueError, match=needle.replace("[", r"\[").replace("]", r"\]")):
+        PipelineConfig.from_mapping({"plugins": [plugin]})
+
+
+def test_learned_plugins_train_on_the_default_scenario_at_every_training_seed():
+    cfg = PipelineConfig.from_mapping({"methods": ["random"], "train_seeds": [0, 1], "plugins": [
+        {"name": "mine", "train": "a:train", "policy": "a:P", "options": {"k": 1}},
+        {"name": "mappo", "benchmarl": "mappo"}, {"name": "spiral", "policy": "b:S"}]})
+    assert set(cfg.learned_plugins()) == {"mine", "mappo"} and cfg.plugin_policies() == {"spiral": "b:S"}
+    assert cfg.learned_plugins()["mappo"]["options"] == {"algorithm": "mappo"}
+    assert {"mine", "mappo"} <= set(cfg.trained())
+    jobs = pd.DataFrame(cfg.jobs())
+    assert set(jobs[jobs.method == "mine"].scenario) == {"default"} and set(jobs[jobs.method == "mine"].seed) == {0, 1}
+
+
+def test_benchmarls_mappo_trains_through_the_counted_env_and_is_scored_by_our_evaluator(tmp_path):
+    pytest.importorskip("benchmarl")
+    curve = train_plugin("mappo", "runner.benchmarl_method:train", "runner.benchmarl_method:BenchMARLPolicy",
+                         EnvConfig(n_agents=2, max_cycles=10), 0, 40, tmp_path / "t", tmp_path / "c", 20, 1,
+                         options={"algorithm": "mappo"})
+    assert curve.env_steps.max() == 40 and len(curve) == 4 and curve.eval_exploration_rate.notna().iloc[-1]
+    evaluate_main(["--method", "runner.benchmarl_method:BenchMARLPolicy", "--policy", str(tmp_path / "t"), *TINY,
+                   "--episodes", "1", "--out", str(tmp_path / "e")])
+    assert len(pd.read_csv(tmp_path / "e" / "episodes.csv")) == 1

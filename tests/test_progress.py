@@ -1,0 +1,35 @@
+"""A run's progress is weighted by each job's expected time, and names the training jobs in
+flight with the episode their logs report."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from runner.pipeline_config import PipelineConfig
+from runner.progress import Job, pipeline_jobs, status_line
+
+
+def test_progress_weights_jobs_by_their_expected_time_and_reads_training_logs(tmp_path):
+    train, other = tmp_path / "train.csv", tmp_path / "eval.csv"
+    log = tmp_path / "train.log"
+    jobs = [Job("per_cmaddpg default seed 0", 30.0, train, log), Job("evaluate x", 10.0, other)]
+    assert status_line(jobs).startswith("auv-search-bench progress: 0% of the expected job time (0 of 2")
+    other.write_text("done")
+    assert "25% of the expected job time (1 of 2" in status_line(jobs)
+    log.write_text("[train per_cmaddpg seed 0] episode 10/40  return 1.0\n[train ...] episode 20/40  return 2.0\n")
+    line = status_line(jobs)
+    assert "62% of the expected job time" in line and "training: per_cmaddpg default seed 0 20/40" in line
+    train.write_text("done")
+    assert "100% of the expected job time (2 of 2" in status_line(jobs) and "training:" not in status_line(jobs)
+
+
+def test_a_configs_jobs_carry_their_training_estimates_and_logs():
+    cfg = PipelineConfig.from_mapping({"name": "p", "methods": ["per_cmaddpg", "random"], "train_seeds": [0, 1],
+                                       "sweeps": {"n_agents": [6]}, "sweep_learners": [],
+                                       "learner": {"episodes": 40, "warmup_episodes": 5}})
+    jobs = pipeline_jobs(cfg, Path("root"))
+    training = [j for j in jobs if j.log is not None]
+    assert [j.label for j in training] == ["per_cmaddpg default seed 0", "per_cmaddpg default seed 1"]
+    assert training[0].log == Path("root/logs/p/train/per_cmaddpg/default/seed0.log")
+    assert training[0].done == Path("root/results/p/train/method~per_cmaddpg/scenario~default/seed~0/curve.csv")
+    assert all(j.minutes > 1 for j in training) and len(jobs) == 2 * 2 + 1
