@@ -67,7 +67,8 @@ def comparable_sets(episodes: pd.DataFrame,
     task whose algorithms have unequal run counts; the default config trains 5 seeds on the
     default scenario and 3 on the sweeps, so its sweep set holds seeds 0-2).
 
-    ``learners``: the methods with periodic evaluations over the scenarios all of them ran;
+    ``learners``: the methods with periodic evaluations over the scenarios all of them ran (those
+    validated on another schedule, such as a learned plug-in, in ``learners_<method>`` sets);
     ``learners_grid``: those of them that ran every scenario any of them ran (the sweeps), where
     that is more; ``trained_final``: methods trained without periodic evaluations (PS-PPO: one
     step per seed, its final evaluation at its training steps); ``untrained``: the heuristics
@@ -79,12 +80,20 @@ def comparable_sets(episodes: pd.DataFrame,
     def common(methods):
         return sorted(set.intersection(*(ran[m] for m in methods)))
 
-    learners = sorted(m for m in ran if m in evaluated)
-    if learners:
-        sets["learners"] = (learners, common(learners))
+    # marl-eval compares runs step by step: methods validated on another schedule (a learned
+    # plug-in that validates when it chooses) form a set of their own, named after its first method
+    flagged = curves.dropna(subset=["eval_team_return"]) if evaluated else curves
+    schedule = {m: tuple(sorted(set(g.episode))) for m, g in flagged.groupby("method")} if evaluated else {}
+    groups: dict[tuple, list[str]] = {}
+    for m in sorted(m for m in ran if m in evaluated):
+        groups.setdefault(schedule[m], []).append(m)
+    ordered = sorted(groups.values(), key=lambda ms: (-len(ms), ms))
+    for k, learners in enumerate(ordered):
+        name = "learners" if k == 0 else f"learners_{learners[0]}"
+        sets[name] = (learners, common(learners))
         every = set.union(*(ran[m] for m in learners))
         full = [m for m in learners if ran[m] >= every]
-        if len(every) > len(sets["learners"][1]) and full:
+        if k == 0 and len(every) > len(sets[name][1]) and full:
             sets["learners_grid"] = (full, sorted(every))
     for name, members in (("trained_final", [m for m in ran if m in trained]),
                           ("untrained", [m for m in ran if m not in evaluated | trained])):
@@ -135,3 +144,53 @@ def write_marl_eval_json(path: Path, episodes: pd.DataFrame, curves: pd.DataFram
                            (json.dumps(data, indent=1, sort_keys=True) + "\n").encode())
     data = marl_eval_json(episodes, curves, max_cycles)
     return atomic_write_bytes(path, (json.dumps(data, indent=1, sort_keys=True) + "\n").encode())
+
+
+def split_marl_eval(data: dict) -> dict[str, dict]:
+    """The comparable sets of a raw marl-eval file (a committed report's ``marl_eval.json``), by
+    the rules of :func:`comparable_sets`, each as raw data of its own: what the report writes
+    beside it, recomputed from the file alone."""
+    rows, flags = [], []
+    for scenario, methods in data[ENV_NAME].items():
+        for method, runs in methods.items():
+            for run, entry in runs.items():
+                seed = int(run.removeprefix("run_"))
+                rows.append({"method": method, "scenario": scenario, "seed": seed})
+                steps = [v for k, v in entry.items() if k.startswith("step_")]
+                periodic = any({k: v for k, v in st.items() if k != "step_count"} != entry["absolute_metrics"]
+                               for st in steps)
+                for st in steps:
+                    if periodic or st["step_count"] > 0:  # a heuristic's single step at 0 is no training
+                        flags.append({"method": method, "scenario": scenario, "seed": seed,
+                                      "episode": st["step_count"],
+                                      "eval_team_return": 1.0 if periodic else np.nan})
+    episodes = pd.DataFrame(rows)
+    curves = pd.DataFrame(flags, columns=["method", "scenario", "seed", "episode", "eval_team_return"])
+    out = {}
+    for name, (methods, scenarios, seeds) in comparable_sets(episodes, curves).items():
+        keep = {f"run_{s}" for s in seeds}
+        out[name] = {ENV_NAME: {sc: {m: {r: v for r, v in data[ENV_NAME][sc][m].items() if r in keep}
+                                     for m in methods} for sc in scenarios}}
+    return out
+
+
+def main() -> None:
+    import argparse
+
+    parser = argparse.ArgumentParser(description="Write a report's marl-eval set files again from its "
+                                     "marl_eval.json alone (the sets marl-eval compares as they are).")
+    parser.add_argument("report", type=Path, help="a report folder holding marl_eval.json")
+    args = parser.parse_args()
+    data = json.loads((args.report / "marl_eval.json").read_text())
+    sets = split_marl_eval(data)
+    for old in args.report.glob("marl_eval_*.json"):
+        if old.stem.removeprefix("marl_eval_") not in sets:
+            old.unlink()
+    for name, part in sets.items():
+        atomic_write_bytes(args.report / f"marl_eval_{name}.json",
+                           (json.dumps(part, indent=1, sort_keys=True) + "\n").encode())
+        print(f"{args.report / f'marl_eval_{name}.json'}: {len(part[ENV_NAME])} scenario(s)")
+
+
+if __name__ == "__main__":
+    main()

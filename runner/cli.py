@@ -423,6 +423,7 @@ COMMANDS = {
     "trends": ("analysis.trend_signs:main", "signs of f1, f2 and targets found along each sweep, where intervals part"),
     "cost": ("analysis.projection:main", "a config's training cost, projected from measured runs"),
     "marl-eval": ("analysis.marl_eval_check:main", "check a report's marl-eval exports with marl-eval's own pipeline"),
+    "marl-eval-sets": ("analysis.export:main", "write a report's marl-eval set files again from its marl_eval.json"),
     "progress": ("runner.progress:main", "where a pipeline run is, weighted by each job's expected time"),
     "identity": ("runner.cli:identity_main", "the digests that prove a change computes the same bits"),
 }

@@ -406,8 +406,9 @@ def _export_inputs(sweep_seeds=None):
     """A report's episodes and curves; with ``sweep_seeds``, the default config's layout: the
     sweep point trains fewer seeds than the default scenario."""
     rows, curves = [], []
-    for method, seeds in (("per_cmaddpg", (0, 1)), ("maddpg", (0, 1)), ("ps_ppo", (0, 1)), ("lawnmower", (0,))):
-        if sweep_seeds is not None and method != "lawnmower":
+    for method, seeds in (("per_cmaddpg", (0, 1)), ("maddpg", (0, 1)), ("ps_ppo", (0, 1)), ("lawnmower", (0,)),
+                          ("hill", (0, 1))):  # hill: a learned plug-in validated on its own schedule
+        if sweep_seeds is not None and method not in ("lawnmower", "hill"):
             seeds = (0, 1, 2, 3, 4)
         scenarios = ("default", "n_agents-3") if method in ("per_cmaddpg", "lawnmower") else ("default",)
         for scenario in scenarios:
@@ -420,7 +421,7 @@ def _export_inputs(sweep_seeds=None):
                 if method == "lawnmower":
                     continue
                 for ep in range(4):
-                    evaluated = method != "ps_ppo" and ep % 2 == 1
+                    evaluated = ep in (0, 3) if method == "hill" else method != "ps_ppo" and ep % 2 == 1
                     curves.append({"method": method, "scenario": scenario, "seed": seed, "episode": ep,
                                    "team_return": 90.0 + ep, **{f"eval_{c}": (0.4 + 0.1 * ep if evaluated else np.nan)
                                                                 for c in ("team_return", "exploration_rate",
@@ -441,8 +442,8 @@ def test_each_marl_eval_export_is_a_set_marl_eval_can_compare(tmp_path, sweep_se
     episodes, curves = _export_inputs(sweep_seeds)
     write_marl_eval_json(tmp_path / "marl_eval.json", episodes, curves, {"default": 500, "n_agents-3": 500})
     files = sorted(tmp_path.glob("marl_eval_*.json"))
-    assert [f.stem for f in files] == ["marl_eval_learners", "marl_eval_learners_grid", "marl_eval_trained_final",
-                                       "marl_eval_untrained"]
+    assert [f.stem for f in files] == ["marl_eval_learners", "marl_eval_learners_grid", "marl_eval_learners_hill",
+                                       "marl_eval_trained_final", "marl_eval_untrained"]
     for f in files:
         data = json.loads(f.read_text())["auv_search"]
         algorithms = {task: sorted(algos) for task, algos in data.items()}
@@ -461,6 +462,11 @@ def test_each_marl_eval_export_is_a_set_marl_eval_can_compare(tmp_path, sweep_se
     assert all(sorted(runs) == expected for algos in grid.values() for runs in algos.values())
     if sweep_seeds is not None:  # the default scenario's own set keeps all five seeds
         assert sorted(learners["maddpg"]) == [f"run_{k}" for k in range(5)]
+    # a committed report's set files are recomputed from its marl_eval.json alone, the same
+    from analysis.export import split_marl_eval
+
+    again = split_marl_eval(json.loads((tmp_path / "marl_eval.json").read_text()))
+    assert {f"marl_eval_{k}": v for k, v in again.items()} == {f.stem: json.loads(f.read_text()) for f in files}
 
 
 @pytest.mark.skipif("AUV_MARL_EVAL_PYTHON" not in os.environ,
@@ -475,7 +481,7 @@ def test_marl_evals_own_pipeline_loads_and_plots_the_exports(tmp_path):
     done = subprocess.run([os.environ["AUV_MARL_EVAL_PYTHON"], "-m", "analysis.marl_eval_check", str(tmp_path)],
                           capture_output=True, text=True, cwd=ROOT)
     assert done.returncode == 0, done.stderr[-2000:]
-    assert done.stdout.count(": ok,") == 4, done.stdout
+    assert done.stdout.count(": ok,") == 5, done.stdout
 
 
 def test_a_tuning_config_evaluates_every_job_on_the_validation_seeds(tmp_path):
