@@ -122,6 +122,23 @@ def _expected_training_minutes() -> tuple[int, float]:
     return len(jobs), float(sum(train_runtime_min(*_train_configs(j)) for j in jobs))
 
 
+def _dry_run() -> bool:
+    """Whether this is `snakemake -n` (the executor is not known while the Snakefile is read)."""
+    return any(a in ("--dry-run", "--dryrun") or (a.startswith("-") and not a.startswith("--") and "n" in a[1:])
+               for a in sys.argv[1:])
+
+
+if _dry_run() and TRAIN.dataframe.size:
+    _asks = [(train_runtime(SimpleNamespace(method=m, scenario=sc)), train_mem(SimpleNamespace(method=m, scenario=sc)))
+             for m, sc, _ in TRAIN.dataframe.drop_duplicates(["method", "scenario"]).itertuples(index=False)
+             if m in LEARNERS + VARIANTS]
+    if _asks:
+        print(f"auv-search-bench: the longest training job asks for {max(a for a, _ in _asks)} min (max_job_minutes "
+              f"{PC.max_job_minutes}: a longer run is resubmitted and resumes from its checkpoint) and at most "
+              f"{max(b for _, b in _asks)} MB; every job's resources: --workflow-profile none, or "
+              "python -m tools.job_resources CONFIG", file=sys.stderr)
+
+
 onstart:
     n, minutes = _expected_training_minutes()
     if n:
@@ -253,6 +270,7 @@ rule train_ps_ppo:
         f"logs/{NAME}/train/ps_ppo/{{scenario}}/seed{{seed}}.log",
     benchmark:
         f"{RES}/benchmarks/train/ps_ppo/{{scenario}}/seed{{seed}}.tsv"
+    retries: train_segments()
     threads: PC.threads
     resources:
         runtime=720,

@@ -1,5 +1,6 @@
 """What each rule's jobs ask a SLURM cluster for, read from the pipeline's own dry run through
-``profiles/slurm`` (so the figures are the profile's and the Snakefile's, never written by hand).
+``profiles/slurm`` (so the figures are the profile's and the Snakefile's, never written by hand; the workflow
+profile's compact console is turned off, so every job's resources are printed).
 
 Usage: ``python -m tools.job_resources config/paper.yaml [more configs]``.
 """
@@ -18,7 +19,7 @@ ROOT = Path(__file__).resolve().parents[1]
 def resources(config: str) -> dict[str, dict[str, list[int]]]:
     """rule -> {"runtime": [...], "mem_mb": [...]} of every job a dry run lists."""
     out = subprocess.run([sys.executable, "-m", "snakemake", "-n", "--forceall", "--profile", "profiles/slurm",
-                          "--configfile", config], cwd=ROOT, capture_output=True, text=True, check=True).stdout
+                          "--workflow-profile", "none", "--configfile", config], cwd=ROOT, capture_output=True, text=True, check=True).stdout
     found: dict[str, dict[str, list[int]]] = defaultdict(lambda: defaultdict(list))
     rule = None
     for line in out.splitlines():
