@@ -184,6 +184,8 @@ def fmt(x: float, digits: int = 3) -> str:
 
 
 def endpoint_md(table: pd.DataFrame, paper: bool) -> list[str]:
+    if table.empty and not paper:
+        return ["No run of this arm is stored yet."]
     lines = ["| method | n | f1 mean [95% CI] (IQM) | f2 mean [95% CI] (IQM) | targets found mean [95% CI] (IQM) |",
              "|---|---|---|---|---|"]
     for _, r in table.iterrows():
@@ -202,6 +204,8 @@ def endpoint_md(table: pd.DataFrame, paper: bool) -> list[str]:
 
 
 def comparison_md(table: pd.DataFrame) -> list[str]:
+    if table.empty:
+        return ["No comparison has two paired seeds yet."]
     lines = ["| comparison | endpoint | seeds | mean diff [95% CI] | IQM diff | P(first > second) [95% CI] | "
              "paired wins | permutation p (Holm) | verdict |", "|---|---|---|---|---|---|---|---|---|"]
     for _, r in table.iterrows():
