@@ -35,32 +35,10 @@ import torch  # noqa: E402
 from benchmarl.algorithms import MaddpgConfig  # noqa: E402
 
 from runner.benchmarl_maddpg import RegularisedMaddpgConfig  # noqa: E402
+from runner.benchmarl_method import BenchMARLPolicy  # noqa: E402
 
 FIGURES = ["exploration_rate", "uncertainty", "targets_detected", "team_return", "auv_coverage_min",
            "turn_limit_share"]
-
-
-class BenchMARLPolicy:
-    """A trained BenchMARL policy as an evaluation policy of ours (deterministic)."""
-
-    def __init__(self, experiment):
-        self.policy, self.group = experiment.policy, "auv"
-
-    def reset(self, env, seed=None) -> None:
-        self.env = env
-
-    @torch.no_grad()
-    def act(self, obs: dict) -> dict:
-        from tensordict import TensorDict
-        from torchrl.envs.utils import ExplorationType, set_exploration_type
-
-        names = self.env.possible_agents
-        x = torch.as_tensor(np.stack([obs[a].reshape(-1) for a in names]), dtype=torch.float32)
-        td = TensorDict({self.group: TensorDict({"observation": x}, batch_size=[len(names)])}, batch_size=[])
-        with set_exploration_type(ExplorationType.DETERMINISTIC):
-            out = self.policy(td)
-        a = out[self.group, "action"].numpy().astype(np.float64)
-        return {n: a[i] for i, n in enumerate(names)}
 
 
 class Preset(NamedTuple):
@@ -239,7 +217,7 @@ def main() -> None:
         started = time.perf_counter()
         experiment = train(seed, args.episodes, args.warmup, cfg.max_cycles, tempfile.mkdtemp(), args.preset, high)
         minutes = (time.perf_counter() - started) / 60
-        ep, _ = evaluate_policy(BenchMARLPolicy(experiment), cfg, seeds, {"method": method, "seed": seed})
+        ep, _ = evaluate_policy(BenchMARLPolicy(module=experiment.policy), cfg, seeds, {"method": method, "seed": seed})
         ep["train_min"] = minutes
         episodes.append(ep)
         rows.append({"method": f"{method} seed {seed}", "train_min": round(minutes, 1),
