@@ -11,6 +11,7 @@
 # files are keyed by the run's identity (auv-train --checkpoint-dir), so a run whose config
 # changed starts afresh instead of meeting another run's checkpoint.
 
+import os
 import shlex
 import sys
 from types import SimpleNamespace
@@ -112,14 +113,18 @@ def run_files(kind, name, learners_only=False):
 
 
 def _expected_training_minutes() -> tuple[int, float]:
-    """The config's MADDPG-family training jobs and their summed runtime estimates (minutes,
-    runner/resources.py, which includes its safety factor): what a run's length is made of."""
-    jobs = [SimpleNamespace(method=m, scenario=sc) for m, sc, _ in TRAIN.dataframe.itertuples(index=False)
+    """The config's MADDPG-family training jobs still to run and their summed expected minutes
+    (runner/resources.py, without the scheduler's safety factor): what a run's length is made of."""
+    from runner.resources import expected_train_minutes
+
+    jobs = [(SimpleNamespace(method=m, scenario=sc), s) for m, sc, s in TRAIN.dataframe.itertuples(index=False)
             if m in LEARNERS + VARIANTS]
+    jobs = [(j, s) for j, s in jobs if not os.path.exists(policy_path(j.method, j.scenario, s))]
     if PC.batch_seeds:
-        jobs = list({(j.method, j.scenario): j for j in jobs}.values())
-        return len(jobs), float(sum(train_runtime_min(*_train_configs(j), len(PC.train_seeds)) for j in jobs))
-    return len(jobs), float(sum(train_runtime_min(*_train_configs(j)) for j in jobs))
+        groups = {(j.method, j.scenario): j for j, _ in jobs}
+        return len(groups), float(sum(expected_train_minutes(*_train_configs(j), len(PC.train_seeds))
+                                      for j in groups.values()))
+    return len(jobs), float(sum(expected_train_minutes(*_train_configs(j)) for j, _ in jobs))
 
 
 def _dry_run() -> bool:
@@ -143,9 +148,10 @@ onstart:
     n, minutes = _expected_training_minutes()
     if n:
         cores = max(1, workflow.cores or 1)
-        print(f"auv-search-bench: {n} training jobs of the MADDPG family, estimated at most {minutes / 60:.1f} h of "
-              f"job time (runner/resources.py), about {minutes / 60 / cores:.1f} h on {cores} cores; finished jobs "
-              f"are skipped. A training job's progress: tail -f logs/{NAME}/train/<method>/<scenario>/seed<k>.log",
+        print(f"auv-search-bench: {n} training jobs of the MADDPG family to run, expected to take about "
+              f"{minutes / 60:.1f} h of job time on the machine the estimates were measured on (runner/resources.py), "
+              f"about {minutes / 60 / cores:.1f} h on {cores} cores, plus the evaluations; finished jobs are skipped. "
+              f"A training job's progress: tail -f logs/{NAME}/train/<method>/<scenario>/seed<k>.log",
               file=sys.stderr)
     if PC.progress_minutes > 0:
         from runner.progress import pipeline_jobs, report_periodically

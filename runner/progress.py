@@ -33,12 +33,12 @@ class Job:
 
 def pipeline_jobs(cfg, root: Path = Path(".")) -> list[Job]:
     """The training and evaluation jobs of a pipeline config, with their expected minutes
-    (runner/resources.py for the MADDPG family; PS-PPO and learned plug-ins at the MADDPG
+    (runner/resources.py's expected minutes for the MADDPG family; PS-PPO and learned plug-ins at the MADDPG
     estimate of the same scenario, which their budgets share)."""
     from algorithms.config import METHODS
     from benchmark.config import EnvConfig
     from runner.pipeline_config import learner_configs
-    from runner.resources import train_runtime_min
+    from runner.resources import expected_train_minutes
 
     res, logs = root / "results" / cfg.name, root / "logs" / cfg.name
     scenarios = cfg.all_scenarios()
@@ -49,7 +49,7 @@ def pipeline_jobs(cfg, root: Path = Path(".")) -> list[Job]:
         key = (method, scenario)
         if key not in estimate:
             env = EnvConfig.from_mapping({**scenarios[scenario]["env"], **cfg.variant_env(method)})
-            estimate[key] = float(train_runtime_min(env, learner_configs(cfg.learner_keys(method), base)[0]))
+            estimate[key] = expected_train_minutes(env, learner_configs(cfg.learner_keys(method), base)[0])
         return estimate[key]
 
     jobs: list[Job] = []

@@ -62,8 +62,23 @@ def update_ms(env: EnvConfig, learner: LearnerConfig) -> float:
     return ref["ms"] * (env.n_agents / ref["agents"]) ** 2 * learner.batch_size / ref["batch"]
 
 
-def train_runtime_min(env: EnvConfig, learner: LearnerConfig, seeds: int = 1) -> int:
-    """Minutes to ask for a training job of ``seeds`` seeds (run one after another in time)."""
+STARTUP_EXPECTED_MIN = 0.5  # what a training job's start-up takes on a quiet machine (imports, envs, first episode)
+
+
+def _work_minutes(env: EnvConfig, learner: LearnerConfig, seeds: int) -> float:
+    """Minutes of stepping and updating a training job does on the measured machine."""
     steps = learner.episodes * env.max_cycles
     per_step = STEP_MS * env.n_agents / 6 + update_ms(env, learner) / learner.update_every
-    return int(math.ceil(SAFETY * steps * per_step * seeds / 60_000 + STARTUP_MIN))
+    return steps * per_step * seeds / 60_000
+
+
+def expected_train_minutes(env: EnvConfig, learner: LearnerConfig, seeds: int = 1) -> float:
+    """Minutes a training job of ``seeds`` seeds is expected to take on the measured machine,
+    one job per core: the estimate without the safety factor and start-up allowance a
+    scheduler is asked for (a run's expected length and its progress weights)."""
+    return _work_minutes(env, learner, seeds) + STARTUP_EXPECTED_MIN
+
+
+def train_runtime_min(env: EnvConfig, learner: LearnerConfig, seeds: int = 1) -> int:
+    """Minutes to ask for a training job of ``seeds`` seeds (run one after another in time)."""
+    return int(math.ceil(SAFETY * _work_minutes(env, learner, seeds) + STARTUP_MIN))
