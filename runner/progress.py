@@ -98,12 +98,12 @@ def status_line(jobs: list[Job]) -> str:
 
 
 def report_periodically(jobs: list[Job], minutes: float, stream=sys.stderr) -> threading.Thread:
-    """Print :func:`status_line` every ``minutes`` from a daemon thread (it ends with the run)."""
+    """Print :func:`status_line` now and every ``minutes`` from a daemon thread (it ends with the run)."""
 
-    def loop() -> None:
+    def loop() -> None:  # at once (a resumed run starts part-way), then every `minutes`
         while True:
-            time.sleep(minutes * 60)
             print(status_line(jobs), file=stream, flush=True)
+            time.sleep(minutes * 60)
 
     thread = threading.Thread(target=loop, name="auv-progress", daemon=True)
     thread.start()
