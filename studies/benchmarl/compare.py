@@ -30,7 +30,6 @@ from typing import NamedTuple
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):  # BLAS pools: one thread (torch: --threads)
     os.environ.setdefault(_var, "1")
 
-import numpy as np  # noqa: E402
 import torch  # noqa: E402
 from benchmarl.algorithms import MaddpgConfig  # noqa: E402
 
