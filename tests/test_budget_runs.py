@@ -197,9 +197,9 @@ def test_the_pipeline_computes_only_the_runs_a_carried_report_lacks(tmp_path):
         report / EPISODES_FILE, index=False)
     (report / CONFIG_FILE).write_text(yaml.safe_dump(merged))
     (tmp_path / "row.yaml").write_text(yaml.safe_dump({**overlay, "carry": [str(report)]}))
-    res = subprocess.run([sys.executable, "-m", "snakemake", "-n", "--cores", "2", "--printshellcmds", "--configfile",
-                          "studies/budget/budget.yaml", str(tmp_path / "row.yaml")], cwd=root, capture_output=True, text=True,
-                         timeout=300)
+    res = subprocess.run([sys.executable, "-m", "snakemake", "--workflow-profile", "none", "-n", "--cores", "2",
+                          "--printshellcmds", "--configfile", "studies/budget/budget.yaml", str(tmp_path / "row.yaml")],
+                         cwd=root, capture_output=True, text=True, timeout=300)  # every job's command printed
     assert res.returncode == 0, res.stderr[-2000:]
     stats = dict(line.split() for line in res.stdout.split("Job stats:")[1].split("\n\n")[0].splitlines()[3:])
     assert stats["train_maddpg_family"] == "1" and "evaluate_heuristic" not in stats and "report" not in stats

@@ -35,8 +35,9 @@ from pathlib import Path
 import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
-SLURM = ["--profile", "profiles/slurm", "--slurm-status-command", "squeue", "--slurm-no-account",
-         "--slurm-init-seconds-before-status-checks", "5"]
+# the executor's status lines are read below; the workflow profile's compact console is turned off
+SLURM = ["--profile", "profiles/slurm", "--workflow-profile", "none", "--slurm-status-command", "squeue",
+         "--slurm-no-account", "--slurm-init-seconds-before-status-checks", "5"]
 TABLES = ["summary.csv", "table3_fleet_size.csv", "table4_auv_speed.csv", "table5_sonar_radius.csv",
           "convergence.csv", "aggregate_iqm.csv", "probability_of_improvement.csv", "headline.md"]
 
