@@ -148,9 +148,12 @@ onstart:
     n, minutes = _expected_training_minutes()
     if n:
         cores = max(1, workflow.cores or 1)
+        def _length(m: float) -> str:
+            return "under a minute" if m < 1 else f"{m:.0f} min" if m < 90 else f"{m / 60:.1f} h"
+
         print(f"auv-search-bench: {n} training jobs of the MADDPG family to run, expected to take about "
-              f"{minutes / 60:.1f} h of job time on the machine the estimates were measured on (runner/resources.py), "
-              f"about {minutes / 60 / cores:.1f} h on {cores} cores, plus the evaluations; finished jobs are skipped. "
+              f"{_length(minutes)} of job time on the machine the estimates were measured on (runner/resources.py), "
+              f"about {_length(minutes / cores)} on {cores} cores, plus the evaluations; finished jobs are skipped. "
               f"A training job's progress: tail -f logs/{NAME}/train/<method>/<scenario>/seed<k>.log",
               file=sys.stderr)
     if PC.progress_minutes > 0:
