@@ -134,6 +134,7 @@ class MADDPG:
         if speed.keep_freed_memory:
             keep_freed_memory()
         self.cfg, self.spec = cfg, spec
+        self._reads_obs = self.critic_extra_width() > 0  # fixed: not recomputed at every update
         self.device = resolve_device(speed.device)
         self.n_seeds, n = len(self.seeds), spec.n_agents
         self.groups = g = self.n_seeds * n  # group (s, i): seed s's agent i
@@ -197,7 +198,7 @@ class MADDPG:
     def _critic_extra(self, obs: torch.Tensor) -> torch.Tensor | None:
         """What the critic reads beside its encoder's features, ``(G, B, extra)``, from the
         joint observations ``(G, B, A, *obs)``."""
-        return obs.flatten(2) if self.critic_extra_width() else None
+        return obs.flatten(2) if self._reads_obs else None
 
     def seed_actor(self, k: int = 0) -> BatchedActor:
         """Seed ``k``'s deployed actors (the policy: the actor, or its moving average) as a module

@@ -65,7 +65,8 @@ def aggregate(cfg: PipelineConfig, results: Path) -> tuple[pd.DataFrame, pd.Data
         raise ResultError(f"aggregate has {len(episodes_df)} rows, expected {expected}")
     # mean series over seeds (the per-seed means were taken per job above)
     series_df = pd.concat(series, ignore_index=True).groupby(["method", "scenario", "step"], as_index=False).mean()
-    curves_df = pd.concat(curves, ignore_index=True) if curves else pd.DataFrame(columns=list(CURVE_REQUIRED))
+    curves_df = (pd.concat(curves, ignore_index=True) if curves
+                 else pd.DataFrame(columns=[*CURVE_REQUIRED, "scenario"]))  # no learned method: no curve
     return episodes_df, series_df, curves_df
 
 

@@ -41,8 +41,6 @@ def measured_costs(curves: pd.DataFrame, cfg: PipelineConfig, benchmarks: Path) 
     rows = []
     defaults = LearnerConfig()
     scenarios = cfg.all_scenarios()
-    if curves.empty or "scenario" not in curves:  # nothing was trained (heuristics and plug-ins only)
-        return pd.DataFrame(rows)
     for (method, scenario), g in curves.groupby(["method", "scenario"]):
         steps = EnvConfig.from_mapping(scenarios[scenario]["env"]).max_cycles
         if method in LEARNERS:

@@ -42,7 +42,7 @@ def _algorithm_config(name: str):
 
     classes = {"mappo": algorithms.MappoConfig, "ippo": algorithms.IppoConfig, "masac": algorithms.MasacConfig,
                "isac": algorithms.IsacConfig, "maddpg": algorithms.MaddpgConfig, "iddpg": algorithms.IddpgConfig}
-    if name not in classes or name not in BENCHMARL_ALGORITHMS:
+    if name not in classes:
         raise ValueError(f"benchmarl: one of {list(BENCHMARL_ALGORITHMS)}, got {name!r}")
     return classes[name].get_from_yaml()
 

@@ -504,6 +504,16 @@ def schema_text() -> str:
     return header + yaml.safe_dump(json_schema(), sort_keys=False, width=100)
 
 
+def merge_configs(*layers: Mapping[str, Any]) -> dict[str, Any]:
+    """Snakemake's ``--configfile`` merge: nested mappings key by key, anything else replaced."""
+    out: dict[str, Any] = {}
+    for layer in layers:
+        for key, value in layer.items():
+            out[key] = (merge_configs(out[key], value) if isinstance(value, Mapping) and isinstance(out.get(key), Mapping)
+                        else value)
+    return out
+
+
 def load(path: str | Path, overrides: Mapping[str, Any] | None = None) -> PipelineConfig:
     values = yaml.safe_load(Path(path).read_text()) or {}
     values = copy.deepcopy({**values, **(overrides or {})})

@@ -117,7 +117,7 @@ class TrainingJob:
     options: dict[str, Any] = field(default_factory=dict)
     method: str = "plugin"
     learner: dict[str, Any] = field(default_factory=dict)  # the learners' resolved settings, to match if wanted
-    _recorder: _Recorder | None = field(default=None, repr=False)
+    _recorder: _Recorder = field(init=False, repr=False)
     resumed: bool = field(default=False, init=False)  # an earlier session's steps restored (checkpoint())
 
     def __post_init__(self) -> None:
@@ -147,6 +147,10 @@ class TrainingJob:
         figures = periodic_evaluation(policy, self.env_config, self.validation_episodes)
         self._recorder.evals.append((self._recorder.steps, figures))
         return figures
+
+    def curve(self) -> pd.DataFrame:
+        """The training curve recorded so far (what ``curve.csv`` holds)."""
+        return self._recorder.curve()
 
     def checkpoint(self) -> None:
         """Keep the step count and curve in ``checkpoint_dir`` (call it where you checkpoint)."""
@@ -189,7 +193,7 @@ def train_plugin(name: str, train: str, policy: str, env_cfg: EnvConfig, seed: i
     trained = load_plugin(policy, out_dir)  # what evaluation will load, loaded once here
     if validate_every > 0:
         job.validate(trained)  # the last point of the curve: the policy that is scored
-    curve = job._recorder.curve()
+    curve = job.curve()
     if job.steps_used < env_steps:
         print(f"[train {name} seed {seed}] note: used {job.steps_used} of its {env_steps} environment steps", flush=True)
     write_table(out_dir / "curve.csv", curve)

@@ -90,7 +90,7 @@ def status_line(jobs: list[Job]) -> str:
             done += job.minutes * seen[0] / seen[1]
             running.append(f"{job.label} {seen[0]}/{seen[1]}")
     finished = sum(j.done.exists() for j in jobs)
-    line = (f"auv-search-bench progress: {100 * done / total:.0f}% of the expected job time "
+    line = (f"auv-search-bench progress: {100 * done / total:.0f}% of the expected {total / 60:.1f} h of job time "
             f"({finished} of {len(jobs)} training and evaluation jobs finished)")
     if running:
         line += "; training: " + ", ".join(sorted(set(running))[:6]) + (" ..." if len(set(running)) > 6 else "")
@@ -123,23 +123,14 @@ def main(argv: list[str] | None = None) -> None:
 
 
 def _merged(paths: list[str]):
-    """The config Snakemake runs: config/config.yaml, each file merged over it as ``--configfile``
-    merges (nested mappings key by key, everything else replaced)."""
+    """The config Snakemake runs: config/config.yaml, each file merged over it as ``--configfile`` merges."""
     import yaml
 
-    from runner.pipeline_config import PipelineConfig
-
-    def merge(base: dict, over: dict) -> dict:
-        out = dict(base)
-        for key, value in over.items():
-            out[key] = merge(out[key], value) if isinstance(value, dict) and isinstance(out.get(key), dict) else value
-        return out
+    from runner.pipeline_config import PipelineConfig, merge_configs
 
     default = Path("config/config.yaml")
-    merged: dict = yaml.safe_load(default.read_text()) if default.exists() else {}
-    for path in paths:
-        merged = merge(merged, yaml.safe_load(Path(path).read_text()) or {})
-    return PipelineConfig.from_mapping(merged)
+    layers = [default, *map(Path, paths)] if default.exists() else list(map(Path, paths))
+    return PipelineConfig.from_mapping(merge_configs(*(yaml.safe_load(p.read_text()) or {} for p in layers)))
 
 
 if __name__ == "__main__":

@@ -169,13 +169,7 @@ def test_a_report_that_kept_no_test_episodes_carries_the_curves_and_says_so(tmp_
                                                                                             ("lawnmower", 0)}
 
 
-def _merged(*layers: dict) -> dict:
-    """Snakemake's --configfile merge: nested dicts key by key, anything else replaced."""
-    out: dict = {}
-    for layer in layers:
-        for key, value in layer.items():
-            out[key] = _merged(out[key], value) if isinstance(value, dict) and isinstance(out.get(key), dict) else value
-    return out
+from runner.pipeline_config import merge_configs as _merged  # noqa: E402  (Snakemake's --configfile merge)
 
 
 def test_the_pipeline_computes_only_the_runs_a_carried_report_lacks(tmp_path):

@@ -46,7 +46,7 @@ def test_a_plugin_that_steps_beyond_its_budget_is_stopped(tmp_path):
     job = TrainingJob(EnvConfig(n_agents=2, max_cycles=10), 0, 25, tmp_path, tmp_path / "ckpt")
     with pytest.raises(BudgetSpent, match="25 environment steps"):
         greedy_trainer(job)
-    assert job.steps_used == 25 and job._recorder.curve().episode.tolist() == [0, 1]
+    assert job.steps_used == 25 and job.curve().episode.tolist() == [0, 1]
 
 
 def test_a_learned_plugins_wrong_entry_point_is_one_line(tmp_path):
@@ -90,3 +90,11 @@ def test_benchmarls_mappo_trains_through_the_counted_env_and_is_scored_by_our_ev
     evaluate_main(["--method", "runner.benchmarl_method:BenchMARLPolicy", "--policy", str(tmp_path / "t"), *TINY,
                    "--episodes", "1", "--out", str(tmp_path / "e")])
     assert len(pd.read_csv(tmp_path / "e" / "episodes.csv")) == 1
+
+
+def test_every_benchmarl_name_the_config_accepts_is_an_algorithm_it_can_build():
+    pytest.importorskip("benchmarl")
+    from runner.benchmarl_method import _algorithm_config
+    from runner.methods import BENCHMARL_ALGORITHMS
+
+    assert all(_algorithm_config(name).on_policy() in (True, False) for name in BENCHMARL_ALGORITHMS)

@@ -35,16 +35,9 @@ CONFIGS = [("config/config.yaml",), ("config/tiny.yaml",), ("config/paper.yaml",
 def _merged(paths):
     """The configs as Snakemake merges them (nested dicts key by key, lists replace), without
     config/config.yaml below: each shipped file restates what it must not inherit."""
-    def merge(a, b):
-        out = dict(a)
-        for k, v in b.items():
-            out[k] = merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
-        return out
+    from runner.pipeline_config import merge_configs
 
-    values = {}
-    for path in paths:
-        values = merge(values, yaml.safe_load((ROOT / path).read_text()))
-    return values
+    return merge_configs(*(yaml.safe_load((ROOT / path).read_text()) for path in paths))
 
 
 def test_committed_schema_matches_the_python_configs():

@@ -13,14 +13,14 @@ def test_progress_weights_jobs_by_their_expected_time_and_reads_training_logs(tm
     train, other = tmp_path / "train.csv", tmp_path / "eval.csv"
     log = tmp_path / "train.log"
     jobs = [Job("per_cmaddpg default seed 0", 30.0, train, log), Job("evaluate x", 10.0, other)]
-    assert status_line(jobs).startswith("auv-search-bench progress: 0% of the expected job time (0 of 2")
+    assert status_line(jobs).startswith("auv-search-bench progress: 0% of the expected 0.7 h of job time (0 of 2")
     other.write_text("done")
-    assert "25% of the expected job time (1 of 2" in status_line(jobs)
+    assert "25% of the expected 0.7 h of job time (1 of 2" in status_line(jobs)
     log.write_text("[train per_cmaddpg seed 0] episode 10/40  return 1.0\n[train ...] episode 20/40  return 2.0\n")
     line = status_line(jobs)
-    assert "62% of the expected job time" in line and "training: per_cmaddpg default seed 0 20/40" in line
+    assert "62% of the expected 0.7 h of job time" in line and "training: per_cmaddpg default seed 0 20/40" in line
     train.write_text("done")
-    assert "100% of the expected job time (2 of 2" in status_line(jobs) and "training:" not in status_line(jobs)
+    assert "100% of the expected 0.7 h of job time (2 of 2" in status_line(jobs) and "training:" not in status_line(jobs)
 
 
 def test_a_configs_jobs_carry_their_training_estimates_and_logs():
