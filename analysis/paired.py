@@ -2,9 +2,9 @@
 
 Seed ``s`` of one method is set against seed ``s`` of the other (both scored on the same test
 episodes), so each comparison is a vector of paired differences ``d_s``. For it: the mean and
-IQM, a 95% interval of the mean from the stratified bootstrap (one task, the seeds as runs:
-:func:`analysis.rliable_stats.stratified_bootstrap`), rliable's probability of improvement with
-its interval, the paired share of seeds where the first is higher, and an exact paired
+IQM, a 95% interval of the mean from the stratified bootstrap (one task, the seeds as runs;
+the draws made at once, :func:`resample`), rliable's probability of improvement with its
+interval, the paired share of seeds where the first is higher, and an exact paired
 permutation test (every sign flip of ``d``). :func:`verdict` reads them by the rule a study
 writes before its data (the headline study: studies/headline/PROTOCOL.md, section 7).
 """
@@ -17,7 +17,6 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from rliable import metrics as rly
 
-from analysis.rliable_stats import stratified_bootstrap
 
 BOOTSTRAP_REPS = 10_000
 REPRODUCES, CONTRADICTS, INCONCLUSIVE = "reproduces", "contradicts", "inconclusive"
@@ -45,6 +44,25 @@ def holm(pvalues: list[float]) -> list[float]:
         running = max(running, (m - rank) * pvalues[i])
         adjusted[i] = min(1.0, running)
     return adjusted.tolist()
+
+
+def resample(n: int, reps: int, seed: int | np.random.Generator) -> np.ndarray:
+    """``reps`` bootstrap draws of ``n`` runs with replacement, one row each: rliable's stratified
+    bootstrap for one task (the seeds as runs), drawn at once instead of a resample at a time."""
+    return np.random.default_rng(seed).integers(0, n, size=(reps, n))
+
+
+def improvement(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """rliable's probability of improvement ``P(X > Y)`` (ties half, the Mann-Whitney U over
+    ``n * m``) of each row of ``x`` over the same row of ``y``."""
+    x, y = np.atleast_2d(x)[:, :, None], np.atleast_2d(y)[:, None, :]
+    return ((x > y) + 0.5 * (x == y)).mean(axis=(1, 2))
+
+
+def percentile_interval(values: np.ndarray, level: float = 0.95) -> tuple[float, float]:
+    half = (1 - level) / 2 * 100
+    lo, hi = np.percentile(values, [half, 100 - half])
+    return float(lo), float(hi)
 
 
 @dataclass(frozen=True)
@@ -77,11 +95,18 @@ def compare(first: str, second: str, metric: str, a: np.ndarray, b: np.ndarray, 
     sign = -1.0 if lower_is_better else 1.0
     x, y = sign * a, sign * b
     d = x - y
-    lo, hi = stratified_bootstrap(rly.aggregate_mean, d[:, None], reps=reps)
-    pi_lo, pi_hi = stratified_bootstrap(rly.probability_of_improvement, x[:, None], y[:, None], reps=reps)
+    lo, hi = percentile_interval(d[resample(len(d), reps, seed=0)].mean(axis=1))
+    rng = np.random.default_rng(1)
+    pi_lo, pi_hi = percentile_interval(improvement(x[resample(len(x), reps, rng)], y[resample(len(y), reps, rng)]))
     return Comparison(first, second, metric, len(d), float(d.mean()), float(rly.aggregate_iqm(d[:, None])),
                       lo, hi, float(rly.probability_of_improvement(x[:, None], y[:, None])), pi_lo, pi_hi,
                       float(np.mean(np.where(d > 0, 1.0, np.where(d == 0, 0.5, 0.0)))), permutation_p(d))
+
+
+def mirror(c: Comparison) -> Comparison:
+    """The same comparison read from the other side (second against first)."""
+    return Comparison(c.second, c.first, c.metric, c.seeds, -c.mean, -c.iqm, -c.high, -c.low, 1 - c.p_improvement,
+                      1 - c.p_improvement_high, 1 - c.p_improvement_low, 1 - c.paired_wins, c.p_permutation)
 
 
 def verdict(c: Comparison, delta: float, alpha: float = 0.05) -> str:

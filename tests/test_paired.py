@@ -55,3 +55,23 @@ def test_a_claim_of_several_comparisons_needs_all_of_them():
 def test_unpaired_values_are_refused():
     with pytest.raises(ValueError, match="one value per seed"):
         compare("a", "b", "exploration_rate", np.ones(3), np.ones(4))
+
+
+def test_the_drawn_at_once_improvement_is_rliables():
+    from rliable import metrics as rly
+
+    from analysis.paired import improvement
+
+    rng = np.random.default_rng(4)
+    for x, y in [(rng.normal(size=10), rng.normal(size=10)), (np.array([1.0, 2, 2, 3]), np.array([2.0, 2, 1, 5]))]:
+        assert improvement(x, y)[0] == pytest.approx(rly.probability_of_improvement(x[:, None], y[:, None]))
+
+
+def test_the_mean_interval_is_a_percentile_bootstrap_over_seeds():
+    from analysis.paired import percentile_interval, resample
+
+    d = np.arange(10, dtype=float)
+    draws = resample(10, 5000, seed=0)
+    assert draws.shape == (5000, 10) and draws.min() == 0 and draws.max() == 9
+    lo, hi = percentile_interval(d[draws].mean(axis=1))
+    assert lo < d.mean() < hi and hi - lo == pytest.approx(2 * 1.96 * d.std() / np.sqrt(10), rel=0.1)

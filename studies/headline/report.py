@@ -26,7 +26,7 @@ import pandas as pd  # noqa: E402
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parents[1]))
 from analysis.rliable_stats import stratified_bootstrap  # noqa: E402
-from analysis.paired import all_of, compare, holm, verdict  # noqa: E402
+from analysis.paired import REPRODUCES, Comparison, all_of, compare, holm, mirror, verdict  # noqa: E402
 from analysis.stats import bootstrap_ci, iqm  # noqa: E402
 from runner.files import atomic_write_bytes, write_table  # noqa: E402
 from studies.headline.run import HEURISTICS, LEARNERS, held  # noqa: E402
@@ -35,6 +35,7 @@ METRICS = {"exploration_rate": False, "uncertainty": True, "targets_detected": F
 LABEL = {"exploration_rate": "f1", "uncertainty": "f2", "targets_detected": "targets found"}
 DELTA = {"exploration_rate": 0.03, "uncertainty": 2.0, "targets_detected": 0.3}  # PROTOCOL.md section 7
 SEEDS = 10
+REPS = 10_000  # bootstrap resamples (PROTOCOL.md section 6)
 PAPER = {"method": "per_cmaddpg (paper)", "exploration_rate": 0.8932, "uncertainty": 39.0417, "targets_detected": 6.0}
 COMPARISONS = [  # (family, first, second)
     ("C1 PER effect, CNN", "per_cmaddpg", "cmaddpg"),
@@ -44,6 +45,12 @@ COMPARISONS = [  # (family, first, second)
     ("C4 PER-CMADDPG best", "per_cmaddpg", "cmaddpg"),
     ("C4 PER-CMADDPG best", "per_cmaddpg", "per_maddpg"),
 ]
+ARM_B_SEEDS = 5
+ARM_B_COMPARISONS = [("B the paper's text", "per_cmaddpg", "maddpg")]
+CONTROL = ("C0 rounding control", "per_cmaddpg_grouped", "per_cmaddpg")  # arm C against arm A's PER-CMADDPG
+BESIDE = [*[("beside: against a heuristic", m, h) for m in (*LEARNERS, "ps_ppo") for h in ("lawnmower", "formation")],
+          ("beside: PS-PPO", "ps_ppo", "per_cmaddpg")]
+NOISE_FLOOR = "inconclusive (rounding moves f1 by as much)"
 EPISODE_COLUMNS = ["config", "method", "seed", "policy", "episode", "eval_seed", "exploration_rate", "uncertainty",
                    "targets_detected", "detected_cells", "true_coverage", "auv_coverage_min", "collisions",
                    "boundary_hits"]
@@ -113,23 +120,31 @@ def summary_rows(main: pd.DataFrame, paper_text: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=["method", "scenario", "metric", "mean", "ci_low", "ci_high", "iqm", "n"])
 
 
-def comparisons(seeds: pd.DataFrame, config: str = "headline", policy: str = "final") -> pd.DataFrame:
+def paired(seeds: pd.DataFrame, pairs: list[tuple[str, str, str]], config: str, need: int, rule: bool,
+           policy: str = "final") -> pd.DataFrame:
+    """Each pair's comparison on every endpoint, paired by seed. A heuristic's side is its mean
+    over the same test episodes, the same value for every seed of the other side. ``rule``: the
+    verdict of PROTOCOL.md section 7 once ``need`` seeds are in; otherwise the row says why not."""
     s = seeds[(seeds.config == config) & (seeds.policy == policy)]
     rows = []
-    for family, first, second in COMPARISONS:
+    for family, first, second in pairs:
         a, b = s[s.method == first].set_index("seed"), s[s.method == second].set_index("seed")
+        if second in HEURISTICS and len(b):
+            b = pd.DataFrame([b.iloc[0]] * len(a), index=a.index)
         common = sorted(set(a.index) & set(b.index))
         if len(common) < 2:
             continue
         for metric, lower in METRICS.items():
             c = compare(first, second, metric, a.loc[common, metric].to_numpy(), b.loc[common, metric].to_numpy(),
-                        lower)
-            whole = len(common) >= SEEDS
-            rows.append({"family": family, **c.row(),
-                         "verdict": verdict(c, DELTA[metric]) if whole else f"interim, {len(common)} of {SEEDS} seeds",
-                         "primary": metric == "exploration_rate"})
+                        lower, reps=REPS)
+            whole = len(common) >= need
+            if not whole:
+                reading = f"interim, {len(common)} of {need} seeds"
+            else:
+                reading = verdict(c, DELTA[metric]) if rule else f"{len(common)} seeds, no verdict"
+            rows.append({"family": family, **c.row(), "verdict": reading, "primary": metric == "exploration_rate"})
     out = pd.DataFrame(rows)
-    if len(out):
+    if len(out) and rule:
         out["p_holm"] = np.nan
         for metric in METRICS:  # the four families of the primary and of each secondary endpoint
             idx = out.index[out.metric == metric]
@@ -137,8 +152,40 @@ def comparisons(seeds: pd.DataFrame, config: str = "headline", policy: str = "fi
     return out
 
 
-def claim_verdicts(table: pd.DataFrame) -> dict[str, str]:
-    """Each family's verdict on the primary endpoint (C4: all three of its comparisons)."""
+def comparisons(seeds: pd.DataFrame, config: str = "headline", policy: str = "final") -> pd.DataFrame:
+    """The pre-registered comparisons C1-C4 (PROTOCOL.md section 6), with their verdicts."""
+    return paired(seeds, COMPARISONS, config, SEEDS, rule=True, policy=policy)
+
+
+def rounding_control(seeds: pd.DataFrame, episodes: pd.DataFrame) -> tuple[pd.DataFrame, str]:
+    """Arm C against arm A's PER-CMADDPG, and what it says (PROTOCOL.md section 7 and its
+    amendment): ``not run``, interim, ``void`` (bit-identical test episodes), ``noise floor``
+    (rounding alone moves f1 as much as the rule counts) or ``below the rule``."""
+    table = paired(seeds, [CONTROL], "headline", SEEDS, rule=True)
+    _, control, arm_a = CONTROL
+    c_seeds = set(seeds[(seeds.config == "headline") & (seeds.method == control)].seed)
+    if not c_seeds:
+        return table, "not run"
+    if len(c_seeds) < SEEDS:
+        return table, f"interim, {len(c_seeds)} of {SEEDS} seeds"
+    metrics = list(METRICS)
+    e = episodes[(episodes.config == "headline") & (episodes.policy == "final") & episodes.seed.isin(c_seeds)]
+    x = e[e.method == control].sort_values(["seed", "episode"])[metrics].to_numpy()
+    y = e[e.method == arm_a].sort_values(["seed", "episode"])[metrics].to_numpy()
+    if x.shape == y.shape and np.array_equal(x, y):
+        return table, "void"
+    row = table[table.primary].iloc[0]
+    c = Comparison(**{f: row[f] for f in Comparison.__dataclass_fields__})
+    delta = DELTA["exploration_rate"]
+    either_way = REPRODUCES in (verdict(c, delta), verdict(mirror(c), delta))
+    beyond = c.low > delta or c.high < -delta
+    return table, ("noise floor" if either_way or beyond else "below the rule")
+
+
+def claim_verdicts(table: pd.DataFrame, noise_floor: bool = False) -> dict[str, str]:
+    """Each family's verdict on the primary endpoint (C4: all three of its comparisons); where
+    the rounding control moved f1 as much as the rule counts, every verdict is inconclusive,
+    with the rule's own reading beside."""
     out: dict[str, str] = {}
     if not len(table):
         return out
@@ -148,7 +195,8 @@ def claim_verdicts(table: pd.DataFrame) -> dict[str, str]:
         if any(v.startswith("interim") for v in verdicts):
             out[family] = verdicts[0]
         else:
-            out[family] = all_of(verdicts) if len(verdicts) > 1 else verdicts[0]
+            rule = all_of(verdicts) if len(verdicts) > 1 else verdicts[0]
+            out[family] = f"{NOISE_FLOOR}; the rule alone: {rule}" if noise_floor else rule
     return out
 
 
@@ -175,7 +223,7 @@ def figure5(curves: pd.DataFrame, levels: pd.DataFrame, path: Path) -> None:
     ax.legend(fontsize=7, loc="lower right", ncol=2)
     fig.tight_layout()
     for ext in ("png", "pdf"):
-        fig.savefig(path.with_suffix(f".{ext}"), dpi=130)
+        fig.savefig(path.with_suffix(f".{ext}"), dpi=130, metadata={"CreationDate": None} if ext == "pdf" else None)
     plt.close(fig)
 
 
@@ -213,7 +261,36 @@ def comparison_md(table: pd.DataFrame) -> list[str]:
         lines.append(f"| {r.family}: {r['first']} - {r['second']} | {LABEL[r.metric]}{'' if r.primary else ' (secondary)'} "
                      f"| {r.seeds} | {fmt(r['mean'], d)} [{fmt(r.low, d)}, {fmt(r.high, d)}] | {fmt(r.iqm, d)} | "
                      f"{fmt(r.p_improvement, 2)} [{fmt(r.p_improvement_low, 2)}, {fmt(r.p_improvement_high, 2)}] | "
-                     f"{fmt(r.paired_wins, 2)} | {fmt(r.p_permutation, 4)} ({fmt(r.p_holm, 4)}) | {r.verdict} |")
+                     f"{fmt(r.paired_wins, 2)} | {fmt(r.p_permutation, 4)}{holm_cell(r)} | "
+                     f"{r.verdict} |")
+    return lines
+
+
+def holm_cell(r: pd.Series) -> str:
+    """`` (p_holm)`` where the row belongs to a family the protocol corrects, else nothing."""
+    p = r.get("p_holm", np.nan)
+    return "" if p is None or np.isnan(p) else f" ({fmt(p, 4)})"
+
+
+def rounding_md(table: pd.DataFrame, status: str, main: pd.DataFrame) -> list[str]:
+    """Arm C's section: what the control says, and which of the main comparisons are smaller
+    than what rounding alone moved f1."""
+    text = {"not run": "No run of arm C is stored yet; it runs last (PROTOCOL.md section 4).",
+            "void": "Void: every test episode of arm C equals arm A's bit for bit, so the two kernels round alike "
+                    "on this CPU and the control measures nothing.",
+            "noise floor": "Rounding alone moves f1 as much as the rule counts (PROTOCOL.md section 7 and its "
+                           f"amendment): every verdict above reads \"{NOISE_FLOOR}\".",
+            "below the rule": "Rounding alone moves f1 less than the rule counts: the verdicts stand."}
+    lines = [text.get(status, f"{status.capitalize()}: no reading yet."), ""]
+    if len(table):
+        lines += comparison_md(table) + [""]
+        row = table[table.primary].iloc[0]
+        reach = max(abs(row.low), abs(row.high))
+        smaller = ([f"{r.family}: {r.first} - {r.second}" for r in main[main.primary].itertuples()
+                    if abs(r.mean) < reach] if len(main) else [])
+        lines += [f"Rounding alone moved the mean f1 by {fmt(row['mean'])} (95% interval {fmt(row.low)} to "
+                  f"{fmt(row.high)}); main comparisons whose mean difference is inside +-{fmt(reach)}: "
+                  + (", ".join(smaller) if smaller else "none") + ".", ""]
     return lines
 
 
@@ -241,8 +318,14 @@ def main(argv: list[str] | None = None) -> None:
                                                  paper_final.assign(config="headline_paper_text", policy="final")]))
     write_table(out / "summary.csv", summary_rows(main_final, paper_final))
     table = comparisons(seeds)
-    write_table(out / "comparisons.csv", table)
-    claims = claim_verdicts(table)
+    control, control_status = rounding_control(seeds, episodes)
+    arm_b = paired(seeds, ARM_B_COMPARISONS, "headline_paper_text", ARM_B_SEEDS, rule=False)
+    beside = paired(seeds, BESIDE, "headline", SEEDS, rule=False)
+    write_table(out / "comparisons.csv", pd.concat([t.assign(config=c) for t, c in
+                                                   ((table, "headline"), (control, "headline"),
+                                                    (arm_b, "headline_paper_text"), (beside, "headline"))
+                                                   if len(t)] or [pd.DataFrame()]))
+    claims = claim_verdicts(table, noise_floor=control_status == "noise floor")
     levels = main_final[main_final.method.isin(HEURISTICS)]
     figure5(curves, levels, out / "fig5_validation_curves")
 
@@ -271,9 +354,16 @@ def main(argv: list[str] | None = None) -> None:
               "test-episode levels. The paper's Figure 5 reports convergence at 400 (PER-CMADDPG), 690 (CMADDPG) and "
               "750 (MADDPG) of 1000 episodes; this study's budget is 200.", ""]
     lines += ["## Best-on-validation policies (reported, never decided on)", ""] + endpoint_md(main_best, False) + [""]
+    lines += ["## Beside the learners (paired by seed, no verdicts)", ""]
+    lines += (comparison_md(beside[beside.primary]) if len(beside) else ["No learner run is stored yet."]) + [""]
+    lines += ["Each learner's seeds against a heuristic's mean over the same 20 test episodes, and PS-PPO against "
+              "PER-CMADDPG seed by seed; f1 only here (every endpoint in `comparisons.csv`).", ""]
     lines += ["## Arm B: the paper's text (5 seeds, descriptive, no verdict)", ""] + endpoint_md(paper_final, False)
     lines += ["", "Arm B sets every departure of PROTOCOL.md section 1 back to the paper's value except the budget "
               "(an update every 5 steps, as arm A).", ""]
+    if len(arm_b):
+        lines += comparison_md(arm_b) + [""]
+    lines += ["## Arm C: the rounding control", ""] + rounding_md(control, control_status, table)
     missing = runs[~runs.stored]
     lines += ["## Runs", "", f"Stored: {len(stored)}; still to run: {len(missing)}"
               + (f" (next: {', '.join(f'{r.config} {r.method} {r.seed}' for r in missing.head(6).itertuples())})"

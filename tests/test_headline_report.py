@@ -1,0 +1,108 @@
+"""The headline study's report (studies/headline/report.py) on a synthetic store: the verdicts
+follow PROTOCOL.md section 7, the rounding control is read as its amendment fixes, and the
+descriptive comparisons carry no verdict."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from studies.headline import report
+from studies.headline.run import protocol_queue, store_run
+
+EPISODES = 20
+
+
+def _store(tmp_path, f1, control=None):
+    """A store holding every run of the protocol; ``f1(config, method, seed)`` sets a run's mean
+    f1 and ``control(seed)`` arm C's (None: arm C's episodes are arm A's PER-CMADDPG's)."""
+    tree, store = tmp_path / "tree", tmp_path / "store"
+    noise = np.random.default_rng(0).normal(0, 0.01, EPISODES)
+    for run in protocol_queue():
+        if run.method == "per_cmaddpg_grouped":
+            level = f1(run.name, "per_cmaddpg", run.seed) if control is None else control(run.seed)
+        else:
+            level = f1(run.name, run.method, run.seed)
+        for name, rel in run.files().items():
+            path = tree / rel
+            path.parent.mkdir(parents=True, exist_ok=True)
+            if name.endswith("provenance.json"):
+                path.write_text(json.dumps({"git_commit": "abc", "numerics": {"cpu_model": "AMD EPYC",
+                                                                              "torch_cpu_capability": "AVX512"},
+                                            "resumed_on_other_cpu": False}))
+            elif name.endswith(".tsv"):
+                path.write_text("s\th:m:s\n2130.5\t0:35:30\n")
+            elif name.endswith("episodes.csv"):
+                f = np.round(level + noise, 6)
+                pd.DataFrame({"seed": run.seed, "episode": range(EPISODES), "eval_seed": 1_000_000 + np.arange(EPISODES),
+                              "exploration_rate": f, "uncertainty": 100 * (1 - f), "targets_detected": 6 * f}
+                             ).to_csv(path, index=False)
+            elif name == "curve.csv":
+                pd.DataFrame({"seed": run.seed, "episode": [9, 19], "team_return": [0.0, 1.0],
+                              "eval_exploration_rate": [level - 0.1, level]}).to_csv(path, index=False)
+            else:
+                path.write_text("log\n")
+        store_run(tree, store, run)
+    return store
+
+
+def _flat(config, method, seed):
+    """Every learner alike, up to a seed's own offset; heuristics at fixed levels."""
+    return {"lawnmower": 0.66, "greedy": 0.66, "formation": 0.89, "random": 0.46}.get(method, 0.8 + 0.01 * seed)
+
+
+def _per_cmaddpg_wins(config, method, seed):
+    return _flat(config, method, seed) + (0.1 if method == "per_cmaddpg" else 0.0)
+
+
+@pytest.fixture(autouse=True)
+def _few_resamples(monkeypatch):
+    monkeypatch.setattr(report, "REPS", 300)
+
+
+def _report(tmp_path, f1, control=None):
+    store, out = _store(tmp_path, f1, control), tmp_path / "report"
+    report.main(["--store", str(store), "--out", str(out)])
+    return (out / "report.md").read_text(), pd.read_csv(out / "comparisons.csv")
+
+
+def test_a_clear_win_reproduces_every_claim_and_a_void_control_leaves_it_standing(tmp_path):
+    text, table = _report(tmp_path, _per_cmaddpg_wins)
+    primary = table[(table.family.str.startswith("C")) & (table.family != "C0 rounding control") & table.primary]
+    c1 = primary[primary.family == "C1 PER effect, CNN"].iloc[0]
+    assert c1.verdict == "reproduces" and c1["mean"] == pytest.approx(0.1)
+    assert "**C4 PER-CMADDPG best**: reproduces" in text
+    assert "**C3 CNN effect**: contradicts" in text  # no difference at all: the interval inside +-delta
+    assert "Void: every test episode of arm C equals arm A's" in text
+    assert report.NOISE_FLOOR not in text
+
+
+def test_a_control_that_moves_f1_by_the_rule_makes_every_verdict_inconclusive(tmp_path):
+    text, table = _report(tmp_path, _per_cmaddpg_wins, control=lambda seed: 0.9 + 0.01 * seed - 0.05)
+    control = table[(table.family == "C0 rounding control") & table.primary].iloc[0]
+    assert control["mean"] == pytest.approx(-0.05)  # the control below arm A: read the other way round
+    assert f"**C4 PER-CMADDPG best**: {report.NOISE_FLOOR}; the rule alone: reproduces" in text
+    assert "Rounding alone moves f1 as much as the rule counts" in text
+
+
+def test_a_control_inside_delta_lets_the_verdicts_stand_and_says_which_effects_are_within_its_reach(tmp_path):
+    wiggle = np.random.default_rng(3).normal(0, 0.003, 10)
+    text, _ = _report(tmp_path, _per_cmaddpg_wins, control=lambda seed: 0.9 + 0.01 * seed + wiggle[seed])
+    assert "Rounding alone moves f1 less than the rule counts: the verdicts stand." in text
+    assert "**C4 PER-CMADDPG best**: reproduces" in text
+    reach = text.split("main comparisons whose mean difference is inside")[1].split("\n")[0]
+    assert "C3 CNN effect" in reach and "C1 PER effect" not in reach
+
+
+def test_the_descriptive_comparisons_carry_no_verdict(tmp_path):
+    _, table = _report(tmp_path, _flat)
+    beside = table[table.family.str.startswith("beside")]
+    assert set(beside["second"]) == {"lawnmower", "formation", "per_cmaddpg"}
+    assert (beside.verdict == "10 seeds, no verdict").all()
+    formation = beside[(beside["first"] == "maddpg") & (beside["second"] == "formation") & beside.primary].iloc[0]
+    assert formation["mean"] == pytest.approx(np.mean(0.8 + 0.01 * np.arange(10)) - 0.89)
+    arm_b = table[table.family == "B the paper's text"]
+    assert len(arm_b) == 3 and (arm_b.verdict == "5 seeds, no verdict").all()
