@@ -14,6 +14,7 @@
 import os
 import shlex
 import sys
+from pathlib import Path
 from types import SimpleNamespace
 
 import pandas as pd
@@ -112,14 +113,24 @@ def run_files(kind, name, learners_only=False):
             if not learners_only or m in LEARNERS]
 
 
-def _expected_training_minutes() -> tuple[int, float]:
-    """The config's MADDPG-family training jobs still to run and their summed expected minutes
+def _dag_outputs() -> set[str] | None:
+    """Every output file of the jobs this run was asked for (its targets and what they need), so
+    that a run of one target reports on that target alone; None where Snakemake does not say."""
+    try:
+        return {str(Path(f)) for job in workflow.dag.jobs for f in job.output}
+    except AttributeError:
+        return None
+
+
+def _expected_training_minutes(outputs: set[str] | None) -> tuple[int, float]:
+    """The run's MADDPG-family training jobs still to run and their summed expected minutes
     (runner/resources.py, without the scheduler's safety factor): what a run's length is made of."""
     from runner.resources import expected_train_minutes
 
     jobs = [(SimpleNamespace(method=m, scenario=sc), s) for m, sc, s in TRAIN.dataframe.itertuples(index=False)
             if m in LEARNERS + VARIANTS]
-    jobs = [(j, s) for j, s in jobs if not os.path.exists(policy_path(j.method, j.scenario, s))]
+    jobs = [(j, s) for j, s in jobs if not os.path.exists(policy_path(j.method, j.scenario, s))
+            and (outputs is None or str(Path(policy_path(j.method, j.scenario, s))) in outputs)]
     if PC.batch_seeds:
         groups = {(j.method, j.scenario): j for j, _ in jobs}
         return len(groups), float(sum(expected_train_minutes(*_train_configs(j), len(PC.train_seeds))
@@ -145,7 +156,8 @@ if _dry_run() and TRAIN.dataframe.size:
 
 
 onstart:
-    n, minutes = _expected_training_minutes()
+    _outputs = _dag_outputs()
+    n, minutes = _expected_training_minutes(_outputs)
     if n:
         cores = max(1, workflow.cores or 1)
         def _length(m: float) -> str:
@@ -159,7 +171,8 @@ onstart:
     if PC.progress_minutes > 0:
         from runner.progress import pipeline_jobs, report_periodically
 
-        report_periodically(pipeline_jobs(PC), PC.progress_minutes)
+        report_periodically([j for j in pipeline_jobs(PC) if _outputs is None or str(j.done) in _outputs],
+                            PC.progress_minutes)
         print(f"auv-search-bench: a progress line every {PC.progress_minutes:g} min (progress_minutes), weighted by "
               "the jobs' expected time; Ctrl-C stops the run and its jobs, and the same command resumes it",
               file=sys.stderr)
