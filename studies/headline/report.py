@@ -202,7 +202,7 @@ def claim_verdicts(table: pd.DataFrame, noise_floor: bool = False) -> dict[str, 
 
 def figure5(curves: pd.DataFrame, levels: pd.DataFrame, path: Path) -> None:
     """Validation f1 against training episodes: mean and 95% band over seeds, heuristics beside."""
-    fig, ax = plt.subplots(figsize=(7, 4.2))
+    fig, ax = plt.subplots(figsize=(7, 5))
     if len(curves):
         c = curves[(curves.config == "headline") & curves.eval_exploration_rate.notna()]
         for method, g in c.groupby("method", sort=False):
@@ -215,12 +215,12 @@ def figure5(curves: pd.DataFrame, levels: pd.DataFrame, path: Path) -> None:
             ax.plot(mean.index + 1, mean.values, label=f"{method} ({n} seed{'s' if n != 1 else ''})")
             ax.fill_between(mean.index + 1, band[0].values, band[1].values, alpha=0.2)
     for k, (_, row) in enumerate(levels.iterrows()):  # the heuristics' test-episode levels, for reference
-        ax.axhline(row.exploration_rate_mean, ls=("--", "-.", ":", (0, (1, 3)))[k % 4], lw=1, color="grey",
-                   label=f"{row.method} (test episodes)")
+        ax.axhline(row.exploration_rate_mean, ls=("--", "-.", ":", (0, (5, 2, 1, 2, 1, 2)))[k % 4], lw=1.2,
+                   color=("0.25", "0.45", "0.6", "0.35")[k % 4], label=f"{row.method} (test episodes)")
     ax.set_xlabel("training episode")
     ax.set_ylabel("f1, noise-free, 10 validation episodes")
     ax.set_title("Figure 5: validation f1 over training (auv_search_v2, mean and 95% band over seeds)", fontsize=9)
-    ax.legend(fontsize=7, loc="lower right", ncol=2)
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=3, frameon=False)
     fig.tight_layout()
     for ext in ("png", "pdf"):
         fig.savefig(path.with_suffix(f".{ext}"), dpi=130, metadata={"CreationDate": None} if ext == "pdf" else None)
