@@ -832,15 +832,14 @@ def test_a_config_of_heuristics_and_plug_ins_only_runs_to_a_report(tmp_path):
 def test_a_run_of_one_target_reports_on_that_target_alone():
     """The start line and the progress lines count the jobs the targets need, not the whole config."""
     name = "progress_probe"
-    target = f"results/{name}/eval/method~maddpg/scenario~default/seed~0/episodes.csv"
+    target = f"results/{name}/eval/method~greedy/scenario~default/seed~0/episodes.csv"
     try:
         res = _snakemake("--cores", "1", "--configfile", "config/tiny.yaml", "--config", f"name={name}",
                          "--", target)
         assert res.returncode == 0, res.stderr[-3000:]
         out = res.stdout + res.stderr
-        assert "auv-search-bench: 1 training jobs of the MADDPG family to run" in out
-        # one training job trains both seeds (batch_seeds): two curves, and the one evaluation asked for
-        assert "(0 of 3 training and evaluation jobs finished)" in out
+        assert "(0 of 1 training and evaluation jobs finished)" in out  # the whole config has 40-odd
+        assert "training jobs of the MADDPG family to run" not in out  # the config's are not this run's
     finally:
         for folder in ("results", "logs", "checkpoints", "reports"):
             subprocess.run(["rm", "-rf", str(ROOT / folder / name)])
