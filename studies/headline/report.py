@@ -281,7 +281,9 @@ def rounding_md(table: pd.DataFrame, status: str, main: pd.DataFrame) -> list[st
             "noise floor": "Rounding alone moves f1 as much as the rule counts (PROTOCOL.md section 7 and its "
                            f"amendment): every verdict above reads \"{NOISE_FLOOR}\".",
             "below the rule": "Rounding alone moves f1 less than the rule counts: the verdicts stand."}
-    lines = [text.get(status, f"{status.capitalize()}: no reading yet."), ""]
+    lines = [text.get(status, f"{status.capitalize()}: no reading yet."), "",
+             "How the control is read was fixed by the protocol's second amendment (2026-12-21), made with 10 of "
+             "the 76 runs stored (the heuristics and seeds 0-1 of arm A's first learners) and none of arm C's.", ""]
     if len(table):
         lines += comparison_md(table) + [""]
         row = table[table.primary].iloc[0]
