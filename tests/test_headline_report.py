@@ -37,9 +37,9 @@ def _store(tmp_path, f1, control=None):
                 path.write_text("s\th:m:s\n2130.5\t0:35:30\n")
             elif name.endswith("episodes.csv"):
                 f = np.round(level + noise, 6)
-                pd.DataFrame({"seed": run.seed, "episode": range(EPISODES), "eval_seed": 1_000_000 + np.arange(EPISODES),
-                              "exploration_rate": f, "uncertainty": 100 * (1 - f), "targets_detected": 6 * f}
-                             ).to_csv(path, index=False)
+                pd.DataFrame({"seed": run.seed, "episode": range(EPISODES),
+                              "eval_seed": 1_000_000 + np.arange(EPISODES), "exploration_rate": f,
+                              "uncertainty": 100 * (1 - f), "targets_detected": 6 * f}).to_csv(path, index=False)
             elif name == "curve.csv":
                 pd.DataFrame({"seed": run.seed, "episode": [9, 19], "team_return": [0.0, 1.0],
                               "eval_exploration_rate": [level - 0.1, level]}).to_csv(path, index=False)

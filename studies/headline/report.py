@@ -283,8 +283,8 @@ def rounding_md(table: pd.DataFrame, status: str, main: pd.DataFrame) -> list[st
             "below the rule": "Rounding alone moves f1 less than the rule counts: the verdicts stand."}
     lines = [text.get(status, f"{status.capitalize()}: no reading yet."), "",
              "How the control is read was fixed by the protocol's second amendment (2026-12-21), made with 10 of "
-             "the 76 runs stored (the four heuristics, seed 0 of arm A's five learned methods, MADDPG's seed 1) and none of "
-             "arm C's.", ""]
+             "the 76 runs stored (the four heuristics, seed 0 of arm A's five learned methods, MADDPG's seed 1) "
+             "and none of arm C's.", ""]
     if len(table):
         lines += comparison_md(table) + [""]
         row = table[table.primary].iloc[0]
