@@ -161,11 +161,12 @@ onstart:
     if n:
         cores = max(1, workflow.cores or 1)
         def _length(m: float) -> str:
-            return "under a minute" if m < 1 else f"{m:.0f} min" if m < 90 else f"{m / 60:.1f} h"
+            return "under a minute" if m < 1 else f"about {m:.0f} min" if m < 90 else f"about {m / 60:.1f} h"
 
-        print(f"auv-search-bench: {n} training jobs of the MADDPG family to run, expected to take about "
-              f"{_length(minutes)} of job time on the machine the estimates were measured on (runner/resources.py), "
-              f"about {_length(minutes / cores)} on {cores} cores, plus the evaluations; finished jobs are skipped. "
+        print(f"auv-search-bench: {n} training job{'s' if n != 1 else ''} of the MADDPG family to run, expected to "
+              f"take {_length(minutes)} of job time on the machine the estimates were measured on "
+              f"(runner/resources.py), {_length(minutes / cores)} on {cores} core{'s' if cores != 1 else ''}, "
+              "plus the evaluations; finished jobs are skipped. "
               f"A training job's progress: tail -f logs/{NAME}/train/<method>/<scenario>/seed<k>.log",
               file=sys.stderr)
     if PC.progress_minutes > 0:
@@ -176,13 +177,18 @@ onstart:
         print(f"auv-search-bench: a progress line every {PC.progress_minutes:g} min (progress_minutes), weighted by "
               "the jobs' expected time; Ctrl-C stops the run and its jobs, and the same command resumes it",
               file=sys.stderr)
-    if LEARNED_PLUGINS:
-        print(f"auv-search-bench: and {len(LEARNED_PLUGINS) * len(PC.train_seeds)} training jobs of learned plug-ins "
-              f"({', '.join(LEARNED_PLUGINS)}), whose length the suite cannot estimate", file=sys.stderr)
+    plugin_jobs = [(p, s) for p in LEARNED_PLUGINS for s in PC.train_seeds
+                   if not os.path.exists(policy_path(p, "default", s))
+                   and (_outputs is None or str(Path(policy_path(p, "default", s))) in _outputs)]
+    if plugin_jobs:
+        names = ", ".join(dict.fromkeys(p for p, _ in plugin_jobs))
+        print(f"auv-search-bench: and {len(plugin_jobs)} training job{'s' if len(plugin_jobs) != 1 else ''} of "
+              f"learned plug-ins ({names}), whose length the suite cannot estimate", file=sys.stderr)
 
 
 onsuccess:
-    if not PC.carry:
+    _outputs = _dag_outputs()
+    if not PC.carry and (_outputs is None or str(Path(f"{REP}/report.md")) in _outputs):
         print(f"auv-search-bench: the report is {REP}/report.md", file=sys.stderr)
 
 

@@ -839,7 +839,8 @@ def test_a_run_of_one_target_reports_on_that_target_alone():
         assert res.returncode == 0, res.stderr[-3000:]
         out = res.stdout + res.stderr
         assert "(0 of 1 training and evaluation jobs finished)" in out  # the whole config has 40-odd
-        assert "training jobs of the MADDPG family to run" not in out  # the config's are not this run's
+        assert "of the MADDPG family to run" not in out  # the config's training jobs are not this run's
+        assert "of learned plug-ins" not in out and "the report is" not in out
     finally:
         for folder in ("results", "logs", "checkpoints", "reports"):
             subprocess.run(["rm", "-rf", str(ROOT / folder / name)])
