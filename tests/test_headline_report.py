@@ -4,11 +4,10 @@ descriptive comparisons carry no verdict."""
 
 from __future__ import annotations
 
-import json
-
 import numpy as np
 import pandas as pd
 import pytest
+from study_runs import write_finished
 
 from studies.headline import report
 from studies.headline.run import protocol_queue, store_run
@@ -26,27 +25,21 @@ def _store(tmp_path, f1, control=None):
             level = f1(run.name, "per_cmaddpg", run.seed) if control is None else control(run.seed)
         else:
             level = f1(run.name, run.method, run.seed)
-        for name, rel in run.files().items():
-            path = tree / rel
-            path.parent.mkdir(parents=True, exist_ok=True)
-            if name.endswith("provenance.json"):
-                path.write_text(json.dumps({"git_commit": "abc", "numerics": {"cpu_model": "AMD EPYC",
-                                                                              "torch_cpu_capability": "AVX512"},
-                                            "resumed_on_other_cpu": False}))
-            elif name.endswith(".tsv"):
-                path.write_text("s\th:m:s\n2130.5\t0:35:30\n")
-            elif name.endswith("episodes.csv"):
-                f = np.round(level + noise, 6)
-                pd.DataFrame({"seed": run.seed, "episode": range(EPISODES),
-                              "eval_seed": 1_000_000 + np.arange(EPISODES), "exploration_rate": f,
-                              "uncertainty": 100 * (1 - f), "targets_detected": 6 * f}).to_csv(path, index=False)
-            elif name == "curve.csv":
-                pd.DataFrame({"seed": run.seed, "episode": [9, 19], "team_return": [0.0, 1.0],
-                              "eval_exploration_rate": [level - 0.1, level]}).to_csv(path, index=False)
-            else:
-                path.write_text("log\n")
+        write_finished(tree, run, lambda name, run, level=level: _table(name, run, level, noise))
         store_run(tree, store, run)
     return store
+
+
+def _table(name, run, level, noise):
+    if name.endswith("episodes.csv"):
+        f = np.round(level + noise, 6)
+        return pd.DataFrame({"seed": run.seed, "episode": range(EPISODES), "eval_seed": 1_000_000 + np.arange(EPISODES),
+                             "exploration_rate": f, "uncertainty": 100 * (1 - f), "targets_detected": 6 * f}
+                            ).to_csv(index=False)
+    if name == "curve.csv":
+        return pd.DataFrame({"seed": run.seed, "episode": [9, 19], "team_return": [0.0, 1.0],
+                             "eval_exploration_rate": [level - 0.1, level]}).to_csv(index=False)
+    return "log\n"
 
 
 def _flat(config, method, seed):

@@ -6,30 +6,16 @@ from __future__ import annotations
 import json
 
 import pytest
+from study_runs import write_finished
 
 from studies.headline.run import ARM_A, HEURISTICS, LEARNERS, Run, held, protocol_queue, store_run
-
-
-def _finished(tree, run):
-    """The files a finished run leaves in the study's checkout."""
-    for name, rel in run.files().items():
-        path = tree / rel
-        path.parent.mkdir(parents=True, exist_ok=True)
-        if name.endswith("provenance.json"):
-            path.write_text(json.dumps({"git_commit": "abc", "numerics": {"cpu_model": "AMD EPYC",
-                                                                          "torch_cpu_capability": "AVX512"},
-                                        "resumed_on_other_cpu": False}))
-        elif name.endswith(".tsv"):
-            path.write_text("s\th:m:s\n2130.5\t0:35:30\n")
-        else:
-            path.write_text(f"{name},seed\n1,{run.seed}\n")
 
 
 @pytest.mark.parametrize("method", ["lawnmower", "maddpg"])
 def test_a_stored_run_is_held_with_its_hashes_and_refused_when_a_file_changes(tmp_path, method):
     tree, store = tmp_path / "tree", tmp_path / "store"
     run = Run(ARM_A, method, 0)
-    _finished(tree, run)
+    write_finished(tree, run)
     assert not held(store, run)
     folder = store_run(tree, store, run)
     manifest = json.loads((folder / "MANIFEST.json").read_text())
