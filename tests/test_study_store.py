@@ -8,7 +8,8 @@ import json
 import pytest
 from study_runs import write_finished
 
-from studies.headline.run import ARM_A, HEURISTICS, LEARNERS, Run, held, protocol_queue, store_run
+from studies.headline.run import (ARM_A, HEURISTICS, LEARNERS, Run, held, job_minutes_left, protocol_queue, store_run,
+                                  where_it_is)
 
 
 @pytest.mark.parametrize("method", ["lawnmower", "maddpg"])
@@ -36,3 +37,20 @@ def test_the_protocols_order_puts_whole_seeds_first():
     arm_a = [r for r in queue if r.name == "headline" and r.method in LEARNERS]
     assert len(arm_a) == 40 and sorted({r.seed for r in arm_a}) == list(range(10))
     assert sum(r.name == "headline_paper_text" and r.trained for r in queue) == 10
+
+
+def test_the_driver_says_how_much_job_time_is_left_from_the_stored_runs_times(tmp_path):
+    """A learner's stored wall time (2130.5 s in the helper) stands for its runs to come, arm B's and arm C's
+    included; a method with no stored run is named as not counted."""
+    tree, store = tmp_path / "tree", tmp_path / "store"
+    run = Run(ARM_A, "maddpg", 0)
+    write_finished(tree, run)
+    store_run(tree, store, run)
+    todo = [r for r in protocol_queue() if not held(store, r)]
+    minutes, unknown = job_minutes_left(store, todo)
+    maddpg_left = sum(r.method == "maddpg" for r in todo)  # 9 of arm A and 5 of arm B
+    assert maddpg_left == 14 and minutes == pytest.approx(maddpg_left * 2130.5 / 60)
+    assert unknown == sum(r.trained and r.method != "maddpg" for r in todo)
+    line = where_it_is(store, todo, jobs=2)
+    assert line.startswith(f"1 of {len(protocol_queue())} runs stored, {len(todo)} to compute")
+    assert f"({minutes / 120:.1f} h on 2 cores)" in line and f"{unknown} of them of a method" in line

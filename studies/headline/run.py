@@ -111,6 +111,46 @@ def held(store: Path, run: Run) -> bool:
     return True
 
 
+def job_minutes_left(store: Path, todo: list[Run]) -> tuple[float, int]:
+    """Expected job minutes of the runs still to compute, from the wall times of the stored runs
+    of the same method (median; arm B's and arm C's runs at arm A's times of the learner they
+    train), and how many of ``todo`` had no stored time to go on. Heuristic runs take about a
+    minute and are counted as nothing."""
+    walls: dict[str, list[float]] = {}
+    for manifest in store.glob("*/*/seed*/MANIFEST.json"):
+        meta = json.loads(manifest.read_text())
+        if meta.get("train_wall_s"):
+            walls.setdefault(meta["run"]["method"], []).append(meta["train_wall_s"] / 60)
+
+    def median(xs: list[float]) -> float:
+        xs = sorted(xs)
+        return (xs[(len(xs) - 1) // 2] + xs[len(xs) // 2]) / 2
+
+    minutes, unknown = 0.0, 0
+    for run in todo:
+        if not run.trained:
+            continue
+        method = "per_cmaddpg" if run.method == "per_cmaddpg_grouped" else run.method
+        if method in walls:
+            minutes += median(walls[method])
+        else:
+            unknown += 1
+    return minutes, unknown
+
+
+def where_it_is(store: Path, todo: list[Run], jobs: int) -> str:
+    """One line: runs stored, runs left and their expected job time (for the start and each stored run)."""
+    total = len(protocol_queue())
+    minutes, unknown = job_minutes_left(store, todo)
+    line = f"{total - len(todo)} of {total} runs stored, {len(todo)} to compute"
+    if todo:
+        line += (f", about {minutes / 60:.1f} h of job time left at the stored runs' median times"
+                 f" ({minutes / 60 / max(1, jobs):.1f} h on {jobs} core{'s' if jobs != 1 else ''})")
+        if unknown:
+            line += f", {unknown} of them of a method with no stored run yet, not counted"
+    return line
+
+
 def git(tree: Path, *args: str) -> str:
     return subprocess.run(["git", "-C", str(tree), *args], check=True, capture_output=True, text=True).stdout.strip()
 
@@ -180,7 +220,7 @@ def main(argv: list[str] | None = None) -> None:
     tree, store = args.tree.resolve(), args.store.resolve()
     store.mkdir(parents=True, exist_ok=True)
     todo = [r for r in protocol_queue() if not held(store, r)]
-    print(f"headline study: {len(protocol_queue()) - len(todo)} runs stored, {len(todo)} to compute "
+    print(f"headline study: {where_it_is(store, todo, args.jobs)} "
           f"(tree {tree} at {git(tree, 'rev-parse', '--short', 'HEAD')})", flush=True)
     if args.dry_run or not todo:
         for r in todo:
@@ -223,7 +263,9 @@ def main(argv: list[str] | None = None) -> None:
                     commit(Path(git(store, "rev-parse", "--show-toplevel")), folder,
                            f"Headline study: {run.label} ({ENV_VERSION}, {cpu['cpu_model']} "
                            f"{cpu['torch_cpu_capability']}, {minutes:.1f} min)")
-                print(f"[{time.strftime('%H:%M:%S')}] stored {run.label} ({minutes:.1f} min)", flush=True)
+                left = [r for r in protocol_queue() if not held(store, r)]
+                print(f"[{time.strftime('%H:%M:%S')}] stored {run.label} ({minutes:.1f} min); "
+                      f"{where_it_is(store, left, args.jobs)}", flush=True)
 
     threads = [threading.Thread(target=worker) for _ in range(args.jobs)]
     for t in threads:
