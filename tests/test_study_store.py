@@ -9,7 +9,7 @@ import pytest
 from study_runs import write_finished
 
 from studies.headline.run import (ARM_A, HEURISTICS, LEARNERS, Run, held, job_minutes_left, protocol_queue, store_run,
-                                  where_it_is)
+                                  train_cost, where_it_is)
 
 
 @pytest.mark.parametrize("method", ["lawnmower", "maddpg"])
@@ -39,9 +39,9 @@ def test_the_protocols_order_puts_whole_seeds_first():
     assert sum(r.name == "headline_paper_text" and r.trained for r in queue) == 10
 
 
-def test_the_driver_says_how_much_job_time_is_left_from_the_stored_runs_times(tmp_path):
-    """A learner's stored wall time (2130.5 s in the helper) stands for its runs to come, arm B's and arm C's
-    included; a method with no stored run is named as not counted."""
+def test_the_driver_says_how_much_job_time_is_left_from_the_stored_runs_cpu_times(tmp_path):
+    """A learner's stored CPU time (1065.25 s in the helper: it shared its core) stands for its runs to come,
+    arm B's and arm C's included; a method with no stored run is named as not counted."""
     tree, store = tmp_path / "tree", tmp_path / "store"
     run = Run(ARM_A, "maddpg", 0)
     write_finished(tree, run)
@@ -49,8 +49,25 @@ def test_the_driver_says_how_much_job_time_is_left_from_the_stored_runs_times(tm
     todo = [r for r in protocol_queue() if not held(store, r)]
     minutes, unknown = job_minutes_left(store, todo)
     maddpg_left = sum(r.method == "maddpg" for r in todo)  # 9 of arm A and 5 of arm B
-    assert maddpg_left == 14 and minutes == pytest.approx(maddpg_left * 2130.5 / 60)
+    assert maddpg_left == 14 and minutes == pytest.approx(maddpg_left * 1065.25 / 60)
     assert unknown == sum(r.trained and r.method != "maddpg" for r in todo)
     line = where_it_is(store, todo, jobs=2)
     assert line.startswith(f"1 of {len(protocol_queue())} runs stored, {len(todo)} to compute")
     assert f"({minutes / 120:.1f} h on 2 cores)" in line and f"{unknown} of them of a method" in line
+
+
+def test_a_resumed_run_costs_its_sessions_wall_time_and_counts_only_where_no_one_session_run_exists(tmp_path):
+    """Snakemake's benchmark times the last session alone; a run trained over two sessions counts all of its
+    sessions' wall time, and only for a method without a run of one session."""
+    tree, store = tmp_path / "tree", tmp_path / "store"
+    two = Run(ARM_A, "cmaddpg", 0)
+    write_finished(tree, two, segments=[[0.0, 600.0], [1000.0, 3130.5]])
+    cost = train_cost(store_run(tree, store, two))
+    assert cost == {"wall_min": pytest.approx(2730.5 / 60), "sessions": 2, "last_cpu_min": pytest.approx(1065.25 / 60),
+                    "last_core_share": pytest.approx(0.5)}
+    todo = [Run(ARM_A, "cmaddpg", 1)]
+    assert job_minutes_left(store, todo) == (pytest.approx(2730.5 / 60), 0)
+    one = Run(ARM_A, "cmaddpg", 2)
+    write_finished(tree, one)
+    store_run(tree, store, one)
+    assert job_minutes_left(store, todo) == (pytest.approx(1065.25 / 60), 0)

@@ -58,7 +58,7 @@ EPISODE_COLUMNS = ["config", "method", "seed", "policy", "episode", "eval_seed",
 
 def load(store: Path) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
     """Every stored run's test episodes, curves and manifest."""
-    from studies.headline.run import protocol_queue
+    from studies.headline.run import protocol_queue, train_cost
 
     episodes, curves, runs = [], [], []
     for run in protocol_queue():
@@ -78,7 +78,9 @@ def load(store: Path) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
                      "env_version": manifest["env_version"], "git_commit": manifest["git_commit"][:10],
                      "cpu_kind": f"{cpu['cpu_model']} ({cpu['torch_cpu_capability']})",
                      "resumed_on_other_cpu": manifest["resumed_on_other_cpu"],
-                     "train_wall_min": (manifest["train_wall_s"] or 0) / 60 if manifest["train_wall_s"] else None})
+                     "wall_min": None, "sessions": None, "last_core_share": None,
+                     **({k: v for k, v in train_cost(folder).items() if k != "last_cpu_min"}
+                        if manifest["train_wall_s"] else {})})
     eps = pd.concat(episodes, ignore_index=True) if episodes else pd.DataFrame(columns=EPISODE_COLUMNS)
     return eps, (pd.concat(curves, ignore_index=True) if curves else pd.DataFrame()), pd.DataFrame(runs)
 
@@ -372,11 +374,17 @@ def main(argv: list[str] | None = None) -> None:
               + (f" (next: {', '.join(f'{r.config} {r.method} {r.seed}' for r in missing.head(6).itertuples())})"
                  if len(missing) else "") + ".", ""]
     if len(stored):
-        lines += ["| config | method | seed | env | commit | CPU kind | resumed on another CPU | training wall (min) |",
-                  "|---|---|---|---|---|---|---|---|"]
+        lines += ["Training wall time: every session of the run summed (a run stopped at a session's end resumes from "
+                  "its checkpoint in a later one); core share: the last session's CPU time over its wall time, below "
+                  "1 where the run shared its core with other jobs, so its wall time overstates its cost.", "",
+                  "| config | method | seed | env | commit | CPU kind | resumed on another CPU | training wall (min) "
+                  "| sessions | core share |",
+                  "|---|---|---|---|---|---|---|---|---|---|"]
         for r in stored.itertuples():
+            trained = pd.notna(r.sessions)
             lines.append(f"| {r.config} | {r.method} | {r.seed} | {r.env_version} | {r.git_commit} | {r.cpu_kind} | "
-                         f"{'yes' if r.resumed_on_other_cpu else 'no'} | {fmt(r.train_wall_min, 1)} |")
+                         f"{'yes' if r.resumed_on_other_cpu else 'no'} | {fmt(r.wall_min, 1)} | "
+                         f"{int(r.sessions) if trained else ''} | {fmt(r.last_core_share, 2)} |")
     atomic_write_bytes(out / "report.md", ("\n".join(lines) + "\n").encode())
     print(f"wrote {out / 'report.md'}")
 

@@ -111,16 +111,37 @@ def held(store: Path, run: Run) -> bool:
     return True
 
 
+def train_cost(folder: Path) -> dict[str, float | int]:
+    """A stored learner run's cost: the training's wall minutes over all its sessions (the
+    provenance's ``segments``; Snakemake's benchmark times the last session only), the number of
+    sessions, and the last session's CPU minutes and share of one core (the benchmark's
+    ``cpu_time`` over its seconds: below 1 when the run shared its core)."""
+    segments = json.loads((folder / "train_provenance.json").read_text()).get("segments") or []
+    head, row = (line.split("\t") for line in (folder / "train_benchmark.tsv").read_text().splitlines()[:2])
+    bench = dict(zip(head, row))
+    seconds, cpu = float(bench["s"]), float(bench.get("cpu_time", "nan"))
+    wall = sum(end - start for start, end in segments) if segments else seconds
+    return {"wall_min": wall / 60, "sessions": max(1, len(segments)), "last_cpu_min": cpu / 60,
+            "last_core_share": cpu / seconds if seconds > 0 else float("nan")}
+
+
 def job_minutes_left(store: Path, todo: list[Run]) -> tuple[float, int]:
-    """Expected job minutes of the runs still to compute, from the wall times of the stored runs
-    of the same method (median; arm B's and arm C's runs at arm A's times of the learner they
-    train), and how many of ``todo`` had no stored time to go on. Heuristic runs take about a
-    minute and are counted as nothing."""
-    walls: dict[str, list[float]] = {}
+    """Expected job minutes of the runs still to compute, on a quiet core, and how many of
+    ``todo`` had no stored time to go on. A run's time is its method's median CPU minutes over
+    the stored runs trained in one session (CPU time, since a run that shared its core took
+    longer on the clock; all sessions' wall minutes where no run of the method took one session);
+    arm B's and arm C's runs count at arm A's times of the learner they train. Heuristic runs take
+    about a minute and count as nothing."""
+    one_session: dict[str, list[float]] = {}
+    resumed: dict[str, list[float]] = {}
     for manifest in store.glob("*/*/seed*/MANIFEST.json"):
         meta = json.loads(manifest.read_text())
         if meta.get("train_wall_s"):
-            walls.setdefault(meta["run"]["method"], []).append(meta["train_wall_s"] / 60)
+            cost = train_cost(manifest.parent)
+            if cost["sessions"] == 1 and cost["last_cpu_min"] == cost["last_cpu_min"]:
+                one_session.setdefault(meta["run"]["method"], []).append(cost["last_cpu_min"])
+            else:
+                resumed.setdefault(meta["run"]["method"], []).append(cost["wall_min"])
 
     def median(xs: list[float]) -> float:
         xs = sorted(xs)
@@ -131,8 +152,9 @@ def job_minutes_left(store: Path, todo: list[Run]) -> tuple[float, int]:
         if not run.trained:
             continue
         method = "per_cmaddpg" if run.method == "per_cmaddpg_grouped" else run.method
-        if method in walls:
-            minutes += median(walls[method])
+        times = one_session.get(method) or resumed.get(method)
+        if times:
+            minutes += median(times)
         else:
             unknown += 1
     return minutes, unknown
@@ -144,7 +166,7 @@ def where_it_is(store: Path, todo: list[Run], jobs: int) -> str:
     minutes, unknown = job_minutes_left(store, todo)
     line = f"{total - len(todo)} of {total} runs stored, {len(todo)} to compute"
     if todo:
-        line += (f", about {minutes / 60:.1f} h of job time left at the stored runs' median times"
+        line += (f", about {minutes / 60:.1f} h of job time left on quiet cores at the stored runs' median CPU times"
                  f" ({minutes / 60 / max(1, jobs):.1f} h on {jobs} core{'s' if jobs != 1 else ''})")
         if unknown:
             line += f", {unknown} of them of a method with no stored run yet, not counted"
