@@ -11,6 +11,7 @@ import numpy as np
 import pandas as pd
 
 from analysis import ablation, against_reference, cost, export, figures, grid, rliable_stats, stats, tables
+from analysis.trend_signs import trend_lines
 from analysis.schema import LOWER_IS_BETTER, PAPER_CONVERGENCE, PAPER_LITERAL
 from analysis.walltime import run_time
 import fieldspec
@@ -342,6 +343,7 @@ def main() -> None:
     for name, table in written.items():
         md += [f"### {name}", "", table.to_markdown(index=False), ""]
     md += ["Interquartile means and every other metric per method and scenario: `summary.csv`.", ""]
+    md += trend_lines(summary, tuple(m for m in cfg.methods if m in cfg.sweep_learners))
     if conv.empty and not (out / "fig5_training_curves.png").exists():
         md += ["## Figure 5: training curves", "", "No learned method in this config (heuristics and evaluation "
                "plug-ins only): there are no training curves, convergence episodes or learner statistics.", ""]

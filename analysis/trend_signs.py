@@ -70,6 +70,27 @@ def agreement_line(summary: pd.DataFrame, method: str, beside: tuple[str, ...] =
     return ("signs agreeing with the paper's, where the endpoints' 95% intervals are apart: " + ", ".join(parts))
 
 
+def trend_lines(summary: pd.DataFrame, methods: tuple[str, ...]) -> list[str]:
+    """The report's section: each learned method that ran the sweeps, its signs beside the
+    paper's, and its count beside random's and the lawnmower's."""
+    lines: list[str] = []
+    for method in methods:
+        table = trend_table(summary, method)
+        if table.empty:
+            continue
+        if not lines:
+            lines = ["## The paper's trends along the sweeps", "",
+                     "The sign of each metric's change from the smallest to the largest swept value (the paper's "
+                     "Tables 3-5: f1 rises, f2 falls and targets found rise with fleet size, speed and sonar "
+                     "radius). A sign counts only where the two endpoints' 95% intervals are apart (otherwise 0); "
+                     "random's and the lawnmower's counts stand beside, since a trend any fleet meets says little "
+                     "about a method (`auv-bench trends`).", ""]
+        lines += [f"### {method}", "",
+                  table[["sweep", "metric", "values", "ours", "intervals_apart", "ours_sign", "paper", "paper_sign",
+                         "agrees"]].to_markdown(index=False), "", agreement_line(summary, method) + ".", ""]
+    return lines
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--report", type=Path, default=Path("reports/default"))
