@@ -343,7 +343,7 @@ def main() -> None:
     for name, table in written.items():
         md += [f"### {name}", "", table.to_markdown(index=False), ""]
     md += ["Interquartile means and every other metric per method and scenario: `summary.csv`.", ""]
-    md += trend_lines(summary, tuple(m for m in cfg.methods if m in cfg.sweep_learners))
+    md += trend_lines(summary, tuple(m for m in cfg.methods if m in cfg.sweep_learners), centres)
     if conv.empty and not (out / "fig5_training_curves.png").exists():
         md += ["## Figure 5: training curves", "", "No learned method in this config (heuristics and evaluation "
                "plug-ins only): there are no training curves, convergence episodes or learner statistics.", ""]

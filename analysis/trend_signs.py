@@ -30,12 +30,14 @@ def _sign(delta: float) -> str:
     return "0" if not np.isfinite(delta) or abs(delta) < 1e-12 else ("+" if delta > 0 else "-")
 
 
-def trend_table(summary: pd.DataFrame, method: str) -> pd.DataFrame:
-    centre = EnvConfig()
+def trend_table(summary: pd.DataFrame, method: str, centres: dict[str, float] | None = None) -> pd.DataFrame:
+    """One row per sweep and metric; ``centres``: the swept keys' values at the config's default
+    scenario (``EnvConfig``'s defaults when not given)."""
+    centres = centres or {key: getattr(EnvConfig(), key) for key in SWEEPS}
     rows = []
     for key in SWEEPS:
         part = summary[(summary.method == method) & ((summary.sweep == key) | (summary.scenario == "default"))].copy()
-        part.loc[part.scenario == "default", "value"] = getattr(centre, key)
+        part.loc[part.scenario == "default", "value"] = centres[key]
         for metric, column in METRICS.items():
             ours = part[part.metric == metric].sort_values("value")
             values = ours.value.astype(float).tolist()
@@ -60,22 +62,24 @@ def trend_table(summary: pd.DataFrame, method: str) -> pd.DataFrame:
     return table
 
 
-def agreement_line(summary: pd.DataFrame, method: str, beside: tuple[str, ...] = ("random", "lawnmower")) -> str:
+def agreement_line(summary: pd.DataFrame, method: str, beside: tuple[str, ...] = ("random", "lawnmower"),
+                   centres: dict[str, float] | None = None) -> str:
     """``method``'s count of signs that agree with the paper's, and the same for ``beside``."""
     parts = []
     for m in (method, *beside):
-        t = trend_table(summary, m)
+        t = trend_table(summary, m, centres)
         if not t.empty:
             parts.append(f"{m} {int(t.agrees.sum())}/{len(t)}")
     return ("signs agreeing with the paper's, where the endpoints' 95% intervals are apart: " + ", ".join(parts))
 
 
-def trend_lines(summary: pd.DataFrame, methods: tuple[str, ...]) -> list[str]:
+def trend_lines(summary: pd.DataFrame, methods: tuple[str, ...], centres: dict[str, float] | None = None
+                ) -> list[str]:
     """The report's section: each learned method that ran the sweeps, its signs beside the
     paper's, and its count beside random's and the lawnmower's."""
     lines: list[str] = []
     for method in methods:
-        table = trend_table(summary, method)
+        table = trend_table(summary, method, centres)
         if table.empty:
             continue
         if not lines:
@@ -87,7 +91,7 @@ def trend_lines(summary: pd.DataFrame, methods: tuple[str, ...]) -> list[str]:
                      "about a method (`auv-bench trends`).", ""]
         lines += [f"### {method}", "",
                   table[["sweep", "metric", "values", "ours", "intervals_apart", "ours_sign", "paper", "paper_sign",
-                         "agrees"]].to_markdown(index=False), "", agreement_line(summary, method) + ".", ""]
+                         "agrees"]].to_markdown(index=False), "", agreement_line(summary, method, centres=centres) + ".", ""]
     return lines
 
 

@@ -45,3 +45,13 @@ def test_the_count_stands_beside_random_and_the_lawnmower():
     lines = trend_lines(both, ("per_cmaddpg", "maddpg"))  # maddpg ran no sweep: no table of it
     assert lines[0] == "## The paper's trends along the sweeps" and "### per_cmaddpg" in lines
     assert "### maddpg" not in lines and trend_lines(both, ("maddpg",)) == []
+
+
+def test_the_default_scenario_sits_at_the_configs_centre_of_each_sweep():
+    """A config whose default scenario has 9 AUVs and a sweep point at 3: the sweep runs 3 -> 9, with 9 the
+    default scenario's row, not EnvConfig's 6."""
+    rows = summary("m", (0.5, 0.6, 0.7), half_width=0.01)
+    rows = rows[(rows.sweep != "n_agents") | (rows.value != 9)]
+    table = trend_table(rows, "m", centres={"n_agents": 9, "auv_speed": 2.0, "sonar_radius": 200.0})
+    fleet = table[(table.sweep == "n_agents") & (table.metric == "exploration_rate")].iloc[0]
+    assert fleet["values"] == "3, 9" and fleet["ours"] == "0.5, 0.6" and fleet["paper"] == "0.825, 0.942"
