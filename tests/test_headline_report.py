@@ -99,3 +99,19 @@ def test_the_descriptive_comparisons_carry_no_verdict(tmp_path):
     assert formation["mean"] == pytest.approx(np.mean(0.8 + 0.01 * np.arange(10)) - 0.89)
     arm_b = table[table.family == "B the paper's text"]
     assert len(arm_b) == 3 and (arm_b.verdict == "5 seeds, no verdict").all()
+
+
+def test_an_interim_report_says_how_much_job_time_is_left(tmp_path):
+    """With MADDPG seed 0 alone stored (1065.25 s of CPU in the helper), its 14 runs to come count at that time
+    and every other learned run is named as not counted."""
+    from studies.headline.run import ARM_A, Run
+
+    tree, store, out = tmp_path / "tree", tmp_path / "store", tmp_path / "report"
+    run = Run(ARM_A, "maddpg", 0)
+    write_finished(tree, run, lambda name, run: _table(name, run, 0.8, np.zeros(EPISODES)))
+    store_run(tree, store, run)
+    report.main(["--store", str(store), "--out", str(out)])
+    text = (out / "report.md").read_text()
+    unknown = sum(r.trained and r.method != "maddpg" for r in protocol_queue())
+    assert (f"about {14 * 1065.25 / 3600:.1f} h on idle cores" in text
+            and f"{unknown} of them of a method with no stored run, not counted" in text)

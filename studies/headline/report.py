@@ -373,6 +373,15 @@ def main(argv: list[str] | None = None) -> None:
     lines += ["## Runs", "", f"Stored: {len(stored)}; still to run: {len(missing)}"
               + (f" (next: {', '.join(f'{r.config} {r.method} {r.seed}' for r in missing.head(6).itertuples())})"
                  if len(missing) else "") + ".", ""]
+    if len(missing):
+        from studies.headline.run import job_minutes_left, protocol_queue
+
+        todo = [r for r in protocol_queue() if (r.name, r.method, r.seed) in
+                set(zip(missing.config, missing.method, missing.seed))]
+        minutes, unknown = job_minutes_left(args.store, todo)
+        lines += [f"Expected job time of the runs still to run: about {minutes / 60:.1f} h on idle cores "
+                  f"({minutes / 120:.1f} h on two), at the stored runs' median CPU time of each method"
+                  + (f"; {unknown} of them of a method with no stored run, not counted" if unknown else "") + ".", ""]
     if len(stored):
         lines += ["Training wall time: every session of the run summed (a run stopped at a session's end resumes from "
                   "its checkpoint in a later one); core share: the last session's CPU time over its wall time, below "
