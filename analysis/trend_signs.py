@@ -91,7 +91,8 @@ def trend_lines(summary: pd.DataFrame, methods: tuple[str, ...], centres: dict[s
                      "about a method (`auv-bench trends`).", ""]
         lines += [f"### {method}", "",
                   table[["sweep", "metric", "values", "ours", "intervals_apart", "ours_sign", "paper", "paper_sign",
-                         "agrees"]].to_markdown(index=False), "", agreement_line(summary, method, centres=centres) + ".", ""]
+                         "agrees"]].to_markdown(index=False), "",
+                  agreement_line(summary, method, centres=centres) + ".", ""]
     return lines
 
 
