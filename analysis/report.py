@@ -12,13 +12,13 @@ import pandas as pd
 
 from analysis import ablation, against_reference, cost, export, figures, grid, rliable_stats, stats, tables
 from analysis.trend_signs import trend_lines
-from analysis.schema import LOWER_IS_BETTER, PAPER_CONVERGENCE, PAPER_LITERAL
+from analysis.schema import PAPER_CONVERGENCE, PAPER_LITERAL
 from analysis.walltime import run_time
 import fieldspec
 from algorithms.config import LearnerConfig
 from baselines.heuristics import HEURISTICS
 from benchmark.config import EnvConfig
-from benchmark.metrics import METRIC_NAMES, PAPER_METRICS, PER_AUV_FIGURES
+from benchmark.metrics import METRIC_NAMES, PER_AUV_FIGURES
 from runner.files import atomic_write_bytes, write_table
 from runner.pipeline_config import SENSITIVITY_KEYS, SWEEP_KEYS, PipelineConfig, learner_configs, load
 from runner.provenance import git_commit, provenance
