@@ -66,9 +66,9 @@ def aggregate_statistics(episodes: pd.DataFrame, cfg: PipelineConfig, out: Path)
                   .to_markdown(index=False), ""]
     few = [m for m in learners if agg[(agg.method == m)].runs.max() < rliable_stats.FEW_SEEDS]
     if few:
-        lines += [f"**Few seeds:** {', '.join(few)} ran fewer than {rliable_stats.FEW_SEEDS} training seeds: with so few"
-                  " runs a bootstrap CI is little more than the range of the seeds and a probability of improvement"
-                  " takes only a handful of values: the intervals here carry no weight.", ""]
+        lines += [f"**Few seeds:** {', '.join(few)} ran fewer than {rliable_stats.FEW_SEEDS} training seeds: with"
+                  " so few runs a bootstrap CI is little more than the range of the seeds and a probability of"
+                  " improvement takes only a handful of values: the intervals here carry no weight.", ""]
     reference = "per_cmaddpg" if "per_cmaddpg" in learners else (learners[0] if learners else None)
     if reference and len(learners) > 1:
         poi = rliable_stats.improvement_table(episodes, reference, [m for m in learners if m != reference], "default",

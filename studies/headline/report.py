@@ -248,8 +248,8 @@ def endpoint_md(table: pd.DataFrame, paper: bool) -> list[str]:
         cells = [cell(m) for m in METRICS]
         lines.append(f"| {r.method} | {r.n} | " + " | ".join(cells) + " |")
     if paper:
-        lines.append(f"| {PAPER['method']} | the paper, Table 3 | {PAPER['exploration_rate']} | {PAPER['uncertainty']} | "
-                     f"{PAPER['targets_detected']} |")
+        lines.append(f"| {PAPER['method']} | the paper, Table 3 | {PAPER['exploration_rate']} | "
+                     f"{PAPER['uncertainty']} | {PAPER['targets_detected']} |")
     return lines
 
 
@@ -260,7 +260,8 @@ def comparison_md(table: pd.DataFrame) -> list[str]:
              "paired wins | permutation p (Holm) | verdict |", "|---|---|---|---|---|---|---|---|---|"]
     for _, r in table.iterrows():
         d = 1 if r.metric == "uncertainty" else 3
-        lines.append(f"| {r.family}: {r['first']} - {r['second']} | {LABEL[r.metric]}{'' if r.primary else ' (secondary)'} "
+        secondary = "" if r.primary else " (secondary)"
+        lines.append(f"| {r.family}: {r['first']} - {r['second']} | {LABEL[r.metric]}{secondary} "
                      f"| {r.seeds} | {fmt(r['mean'], d)} [{fmt(r.low, d)}, {fmt(r.high, d)}] | {fmt(r.iqm, d)} | "
                      f"{fmt(r.p_improvement, 2)} [{fmt(r.p_improvement_low, 2)}, {fmt(r.p_improvement_high, 2)}] | "
                      f"{fmt(r.paired_wins, 2)} | {fmt(r.p_permutation, 4)}{holm_cell(r)} | "
@@ -347,17 +348,18 @@ def main(argv: list[str] | None = None) -> None:
         lines += ["No comparison has two seeds of both methods yet.", ""]
     for family, v in claims.items():
         lines.append(f"- **{family}**: {v}")
-    lines += ["", "Rule (PROTOCOL.md section 7): reproduces when the 95% interval of the mean paired difference is above 0, "
-              "the mean at least delta (f1 0.03) and the permutation p below 0.05; contradicts when the interval is "
-              "below 0 or lies whole inside +-delta; inconclusive otherwise. Verdicts only with 10 seeds of both.", ""]
+    lines += ["", "Rule (PROTOCOL.md section 7): reproduces when the 95% interval of the mean paired difference is "
+              "above 0, the mean at least delta (f1 0.03) and the permutation p below 0.05; contradicts when the "
+              "interval is below 0 or lies whole inside +-delta; inconclusive otherwise. Verdicts only with 10 seeds "
+              "of both.", ""]
     lines += ["## Endpoints: arm A, final policies", ""] + endpoint_md(main_final, paper=True) + [""]
     lines += ["Heuristics: one deterministic fleet (random: one seed), their runs are the 20 test episodes; "
               "learners' runs are their training seeds (each the mean of its 20 test episodes).", ""]
     lines += ["## Comparisons (paired by seed, final policies)", ""] + comparison_md(table) + [""]
     lines += ["## Figure 5", "", "![Figure 5](fig5_validation_curves.png)", "",
-              "Validation f1 (10 validation episodes, noise-free) every 10 episodes; the dashed lines are the heuristics' "
-              "test-episode levels. The paper's Figure 5 reports convergence at 400 (PER-CMADDPG), 690 (CMADDPG) and "
-              "750 (MADDPG) of 1000 episodes; this study's budget is 200.", ""]
+              "Validation f1 (10 validation episodes, noise-free) every 10 episodes; the dashed lines are the "
+              "heuristics' test-episode levels. The paper's Figure 5 reports convergence at 400 (PER-CMADDPG), "
+              "690 (CMADDPG) and 750 (MADDPG) of 1000 episodes; this study's budget is 200.", ""]
     lines += ["## Best-on-validation policies (reported, never decided on)", ""] + endpoint_md(main_best, False) + [""]
     lines += ["## Beside the learners (paired by seed, no verdicts)", ""]
     lines += (comparison_md(beside[beside.primary]) if len(beside) else ["No learner run is stored yet."]) + [""]
