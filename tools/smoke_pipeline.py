@@ -94,6 +94,12 @@ def main() -> None:
         ablations = pd.read_csv(reports / "ablations.csv")
         assert set(ablations.variant) == {v["name"] for v in variants}, "ablations.csv misses a variant"
         assert "## Ablations" in (reports / "report.md").read_text(), "the report has no ablation section"
+    swept = [m for m in cfg.get("sweep_learners", []) if m in cfg.get("methods", [])]
+    if swept and any(len(values) > 1 for values in cfg.get("sweeps", {}).values()):
+        trends = (reports / "report.md").read_text().partition("## The paper's trends along the sweeps")[2]
+        assert trends, "the report has no section on the paper's trends"
+        for method in swept:
+            assert f"### {method}" in trends and f"{method} " in trends.split("signs agreeing")[1], method
     same_tables(name)
     print(f"smoke pipeline ok: {len(episodes)} episode rows, report at {reports / 'report.md'}")
 
