@@ -71,6 +71,9 @@ def test_a_clear_win_reproduces_every_claim_and_a_void_control_leaves_it_standin
     assert "**C3 CNN effect**: contradicts" in text  # no difference at all: the interval inside +-delta
     assert "Void: every test episode of arm C equals arm A's" in text
     assert report.NOISE_FLOOR not in text
+    f2 = table[(table.family == "C1 PER effect, CNN") & (table.metric == "uncertainty")].iloc[0]
+    assert f2["mean"] == pytest.approx(10.0)  # PER-CMADDPG's f2 is 10 lower: positive favours the first method
+    assert "positive favours the first method" in text
 
 
 def test_a_control_that_moves_f1_by_the_rule_makes_every_verdict_inconclusive(tmp_path):

@@ -266,7 +266,9 @@ def comparison_md(table: pd.DataFrame) -> list[str]:
                      f"{fmt(r.p_improvement, 2)} [{fmt(r.p_improvement_low, 2)}, {fmt(r.p_improvement_high, 2)}] | "
                      f"{fmt(r.paired_wins, 2)} | {fmt(r.p_permutation, 4)}{holm_cell(r)} | "
                      f"{r.verdict} |")
-    return lines
+    return lines + ["", "Each difference is signed so that positive favours the first method: first - second for f1 "
+                        "and targets found, second - first for f2 (lower is better); `comparisons.csv` holds them "
+                        "signed the same way."]
 
 
 def holm_cell(r: pd.Series) -> str:
