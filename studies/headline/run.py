@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
+import math
 import os
 import queue
 import shutil
@@ -27,6 +28,7 @@ import time
 from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
+from statistics import median
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
@@ -138,14 +140,10 @@ def job_minutes_left(store: Path, todo: list[Run]) -> tuple[float, int]:
         meta = json.loads(manifest.read_text())
         if meta.get("train_wall_s"):
             cost = train_cost(manifest.parent)
-            if cost["sessions"] == 1 and cost["last_cpu_min"] == cost["last_cpu_min"]:
+            if cost["sessions"] == 1 and not math.isnan(cost["last_cpu_min"]):
                 one_session.setdefault(meta["run"]["method"], []).append(cost["last_cpu_min"])
             else:
                 resumed.setdefault(meta["run"]["method"], []).append(cost["wall_min"])
-
-    def median(xs: list[float]) -> float:
-        xs = sorted(xs)
-        return (xs[(len(xs) - 1) // 2] + xs[len(xs) // 2]) / 2
 
     minutes, unknown = 0.0, 0
     for run in todo:
