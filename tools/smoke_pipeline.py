@@ -98,8 +98,9 @@ def main() -> None:
     if swept and any(len(values) > 1 for values in cfg.get("sweeps", {}).values()):
         trends = (reports / "report.md").read_text().partition("## The paper's trends along the sweeps")[2]
         assert trends, "the report has no section on the paper's trends"
-        for method in swept:
-            assert f"### {method}" in trends and f"{method} " in trends.split("signs agreeing")[1], method
+        sections = {part.split("\n", 1)[0]: part for part in trends.split("### ")[1:]}
+        for method in swept:  # each its own table and its count beside random's and the lawnmower's
+            assert "signs agreeing" in sections.get(method, "") and "random" in sections[method], method
     same_tables(name)
     print(f"smoke pipeline ok: {len(episodes)} episode rows, report at {reports / 'report.md'}")
 
