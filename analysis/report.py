@@ -271,7 +271,10 @@ def main() -> None:
     # with the per-AUV figures of each episode (EpisodeMetrics.per_auv)
     summary = stats.summarise(episodes, METRIC_NAMES + ("team_return",) + PER_AUV_FIGURES)
     write_table(out / "summary.csv", summary)
-    written = tables.write_sweep_tables(summary, centres, out)
+    info = results_info(args.results)
+    caption = (f"Env version `{info['env_version']}`; CPU kind of the runs: {info['cpu_kind']}."
+               f" A table of `report.md` (config `{cfg.name}`), mean [95% CI].")
+    written = tables.write_sweep_tables(summary, centres, out, caption)
     f1_default = summary[(summary.scenario == "default") & (summary.metric == "exploration_rate")]
     levels = dict(zip(f1_default.method, f1_default["mean"]))
     conv = figures.figure5(curves, out, PAPER_CONVERGENCE, {m: v for m, v in levels.items() if m in HEURISTICS})
@@ -287,7 +290,6 @@ def main() -> None:
 
     timing = run_time(args.results)
     prov = provenance(json.loads(json.dumps(cfg.__dict__, default=list)), None, cfg.threads)
-    info = results_info(args.results)
     atomic_write_bytes(out / against_reference.RUN_INFO, (json.dumps(info, indent=1, sort_keys=True) + "\n").encode())
     md = [f"# Multi-AUV cooperative search benchmark: `{cfg.name}` ({info['env_version']})", "",
           f"Env version **{info['env_version']}**; CPU kind of the runs: **{info['cpu_kind']}**.", ""]
@@ -309,7 +311,7 @@ def main() -> None:
            f"- time: {timing.describe()}", ""]
     headline = tables.headline_table(summary)
     if not headline.empty:
-        atomic_write_bytes(out / "headline.md", (headline.to_markdown(index=False) + "\n").encode())
+        atomic_write_bytes(out / "headline.md", tables.table_page(headline, caption))
         md += ["## The default scenario at a glance", "",
                "Ground truth first: distinct targets found (a target counts once its cell reaches xi in some"
                " AUV's map), recall, the step of the first detection, cells wrongly at xi, the share of cells"

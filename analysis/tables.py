@@ -80,17 +80,26 @@ def sweep_table(summary: pd.DataFrame, key: str, centre: float) -> tuple[pd.Data
     return table, numeric
 
 
-def write_sweep_tables(summary: pd.DataFrame, centres: dict[str, float], out: Path) -> dict[str, pd.DataFrame]:
-    """Markdown, CSV and LaTeX per sweep axis (table3 fleet size, table4 speed, table5 sonar)."""
+def table_page(table: pd.DataFrame, caption: str) -> bytes:
+    """A table's own Markdown page: the caption (env version, CPU kind) above it, since a
+    table file is read apart from the report that holds it."""
+    return ((caption + "\n\n" if caption else "") + table.to_markdown(index=False) + "\n").encode()
+
+
+def write_sweep_tables(summary: pd.DataFrame, centres: dict[str, float], out: Path,
+                       caption: str = "") -> dict[str, pd.DataFrame]:
+    """Markdown, CSV and LaTeX per sweep axis (table3 fleet size, table4 speed, table5 sonar);
+    the Markdown and LaTeX files carry ``caption`` (the LaTeX as a comment line)."""
     names = {"n_agents": "table3_fleet_size", "auv_speed": "table4_auv_speed", "sonar_radius": "table5_sonar_radius"}
     written = {}
     for key, name in names.items():
         if key not in centres or not ((summary.sweep == key).any() or (summary.sweep == "default").any()):
             continue
         table, numeric = sweep_table(summary, key, centres[key])
-        atomic_write_bytes(out / f"{name}.md", (table.to_markdown(index=False) + "\n").encode())
+        atomic_write_bytes(out / f"{name}.md", table_page(table, caption))
         write_table(out / f"{name}.csv", numeric)
-        atomic_write_bytes(out / f"{name}.tex", table.to_latex(index=False, escape=True).encode())
+        latex = table.to_latex(index=False, escape=True)
+        atomic_write_bytes(out / f"{name}.tex", ((f"% {caption}\n" if caption else "") + latex).encode())
         written[name] = table
     return written
 

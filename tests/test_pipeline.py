@@ -822,6 +822,8 @@ def test_a_config_of_heuristics_and_plug_ins_only_runs_to_a_report(tmp_path):
         assert res.returncode == 0, (res.stdout + res.stderr)[-3000:]
         report = (ROOT / "reports" / name / "report.md").read_text()
         assert "No learned method in this config" in report and "spiral" in report
+        for page in ("headline.md", "table3_fleet_size.md"):  # a table read apart from its report
+            assert (ROOT / "reports" / name / page).read_text().startswith("Env version `auv_search_v2`; CPU kind")
         summary = pd.read_csv(ROOT / "reports" / name / "summary.csv")
         assert {"lawnmower", "random", "spiral"} <= set(summary.method)
     finally:

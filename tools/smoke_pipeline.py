@@ -15,6 +15,7 @@ import pandas as pd
 import yaml
 
 from baselines.heuristics import HEURISTICS
+from benchmark.env import AUVSearchEnv
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -32,6 +33,10 @@ def main() -> None:
     for f in ["report.md", "summary.csv", "fig5_training_curves.png", "fig5_training_curves.pdf",
               "fig6_fleet_size.png", "table3_fleet_size.md", "table3_fleet_size.tex", "sensitivity.png"]:
         assert (reports / f).exists(), f"missing {f}"
+    version = AUVSearchEnv.metadata["name"]
+    for page in sorted(set(reports.glob("*.md")) - {reports / "report.md"}):  # the tables, read apart
+        assert page.read_text().startswith(f"Env version `{version}`"), f"{page.name} does not name its env version"
+    assert f"Env version **{version}**" in (reports / "report.md").read_text()
     episodes = pd.read_csv(ROOT / "results" / name / "aggregate" / "episodes.csv")
     n_learned = len(cfg["train_seeds"])
     swept = sum(len(v) - 1 for v in cfg["sweeps"].values())
