@@ -123,7 +123,7 @@ def figure5(curves: pd.DataFrame, out: Path, paper: dict[str, int],
     palette = {m: METHOD_COLOURS[m] for m in df.method.unique()}  # seaborn wants every hue level's key
     if not evaluated.empty:
         sns.lineplot(evaluated, x="episode", y="eval_exploration_rate", hue="method", palette=palette,
-                     errorbar=("ci", 95), marker="o", ax=ax_eval, legend=False)
+                     errorbar=("ci", 95), seed=0, marker="o", ax=ax_eval, legend=False)
     for k, (method, level) in enumerate(sorted((levels or {}).items())):  # the heuristics' f1, for reference
         ax_eval.axhline(level, ls=("--", "-.", ":", (0, (1, 3)))[k % 4], lw=1, color=METHOD_COLOURS[method],
                         label=f"{method} (test seeds)")
@@ -132,7 +132,7 @@ def figure5(curves: pd.DataFrame, out: Path, paper: dict[str, int],
     ax_eval.set_title("evaluated exploration rate f1 (noise-free, validation seeds)")
     ax_eval.set_ylabel(METRIC_AXES["exploration_rate"])
     sns.lineplot(df, x="episode", y="smoothed_return", hue="method", palette=palette, errorbar=("ci", 95),
-                 ax=ax_ret)
+                 seed=0, ax=ax_ret)  # seaborn's bootstrap bands are drawn afresh each call unless seeded
     for method, g in df.groupby("method"):
         ev = evaluated[evaluated.method == method]
         conv, verdict = seed_convergence(ev)

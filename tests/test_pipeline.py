@@ -227,6 +227,20 @@ def test_tables_and_figures_are_byte_identical_across_writes(tmp_path):
     assert pdfs[0] == pdfs[1]
 
 
+def test_figure5_is_byte_identical_across_renders(tmp_path):
+    """Its bands are seaborn's bootstrap CIs: unseeded, each render drew other bands."""
+    from analysis.figures import figure5
+
+    rng = np.random.default_rng(0)
+    curves = pd.DataFrame([{"method": m, "scenario": "default", "seed": s, "episode": e,
+                            "team_return": rng.normal(), "eval_exploration_rate": rng.uniform() if e % 5 == 4 else np.nan}
+                           for m in ("maddpg", "cmaddpg") for s in range(5) for e in range(20)])
+    for k in range(2):
+        figure5(curves, tmp_path / str(k), {}, {"random": 0.4})
+    assert (tmp_path / "0" / "fig5_training_curves.png").read_bytes() == \
+        (tmp_path / "1" / "fig5_training_curves.png").read_bytes()
+
+
 def test_marl_eval_export_has_marl_evals_layout():
     import pandas as pd
 
