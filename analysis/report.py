@@ -259,6 +259,124 @@ def results_info(results: Path) -> dict:
             "git_commit": code_line(results)}
 
 
+def what_was_run_lines(cfg: PipelineConfig, info: dict, results: Path) -> list[str]:
+    """The title (env version, CPU kind) and what was run: methods, scenarios, seeds, code, time."""
+    timing = run_time(results)
+    prov = provenance(json.loads(json.dumps(cfg.__dict__, default=list)), None, cfg.threads)
+    md = [f"# Multi-AUV cooperative search benchmark: `{cfg.name}` ({info['env_version']})", "",
+          f"Env version **{info['env_version']}**; CPU kind of the runs: **{info['cpu_kind']}**.", ""]
+    md += ["## What was run", "",
+           f"- methods: {', '.join(cfg.methods)}"
+           + ("; ablation variants: " + ", ".join(f"{k} ({v['method']})" for k, v in cfg.variants().items())
+              if cfg.ablations else ""),
+           f"- scenarios: {', '.join(cfg.all_scenarios())} (one factor at a time around the default,"
+           " as the paper's Tables 3-5)",
+           f"- training seeds: {list(cfg.train_seeds)}"
+           + (f" on the default scenario, {list(cfg.sweep_seeds)} on every other (sweep_seeds: each sweep's centre"
+              f" keeps its {len(cfg.train_seeds)})" if cfg.sweep_seeds and set(cfg.sweep_seeds) != set(cfg.train_seeds)
+              else "")
+           + f"; evaluation: {cfg.eval_episodes} episodes on fixed seeds"
+           " shared by every method (heuristics have no training seed: their runs are the evaluation episodes)",
+           f"- {code_line(results)}; python {prov['versions']['python']}, torch {prov['versions']['torch']},"
+           f" pettingzoo {prov['versions']['pettingzoo']}, stable-baselines3 {prov['versions']['stable-baselines3']};"
+           f" {cfg.threads} torch thread(s) per job",
+           f"- time: {timing.describe()}", ""]
+    return md
+
+
+def headline_lines(headline: pd.DataFrame, summary: pd.DataFrame, cfg: PipelineConfig) -> list[str]:
+    """The default scenario at a glance: every method's ground truth, f1-f3 and return."""
+    if headline.empty:
+        return []
+    return ["## The default scenario at a glance", "",
+            "Ground truth first: distinct targets found (a target counts once its cell reaches xi in some"
+            " AUV's map), recall, the step of the first detection, cells wrongly at xi, the share of cells"
+            " ever inside a footprint, and the least-travelled AUV's own coverage (a fleet can hide AUVs"
+            " circling on the spot behind a good f1); then the paper's f1-f3 and the team return. Mean"
+            " [95% bootstrap CI]; column n gives the unit of a CI: learners over training seeds (each seed's"
+            " evaluation mean), heuristics over evaluation episodes. The two units are not pooled"
+            + (f"; with {len(cfg.train_seeds)} training seeds a learner's CI carries no weight." if
+               len(cfg.train_seeds) < rliable_stats.FEW_SEEDS else f"; {len(cfg.train_seeds)} training seeds.")
+            + (" Test seeds: every number here is scored on evaluation episodes whose seeds no training,"
+               " periodic evaluation or choice used." if cfg.evaluate_on == "test" else
+               " **Validation seeds** (evaluate_on: validation): a tuning study's numbers, scored on the seeds"
+               " that choices are made on; no held-out result."), "",
+            headline.to_markdown(index=False), "", *what_f1_f2_reward(summary), ""]
+
+
+def budget_section_lines(cfg: PipelineConfig, curves: pd.DataFrame, results: Path) -> list[str]:
+    """Budget and model against the paper's, and what the paper's budget would cost here."""
+    md = ["## Budget and model against the paper's", "", *budget_lines(cfg), "", *model_difference_lines(cfg)]
+    learner_eps = cfg.learner.get("episodes", LearnerConfig().episodes)
+    ppo_eps = cfg.ppo.get("episodes") if "ps_ppo" in cfg.methods else None
+    if learner_eps < PAPER_BUDGET["episodes"]:
+        md += [f"The learners here trained for **{learner_eps} episodes on every scenario instead of the paper's"
+               f" {PAPER_BUDGET['episodes']}**" + (f" (PS-PPO {ppo_eps} episodes" + (", the same environment steps)"
+                                                                                     if ppo_eps == learner_eps
+                                                                                     else ")") if ppo_eps else "")
+               + ": their numbers show what this budget buys, not what the paper's budget would."
+               " `config/paper.yaml` runs the paper's budget.", ""]
+    return md + paper_cost_lines(curves, cfg, results / "benchmarks", cost.run_machine(results))
+
+
+def sweep_table_lines(written: dict[str, pd.DataFrame], episodes: pd.DataFrame, cfg: PipelineConfig) -> list[str]:
+    """Tables 3-5 regenerated, each beside the paper's PER-CMADDPG row."""
+    md = ["## Tables 3-5 regenerated", "",
+          "Mean with a 95% percentile-bootstrap confidence interval over runs (column n says how many and"
+          " which unit). f1-f3 are the paper's objectives on the fleet map (f3 counts cells at TPM >= xi);"
+          " the columns marked (truth) use ground truth the paper does not report. The paper's PER-CMADDPG row"
+          " stands beside ours.", "", *sweep_seed_lines(episodes, cfg), ""]
+    for name, table in written.items():
+        md += [f"### {name}", "", table.to_markdown(index=False), ""]
+    return md + ["Interquartile means and every other metric per method and scenario: `summary.csv`.", ""]
+
+
+def figure5_lines(conv: pd.DataFrame, out: Path) -> list[str]:
+    """Figure 5 and its convergence table, or why a config of heuristics has none."""
+    if conv.empty and not (out / "fig5_training_curves.png").exists():
+        return ["## Figure 5: training curves", "", "No learned method in this config (heuristics and evaluation "
+                "plug-ins only): there are no training curves, convergence episodes or learner statistics.", ""]
+    md = ["## Figure 5: training curves", "", "![fig5](fig5_training_curves.png)", "",
+          "Left: the noise-free evaluated exploration rate f1 at the periodic evaluations during training"
+          " (`eval_interval`; the first point is the untrained actor at the end of the warm-up), mean and 95%"
+          " CI over training seeds. Right: the training team return (with exploration noise), smoothed by a"
+          " trailing moving average where the run is long enough. Convergence is judged on the evaluated"
+          f" curves of every seed: a seed has converged at its first evaluation after which every evaluation"
+          f" lies within {figures.CONVERGENCE_TOLERANCE} (f1) of its final level (the mean of its last"
+          f" {figures.CONVERGENCE_FINAL} evaluations), with at least {figures.CONVERGENCE_AFTER} evaluations in"
+          " that stretch; a method has converged when every seed has (dotted lines, at the latest seed's"
+          " episode), else the table says it has not converged within its budget (the paper's episodes"
+          " beside, at its own budget).", ""]
+    return md + ([conv.to_markdown(index=False), ""] if not conv.empty else [])
+
+
+def sweep_figure_lines(out: Path, has_sensitivity: bool) -> list[str]:
+    """Figures 6-8 and the sensitivity figure, where they were drawn."""
+    md = ["## Figures 6-8: metrics against fleet size, speed and sonar radius", ""]
+    for name in figures.FIGURE_NAMES.values():
+        if (out / f"{name}.png").exists():
+            md += [f"![{name}]({name}.png)", ""]
+    if has_sensitivity:
+        md += ["## Sensitivity to the values the paper leaves open", "", "![sensitivity](sensitivity.png)", ""]
+    return md
+
+
+def closing_lines(cfg: PipelineConfig, series: pd.DataFrame, out: Path) -> list[str]:
+    """One seeded episode per method (the GIFs), and the report's files."""
+    md = []
+    gifs = sorted((out / "gifs").glob("*.gif"))
+    if gifs:
+        md += ["## One seeded episode per method (default scenario)", "",
+               " ".join(f"![{g.stem}](gifs/{g.name})" for g in gifs), ""]
+    final_steps = series.groupby(["method", "scenario"]).step.max()
+    return md + ["## Files", "", "- `summary.csv`: every metric, mean, CI, IQM, n", "- `table*.{md,csv,tex}`",
+                 "- `convergence.csv`, `aggregate_iqm.csv`, `probability_of_improvement.csv` (learners)",
+                 "- `marl_eval.json`: every evaluation in marl-eval's raw-data format (as BenchMARL writes it): a"
+                 " learner's runs are its seeds, with its periodic evaluations as steps",
+                 f"- per-step metric series (mean over runs) in `results/{cfg.name}/aggregate/series_mean.csv`"
+                 f" ({len(final_steps)} method x scenario pairs)", ""]
+
+
 def main() -> None:
     args, cfg = report_arguments(__doc__.splitlines()[0])
     out = args.reports
@@ -287,103 +405,17 @@ def main() -> None:
         write_table(out / "ablations.csv", ablations)
     steps = {k: EnvConfig.from_mapping(v["env"]).max_cycles for k, v in cfg.all_scenarios().items()}
     export.write_marl_eval_json(out / "marl_eval.json", episodes, curves, steps)
-
-    timing = run_time(args.results)
-    prov = provenance(json.loads(json.dumps(cfg.__dict__, default=list)), None, cfg.threads)
     atomic_write_bytes(out / against_reference.RUN_INFO, (json.dumps(info, indent=1, sort_keys=True) + "\n").encode())
-    md = [f"# Multi-AUV cooperative search benchmark: `{cfg.name}` ({info['env_version']})", "",
-          f"Env version **{info['env_version']}**; CPU kind of the runs: **{info['cpu_kind']}**.", ""]
-    md += ["## What was run", "",
-           f"- methods: {', '.join(cfg.methods)}"
-           + ("; ablation variants: " + ", ".join(f"{k} ({v['method']})" for k, v in cfg.variants().items())
-              if cfg.ablations else ""),
-           f"- scenarios: {', '.join(cfg.all_scenarios())} (one factor at a time around the default,"
-           " as the paper's Tables 3-5)",
-           f"- training seeds: {list(cfg.train_seeds)}"
-           + (f" on the default scenario, {list(cfg.sweep_seeds)} on every other (sweep_seeds: each sweep's centre"
-              f" keeps its {len(cfg.train_seeds)})" if cfg.sweep_seeds and set(cfg.sweep_seeds) != set(cfg.train_seeds)
-              else "")
-           + f"; evaluation: {cfg.eval_episodes} episodes on fixed seeds"
-           " shared by every method (heuristics have no training seed: their runs are the evaluation episodes)",
-           f"- {code_line(args.results)}; python {prov['versions']['python']}, torch {prov['versions']['torch']},"
-           f" pettingzoo {prov['versions']['pettingzoo']}, stable-baselines3 {prov['versions']['stable-baselines3']};"
-           f" {cfg.threads} torch thread(s) per job",
-           f"- time: {timing.describe()}", ""]
     headline = tables.headline_table(summary)
     if not headline.empty:
         atomic_write_bytes(out / "headline.md", tables.table_page(headline, caption))
-        md += ["## The default scenario at a glance", "",
-               "Ground truth first: distinct targets found (a target counts once its cell reaches xi in some"
-               " AUV's map), recall, the step of the first detection, cells wrongly at xi, the share of cells"
-               " ever inside a footprint, and the least-travelled AUV's own coverage (a fleet can hide AUVs"
-               " circling on the spot behind a good f1); then the paper's f1-f3 and the team return. Mean"
-               " [95% bootstrap CI]; column n gives the unit of a CI: learners over training seeds (each seed's"
-               " evaluation mean), heuristics over evaluation episodes. The two units are not pooled"
-               + (f"; with {len(cfg.train_seeds)} training seeds a learner's CI carries no weight." if
-                  len(cfg.train_seeds) < rliable_stats.FEW_SEEDS else f"; {len(cfg.train_seeds)} training seeds.")
-               + (" Test seeds: every number here is scored on evaluation episodes whose seeds no training,"
-                  " periodic evaluation or choice used." if cfg.evaluate_on == "test" else
-                  " **Validation seeds** (evaluate_on: validation): a tuning study's numbers, scored on the seeds"
-                  " that choices are made on; no held-out result."), "",
-               headline.to_markdown(index=False), "", *what_f1_f2_reward(summary), ""]
-    md += ["## Budget and model against the paper's", "", *budget_lines(cfg), "", *model_difference_lines(cfg)]
-    learner_eps = cfg.learner.get("episodes", LearnerConfig().episodes)
-    ppo_eps = cfg.ppo.get("episodes") if "ps_ppo" in cfg.methods else None
-    if learner_eps < PAPER_BUDGET["episodes"]:
-        md += [f"The learners here trained for **{learner_eps} episodes on every scenario instead of the paper's"
-               f" {PAPER_BUDGET['episodes']}**" + (f" (PS-PPO {ppo_eps} episodes" + (", the same environment steps)"
-                                                                                     if ppo_eps == learner_eps
-                                                                                     else ")") if ppo_eps else "")
-               + ": their numbers show what this budget buys, not what the paper's budget would."
-               " `config/paper.yaml` runs the paper's budget.", ""]
-    md += paper_cost_lines(curves, cfg, args.results / "benchmarks", cost.run_machine(args.results))
-    md += ["## Tables 3-5 regenerated", "",
-           "Mean with a 95% percentile-bootstrap confidence interval over runs (column n says how many and"
-           " which unit). f1-f3 are the paper's objectives on the fleet map (f3 counts cells at TPM >= xi);"
-           " the columns marked (truth) use ground truth the paper does not report. The paper's PER-CMADDPG row"
-           " stands beside ours.", "", *sweep_seed_lines(episodes, cfg), ""]
-    for name, table in written.items():
-        md += [f"### {name}", "", table.to_markdown(index=False), ""]
-    md += ["Interquartile means and every other metric per method and scenario: `summary.csv`.", ""]
-    md += trend_lines(summary, tuple(m for m in cfg.methods if m in cfg.sweep_learners), centres)
-    if conv.empty and not (out / "fig5_training_curves.png").exists():
-        md += ["## Figure 5: training curves", "", "No learned method in this config (heuristics and evaluation "
-               "plug-ins only): there are no training curves, convergence episodes or learner statistics.", ""]
-    else:
-        md += ["## Figure 5: training curves", "", "![fig5](fig5_training_curves.png)", "",
-               "Left: the noise-free evaluated exploration rate f1 at the periodic evaluations during training"
-               " (`eval_interval`; the first point is the untrained actor at the end of the warm-up), mean and 95%"
-               " CI over training seeds. Right: the training team return (with exploration noise), smoothed by a"
-               " trailing moving average where the run is long enough. Convergence is judged on the evaluated"
-               f" curves of every seed: a seed has converged at its first evaluation after which every evaluation"
-               f" lies within {figures.CONVERGENCE_TOLERANCE} (f1) of its final level (the mean of its last"
-               f" {figures.CONVERGENCE_FINAL} evaluations), with at least {figures.CONVERGENCE_AFTER} evaluations in"
-               " that stretch; a method has converged when every seed has (dotted lines, at the latest seed's"
-               " episode), else the table says it has not converged within its budget (the paper's episodes"
-               " beside, at its own budget).", ""]
-    if not conv.empty:
-        md += [conv.to_markdown(index=False), ""]
-    md += ["## Figures 6-8: metrics against fleet size, speed and sonar radius", ""]
-    for name in figures.FIGURE_NAMES.values():
-        if (out / f"{name}.png").exists():
-            md += [f"![{name}]({name}.png)", ""]
-    if has_sensitivity:
-        md += ["## Sensitivity to the values the paper leaves open", "", "![sensitivity](sensitivity.png)", ""]
-    md += stat_lines
-    md += grid.grid_lines(summary, cfg, out)
-    md += ablation.ablation_lines(ablations, cfg.evaluate_on)
-    md += against_reference.reference_lines(summary, cfg.name, out, info=info)
-    gifs = sorted((out / "gifs").glob("*.gif"))
-    if gifs:
-        md += ["## One seeded episode per method (default scenario)", "",
-               " ".join(f"![{g.stem}](gifs/{g.name})" for g in gifs), ""]
-    final_steps = series.groupby(["method", "scenario"]).step.max()
-    md += ["## Files", "", "- `summary.csv`: every metric, mean, CI, IQM, n", "- `table*.{md,csv,tex}`",
-           "- `convergence.csv`, `aggregate_iqm.csv`, `probability_of_improvement.csv` (learners)",
-           "- `marl_eval.json`: every evaluation in marl-eval's raw-data format (as BenchMARL writes it): a"
-           " learner's runs are its seeds, with its periodic evaluations as steps",
-           f"- per-step metric series (mean over runs) in `results/{cfg.name}/aggregate/series_mean.csv`"
-           f" ({len(final_steps)} method x scenario pairs)", ""]
+
+    md = [*what_was_run_lines(cfg, info, args.results), *headline_lines(headline, summary, cfg),
+          *budget_section_lines(cfg, curves, args.results), *sweep_table_lines(written, episodes, cfg),
+          *trend_lines(summary, tuple(m for m in cfg.methods if m in cfg.sweep_learners), centres),
+          *figure5_lines(conv, out), *sweep_figure_lines(out, has_sensitivity), *stat_lines,
+          *grid.grid_lines(summary, cfg, out), *ablation.ablation_lines(ablations, cfg.evaluate_on),
+          *against_reference.reference_lines(summary, cfg.name, out, info=info), *closing_lines(cfg, series, out)]
     atomic_write_bytes(out / "report.md", "\n".join(md).encode())
     print(f"wrote {out / 'report.md'}")
 
