@@ -823,6 +823,8 @@ def test_a_config_of_heuristics_and_plug_ins_only_runs_to_a_report(tmp_path):
     """No learned method: no training curves, and the report says so instead of failing at Figure 5."""
     import shutil
 
+    from benchmark.env import AUVSearchEnv
+
     name = "untrained_check"
     cfg = {"name": name, "methods": ["lawnmower", "random"], "train_seeds": [0], "sweep_seeds": [], "eval_episodes": 2,
            "gif": False, "scenario": {"max_cycles": 30}, "sweep_learners": [],
@@ -837,7 +839,8 @@ def test_a_config_of_heuristics_and_plug_ins_only_runs_to_a_report(tmp_path):
         report = (ROOT / "reports" / name / "report.md").read_text()
         assert "No learned method in this config" in report and "spiral" in report
         for page in ("headline.md", "table3_fleet_size.md"):  # a table read apart from its report
-            assert (ROOT / "reports" / name / page).read_text().startswith("Env version `auv_search_v2`; CPU kind")
+            version = AUVSearchEnv.metadata["name"]
+            assert (ROOT / "reports" / name / page).read_text().startswith(f"Env version `{version}`; CPU kind")
         summary = pd.read_csv(ROOT / "reports" / name / "summary.csv")
         assert {"lawnmower", "random", "spiral"} <= set(summary.method)
     finally:
