@@ -63,11 +63,12 @@ def trend_table(summary: pd.DataFrame, method: str, centres: dict[str, float] | 
 
 
 def agreement_line(summary: pd.DataFrame, method: str, beside: tuple[str, ...] = ("random", "lawnmower"),
-                   centres: dict[str, float] | None = None) -> str:
-    """``method``'s count of signs that agree with the paper's, and the same for ``beside``."""
+                   centres: dict[str, float] | None = None, table: pd.DataFrame | None = None) -> str:
+    """``method``'s count of signs that agree with the paper's, and the same for ``beside``
+    (``table``: ``method``'s trend table where the caller already has it)."""
     parts = []
     for m in (method, *beside):
-        t = trend_table(summary, m, centres)
+        t = table if m == method and table is not None else trend_table(summary, m, centres)
         if not t.empty:
             parts.append(f"{m} {int(t.agrees.sum())}/{len(t)}")
     return ("signs agreeing with the paper's, where the endpoints' 95% intervals are apart: " + ", ".join(parts))
@@ -92,7 +93,7 @@ def trend_lines(summary: pd.DataFrame, methods: tuple[str, ...], centres: dict[s
         lines += [f"### {method}", "",
                   table[["sweep", "metric", "values", "ours", "intervals_apart", "ours_sign", "paper", "paper_sign",
                          "agrees"]].to_markdown(index=False), "",
-                  agreement_line(summary, method, centres=centres) + ".", ""]
+                  agreement_line(summary, method, centres=centres, table=table) + ".", ""]
     return lines
 
 
@@ -108,7 +109,7 @@ def main() -> None:
         raise SystemExit(f"{args.report}: no sweep of {args.method} in summary.csv")
     text = table.to_markdown(index=False)
     print(text)
-    line = agreement_line(summary, args.method)
+    line = agreement_line(summary, args.method, table=table)
     print(line)
     if args.out:
         args.out.write_text(f"{text}\n\n{line}\n")
