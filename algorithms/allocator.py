@@ -5,7 +5,7 @@ threshold adapts to a steady loop, but when work of mixed sizes runs between upd
 environment step, a per-agent reference, evaluation) every update's multi-megabyte
 activations are faulted in page by page again (compare ``python -m bench.learner
 --agents 6 --learner keep_freed_memory=false`` with the same without the override: the
-benchmark runs a per-agent loop between the batched steps; docs/model.md gives figures).
+benchmark runs a per-agent loop between the batched steps; docs/performance.md gives figures).
 In a training loop alone it changes nothing measurable. Raising the mmap and trim
 thresholds keeps such blocks in the heap for reuse. Process-wide, and numerics are untouched.
 """

@@ -4,7 +4,7 @@ Point estimates (IQM, mean, probability of improvement) are rliable's own
 (``rliable.metrics``); performance profiles are drawn with ``rliable.plot_utils``. The
 stratified bootstrap is ours, a dozen lines: rliable's (``rliable.library``) is built on
 ``arch``, and no ``arch`` that rliable 1.2.0 admits (< 8) imports under the pinned pandas
-3.1 (``deprecate_kwarg`` changed), while ``arch`` 8 breaks rliable's pin (docs/model.md).
+3.1 (``deprecate_kwarg`` changed), while ``arch`` 8 breaks rliable's pin (docs/tools.md).
 
 Units stay honest: a learner's runs are its training seeds (each seed's evaluation mean);
 a heuristic's runs are its evaluation episodes (it has no training seed). The two are

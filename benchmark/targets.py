@@ -83,7 +83,7 @@ def move_targets(
     ``reflection="rounding"`` is auv_search_v1's fault: it applied the fold to every
     coordinate and flipped each component the fold moved, and inside the area the fold's two
     subtractions move about a third of them by rounding, so a target's heading was mirrored
-    at random most steps instead of wandering (docs/model.md, "Targets: the reflection fault of v1").
+    at random most steps instead of wandering (docs/model.md, "Env versions").
     """
     velocity = np.exp(1j * heading).view(np.float64).reshape(-1, 2)
     new = pos + (speed * dt) * velocity

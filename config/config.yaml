@@ -9,8 +9,8 @@ name: default
 methods: [maddpg, cmaddpg, per_cmaddpg, per_maddpg, ps_ppo, lawnmower, formation, greedy, random]
 train_seeds: [0, 1, 2, 3, 4]   # five seeds: rliable's IQM and probability of improvement need them
 sweep_seeds: [0, 1, 2]         # the sweeps' other points: three seeds, to fit 2 h 30 min on 2 cores at the
-                               # budget below (docs/model.md, "The default report's budget"); the report
-                               # says their intervals carry no weight
+                               # budget below (studies/budget_fit/README.md, "The default report's
+                               # budget"); the report says their intervals carry no weight
 eval_episodes: 10
 threads: 1
 checkpoint_every: 5
@@ -24,13 +24,14 @@ sweeps:
 learner:              # every MADDPG-family method, on every scenario
   episodes: 40
   warmup_episodes: 5
-  batch_size: 128       # 64 left PER-CMADDPG seed 0 at f1 0.37, 128 took it to 0.76 (docs/model.md)
+  batch_size: 128       # 64 left PER-CMADDPG seed 0 at f1 0.37, 128 took it to 0.76 (studies/learning/)
   update_every: 5
   buffer_capacity: 100000
   eval_interval: 5
   eval_episodes: 5      # each periodic evaluation: 5 validation episodes
   noise_final: 0.2      # exploration noise 0.5 -> 0.1 of the turn limit over training: the budget study's
-                        # schedule (no collapse over 200 episodes) and budget_fit's (docs/model.md)
+                        # schedule (no collapse over 200 episodes) and budget_fit's (studies/budget/,
+                        # studies/budget_fit/)
 ppo:
   episodes: 40          # the learners' environment steps (40 x 500)
   n_steps: 500

@@ -23,12 +23,12 @@ learner:
   buffer_capacity: 500000
   update_every: 1
   eval_interval: 10
-  noise_final: 0.2      # ours: exploration noise 0.5 -> 0.1 of the turn limit (the budget study, docs/model.md)
-  lr_final: 0.1         # ours: learning rates 1e-3 -> 1e-4 over training (the budget study's second row, docs/model.md)
+  noise_final: 0.2      # ours: exploration noise 0.5 -> 0.1 of the turn limit (the budget study, studies/budget/)
+  lr_final: 0.1         # ours: learning rates 1e-3 -> 1e-4 over training (the budget study's second row, studies/budget/)
   policy_average: 0.00006  # ours: the deployed policy a moving average of the actor over about 33 episodes
                            # (16,700 updates at an update every step; the budget study's fifth row used 0.0003
                            # at an update every 5 steps, the same 33 episodes, and held every learner's bar:
-                           # docs/model.md, "The fifth row's 14 runs, and the decision")
+                           # studies/budget/log-2.md, "The fourth and fifth rows")
 ppo:
   episodes: 1000
 sensitivity:

@@ -3,7 +3,7 @@
 openai/maddpg (``maddpg/trainer/maddpg.py``) adds ``p_reg * mean(pre-activation^2)`` to the
 actor's loss; BenchMARL's MADDPG (TorchRL's ``DDPGLoss``) has no such term. On this task an
 actor without it drives tanh into saturation and the fleet circles on its start line (f1
-0.26; docs/model.md, "Learning"), so an honest comparison of BenchMARL's MADDPG with ours
+0.26; studies/learning/README.md), so an honest comparison of BenchMARL's MADDPG with ours
 needs the one stabiliser BenchMARL lacks. Nothing else changes::
 
     algorithm = RegularisedMaddpgConfig(**dataclasses.asdict(MaddpgConfig.get_from_yaml()), policy_reg=0.01)
@@ -11,7 +11,7 @@ needs the one stabiliser BenchMARL lacks. Nothing else changes::
 The term is taken on the pre-tanh output, the ``param`` that BenchMARL's ``TanhDelta``
 squashes into the action box (``use_tanh_mapping``, BenchMARL's default), as ours is.
 ``own_q=True`` also swaps BenchMARL's actor objective for openai/maddpg's (and ours), so the
-comparison can tell the two apart (docs/model.md, "An independent MADDPG").
+comparison can tell the two apart (studies/benchmarl/README.md, "An independent MADDPG").
 Optional, like runner.benchmarl_task: it needs the ``[benchmarl]`` extra.
 """
 

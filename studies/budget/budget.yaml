@@ -33,7 +33,7 @@ learner:
   buffer_capacity: 100000
   eval_interval: 10
   eval_episodes: 10     # periodic evaluation on 10 validation seeds: the best-of-20 is less inflated by noise
-  noise_final: 0.2      # exploration noise 0.5 -> 0.1 of the turn limit over training (docs/model.md)
+  noise_final: 0.2      # exploration noise 0.5 -> 0.1 of the turn limit over training (README.md)
 ppo:
   episodes: 1
 sensitivity:

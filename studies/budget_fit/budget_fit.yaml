@@ -1,7 +1,7 @@
 # Which learner budget the default report can afford (issue 21): the default config's 40
 # episodes at 5 seeds over every sweep point do not fit 2 h 30 min on 2 cores at
 # update_every 5 / batch 128 (`auv-bench cost --measured results/budget
-# --config config/config.yaml`; docs/model.md, "The default report's budget"). Two cheaper
+# --config config/config.yaml`; README.md, "The default report's budget"). Two cheaper
 # updates are weighed against it on PER-CMADDPG (the sweeps' learner and the dearest), five
 # seeds, every number on the **validation** seeds (evaluate_on: validation): the choice this
 # study makes never sees the test seeds the default report is scored on.
