@@ -115,7 +115,8 @@ def test_markdown_links_lead_to_a_file_and_heading():
 
 
 def test_a_section_named_in_prose_is_a_heading_of_that_page():
-    sources = tracked("*.md", "*.py", "*.yaml", "*.yml", "Snakefile", "*.smk")
+    sources = [p for p in tracked("*.md", "*.py", "*.yaml", "*.yml", "Snakefile", "*.smk")
+               if p != Path(__file__).resolve()]  # this file's own examples name pages that do not exist
     problems = {str(p.relative_to(ROOT)): section_problems(p) for p in sources}
     assert not {k: v for k, v in problems.items() if v}
 
