@@ -127,10 +127,11 @@ class AUVSearchEnv(ParallelEnv):
         # each with a padding slot, then one slot per pose channel.
         n_pose = len(POSE_CHANNELS) if cfg.obs_pose else 0
         width = 4 * (n_c + 1) + n_pose
+        # Its views (the maps, the pose slots) are taken where they are written and never kept: a
+        # copy of the env (pickle, deepcopy: SuperSuit's vector envs, gymnasium's and Ray's workers)
+        # copies a kept view into an array of its own, and the copy's observations went blank.
         self._obs_table = np.zeros((n_a, width), dtype=np.float32)
-        self._obs_maps = self._obs_table[:, : 4 * (n_c + 1)].reshape(n_a, 4, n_c + 1)  # a view
-        self._obs_maps[:, :, n_c] = OBS_PADDING
-        self._obs_pose = self._obs_table[:, 4 * (n_c + 1):]  # (A, n_pose) view, written in float32 once a step
+        self._table_maps()[:, :, n_c] = OBS_PADDING
         # each AUV's gather indices into its table row, by the AUV's cell: (C, n_ch, L_o, L_o) for
         # the first AUV (a pose plane reads its one slot at every cell), every later AUV's one row on
         crop = (np.arange(4) * (n_c + 1))[None, :, None] + self.grid.crop_index[:, None, :]
@@ -394,17 +395,22 @@ class AUVSearchEnv(ParallelEnv):
         ``(A, n_ch, L_o, L_o)``: one gather into a fresh array (observations handed out must
         not alias the next step's). Each value is computed in float64 and rounded once."""
         n_c = self.grid.n_cells
-        maps = self._obs_maps
+        maps = self._table_maps()
         np.divide(1.0, 1.0 + np.exp(self._q), out=maps[:, 0, :n_c])  # belief.target_probability, rounded once
         maps[:, 1, :n_c] = self._u
         np.multiply(self._e, 1.0 / self.t if self.t > 0 else 0.0, out=maps[:, 2, :n_c])
         maps[:, 3, :n_c] = self._p
         if self.cfg.obs_pose:
-            pose = self._obs_pose
+            pose = self._obs_table[:, 4 * (n_c + 1):]  # (A, n_pose): the pose slots, in float32
             np.cos(self._heading, out=pose[:, 0])
             np.sin(self._heading, out=pose[:, 1])
             np.divide(self._pos, self._pose_scale, out=pose[:, 2:])
         return self._obs_table.ravel().take(self._obs_index)
+
+    def _table_maps(self) -> np.ndarray:
+        """The observation table's four maps with their padding slots, ``(A, 4, C + 1)``: a view."""
+        n_slots = self.grid.n_cells + 1
+        return self._obs_table[:, : 4 * n_slots].reshape(len(self._obs_table), 4, n_slots)
 
     def _set_position_map(self) -> None:
         """Eqs. 19-21 from the current cells and graph; reused, read-only, while both stay."""

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import copy
 import math
 
+import cloudpickle
 import numpy as np
 import pytest
 from pettingzoo.test import parallel_api_test, parallel_seed_test
@@ -200,3 +202,35 @@ def test_the_superseded_version_refuses_to_load_and_names_its_successor():
 
     paper = auv_search_v2.parallel_env(obs_pose=False, start_margin=0.0)
     assert paper.observation_space(paper.possible_agents[0]).shape == (4, 7, 7)  # the paper's observation
+
+
+def _step_record(env, rng, steps):
+    """Every observation, reward and the state over ``steps`` seeded random steps."""
+    out = []
+    for _ in range(steps):
+        actions = {a: rng.uniform(-math.pi / 6, math.pi / 6, 1).astype(np.float32) for a in env.agents}
+        obs, rewards, _, _, infos = env.step(actions)
+        out.append(([obs[a].tobytes() for a in sorted(obs)], [rewards[a] for a in sorted(rewards)],
+                    env.state().tobytes(), sorted(infos[env.possible_agents[0]]["metrics"].items())))
+    return out
+
+
+@pytest.mark.parametrize("copy_env", [lambda e: cloudpickle.loads(cloudpickle.dumps(e)), copy.deepcopy],
+                         ids=["cloudpickle", "deepcopy"])
+@pytest.mark.parametrize("obs_pose", [True, False])
+def test_a_copied_env_steps_as_the_original(copy_env, obs_pose):
+    # SuperSuit's vector constructors copy the env through cloudpickle (PS-PPO's path), as
+    # gymnasium's async vector envs and Ray's workers send it: a copy, made before reset or mid-episode, must hand out
+    # what the original hands out, bit for bit (a view into the observation table that a copy
+    # turned into an array of its own once left every copied env's observation blank)
+    fresh = auv_search_v2.parallel_env(max_cycles=60, obs_pose=obs_pose)
+    original, copied = fresh, copy_env(fresh)
+    obs_a, _ = original.reset(seed=5)
+    obs_b, _ = copied.reset(seed=5)
+    assert all(np.array_equal(obs_a[a], obs_b[a]) for a in obs_a)
+    assert _step_record(original, np.random.default_rng(0), 20) == _step_record(copied, np.random.default_rng(0), 20)
+    mid = copy_env(original)
+    assert _step_record(original, np.random.default_rng(1), 30) == _step_record(mid, np.random.default_rng(1), 30)
+    if obs_pose:  # the pose planes of a copy carry the AUVs' own positions (they differ along the start line)
+        obs, _ = copy_env(auv_search_v2.parallel_env(obs_pose=True)).reset(seed=0)
+        assert len({float(o[-2, 0, 0]) for o in obs.values()}) == len(obs)
