@@ -118,3 +118,20 @@ def test_an_interim_report_says_how_much_job_time_is_left(tmp_path):
     unknown = sum(r.trained and r.method != "maddpg" for r in protocol_queue())
     assert (f"about {14 * 1065.25 / 3600:.1f} h on idle cores" in text
             and f"{unknown} of them of a method with no stored run, not counted" in text)
+
+
+def test_voided_runs_are_named_and_read_by_nothing(tmp_path):
+    """Amendment 3: PS-PPO's blind runs sit in void/ beside the store; the report names them and
+    no table holds them."""
+    from studies.headline.run import ARM_A, Run
+
+    tree, store, out = tmp_path / "tree", tmp_path / "runs", tmp_path / "report"
+    for method, level in (("maddpg", 0.8), ("ps_ppo", 0.1)):
+        run = Run(ARM_A, method, 0)
+        write_finished(tree, run, lambda name, run, level=level: _table(name, run, level, np.zeros(EPISODES)))
+        store_run(tree, store if method == "maddpg" else tmp_path / "void", run)
+    report.main(["--store", str(store), "--out", str(out)])
+    text = (out / "report.md").read_text()
+    assert "Void (PROTOCOL.md, amendment 3): 1 PS-PPO run trained on blank observations" in text
+    assert "headline ps_ppo seed 0" in text
+    assert set(pd.read_csv(out / "endpoints_by_seed.csv").method) == {"maddpg"}

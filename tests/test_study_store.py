@@ -4,12 +4,13 @@ manifest of SHA-256 hashes, held runs are skipped, and a stored file off its has
 from __future__ import annotations
 
 import json
+import subprocess
 
 import pytest
 from study_runs import write_finished
 
-from studies.headline.run import (ARM_A, HEURISTICS, LEARNERS, Run, held, job_minutes_left, protocol_queue, store_run,
-                                  train_cost, where_it_is)
+from studies.headline.run import (ARM_A, HEURISTICS, LEARNERS, PPO_COMMIT, STUDY_COMMIT, Run, fixed_tree, held,
+                                  job_minutes_left, main, protocol_queue, store_run, train_cost, where_it_is)
 
 
 @pytest.mark.parametrize("method", ["lawnmower", "maddpg"])
@@ -71,3 +72,28 @@ def test_a_resumed_run_costs_its_sessions_wall_time_and_counts_only_where_no_one
     write_finished(tree, one)
     store_run(tree, store, one)
     assert job_minutes_left(store, todo) == (pytest.approx(1065.25 / 60), 0)
+
+
+def _checkout(path):
+    """A one-commit repository (a stand-in for a study's fixed checkout); its commit."""
+    path.mkdir()
+    git = ["git", "-C", str(path), "-c", "user.name=t", "-c", "user.email=t@t"]
+    subprocess.run([*git, "init", "-q"], check=True)
+    subprocess.run([*git, "commit", "-q", "--allow-empty", "-m", "x"], check=True)
+    return subprocess.run([*git, "rev-parse", "HEAD"], check=True, capture_output=True, text=True).stdout.strip()
+
+
+def test_a_run_is_computed_only_in_a_checkout_of_its_protocol_commit(tmp_path):
+    head = _checkout(tmp_path / "tree")
+    assert fixed_tree(tmp_path / "tree", head[:7], "--tree") == tmp_path / "tree"
+    with pytest.raises(SystemExit, match=f"--tree .* is at {head[:10]}, not at {STUDY_COMMIT}"):
+        fixed_tree(tmp_path / "tree", STUDY_COMMIT, "--tree")
+
+
+def test_ps_ppo_runs_left_need_their_own_checkout(tmp_path, monkeypatch):
+    # amendment 3: PS-PPO is computed at PPO_COMMIT, never in the study's tree
+    monkeypatch.setattr("studies.headline.run.fixed_tree", lambda tree, commit, flag: tree)
+    _checkout(tmp_path / "tree")
+    with pytest.raises(SystemExit, match=f"PS-PPO runs are left: give --ppo-tree, a checkout of {PPO_COMMIT}"):
+        main(["--tree", str(tmp_path / "tree"), "--store", str(tmp_path / "store"), "--dry-run"])
+    assert Run(ARM_A, "ps_ppo", 0) in protocol_queue()

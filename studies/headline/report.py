@@ -306,6 +306,8 @@ def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--store", type=Path, default=HERE / "runs")
     ap.add_argument("--out", type=Path, default=HERE / "report")
+    ap.add_argument("--void", type=Path, help="runs the protocol voided, read by nothing but named (default: "
+                                              "void/ beside the store)")
     args = ap.parse_args(argv)
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
@@ -342,7 +344,7 @@ def main(argv: list[str] | None = None) -> None:
     learner_seeds = {m: int(((stored.config == "headline") & (stored.method == m)).sum()) for m in LEARNERS}
     lines = ["# The headline study: does PER-CMADDPG win? (auv_search_v2)", "",
              f"Env version: **auv_search_v2**. CPU kind of the runs: {', '.join(kinds) or 'none yet'}. "
-             f"Protocol: [PROTOCOL.md](../PROTOCOL.md) (committed before the first run). "
+             f"Protocol: [PROTOCOL.md](../PROTOCOL.md) (committed before the first run; its amendments at its end). "
              f"Runs stored: {len(stored)} of {len(runs)} "
              f"(learners of arm A: {', '.join(f'{m} {n}' for m, n in learner_seeds.items())} of {SEEDS} seeds).", ""]
     lines += ["## Verdicts (primary endpoint: the final policy's f1 on the 20 test episodes)", ""]
@@ -377,6 +379,15 @@ def main(argv: list[str] | None = None) -> None:
     lines += ["## Runs", "", f"Stored: {len(stored)}; still to run: {len(missing)}"
               + (f" (next: {', '.join(f'{r.config} {r.method} {r.seed}' for r in missing.head(6).itertuples())})"
                  if len(missing) else "") + ".", ""]
+    void_dir = args.void or args.store.parent / "void"
+    void = [json.loads(m.read_text())["run"] for m in void_dir.glob("*/*/seed*/MANIFEST.json")]
+    if void:
+        named = ", ".join(f"{r['config']} {r['method']} seed {r['seed']}"
+                          for r in sorted(void, key=lambda r: (r["config"], r["method"], r["seed"])))
+        runs_word = "run" if len(void) == 1 else "runs"
+        lines += [f"Void (PROTOCOL.md, amendment 3): {len(void)} PS-PPO {runs_word} trained on blank observations "
+                  f"at the study's commit ({named}), kept in `void/` with their hashes and read by no table, figure "
+                  "or comparison here; PS-PPO's runs are computed again at the amendment's commit.", ""]
     if len(missing):
         from studies.headline.run import job_minutes_left, protocol_queue
 

@@ -6,7 +6,9 @@ few at a time, each stored with its files' SHA-256 hashes and committed as it fi
 ``--tree`` is a checkout fixed at the study's commit (``git worktree add .study-headline
 <commit>``): every run is computed there by the pipeline (one ``snakemake`` per run, so the
 protocol's order holds and a finished run is stored at once), while the store
-(``studies/headline/runs/``) and its commits are this checkout's. A run already in the store
+(``studies/headline/runs/``) and its commits are this checkout's. PS-PPO's runs are computed in
+``--ppo-tree``, a checkout fixed at PS-PPO's commit (the protocol's third amendment: at the
+study's commit a copied env handed PS-PPO blank observations). A run already in the store
 (hashes checked) is skipped, so the same command resumes in a later session, on a fresh clone
 too; a stored file whose hash does not match its manifest is refused. A run killed midway
 resumes from its checkpoint in the tree (``checkpoints/``) where the tree survives.
@@ -38,6 +40,8 @@ NAMES = {ARM_A: "headline", ARM_B: "headline_paper_text"}
 LEARNERS = ("maddpg", "cmaddpg", "per_cmaddpg", "per_maddpg")
 HEURISTICS = ("lawnmower", "greedy", "formation", "random")
 ENV_VERSION = "auv_search_v2"
+STUDY_COMMIT = "f7242a306d"  # every run's code (PROTOCOL.md) ...
+PPO_COMMIT = "cc91e5d"  # ... but PS-PPO's (amendment 3: the copied env's blank observations fixed)
 
 
 @dataclass(frozen=True)
@@ -229,32 +233,58 @@ def snakemake(tree: Path, run: Run, log: Path) -> int:
         return subprocess.run(cmd, cwd=tree, env=env, stdout=f, stderr=subprocess.STDOUT).returncode
 
 
+def fixed_tree(tree: Path, commit: str, flag: str) -> Path:
+    """``tree``, refused unless it is a checkout of ``commit``: a run computed elsewhere is not the protocol's."""
+    head = git(tree, "rev-parse", "HEAD")
+    if not head.startswith(commit):
+        raise SystemExit(f"{flag} {tree} is at {head[:10]}, not at {commit} (PROTOCOL.md): "
+                         f"git worktree add {tree} {commit}")
+    return tree
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--tree", type=Path, required=True, help="the checkout fixed at the study's commit")
+    ap.add_argument("--tree", type=Path, required=True,
+                    help=f"the checkout fixed at the study's commit ({STUDY_COMMIT})")
+    ap.add_argument("--ppo-tree", type=Path, help=f"the checkout fixed at PS-PPO's commit ({PPO_COMMIT}), "
+                                                  "needed while a PS-PPO run is left")
     ap.add_argument("--store", type=Path, default=HERE / "runs", help="where finished runs are stored")
     ap.add_argument("--jobs", type=int, default=2, help="runs at a time (one core each)")
     ap.add_argument("--commit", action="store_true", help="commit each stored run in the store's repository")
     ap.add_argument("--dry-run", action="store_true", help="print the runs still to compute and stop")
     args = ap.parse_args(argv)
-    tree, store = args.tree.resolve(), args.store.resolve()
+    store = args.store.resolve()
     store.mkdir(parents=True, exist_ok=True)
     todo = [r for r in protocol_queue() if not held(store, r)]
-    print(f"headline study: {where_it_is(store, todo, args.jobs)} "
-          f"(tree {tree} at {git(tree, 'rev-parse', '--short', 'HEAD')})", flush=True)
+    tree = fixed_tree(args.tree.resolve(), STUDY_COMMIT, "--tree")
+    ppo_tree = None
+    if any(r.method == "ps_ppo" for r in todo):
+        if args.ppo_tree is None:
+            raise SystemExit(f"PS-PPO runs are left: give --ppo-tree, a checkout of {PPO_COMMIT} "
+                             f"(git worktree add .study-headline-ppo {PPO_COMMIT}; PROTOCOL.md, amendment 3)")
+        ppo_tree = fixed_tree(args.ppo_tree.resolve(), PPO_COMMIT, "--ppo-tree")
+
+    def tree_of(run: Run) -> Path:
+        return ppo_tree if run.method == "ps_ppo" else tree
+
+    print(f"headline study: {where_it_is(store, todo, args.jobs)} (tree {tree} at "
+          f"{git(tree, 'rev-parse', '--short', 'HEAD')}"
+          + (f"; PS-PPO's {ppo_tree} at {git(ppo_tree, 'rev-parse', '--short', 'HEAD')}" if ppo_tree else "") + ")",
+          flush=True)
     if args.dry_run or not todo:
         for r in todo:
             print(f"  {r.label}")
         return
-    logs = tree / "logs" / "headline_driver"
-    logs.mkdir(parents=True, exist_ok=True)
-    for configs in NAMES:  # the files every run reads, made once before runs share them
+    # the files every run reads, made once in each tree before runs share them
+    for where, configs in [*((tree, c) for c in NAMES), *([(ppo_tree, ARM_A)] if ppo_tree else [])]:
         name = NAMES[configs]
-        prep = Run(configs, "lawnmower", 0)
-        subprocess.run([sys.executable, "-m", "snakemake", "--cores", "1", "--nolock", "--configfile", *configs, "--",
-                        f"results/{name}/scenarios/default.yaml", f"results/{name}/pipeline_config.yaml"],
-                       cwd=tree, env={**os.environ, "PYTHONPATH": str(tree)}, check=True,
-                       stdout=open(logs / f"{prep.name}_prepare.log", "a"), stderr=subprocess.STDOUT)
+        logs = where / "logs" / "headline_driver"
+        logs.mkdir(parents=True, exist_ok=True)
+        with open(logs / f"{name}_prepare.log", "a") as log:
+            subprocess.run([sys.executable, "-m", "snakemake", "--cores", "1", "--nolock", "--configfile", *configs,
+                            "--", f"results/{name}/scenarios/default.yaml", f"results/{name}/pipeline_config.yaml"],
+                           cwd=where, env={**os.environ, "PYTHONPATH": str(where)}, check=True, stdout=log,
+                           stderr=subprocess.STDOUT)
     work: queue.Queue[Run] = queue.Queue()
     for r in todo:
         work.put(r)
@@ -269,14 +299,16 @@ def main(argv: list[str] | None = None) -> None:
                 return
             start = time.time()
             print(f"[{time.strftime('%H:%M:%S')}] start  {run.label}", flush=True)
-            rc = snakemake(tree, run, logs / f"{run.name}_{run.method}_seed{run.seed}.log")
+            where = tree_of(run)
+            logs = where / "logs" / "headline_driver"
+            rc = snakemake(where, run, logs / f"{run.name}_{run.method}_seed{run.seed}.log")
             with lock:
                 if rc != 0:
                     failed.append(run)
                     print(f"[{time.strftime('%H:%M:%S')}] FAILED {run.label} (rc {rc}; "
                           f"{logs}/{run.name}_{run.method}_seed{run.seed}.log)", flush=True)
                     continue
-                folder = store_run(tree, store, run)
+                folder = store_run(where, store, run)
                 minutes = (time.time() - start) / 60
                 if args.commit:
                     cpu = json.loads((folder / "MANIFEST.json").read_text())["cpu"]
