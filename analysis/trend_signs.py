@@ -63,12 +63,11 @@ def trend_table(summary: pd.DataFrame, method: str, centres: dict[str, float] | 
 
 
 def agreement_line(summary: pd.DataFrame, method: str, beside: tuple[str, ...] = ("random", "lawnmower"),
-                   centres: dict[str, float] | None = None, table: pd.DataFrame | None = None) -> str:
-    """``method``'s count of signs that agree with the paper's, and the same for ``beside``
-    (``table``: ``method``'s trend table where the caller already has it)."""
+                   centres: dict[str, float] | None = None) -> str:
+    """``method``'s count of signs that agree with the paper's, and the same for ``beside``."""
     parts = []
     for m in (method, *beside):
-        t = table if m == method and table is not None else trend_table(summary, m, centres)
+        t = trend_table(summary, m, centres)
         if not t.empty:
             parts.append(f"{m} {int(t.agrees.sum())}/{len(t)}")
     return ("signs agreeing with the paper's, where the endpoints' 95% intervals are apart: " + ", ".join(parts))
@@ -93,7 +92,7 @@ def trend_lines(summary: pd.DataFrame, methods: tuple[str, ...], centres: dict[s
         lines += [f"### {method}", "",
                   table[["sweep", "metric", "values", "ours", "intervals_apart", "ours_sign", "paper", "paper_sign",
                          "agrees"]].to_markdown(index=False), "",
-                  agreement_line(summary, method, centres=centres, table=table) + ".", ""]
+                  agreement_line(summary, method, centres=centres) + ".", ""]
     return lines
 
 
@@ -109,7 +108,7 @@ def main() -> None:
         raise SystemExit(f"{args.report}: no sweep of {args.method} in summary.csv")
     text = table.to_markdown(index=False)
     print(text)
-    line = agreement_line(summary, args.method, table=table)
+    line = agreement_line(summary, args.method)
     print(line)
     if args.out:
         args.out.write_text(f"{text}\n\n{line}\n")
