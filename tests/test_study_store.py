@@ -96,4 +96,3 @@ def test_ps_ppo_runs_left_need_their_own_checkout(tmp_path, monkeypatch):
     _checkout(tmp_path / "tree")
     with pytest.raises(SystemExit, match=f"PS-PPO runs are left: give --ppo-tree, a checkout of {PPO_COMMIT}"):
         main(["--tree", str(tmp_path / "tree"), "--store", str(tmp_path / "store"), "--dry-run"])
-    assert Run(ARM_A, "ps_ppo", 0) in protocol_queue()

@@ -41,7 +41,7 @@ LEARNERS = ("maddpg", "cmaddpg", "per_cmaddpg", "per_maddpg")
 HEURISTICS = ("lawnmower", "greedy", "formation", "random")
 ENV_VERSION = "auv_search_v2"
 STUDY_COMMIT = "f7242a306d"  # every run's code (PROTOCOL.md) ...
-PPO_COMMIT = "cc91e5d"  # ... but PS-PPO's (amendment 3: the copied env's blank observations fixed)
+PPO_COMMIT = "cc91e5d1bd"  # ... but PS-PPO's (amendment 3: the copied env's blank observations fixed)
 
 
 @dataclass(frozen=True)
@@ -57,6 +57,11 @@ class Run:
     @property
     def trained(self) -> bool:
         return self.method not in HEURISTICS
+
+    @property
+    def commit(self) -> str:
+        """The commit the protocol computes this run at."""
+        return PPO_COMMIT if self.method == "ps_ppo" else STUDY_COMMIT
 
     @property
     def label(self) -> str:
@@ -256,27 +261,20 @@ def main(argv: list[str] | None = None) -> None:
     store = args.store.resolve()
     store.mkdir(parents=True, exist_ok=True)
     todo = [r for r in protocol_queue() if not held(store, r)]
-    tree = fixed_tree(args.tree.resolve(), STUDY_COMMIT, "--tree")
-    ppo_tree = None
-    if any(r.method == "ps_ppo" for r in todo):
+    trees = {STUDY_COMMIT: fixed_tree(args.tree.resolve(), STUDY_COMMIT, "--tree")}
+    if any(r.commit == PPO_COMMIT for r in todo):
         if args.ppo_tree is None:
             raise SystemExit(f"PS-PPO runs are left: give --ppo-tree, a checkout of {PPO_COMMIT} "
                              f"(git worktree add .study-headline-ppo {PPO_COMMIT}; PROTOCOL.md, amendment 3)")
-        ppo_tree = fixed_tree(args.ppo_tree.resolve(), PPO_COMMIT, "--ppo-tree")
-
-    def tree_of(run: Run) -> Path:
-        return ppo_tree if run.method == "ps_ppo" else tree
-
-    print(f"headline study: {where_it_is(store, todo, args.jobs)} (tree {tree} at "
-          f"{git(tree, 'rev-parse', '--short', 'HEAD')}"
-          + (f"; PS-PPO's {ppo_tree} at {git(ppo_tree, 'rev-parse', '--short', 'HEAD')}" if ppo_tree else "") + ")",
-          flush=True)
+        trees[PPO_COMMIT] = fixed_tree(args.ppo_tree.resolve(), PPO_COMMIT, "--ppo-tree")
+    print(f"headline study: {where_it_is(store, todo, args.jobs)} ("
+          + "; ".join(f"tree {t} at {commit}" for commit, t in trees.items()) + ")", flush=True)
     if args.dry_run or not todo:
         for r in todo:
             print(f"  {r.label}")
         return
     # the files every run reads, made once in each tree before runs share them
-    for where, configs in [*((tree, c) for c in NAMES), *([(ppo_tree, ARM_A)] if ppo_tree else [])]:
+    for where, configs in sorted({(trees[r.commit], r.configs) for r in todo}):
         name = NAMES[configs]
         logs = where / "logs" / "headline_driver"
         logs.mkdir(parents=True, exist_ok=True)
@@ -299,7 +297,7 @@ def main(argv: list[str] | None = None) -> None:
                 return
             start = time.time()
             print(f"[{time.strftime('%H:%M:%S')}] start  {run.label}", flush=True)
-            where = tree_of(run)
+            where = trees[run.commit]
             logs = where / "logs" / "headline_driver"
             rc = snakemake(where, run, logs / f"{run.name}_{run.method}_seed{run.seed}.log")
             with lock:
