@@ -409,7 +409,7 @@ def identity_main(argv: list[str] | None = None) -> None:
     print(json.dumps({identity.cpu_kind(): digests}, indent=1))
     if args.record:
         record = json.loads(args.record.read_text()) if args.record.exists() else {"kinds": {}}
-        record["kinds"][identity.cpu_kind()] = digests
+        record["kinds"].setdefault(identity.cpu_kind(), {}).update(digests)  # the smoke run's tables stay
         args.record.write_text(json.dumps(record, indent=1, sort_keys=True) + "\n")
 
 

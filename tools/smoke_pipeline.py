@@ -1,11 +1,16 @@
 """CI smoke run: the whole pipeline on config/tiny.yaml, then checks that the report holds
 what it must (every table with a row per method and sweep value, every figure, the report).
 
-Usage: ``python -m tools.smoke_pipeline`` (from the repository root; a few minutes, README).
+Usage: ``python -m tools.smoke_pipeline [--record tests/data/identity.json]`` (from the
+repository root; a few minutes, README). Its tables must equal the ones recorded for this CPU
+kind; ``--record`` stores them instead, for a change that is meant to move them (say why in
+its commit).
 """
 
 from __future__ import annotations
 
+import argparse
+import json
 import shutil
 import subprocess
 import sys
@@ -18,9 +23,18 @@ from baselines.heuristics import HEURISTICS
 from benchmark.env import AUVSearchEnv
 
 ROOT = Path(__file__).resolve().parents[1]
+RECORD = ROOT / "tests/data/identity.json"
+# the tables whose digests the record holds (runner.identity.table_digest: every column but wall times)
+TABLES = ("reports/tiny/ablations.csv", "reports/tiny/aggregate_iqm.csv", "reports/tiny/grid.csv",
+          "reports/tiny/probability_of_improvement.csv", "reports/tiny/summary.csv",
+          "reports/tiny/table3_fleet_size.csv", "results/tiny/aggregate/curves.csv",
+          "results/tiny/aggregate/episodes.csv", "results/tiny/aggregate/series_mean.csv")
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--record", type=Path, help="store this CPU kind's tables in this record instead of comparing")
+    args = ap.parse_args(argv)
     cfg = yaml.safe_load((ROOT / "config/tiny.yaml").read_text())
     name = cfg["name"]
     for path in (ROOT / "results" / name, ROOT / "reports" / name, ROOT / "checkpoints" / name):
@@ -106,18 +120,31 @@ def main() -> None:
         sections = {part.split("\n", 1)[0]: part for part in trends.split("### ")[1:]}
         for method in swept:  # each its own table and its count beside random's and the lawnmower's
             assert "signs agreeing" in sections.get(method, "") and "random" in sections[method], method
-    same_tables(name)
+    if args.record:
+        record_tables(name, args.record)
+    else:
+        same_tables(name)
     print(f"smoke pipeline ok: {len(episodes)} episode rows, report at {reports / 'report.md'}")
+
+
+def record_tables(name: str, path: Path) -> None:
+    """Store the tiny pipeline's table digests for this CPU kind in ``path`` (its other entries kept)."""
+    from runner.identity import cpu_kind, table_digest
+
+    if name != "tiny":
+        raise SystemExit(f"--record: the record holds config/tiny.yaml's tables, not {name!r}'s")
+    record = json.loads(path.read_text()) if path.exists() else {"kinds": {}}
+    record["kinds"].setdefault(cpu_kind(), {})["tiny_pipeline"] = {t: table_digest(ROOT / t) for t in TABLES}
+    path.write_text(json.dumps(record, indent=1, sort_keys=True) + "\n")
+    print(f"smoke pipeline: {len(TABLES)} tables recorded for {cpu_kind()} in {path}")
 
 
 def same_tables(name: str) -> None:
     """The tiny pipeline's tables are the ones recorded for this CPU kind (tests/data/identity.json):
     a change that moves them computes something else."""
-    import json
-
     from runner.identity import cpu_kind, table_digest
 
-    recorded = json.loads((ROOT / "tests/data/identity.json").read_text())["kinds"].get(cpu_kind(), {})
+    recorded = json.loads(RECORD.read_text())["kinds"].get(cpu_kind(), {})
     tables = recorded.get("tiny_pipeline") if name == "tiny" else None
     if not tables:
         print(f"smoke pipeline: no recorded tables for CPU kind {cpu_kind()!r}; identity not checked")
