@@ -223,7 +223,8 @@ def _train(args: argparse.Namespace) -> None:
     overrides = parse_pairs(args.learner, "learner")
     if args.seeds is not None:
         if args.method not in METHODS:
-            raise ValueError(f"--seeds: only the MADDPG family trains several seeds in one learner, not {args.method!r}")
+            raise ValueError("--seeds: only the MADDPG family trains several seeds in one learner, "
+                             f"not {args.method!r}")
         if "{seed}" not in str(args.out):
             raise ValueError("--out: with --seeds it must contain {seed} (each seed's output folder)")
         if len(set(args.seeds)) != len(args.seeds):
@@ -403,7 +404,8 @@ def identity_main(argv: list[str] | None = None) -> None:
     from runner import identity
 
     ap = argparse.ArgumentParser(prog="auv-bench identity", description=identity_main.__doc__)
-    ap.add_argument("--record", type=Path, help="add this CPU kind's digests to a record file (tests/data/identity.json)")
+    ap.add_argument("--record", type=Path,
+                    help="add this CPU kind's digests to a record file (tests/data/identity.json)")
     args = ap.parse_args(argv)
     digests = identity.digests()
     print(json.dumps({identity.cpu_kind(): digests}, indent=1))
