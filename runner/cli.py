@@ -410,9 +410,7 @@ def identity_main(argv: list[str] | None = None) -> None:
     digests = identity.digests()
     print(json.dumps({identity.cpu_kind(): digests}, indent=1))
     if args.record:
-        record = json.loads(args.record.read_text()) if args.record.exists() else {"kinds": {}}
-        record["kinds"].setdefault(identity.cpu_kind(), {}).update(digests)  # the smoke run's tables stay
-        args.record.write_text(json.dumps(record, indent=1, sort_keys=True) + "\n")
+        identity.add_to_record(args.record, digests)
 
 
 # `auv-bench COMMAND`: every user-facing tool, each a module's main (its own --help)

@@ -97,3 +97,13 @@ def table_digest(path: str | Path) -> str:
     df = pd.read_csv(path)
     df = df.drop(columns=[c for c in df.columns if c in TIMING or c.endswith("_s")])
     return hashlib.sha256(df.to_csv(index=False).encode()).hexdigest()
+
+
+def add_to_record(path: Path, entries: dict[str, Any]) -> None:
+    """Merge ``entries`` into this CPU kind's entry of the record file ``path`` (created if missing),
+    keeping every other entry: the identity digests and the smoke run's tables are recorded apart."""
+    import json
+
+    record = json.loads(path.read_text()) if path.exists() else {"kinds": {}}
+    record["kinds"].setdefault(cpu_kind(), {}).update(entries)
+    path.write_text(json.dumps(record, indent=1, sort_keys=True) + "\n")

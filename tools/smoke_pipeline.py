@@ -129,13 +129,11 @@ def main(argv: list[str] | None = None) -> None:
 
 def record_tables(name: str, path: Path) -> None:
     """Store the tiny pipeline's table digests for this CPU kind in ``path`` (its other entries kept)."""
-    from runner.identity import cpu_kind, table_digest
+    from runner.identity import add_to_record, cpu_kind, table_digest
 
     if name != "tiny":
         raise SystemExit(f"--record: the record holds config/tiny.yaml's tables, not {name!r}'s")
-    record = json.loads(path.read_text()) if path.exists() else {"kinds": {}}
-    record["kinds"].setdefault(cpu_kind(), {})["tiny_pipeline"] = {t: table_digest(ROOT / t) for t in TABLES}
-    path.write_text(json.dumps(record, indent=1, sort_keys=True) + "\n")
+    add_to_record(path, {"tiny_pipeline": {t: table_digest(ROOT / t) for t in TABLES}})
     print(f"smoke pipeline: {len(TABLES)} tables recorded for {cpu_kind()} in {path}")
 
 
