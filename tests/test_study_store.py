@@ -5,12 +5,13 @@ from __future__ import annotations
 
 import json
 import subprocess
+from datetime import UTC, datetime, timedelta
 
 import pytest
 from study_runs import write_finished
 
-from studies.headline.run import (ARM_A, HEURISTICS, LEARNERS, PPO_COMMIT, STUDY_COMMIT, Run, fixed_tree, held,
-                                  job_minutes_left, main, protocol_queue, store_run, train_cost, where_it_is)
+from studies.headline.run import (ARM_A, HEURISTICS, LEARNERS, PPO_COMMIT, STUDY_COMMIT, Run, deadline, fixed_tree,
+                                  held, job_minutes_left, main, protocol_queue, store_run, train_cost, where_it_is)
 
 
 @pytest.mark.parametrize("method", ["lawnmower", "maddpg"])
@@ -96,3 +97,36 @@ def test_ps_ppo_runs_left_need_their_own_checkout(tmp_path, monkeypatch):
     _checkout(tmp_path / "tree")
     with pytest.raises(SystemExit, match=f"PS-PPO runs are left: give --ppo-tree, a checkout of {PPO_COMMIT}"):
         main(["--tree", str(tmp_path / "tree"), "--store", str(tmp_path / "store"), "--dry-run"])
+
+
+def test_until_is_the_next_such_time_and_a_malformed_one_is_refused():
+    now = datetime(2026, 12, 23, 16, 0, 30, tzinfo=UTC)
+    assert deadline("16:20", now) == datetime(2026, 12, 23, 16, 20, tzinfo=UTC)
+    assert deadline("01:05", now) == datetime(2026, 12, 24, 1, 5, tzinfo=UTC)
+    with pytest.raises(SystemExit, match="--until '4pm': give the time as HH:MM"):
+        deadline("4pm", now)
+
+
+@pytest.mark.parametrize("minutes_ahead, started", [(10, []), (30, ["maddpg", "lawnmower"])])
+def test_until_starts_no_run_expected_to_end_after_it_nor_any_after_that_one(tmp_path, monkeypatch, capsys,
+                                                                            minutes_ahead, started):
+    """A stored MADDPG run took 1065.25 s of CPU (17.8 min): with 10 minutes left neither the next MADDPG run
+    nor the heuristic after it (the protocol's order) starts; with 30 both do."""
+    tree, store = tmp_path / "tree", tmp_path / "store"
+    write_finished(tree, Run(ARM_A, "maddpg", 0))
+    store_run(tree, store, Run(ARM_A, "maddpg", 0))
+    queue = [Run(ARM_A, "maddpg", 0), Run(ARM_A, "maddpg", 1), Run(ARM_A, "lawnmower", 0)]
+    calls = []
+    monkeypatch.setattr("studies.headline.run.protocol_queue", lambda: queue)
+    monkeypatch.setattr("studies.headline.run.fixed_tree", lambda tree, commit, flag: tree)
+    monkeypatch.setattr("studies.headline.run.subprocess.run", lambda *a, **k: None)  # the shared files' step
+    monkeypatch.setattr("studies.headline.run.snakemake", lambda where, run, log: calls.append(run.method) or 1)
+    until = (datetime.now(UTC) + timedelta(minutes=minutes_ahead)).strftime("%H:%M")
+    args = ["--tree", str(tree), "--store", str(store), "--jobs", "1", "--until", until]
+    if started:
+        with pytest.raises(SystemExit, match="2 runs failed: headline maddpg seed 1, headline lawnmower seed 0"):  # the stand-in fails it
+            main(args)
+    else:
+        main(args)
+        assert "not started: 2 runs, from headline maddpg seed 1" in capsys.readouterr().out
+    assert calls == started

@@ -28,7 +28,7 @@ import sys
 import threading
 import time
 from dataclasses import dataclass
-from datetime import datetime, timezone
+from datetime import UTC, datetime, timedelta
 from pathlib import Path
 from statistics import median
 
@@ -136,13 +136,10 @@ def train_cost(folder: Path) -> dict[str, float | int]:
             "last_core_share": cpu / seconds if seconds > 0 else float("nan")}
 
 
-def job_minutes_left(store: Path, todo: list[Run]) -> tuple[float, int]:
-    """Expected job minutes of the runs still to compute, on a quiet core, and how many of
-    ``todo`` had no stored time to go on. A run's time is its method's median CPU minutes over
-    the stored runs trained in one session (CPU time, since a run that shared its core took
-    longer on the clock; all sessions' wall minutes where no run of the method took one session);
-    arm B's and arm C's runs count at arm A's times of the learner they train. Heuristic runs take
-    about a minute and count as nothing."""
+def method_minutes(store: Path) -> dict[str, float]:
+    """Each learner's expected job minutes on a quiet core, from the stored runs: the median CPU
+    minutes over its runs trained in one session (CPU time, since a run that shared its core took
+    longer on the clock; all sessions' wall minutes where no run of the method took one session)."""
     one_session: dict[str, list[float]] = {}
     resumed: dict[str, list[float]] = {}
     for manifest in store.glob("*/*/seed*/MANIFEST.json"):
@@ -153,18 +150,43 @@ def job_minutes_left(store: Path, todo: list[Run]) -> tuple[float, int]:
                 one_session.setdefault(meta["run"]["method"], []).append(cost["last_cpu_min"])
             else:
                 resumed.setdefault(meta["run"]["method"], []).append(cost["wall_min"])
+    return {m: median(one_session.get(m) or resumed[m]) for m in {*one_session, *resumed}}
 
-    minutes, unknown = 0.0, 0
-    for run in todo:
-        if not run.trained:
-            continue
-        method = "per_cmaddpg" if run.method == "per_cmaddpg_grouped" else run.method
-        times = one_session.get(method) or resumed.get(method)
-        if times:
-            minutes += median(times)
-        else:
-            unknown += 1
-    return minutes, unknown
+
+def expected_minutes(run: Run, minutes: dict[str, float]) -> float | None:
+    """``run``'s expected job minutes (``method_minutes``), None where its method has no stored run:
+    arm B's and arm C's runs count at arm A's times of the learner they train; a heuristic run
+    takes about a minute and counts as nothing."""
+    if not run.trained:
+        return 0.0
+    return minutes.get("per_cmaddpg" if run.method == "per_cmaddpg_grouped" else run.method)
+
+
+def job_minutes_left(store: Path, todo: list[Run]) -> tuple[float, int]:
+    """Expected job minutes of the runs still to compute, on a quiet core, and how many of
+    ``todo`` had no stored time to go on (``expected_minutes``)."""
+    per_method = method_minutes(store)
+    each = [expected_minutes(run, per_method) for run in todo]
+    return sum(m for m in each if m is not None), sum(m is None for m in each)
+
+
+def starts_in_time(run: Run, store: Path, until: datetime | None, now: datetime) -> bool:
+    """Whether ``run`` may start now under ``--until``: its expected minutes end by ``until``
+    (a run of a method with no stored time is started: nothing says it will not end in time)."""
+    if until is None:
+        return True
+    minutes = expected_minutes(run, method_minutes(store))
+    return now + timedelta(minutes=minutes or 0.0) <= until
+
+
+def deadline(text: str, now: datetime) -> datetime:
+    """``--until HH:MM`` (UTC): the next such time from ``now``."""
+    try:
+        hour, minute = (int(part) for part in text.split(":"))
+        at = now.replace(hour=hour, minute=minute, second=0, microsecond=0)
+    except ValueError as err:
+        raise SystemExit(f"--until {text!r}: give the time as HH:MM (UTC), e.g. --until 16:20") from err
+    return at if at > now else at + timedelta(days=1)
 
 
 def where_it_is(store: Path, todo: list[Run], jobs: int) -> str:
@@ -206,7 +228,7 @@ def store_run(tree: Path, store: Path, run: Run) -> Path:
         "cpu": (train_prov or eval_prov)["numerics"],
         "resumed_on_other_cpu": bool(train_prov and train_prov.get("resumed_on_other_cpu")),
         "train_wall_s": wall,
-        "stored": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "stored": datetime.now(UTC).isoformat(timespec="seconds"),
         "files": {name: sha256(tmp / name) for name in sorted(run.files())},
     }
     (tmp / "MANIFEST.json").write_text(json.dumps(manifest, indent=1, sort_keys=True) + "\n")
@@ -233,9 +255,9 @@ def snakemake(tree: Path, run: Run, log: Path) -> int:
            "--rerun-triggers", "mtime", "--configfile", *run.configs, "--", *run.targets()]
     env = {**os.environ, "PYTHONPATH": str(tree)}
     with open(log, "a") as f:
-        f.write(f"\n# {datetime.now(timezone.utc).isoformat(timespec='seconds')} {' '.join(cmd)}\n")
+        f.write(f"\n# {datetime.now(UTC).isoformat(timespec='seconds')} {' '.join(cmd)}\n")
         f.flush()
-        return subprocess.run(cmd, cwd=tree, env=env, stdout=f, stderr=subprocess.STDOUT).returncode
+        return subprocess.run(cmd, check=False, cwd=tree, env=env, stdout=f, stderr=subprocess.STDOUT).returncode
 
 
 def fixed_tree(tree: Path, commit: str, flag: str) -> Path:
@@ -257,7 +279,11 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--jobs", type=int, default=2, help="runs at a time (one core each)")
     ap.add_argument("--commit", action="store_true", help="commit each stored run in the store's repository")
     ap.add_argument("--dry-run", action="store_true", help="print the runs still to compute and stop")
+    ap.add_argument("--until", metavar="HH:MM", help="start no run expected (at its method's median CPU time) to "
+                                                    "end after this time, UTC: for a session that ends then, so "
+                                                    "no run is cut midway; the same command resumes the rest")
     args = ap.parse_args(argv)
+    until = deadline(args.until, datetime.now(UTC)) if args.until else None
     store = args.store.resolve()
     store.mkdir(parents=True, exist_ok=True)
     todo = [r for r in protocol_queue() if not held(store, r)]
@@ -288,13 +314,18 @@ def main(argv: list[str] | None = None) -> None:
         work.put(r)
     lock = threading.Lock()
     failed: list[Run] = []
+    unstarted: list[Run] = []
 
     def worker() -> None:
         while True:
-            try:
-                run = work.get_nowait()
-            except queue.Empty:
-                return
+            with lock:  # once a run is left for lack of time, so is every run after it (the protocol's order)
+                try:
+                    run = work.get_nowait()
+                except queue.Empty:
+                    return
+                if unstarted or not starts_in_time(run, store, until, datetime.now(UTC)):
+                    unstarted.append(run)
+                    continue
             start = time.time()
             print(f"[{time.strftime('%H:%M:%S')}] start  {run.label}", flush=True)
             where = trees[run.commit]
@@ -322,6 +353,10 @@ def main(argv: list[str] | None = None) -> None:
         t.start()
     for t in threads:
         t.join()
+    if unstarted:
+        print(f"[{time.strftime('%H:%M:%S')}] not started: {len(unstarted)} runs, from {unstarted[0].label}, "
+              f"the first expected to end after {until:%H:%M} UTC (--until); the same command resumes them",
+              flush=True)
     if failed:
         raise SystemExit(f"{len(failed)} runs failed: {', '.join(r.label for r in failed)}")
 
