@@ -135,3 +135,18 @@ def test_voided_runs_are_named_and_read_by_nothing(tmp_path):
     assert "Void (PROTOCOL.md, amendment 3): 1 PS-PPO run trained on blank observations" in text
     assert "headline ps_ppo seed 0" in text
     assert set(pd.read_csv(out / "endpoints_by_seed.csv").method) == {"maddpg"}
+
+
+def test_the_control_names_the_cpu_kinds_of_its_pairs():
+    """PROTOCOL.md, amendment 4: a pair computed on two CPU kinds is named as such."""
+    rows = [("per_cmaddpg", s, "AMD EPYC (AVX512)") for s in range(3)]
+    rows += [("per_cmaddpg_grouped", 0, "AMD EPYC (AVX512)"), ("per_cmaddpg_grouped", 1, "AMD EPYC (AVX2)")]
+    runs = pd.DataFrame([{"config": "headline", "method": m, "seed": s, "stored": True, "cpu_kind": k}
+                         for m, s, k in rows])
+    text = report.control_kinds(runs)
+    assert "arm A on AMD EPYC (AVX512), arm C on AMD EPYC (AVX2) (1)" in text
+    assert "arm A on AMD EPYC (AVX512), arm C on AMD EPYC (AVX512) (1)" in text
+    assert "1 of 2 pairs ran on two CPU kinds" in text
+    assert report.control_kinds(runs[runs.method == "per_cmaddpg"]) == ""
+    same = runs[~((runs.method == "per_cmaddpg_grouped") & (runs.seed == 1))]
+    assert report.control_kinds(same).endswith("Every pair ran on one CPU kind.")

@@ -277,9 +277,25 @@ def holm_cell(r: pd.Series) -> str:
     return "" if p is None or np.isnan(p) else f" ({fmt(p, 4)})"
 
 
-def rounding_md(table: pd.DataFrame, status: str, main: pd.DataFrame) -> list[str]:
-    """Arm C's section: what the control says, and which of the main comparisons are smaller
-    than what rounding alone moved f1."""
+def control_kinds(runs: pd.DataFrame) -> str:
+    """The CPU kinds of the rounding control's stored pairs (PROTOCOL.md, amendment 4): a pair
+    computed on two kinds differs by the kernels' rounding as well as the grouping's."""
+    _, control, arm_a = CONTROL
+    a = runs[runs.stored & (runs.config == "headline")].set_index(["method", "seed"]).cpu_kind
+    pairs = [(a[(arm_a, s)], a[(control, s)]) for m, s in a.index if m == control and (arm_a, s) in a.index]
+    if not pairs:
+        return ""
+    counts = pd.Series([f"arm A on {x}, arm C on {y}" for x, y in pairs]).value_counts()
+    across = sum(x != y for x, y in pairs)
+    return ("CPU kinds of the control's pairs: " + "; ".join(f"{k} ({n})" for k, n in counts.items()) + ". "
+            + (f"{across} of {len(pairs)} pairs ran on two CPU kinds: they differ by the kernels' rounding as well "
+               "as the grouping's, both rounding only (PROTOCOL.md, amendment 4)." if across else
+               "Every pair ran on one CPU kind."))
+
+
+def rounding_md(table: pd.DataFrame, status: str, main: pd.DataFrame, kinds: str = "") -> list[str]:
+    """Arm C's section: what the control says, which CPU kinds its pairs ran on, and which of
+    the main comparisons are smaller than what rounding alone moved f1."""
     text = {"not run": "No run of arm C is stored yet; it runs last (PROTOCOL.md section 4).",
             "void": "Void: every test episode of arm C equals arm A's bit for bit, so the two kernels round alike "
                     "on this CPU and the control measures nothing.",
@@ -289,7 +305,7 @@ def rounding_md(table: pd.DataFrame, status: str, main: pd.DataFrame) -> list[st
     lines = [text.get(status, f"{status.capitalize()}: no reading yet."), "",
              "How the control is read was fixed by the protocol's second amendment (2026-12-21), made with 10 of "
              "the 76 runs stored (the four heuristics, seed 0 of arm A's five learned methods, MADDPG's seed 1) "
-             "and none of arm C's.", ""]
+             "and none of arm C's.", ""] + ([kinds, ""] if kinds else [])
     if len(table):
         lines += comparison_md(table) + [""]
         row = table[table.primary].iloc[0]
@@ -374,7 +390,7 @@ def main(argv: list[str] | None = None) -> None:
               "(an update every 5 steps, as arm A).", ""]
     if len(arm_b):
         lines += comparison_md(arm_b) + [""]
-    lines += ["## Arm C: the rounding control", ""] + rounding_md(control, control_status, table)
+    lines += ["## Arm C: the rounding control", ""] + rounding_md(control, control_status, table, control_kinds(runs))
     missing = runs[~runs.stored]
     lines += ["## Runs", "", f"Stored: {len(stored)}; still to run: {len(missing)}"
               + (f" (next: {', '.join(f'{r.config} {r.method} {r.seed}' for r in missing.head(6).itertuples())})"
