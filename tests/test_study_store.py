@@ -130,3 +130,46 @@ def test_until_starts_no_run_expected_to_end_after_it_nor_any_after_that_one(tmp
         main(args)
         assert "not started: 2 runs, from headline maddpg seed 1" in capsys.readouterr().out
     assert calls == started
+
+
+def test_a_run_still_running_from_an_earlier_driver_is_adopted_not_started_twice(tmp_path, monkeypatch, capsys):
+    """A driver restarted while its runs go on waits for each live one (even past --until: it is already
+    running), then stores it; the commit names every session's training minutes, not the wait."""
+    tree, store = tmp_path / "tree", tmp_path / "store"
+    run = Run(ARM_A, "maddpg", 0)
+    write_finished(tree, run)  # what the earlier driver's snakemake leaves when it ends
+    live = iter([4242, 4242, None])
+    calls, commits = [], []
+    monkeypatch.setattr("studies.headline.run.protocol_queue", lambda: [run])
+    monkeypatch.setattr("studies.headline.run.fixed_tree", lambda tree, commit, flag: tree)
+    monkeypatch.setattr("studies.headline.run.subprocess.run", lambda *a, **k: None)
+    monkeypatch.setattr("studies.headline.run.running", lambda where, r: next(live))
+    monkeypatch.setattr("studies.headline.run.time.sleep", lambda s: None)
+    monkeypatch.setattr("studies.headline.run.snakemake", lambda where, r, log: calls.append(r.method) or 0)
+    monkeypatch.setattr("studies.headline.run.git", lambda repo, *a: str(tmp_path))
+    monkeypatch.setattr("studies.headline.run.commit", lambda repo, folder, message: commits.append(message))
+    until = (datetime.now(UTC) + timedelta(minutes=1)).strftime("%H:%M")
+    main(["--tree", str(tree), "--store", str(store), "--until", until, "--commit"])
+    out = capsys.readouterr().out
+    assert "adopt  headline maddpg seed 0 (pid 4242" in out and "start  headline maddpg seed 0" not in out
+    assert calls == ["maddpg"] and held(store, run)  # one snakemake after it ended: it finds the run done
+    assert commits == [("Headline study: headline maddpg seed 0 (auv_search_v2, AMD EPYC AVX512, "
+                        "35.5 min of training)")]
+
+
+def test_running_finds_a_live_snakemake_of_that_run_in_that_tree_only(tmp_path):
+    import sys
+
+    from studies.headline.run import running
+    run = Run(ARM_A, "maddpg", 0)
+    (tmp_path / "tree").mkdir()
+    (tmp_path / "other").mkdir()
+    stand_in = [sys.executable, "-c", "import time; time.sleep(60)", "snakemake", "--", run.targets()[0]]
+    proc = subprocess.Popen(stand_in, cwd=tmp_path / "tree")
+    try:
+        assert running(tmp_path / "tree", run) == proc.pid
+        assert running(tmp_path / "other", run) is None and running(tmp_path / "tree", Run(ARM_A, "maddpg", 1)) is None
+    finally:
+        proc.kill()
+        proc.wait()
+    assert running(tmp_path / "tree", run) is None

@@ -260,6 +260,20 @@ def snakemake(tree: Path, run: Run, log: Path) -> int:
         return subprocess.run(cmd, check=False, cwd=tree, env=env, stdout=f, stderr=subprocess.STDOUT).returncode
 
 
+def running(tree: Path, run: Run) -> int | None:
+    """The pid of a live ``snakemake`` computing ``run`` in ``tree`` (started by an earlier driver,
+    which was stopped while its runs went on), or None: a second one would write the same files."""
+    target = run.targets()[0]
+    for proc in Path("/proc").glob("[0-9]*"):
+        try:
+            args = (proc / "cmdline").read_bytes().split(b"\0")
+            if b"snakemake" in args and target.encode() in args and Path(os.readlink(proc / "cwd")) == tree:
+                return int(proc.name)
+        except OSError:  # gone, or not ours to read
+            continue
+    return None
+
+
 def fixed_tree(tree: Path, commit: str, flag: str) -> Path:
     """``tree``, refused unless it is a checkout of ``commit``: a run computed elsewhere is not the protocol's."""
     head = git(tree, "rev-parse", "HEAD")
@@ -323,12 +337,19 @@ def main(argv: list[str] | None = None) -> None:
                     run = work.get_nowait()
                 except queue.Empty:
                     return
-                if unstarted or not starts_in_time(run, store, until, datetime.now(UTC)):
+                where = trees[run.commit]
+                pid = running(where, run)
+                if pid is None and (unstarted or not starts_in_time(run, store, until, datetime.now(UTC))):
                     unstarted.append(run)
                     continue
             start = time.time()
-            print(f"[{time.strftime('%H:%M:%S')}] start  {run.label}", flush=True)
-            where = trees[run.commit]
+            if pid is not None:
+                print(f"[{time.strftime('%H:%M:%S')}] adopt  {run.label} (pid {pid}, still running from an earlier "
+                      "driver: waiting for it)", flush=True)
+                while running(where, run) is not None:
+                    time.sleep(10)
+            else:
+                print(f"[{time.strftime('%H:%M:%S')}] start  {run.label}", flush=True)
             logs = where / "logs" / "headline_driver"
             rc = snakemake(where, run, logs / f"{run.name}_{run.method}_seed{run.seed}.log")
             with lock:
@@ -338,14 +359,15 @@ def main(argv: list[str] | None = None) -> None:
                           f"{logs}/{run.name}_{run.method}_seed{run.seed}.log)", flush=True)
                     continue
                 folder = store_run(where, store, run)
-                minutes = (time.time() - start) / 60
+                took = (f"{train_cost(folder)['wall_min']:.1f} min of training" if run.trained
+                        else f"{(time.time() - start) / 60:.1f} min")  # training: every session's, adopted or not
                 if args.commit:
                     cpu = json.loads((folder / "MANIFEST.json").read_text())["cpu"]
                     commit(Path(git(store, "rev-parse", "--show-toplevel")), folder,
                            f"Headline study: {run.label} ({ENV_VERSION}, {cpu['cpu_model']} "
-                           f"{cpu['torch_cpu_capability']}, {minutes:.1f} min)")
+                           f"{cpu['torch_cpu_capability']}, {took})")
                 left = [r for r in protocol_queue() if not held(store, r)]
-                print(f"[{time.strftime('%H:%M:%S')}] stored {run.label} ({minutes:.1f} min); "
+                print(f"[{time.strftime('%H:%M:%S')}] stored {run.label} ({took}); "
                       f"{where_it_is(store, left, args.jobs)}", flush=True)
 
     threads = [threading.Thread(target=worker) for _ in range(args.jobs)]
