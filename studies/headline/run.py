@@ -154,9 +154,9 @@ def method_minutes(store: Path) -> dict[str, float]:
 
 
 def expected_minutes(run: Run, minutes: dict[str, float]) -> float | None:
-    """``run``'s expected job minutes (``method_minutes``), None where its method has no stored run:
-    arm B's and arm C's runs count at arm A's times of the learner they train; a heuristic run
-    takes about a minute and counts as nothing."""
+    """``run``'s expected job minutes (``method_minutes``), None where its method has no stored run.
+    The median pools every stored run of the learner, of any arm and CPU kind; arm C's runs count at
+    PER-CMADDPG's. A heuristic run takes about a minute and counts as nothing."""
     if not run.trained:
         return 0.0
     return minutes.get("per_cmaddpg" if run.method == "per_cmaddpg_grouped" else run.method)
