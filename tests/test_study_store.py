@@ -159,6 +159,8 @@ def test_a_run_still_running_from_an_earlier_driver_is_adopted_not_started_twice
 
 def test_running_finds_a_live_snakemake_of_that_run_in_that_tree_only(tmp_path):
     import sys
+    import time
+    from pathlib import Path
 
     from studies.headline.run import running
     run = Run(ARM_A, "maddpg", 0)
@@ -166,6 +168,11 @@ def test_running_finds_a_live_snakemake_of_that_run_in_that_tree_only(tmp_path):
     (tmp_path / "other").mkdir()
     stand_in = [sys.executable, "-c", "import time; time.sleep(60)", "snakemake", "--", run.targets()[0]]
     proc = subprocess.Popen(stand_in, cwd=tmp_path / "tree")
+    cmdline = Path(f"/proc/{proc.pid}/cmdline")
+    for _ in range(500):  # until the child has exec'd: before, /proc shows the parent's arguments
+        if b"snakemake" in cmdline.read_bytes().split(b"\0"):
+            break
+        time.sleep(0.01)
     try:
         assert running(tmp_path / "tree", run) == proc.pid
         assert running(tmp_path / "other", run) is None and running(tmp_path / "tree", Run(ARM_A, "maddpg", 1)) is None
