@@ -10,8 +10,9 @@ from datetime import UTC, datetime, timedelta
 import pytest
 from study_runs import write_finished
 
-from studies.headline.run import (ARM_A, HEURISTICS, LEARNERS, PPO_COMMIT, STUDY_COMMIT, Run, deadline, fixed_tree,
-                                  held, job_minutes_left, main, protocol_queue, store_run, train_cost, where_it_is)
+from studies.headline.run import (ARM_A, ARM_B, HEURISTICS, LEARNERS, PPO_COMMIT, STUDY_COMMIT, Cost, Run, deadline,
+                                  expected_minutes, fixed_tree, held, job_minutes_left, main, protocol_queue,
+                                  stored_costs, store_run, train_cost, where_it_is)
 
 
 @pytest.mark.parametrize("method", ["lawnmower", "maddpg"])
@@ -73,6 +74,34 @@ def test_a_resumed_run_costs_its_sessions_wall_time_and_counts_only_where_no_one
     write_finished(tree, one)
     store_run(tree, store, one)
     assert job_minutes_left(store, todo) == (pytest.approx(1065.25 / 60), 0)
+
+
+def test_a_runs_expected_time_comes_from_the_stored_runs_most_like_it():
+    """Same method, arm and CPU kind first, then same method and arm, then the method anywhere; arm C at
+    PER-CMADDPG's until one of its own is stored; a run of one session before resumed ones."""
+    avx2, avx512 = "AMD EPYC (AVX2)", "AMD EPYC (AVX512)"
+    arm_a, grouped = Run(ARM_A, "per_cmaddpg", 1), Run(ARM_A, "per_cmaddpg_grouped", 0)
+    costs = [Cost(arm_a.name, "per_cmaddpg", avx512, 45.0, True), Cost(Run(ARM_B, "per_cmaddpg", 0).name,
+                                                                       "per_cmaddpg", avx2, 35.0, True)]
+    assert expected_minutes(Run(ARM_B, "per_cmaddpg", 1), costs, avx512) == 35.0  # arm B's, though of AVX2
+    assert expected_minutes(arm_a, costs, avx2) == 45.0  # arm A's settings, though of the other kind
+    assert expected_minutes(grouped, costs, avx2) == 45.0  # no arm C run stored: PER-CMADDPG's, arm A's
+    costs += [Cost(arm_a.name, "per_cmaddpg_grouped", avx2, 57.0, True),
+              Cost(arm_a.name, "per_cmaddpg_grouped", avx2, 150.0, False),
+              Cost(arm_a.name, "per_cmaddpg_grouped", avx512, 40.0, True)]
+    assert expected_minutes(grouped, costs, avx2) == 57.0  # its own, of this kind, one session
+    assert expected_minutes(grouped, costs, avx512) == 40.0
+    assert expected_minutes(grouped, costs, "another kind") == pytest.approx((57.0 + 40.0) / 2)
+    assert expected_minutes(Run(ARM_A, "maddpg", 0), costs, avx2) is None
+    assert expected_minutes(Run(ARM_A, "lawnmower", 0), costs, avx2) == 0.0
+
+
+def test_stored_costs_name_each_runs_arm_and_cpu_kind(tmp_path):
+    tree, store = tmp_path / "tree", tmp_path / "store"
+    run = Run(ARM_A, "maddpg", 0)
+    write_finished(tree, run)
+    store_run(tree, store, run)
+    assert stored_costs(store) == [Cost(run.name, "maddpg", "AMD EPYC (AVX512)", pytest.approx(1065.25 / 60), True)]
 
 
 def _checkout(path):

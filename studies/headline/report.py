@@ -411,7 +411,7 @@ def main(argv: list[str] | None = None) -> None:
                 set(zip(missing.config, missing.method, missing.seed))]
         minutes, unknown = job_minutes_left(args.store, todo)
         lines += [f"Expected job time of the runs still to run: about {minutes / 60:.1f} h on idle cores "
-                  f"({minutes / 120:.1f} h on two), at the stored runs' median CPU time of each method"
+                  f"({minutes / 120:.1f} h on two), at the median CPU time of the stored runs of each one's method and arm"
                   + (f"; {unknown} of them of a method with no stored run, not counted" if unknown else "") + ".", ""]
     if len(stored):
         lines += ["Training wall time: every session of the run summed (a run stopped at a session's end resumes from "

@@ -136,46 +136,73 @@ def train_cost(folder: Path) -> dict[str, float | int]:
             "last_core_share": cpu / seconds if seconds > 0 else float("nan")}
 
 
-def method_minutes(store: Path) -> dict[str, float]:
-    """Each learner's expected job minutes on a quiet core, from the stored runs: the median CPU
-    minutes over its runs trained in one session (CPU time, since a run that shared its core took
-    longer on the clock; all sessions' wall minutes where no run of the method took one session)."""
-    one_session: dict[str, list[float]] = {}
-    resumed: dict[str, list[float]] = {}
+def cpu_kind(cpu: dict[str, str]) -> str:
+    """A CPU kind as the report names it: the model and torch's kernel capability (``numerics``)."""
+    return f"{cpu['cpu_model']} ({cpu['torch_cpu_capability']})"
+
+
+def this_cpu_kind() -> str:
+    """This machine's CPU kind (``cpu_kind``), as a run started here would record it."""
+    from runner.provenance import numerics  # torch, only once the driver asks
+    return cpu_kind(numerics())
+
+
+@dataclass(frozen=True)
+class Cost:
+    """A stored learner run's cost, with what it depends on: arm (config), method and CPU kind."""
+    config: str
+    method: str
+    kind: str
+    minutes: float  # the one session's CPU minutes, or every session's wall minutes (``one_session`` False)
+    one_session: bool
+
+
+def stored_costs(store: Path) -> list[Cost]:
+    """Every stored learner run's cost (``train_cost``): CPU minutes where it trained in one session (a
+    run that shared its core took longer on the clock), all its sessions' wall minutes where not."""
+    costs = []
     for manifest in store.glob("*/*/seed*/MANIFEST.json"):
         meta = json.loads(manifest.read_text())
         if meta.get("train_wall_s"):
             cost = train_cost(manifest.parent)
-            if cost["sessions"] == 1 and not math.isnan(cost["last_cpu_min"]):
-                one_session.setdefault(meta["run"]["method"], []).append(cost["last_cpu_min"])
-            else:
-                resumed.setdefault(meta["run"]["method"], []).append(cost["wall_min"])
-    return {m: median(one_session.get(m) or resumed[m]) for m in {*one_session, *resumed}}
+            one = cost["sessions"] == 1 and not math.isnan(cost["last_cpu_min"])
+            costs.append(Cost(meta["run"]["config"], meta["run"]["method"], cpu_kind(meta["cpu"]),
+                              cost["last_cpu_min"] if one else cost["wall_min"], one))
+    return costs
 
 
-def expected_minutes(run: Run, minutes: dict[str, float]) -> float | None:
-    """``run``'s expected job minutes (``method_minutes``), None where its method has no stored run.
-    The median pools every stored run of the learner, of any arm and CPU kind; arm C's runs count at
-    PER-CMADDPG's. A heuristic run takes about a minute and counts as nothing."""
+def expected_minutes(run: Run, costs: list[Cost], kind: str | None = None) -> float | None:
+    """``run``'s expected job minutes on a quiet core: the median over the stored runs most like it, None
+    where its method has none. Most like it: the same method, arm and CPU ``kind``, else the same method and
+    arm, else the same method (an arm's settings and a CPU kind each move the cost: arm B's PER-CMADDPG runs
+    took 34-41 CPU min on AVX2, arm A's 40-58 on AVX-512); arm C's runs count at PER-CMADDPG's until one of
+    theirs is stored. Runs of one session count before resumed ones. A heuristic run counts as nothing."""
     if not run.trained:
         return 0.0
-    return minutes.get("per_cmaddpg" if run.method == "per_cmaddpg_grouped" else run.method)
+    methods = [run.method, "per_cmaddpg"] if run.method == "per_cmaddpg_grouped" else [run.method]
+    for method in methods:
+        for alike in (lambda c: c.config == run.name and c.kind == kind, lambda c: c.config == run.name,
+                      lambda c: True):
+            pool = [c for c in costs if c.method == method and alike(c)]
+            if pool:
+                return median([c.minutes for c in pool if c.one_session] or [c.minutes for c in pool])
+    return None
 
 
-def job_minutes_left(store: Path, todo: list[Run]) -> tuple[float, int]:
-    """Expected job minutes of the runs still to compute, on a quiet core, and how many of
-    ``todo`` had no stored time to go on (``expected_minutes``)."""
-    per_method = method_minutes(store)
-    each = [expected_minutes(run, per_method) for run in todo]
+def job_minutes_left(store: Path, todo: list[Run], kind: str | None = None) -> tuple[float, int]:
+    """Expected job minutes of the runs still to compute, on a quiet core of ``kind``
+    (``expected_minutes``), and how many of ``todo`` had no stored time to go on."""
+    costs = stored_costs(store)
+    each = [expected_minutes(run, costs, kind) for run in todo]
     return sum(m for m in each if m is not None), sum(m is None for m in each)
 
 
-def starts_in_time(run: Run, store: Path, until: datetime | None, now: datetime) -> bool:
-    """Whether ``run`` may start now under ``--until``: its expected minutes end by ``until``
+def starts_in_time(run: Run, store: Path, until: datetime | None, now: datetime, kind: str | None = None) -> bool:
+    """Whether ``run`` may start now under ``--until``: its expected minutes on this ``kind`` end by ``until``
     (a run of a method with no stored time is started: nothing says it will not end in time)."""
     if until is None:
         return True
-    minutes = expected_minutes(run, method_minutes(store))
+    minutes = expected_minutes(run, stored_costs(store), kind)
     return now + timedelta(minutes=minutes or 0.0) <= until
 
 
@@ -189,13 +216,15 @@ def deadline(text: str, now: datetime) -> datetime:
     return at if at > now else at + timedelta(days=1)
 
 
-def where_it_is(store: Path, todo: list[Run], jobs: int) -> str:
-    """One line: runs stored, runs left and their expected job time (for the start and each stored run)."""
+def where_it_is(store: Path, todo: list[Run], jobs: int, kind: str | None = None) -> str:
+    """One line: runs stored, runs left and their expected job time on ``kind`` (``expected_minutes``), for
+    the start and each stored run."""
     total = len(protocol_queue())
-    minutes, unknown = job_minutes_left(store, todo)
+    minutes, unknown = job_minutes_left(store, todo, kind)
     line = f"{total - len(todo)} of {total} runs stored, {len(todo)} to compute"
     if todo:
         line += (f", about {minutes / 60:.1f} h of job time left on quiet cores at the stored runs' median CPU times"
+                 + (f" on {kind}" if kind else "") +
                  f" ({minutes / 60 / max(1, jobs):.1f} h on {jobs} core{'s' if jobs != 1 else ''})")
         if unknown:
             line += f", {unknown} of them of a method with no stored run yet, not counted"
@@ -307,7 +336,8 @@ def main(argv: list[str] | None = None) -> None:
             raise SystemExit(f"PS-PPO runs are left: give --ppo-tree, a checkout of {PPO_COMMIT} "
                              f"(git worktree add .study-headline-ppo {PPO_COMMIT}; PROTOCOL.md, amendment 3)")
         trees[PPO_COMMIT] = fixed_tree(args.ppo_tree.resolve(), PPO_COMMIT, "--ppo-tree")
-    print(f"headline study: {where_it_is(store, todo, args.jobs)} ("
+    kind = this_cpu_kind()
+    print(f"headline study: {where_it_is(store, todo, args.jobs, kind)} ("
           + "; ".join(f"tree {t} at {commit}" for commit, t in trees.items()) + ")", flush=True)
     if args.dry_run or not todo:
         for r in todo:
@@ -339,7 +369,7 @@ def main(argv: list[str] | None = None) -> None:
                     return
                 where = trees[run.commit]
                 pid = running(where, run)
-                if pid is None and (unstarted or not starts_in_time(run, store, until, datetime.now(UTC))):
+                if pid is None and (unstarted or not starts_in_time(run, store, until, datetime.now(UTC), kind)):
                     unstarted.append(run)
                     continue
             start = time.time()
@@ -368,7 +398,7 @@ def main(argv: list[str] | None = None) -> None:
                            f"{cpu['torch_cpu_capability']}, {took})")
                 left = [r for r in protocol_queue() if not held(store, r)]
                 print(f"[{time.strftime('%H:%M:%S')}] stored {run.label} ({took}); "
-                      f"{where_it_is(store, left, args.jobs)}", flush=True)
+                      f"{where_it_is(store, left, args.jobs, kind)}", flush=True)
 
     threads = [threading.Thread(target=worker) for _ in range(args.jobs)]
     for t in threads:
