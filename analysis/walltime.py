@@ -25,6 +25,7 @@ class RunTime:
     job_s: float         # every job's seconds summed, each training run's earlier sessions included
     resumed: int         # training runs that took more than one session
     unplaced: int        # of those, runs whose earlier sessions count in job_s but not in busy_s
+    core_share: float = float("nan")  # the jobs' CPU time over their wall time, last sessions (benchmark files)
 
     def describe(self) -> str:
         """One sentence for a report."""
@@ -38,6 +39,9 @@ class RunTime:
         if self.unplaced:
             text += (f", {self.unplaced} of them from before sessions were recorded: their earlier sessions "
                      "count in the job time (curve.csv's wall_s), not in the wall time")
+        if self.core_share == self.core_share:  # not nan: the benchmark files had CPU times
+            text += (f"; the jobs ran at {self.core_share:.0%} of a core (their CPU time over their wall time, "
+                     "last sessions: below 100% where they shared cores with other work)")
         return text
 
 
@@ -64,11 +68,16 @@ def run_time(results: Path) -> RunTime:
     """The :class:`RunTime` of the pipeline run whose results are under ``results``."""
     intervals: list[tuple[float, float]] = []
     job_s, resumed, unplaced = 0.0, 0, 0
+    cpu_s, cpu_wall_s = 0.0, 0.0
     for bench in sorted((results / "benchmarks").rglob("*.tsv")):
         try:
-            seconds = float(pd.read_csv(bench, sep="\t").s.iloc[0])
-        except (OSError, ValueError, AttributeError, IndexError, pd.errors.ParserError):
+            row = pd.read_csv(bench, sep="\t").iloc[0]
+            seconds = float(row["s"])
+        except (OSError, ValueError, KeyError, IndexError, pd.errors.ParserError):
             continue  # half-written or foreign: not a timing
+        cpu = pd.to_numeric(row.get("cpu_time"), errors="coerce")
+        if cpu == cpu and seconds > 0:  # Snakemake writes NA where it could not measure
+            cpu_s, cpu_wall_s = cpu_s + float(cpu), cpu_wall_s + seconds
         end = bench.stat().st_mtime
         dirs = _train_dirs(results, bench) if bench.relative_to(results / "benchmarks").parts[0] == "train" else []
         segments = _segments(dirs)
@@ -87,7 +96,8 @@ def run_time(results: Path) -> RunTime:
     if not intervals:
         return RunTime(float("nan"), float("nan"), 0.0, 0, 0)
     span = max(hi for _, hi in intervals) - min(lo for lo, _ in intervals)
-    return RunTime(_union_seconds(intervals), span, job_s, resumed, unplaced)
+    share = cpu_s / cpu_wall_s if cpu_wall_s > 0 else float("nan")
+    return RunTime(_union_seconds(intervals), span, job_s, resumed, unplaced, share)
 
 
 def _segments(dirs: list[Path]) -> list[tuple[float, float]]:

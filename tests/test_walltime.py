@@ -66,3 +66,19 @@ def test_half_written_timings_are_not_read(tmp_path):
     path.write_text("s\th:m:s\n")  # the header only
     t = run_time(tmp_path)
     assert t.job_s == 0.0 and t.describe() == "no job timings were found"
+
+
+def test_the_jobs_share_of_a_core_is_their_cpu_time_over_their_wall_time(tmp_path):
+    """Snakemake's benchmark files carry ``cpu_time``: a run whose jobs shared their cores says so."""
+    for rel, seconds, cpu, end in (("eval/random/default/seed0.tsv", 100.0, 90.0, 100.0),
+                                   ("eval/greedy/default/seed0.tsv", 300.0, "NA", 400.0),  # not measured
+                                   ("eval/lawnmower/default/seed0.tsv", 100.0, 30.0, 500.0)):
+        path = tmp_path / "benchmarks" / rel
+        path.parent.mkdir(parents=True, exist_ok=True)
+        pd.DataFrame({"s": [seconds], "cpu_time": [cpu]}).to_csv(path, sep="\t", index=False)
+        os.utime(path, (end, end))
+    t = run_time(tmp_path)
+    assert t.core_share == pytest.approx(120.0 / 200.0)
+    assert "the jobs ran at 60% of a core" in t.describe()
+    _bench(tmp_path / "old", "eval/random/default/seed0.tsv", 50.0, 50.0)  # no cpu_time column
+    assert "of a core" not in run_time(tmp_path / "old").describe()
