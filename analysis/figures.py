@@ -173,7 +173,7 @@ def _metric_lines(ax, rows: pd.DataFrame, metric: str, xlabel: str, palette: dic
 
 def _legend_below(fig, axes) -> None:
     """One legend for the whole figure, below the panels (never on the data)."""
-    handles, labels = {}, {}
+    handles = {}
     for ax in np.ravel(axes):
         for h, lab in zip(*ax.get_legend_handles_labels()):
             handles.setdefault(lab, h)

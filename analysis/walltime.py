@@ -12,6 +12,7 @@ cannot place them on the clock; :class:`RunTime` says how many such runs there w
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -39,7 +40,7 @@ class RunTime:
         if self.unplaced:
             text += (f", {self.unplaced} of them from before sessions were recorded: their earlier sessions "
                      "count in the job time (curve.csv's wall_s), not in the wall time")
-        if self.core_share == self.core_share:  # not nan: the benchmark files had CPU times
+        if not math.isnan(self.core_share):  # the benchmark files had CPU times
             text += (f"; the jobs ran at {self.core_share:.0%} of a core (their CPU time over their wall time, "
                      "last sessions: below 100% where they shared cores with other work)")
         return text
@@ -76,7 +77,7 @@ def run_time(results: Path) -> RunTime:
         except (OSError, ValueError, KeyError, IndexError, pd.errors.ParserError):
             continue  # half-written or foreign: not a timing
         cpu = pd.to_numeric(row.get("cpu_time"), errors="coerce")
-        if cpu == cpu and seconds > 0:  # Snakemake writes NA where it could not measure
+        if not math.isnan(cpu) and seconds > 0:  # Snakemake writes NA where it could not measure
             cpu_s, cpu_wall_s = cpu_s + float(cpu), cpu_wall_s + seconds
         end = bench.stat().st_mtime
         dirs = _train_dirs(results, bench) if bench.relative_to(results / "benchmarks").parts[0] == "train" else []
