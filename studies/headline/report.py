@@ -26,6 +26,7 @@ import pandas as pd  # noqa: E402
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parents[1]))
 from analysis.rliable_stats import stratified_bootstrap  # noqa: E402
+from analysis.budget_runs import cpu_kind  # noqa: E402
 from analysis.paired import REPRODUCES, Comparison, all_of, compare, holm, mirror, verdict  # noqa: E402
 from analysis.stats import bootstrap_ci, iqm  # noqa: E402
 from runner.files import atomic_write_bytes, write_table  # noqa: E402
@@ -76,7 +77,7 @@ def load(store: Path) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
         cpu = manifest["cpu"]
         runs.append({"config": run.name, "method": run.method, "seed": run.seed, "stored": True,
                      "env_version": manifest["env_version"], "git_commit": manifest["git_commit"][:10],
-                     "cpu_kind": f"{cpu['cpu_model']} ({cpu['torch_cpu_capability']})",
+                     "cpu_kind": cpu_kind(cpu),
                      "resumed_on_other_cpu": manifest["resumed_on_other_cpu"],
                      "wall_min": None, "sessions": None, "last_core_share": None,
                      **({k: v for k, v in train_cost(folder).items() if k != "last_cpu_min"}

@@ -32,6 +32,8 @@ from datetime import UTC, datetime, timedelta
 from pathlib import Path
 from statistics import median
 
+from analysis.budget_runs import cpu_kind
+
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
 ARM_A = ("studies/headline/config.yaml",)
@@ -136,13 +138,8 @@ def train_cost(folder: Path) -> dict[str, float | int]:
             "last_core_share": cpu / seconds if seconds > 0 else float("nan")}
 
 
-def cpu_kind(cpu: dict[str, str]) -> str:
-    """A CPU kind as the report names it: the model and torch's kernel capability (``numerics``)."""
-    return f"{cpu['cpu_model']} ({cpu['torch_cpu_capability']})"
-
-
 def this_cpu_kind() -> str:
-    """This machine's CPU kind (``cpu_kind``), as a run started here would record it."""
+    """This machine's CPU kind (``analysis.budget_runs.cpu_kind``), as a run started here would record it."""
     from runner.provenance import numerics  # torch, only once the driver asks
     return cpu_kind(numerics())
 
