@@ -65,7 +65,7 @@ def comparable_sets(episodes: pd.DataFrame,
     method of a set having run every scenario of it with the same kind of runs and steps, and
     the same runs: the seeds every cell of the set has (marl-eval's ``DiagnoseData`` refuses a
     task whose algorithms have unequal run counts; the default config trains 5 seeds on the
-    default scenario and 3 on the sweeps, so its sweep set holds seeds 0-2).
+    default scenario and 1 on each other sweep point, so its sweep set holds seed 0).
 
     ``learners``: the methods with periodic evaluations over the scenarios all of them ran (those
     validated on another schedule, such as a learned plug-in, in ``learners_<method>`` sets);

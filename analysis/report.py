@@ -129,7 +129,8 @@ def sweep_seed_lines(episodes: pd.DataFrame, cfg: PipelineConfig) -> list[str]:
             lines.append(f"{method}: {centre} training seeds at each sweep's centre (the default scenario), "
                          + (f"{low} at its other points" if low == off.max() else f"{low}-{int(off.max())} at its"
                             " other points")
-                         + (f"; with {low} seed{'' if low == 1 else 's'} those rows' intervals carry no weight (below"
+                         + ("; with one seed those rows have no interval (the seed's own value) and carry no claim"
+                            if low == 1 else f"; with {low} seeds those rows' intervals carry no weight (below"
                             f" {rliable_stats.FEW_SEEDS})" if low < rliable_stats.FEW_SEEDS else "") + ".")
     return lines
 

@@ -1,16 +1,17 @@
 # The default run of `snakemake --cores 2`: every learner on the default scenario (the
 # paper's Figure 5), PER-CMADDPG alone on the sweeps (its Tables 3-5), every heuristic on
 # every scenario, at a reduced training budget, the same on every scenario (every point of
-# a sweep, its centre included; three seeds off the centre, sweep_seeds) and the same
+# a sweep, its centre included; one seed off the centre, sweep_seeds) and the same
 # environment steps for every learned method (PS-PPO too). Periodic evaluations run on validation seeds; the report's numbers come from
 # the test seeds. The report states plainly where the budget differs from the paper's
 # (config/paper.yaml).
 name: default
 methods: [maddpg, cmaddpg, per_cmaddpg, per_maddpg, ps_ppo, lawnmower, formation, greedy, random]
 train_seeds: [0, 1, 2, 3, 4]   # five seeds: rliable's IQM and probability of improvement need them
-sweep_seeds: [0, 1, 2]         # the sweeps' other points: three seeds, to fit 2 h 30 min on 2 cores at the
-                               # budget below (studies/budget_fit/README.md, "The default report's
-                               # budget"); the report says their intervals carry no weight
+sweep_seeds: [0]               # the sweeps' other points: one seed (as the paper's Tables 3-5 give one
+                               # value), so the run fits 2 h 30 min on 2 cores of the slower CPU kind
+                               # at the budget below (three seeds took about 3 h on AMD EPYC AVX2:
+                               # CHANGELOG, 2026-12-23); those points have no interval and carry no claim
 eval_episodes: 10
 threads: 1
 checkpoint_every: 5

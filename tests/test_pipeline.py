@@ -279,7 +279,7 @@ def test_sweep_seeds_train_the_sweep_points_on_fewer_seeds_and_the_centre_on_all
     assert seeds["per_cmaddpg", "default"] == tuple(cfg.train_seeds) == (0, 1, 2, 3, 4)
     for scenario in cfg.scenarios():
         if scenario != "default":
-            assert seeds["per_cmaddpg", scenario] == tuple(cfg.sweep_seeds) == (0, 1, 2)
+            assert seeds["per_cmaddpg", scenario] == tuple(cfg.sweep_seeds) == (0,)
             assert seeds["lawnmower", scenario] == (0,)  # a heuristic's runs are its evaluation episodes
     assert PipelineConfig.from_mapping({"train_seeds": [0, 1]}).seeds_for("n_agents-3") == (0, 1)  # empty: all
 
@@ -559,6 +559,10 @@ def test_the_report_counts_the_seeds_behind_each_sweep_row():
     full = [r for r in rows if r["scenario"] == "default"] + [
         {"method": "per_cmaddpg", "scenario": "n_agents-3", "seed": s} for s in range(5)]
     assert sweep_seed_lines(pd.DataFrame(full), cfg) == []  # five everywhere: nothing to warn of
+    one = [r for r in rows if r["scenario"] == "default" or r["seed"] == 0]  # the default config's layout
+    assert sweep_seed_lines(pd.DataFrame(one), cfg) == [
+        "per_cmaddpg: 5 training seeds at each sweep's centre (the default scenario), 1 at its other points; with "
+        "one seed those rows have no interval (the seed's own value) and carry no claim."]
 
 
 def test_the_report_says_how_the_run_differs_from_its_committed_reference(tmp_path):
