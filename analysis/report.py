@@ -125,13 +125,15 @@ def sweep_seed_lines(episodes: pd.DataFrame, cfg: PipelineConfig) -> list[str]:
         if off.empty or counts.get("default", 0) <= 1:
             continue
         low, centre = int(off.min()), int(counts.get("default", 0))
-        if low != centre or low < rliable_stats.FEW_SEEDS:
-            lines.append(f"{method}: {centre} training seeds at each sweep's centre (the default scenario), "
-                         + (f"{low} at its other points" if low == off.max() else f"{low}-{int(off.max())} at its"
-                            " other points")
-                         + ("; with one seed those rows have no interval (the seed's own value) and carry no claim"
-                            if low == 1 else f"; with {low} seeds those rows' intervals carry no weight (below"
-                            f" {rliable_stats.FEW_SEEDS})" if low < rliable_stats.FEW_SEEDS else "") + ".")
+        if low == centre and low >= rliable_stats.FEW_SEEDS:
+            continue
+        text = (f"{method}: {centre} training seeds at each sweep's centre (the default scenario), "
+                + (f"{low} at its other points" if low == off.max() else f"{low}-{int(off.max())} at its other points"))
+        if low == 1:
+            text += "; with one seed those rows have no interval (the seed's own value) and carry no claim"
+        elif low < rliable_stats.FEW_SEEDS:
+            text += f"; with {low} seeds those rows' intervals carry no weight (below {rliable_stats.FEW_SEEDS})"
+        lines.append(text + ".")
     return lines
 
 
