@@ -150,3 +150,20 @@ def test_the_control_names_the_cpu_kinds_of_its_pairs():
     assert report.control_kinds(runs[runs.method == "per_cmaddpg"]) == ""
     same = runs[~((runs.method == "per_cmaddpg_grouped") & (runs.seed == 1))]
     assert report.control_kinds(same).endswith("Every pair ran on one CPU kind.")
+
+
+def test_the_pairing_figures_are_the_per_seed_moves_and_the_standard_errors():
+    """Arm C moves seed 0 by +0.1 and seed 1 by -0.3; MADDPG is PER-MADDPG plus 0.1 at every seed, so their
+    paired SE is 0 while the unpaired one is the seeds' spread."""
+    rows = []
+    for seed, base in enumerate([0.5, 0.7, 0.9]):
+        f1 = {"per_cmaddpg": base, "per_cmaddpg_grouped": base + [0.1, -0.3, 0.0][seed], "cmaddpg": base,
+              "maddpg": base + 0.1, "per_maddpg": base}
+        rows += [{"config": "headline", "policy": "final", "seed": seed, "method": m, "exploration_rate": v}
+                 for m, v in f1.items()]
+    lines = report.pairing_lines(pd.DataFrame(rows))
+    assert lines[0].startswith("Per seed (descriptive, not read by the rule): rounding alone moved f1 by 0.133 on "
+                               "average and by up to 0.300 (seed 1); per_cmaddpg's f1 has sd 0.200 over seeds")
+    table = {line.split(" | ")[0].strip("| "): line.split(" | ")[1:] for line in lines if line.startswith("| per_")}
+    assert table["per_maddpg - maddpg"] == ["1.00", "0.000", "0.163 |"]  # sqrt(2 x 0.04 / 3)
+    assert len([line for line in lines if line.startswith("| per_cmaddpg - cmaddpg")]) == 1  # C1's pair is C4's too

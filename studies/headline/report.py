@@ -294,6 +294,27 @@ def control_kinds(runs: pd.DataFrame) -> str:
                "Every pair ran on one CPU kind."))
 
 
+def pairing_lines(seeds: pd.DataFrame) -> list[str]:
+    """What pairing by seed buys (descriptive, no verdict): how far the rounding control moves one seed's f1,
+    against the spread over seeds, and for each main comparison the two methods' correlation by seed with
+    the paired and unpaired standard errors of the mean difference (final policies, f1)."""
+    f1 = seeds[(seeds.config == "headline") & (seeds.policy == "final")].pivot(
+        index="seed", columns="method", values="exploration_rate")
+    _, control, arm_a = CONTROL
+    moved = (f1[control] - f1[arm_a]).dropna()
+    lines = [f"Per seed (descriptive, not read by the rule): rounding alone moved f1 by {fmt(moved.abs().mean())} on "
+             f"average and by up to {fmt(moved.abs().max())} (seed {int(moved.abs().idxmax())}); {arm_a}'s f1 has "
+             f"sd {fmt(f1[arm_a].std())} over seeds; the two runs of a seed correlate at "
+             f"{fmt(f1[control].corr(f1[arm_a]), 2)}.", "",
+             "| comparison | correlation by seed | SE paired | SE unpaired |", "|---|---|---|---|"]
+    for first, second in dict.fromkeys((first, second) for _, first, second in COMPARISONS):  # C1's pair is C4's too
+        a, b = f1[first], f1[second]
+        n = len((a - b).dropna())
+        lines.append(f"| {first} - {second} | {fmt(a.corr(b), 2)} | {fmt((a - b).std() / np.sqrt(n))} | "
+                     f"{fmt(np.sqrt(a.var() / n + b.var() / n))} |")
+    return lines + [""]
+
+
 def rounding_md(table: pd.DataFrame, status: str, main: pd.DataFrame, kinds: str = "") -> list[str]:
     """Arm C's section: what the control says, which CPU kinds its pairs ran on, and which of
     the main comparisons are smaller than what rounding alone moved f1."""
@@ -392,6 +413,8 @@ def main(argv: list[str] | None = None) -> None:
     if len(arm_b):
         lines += comparison_md(arm_b) + [""]
     lines += ["## Arm C: the rounding control", ""] + rounding_md(control, control_status, table, control_kinds(runs))
+    if control_status in ("below the rule", "noise floor"):
+        lines += pairing_lines(seeds)
     missing = runs[~runs.stored]
     lines += ["## Runs", "", f"Stored: {len(stored)}; still to run: {len(missing)}"
               + (f" (next: {', '.join(f'{r.config} {r.method} {r.seed}' for r in missing.head(6).itertuples())})"
