@@ -130,7 +130,7 @@ def sweep_seed_lines(episodes: pd.DataFrame, cfg: PipelineConfig) -> list[str]:
         text = (f"{method}: {centre} training seeds at each sweep's centre (the default scenario), "
                 + (f"{low} at its other points" if low == off.max() else f"{low}-{int(off.max())} at its other points"))
         if low == 1:
-            text += "; with one seed those rows have no interval (the seed's own value) and carry no claim"
+            text += "; with one seed those rows' intervals are over its test episodes, not training seeds, and carry no claim"
         elif low < rliable_stats.FEW_SEEDS:
             text += f"; with {low} seeds those rows' intervals carry no weight (below {rliable_stats.FEW_SEEDS})"
         lines.append(text + ".")

@@ -562,7 +562,7 @@ def test_the_report_counts_the_seeds_behind_each_sweep_row():
     one = [r for r in rows if r["scenario"] == "default" or r["seed"] == 0]  # the default config's layout
     assert sweep_seed_lines(pd.DataFrame(one), cfg) == [
         "per_cmaddpg: 5 training seeds at each sweep's centre (the default scenario), 1 at its other points; with "
-        "one seed those rows have no interval (the seed's own value) and carry no claim."]
+        "one seed those rows' intervals are over its test episodes, not training seeds, and carry no claim."]
 
 
 def test_the_report_says_how_the_run_differs_from_its_committed_reference(tmp_path):
