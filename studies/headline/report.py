@@ -25,9 +25,9 @@ import pandas as pd  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parents[1]))
-from analysis.rliable_stats import stratified_bootstrap  # noqa: E402
 from analysis.budget_runs import cpu_kind  # noqa: E402
 from analysis.paired import REPRODUCES, Comparison, all_of, compare, holm, mirror, verdict  # noqa: E402
+from analysis.rliable_stats import stratified_bootstrap  # noqa: E402
 from analysis.stats import bootstrap_ci, iqm  # noqa: E402
 from runner.files import atomic_write_bytes, write_table  # noqa: E402
 from studies.headline.run import HEURISTICS, LEARNERS, held  # noqa: E402
