@@ -37,7 +37,9 @@ NAME = PC.name
 RES = f"results/{NAME}"
 REP = f"reports/{NAME}"
 CKPT = f"checkpoints/{NAME}"
-PY = shlex.quote(sys.executable)
+# every job runs under the config's numerics setting, set before numpy and torch load (a SLURM job too);
+# native adds nothing to the commands, so results made before the key existed stay current
+PY = shlex.quote(sys.executable) if PC.numerics == "native" else f"env AUV_NUMERICS={PC.numerics} {shlex.quote(sys.executable)}"
 SCENARIOS = PC.all_scenarios()
 JOBS = pd.DataFrame(PC.jobs())
 EVAL = Paramspace(JOBS[["method", "scenario", "seed"]])

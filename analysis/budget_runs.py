@@ -65,7 +65,11 @@ def _folder(results: Path, kind: str, method: str, seed: int) -> Path:
 
 
 def cpu_kind(record: dict) -> str:
-    """A run's CPU kind as reports name it, '' where not recorded."""
+    """A run's CPU kind as reports name it (its numerics record's ``cpu_kind``: label and
+    fingerprint, runner.cpu_kind); a run recorded before kinds were fingerprints has the older
+    label, CPU model and torch's level; '' where not recorded."""
+    if record.get("cpu_kind"):
+        return record["cpu_kind"]
     return f"{record['cpu_model']} ({record['torch_cpu_capability']})" if record.get("cpu_model") else ""
 
 

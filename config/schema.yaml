@@ -76,6 +76,15 @@ properties:
     type: integer
     minimum: 1
     default: 1
+  numerics:
+    description: 'float kernels of every job: native (the machine''s fastest; bit-identical on one CPU
+      kind) or portable (capped at AVX2, so every x86-64 machine with AVX2 computes the same bits; slower
+      on AVX-512; runner/numerics_setting.py)'
+    type: string
+    enum:
+    - native
+    - portable
+    default: native
   checkpoint_every:
     description: training episodes between checkpoints
     type: integer

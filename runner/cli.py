@@ -24,6 +24,7 @@ import fieldspec
 from algorithms.config import METHODS, LearnerConfig
 from baselines.heuristics import HEURISTICS
 from benchmark.config import EnvConfig
+from runner import numerics_setting
 from runner.methods import ALL_METHODS, LEARNED  # noqa: F401  (re-exported: the CLI's choices)
 
 
@@ -167,6 +168,10 @@ def _common(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=seed_arg("--seed"), default=0, help="training seed; for evaluation only a "
                         "label of the rows (evaluation episodes always use the shared fixed test seeds)")
     parser.add_argument("--out", required=True, type=Path, help="output folder")
+    parser.add_argument("--numerics", choices=("native", "portable"), default="native",
+                        help="float kernels: native (the machine's fastest; bit-identical on one CPU kind) or "
+                             "portable (capped at AVX2: every x86-64 machine with AVX2 computes the same bits; "
+                             "the same as AUV_NUMERICS=portable)")
 
 
 def keys_help(learners: bool) -> str:
@@ -215,6 +220,7 @@ def train_main(argv: list[str] | None = None) -> None:
                         help="episodes between checkpoints (default 5: a few minutes of work at the paper's "
                              "settings; for ps_ppo it sets PPOConfig.checkpoint_every)")
     args = parser.parse_args(argv)
+    numerics_setting.reexec_with(args.numerics)
     run_command("auv-train", lambda: _train(args))
 
 
@@ -354,6 +360,7 @@ def evaluate_main(argv: list[str] | None = None) -> None:
     parser.add_argument("--threads", type=int, default=1,
                         help="torch threads (results are bit-identical only at a fixed count; default 1)")
     args = parser.parse_args(argv)
+    numerics_setting.reexec_with(args.numerics)
     run_command("auv-evaluate", lambda: _evaluate(args), interrupted="evaluation writes no checkpoint; the same "
                 "command starts it again from its first episode")
 
@@ -406,11 +413,15 @@ def identity_main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(prog="auv-bench identity", description=identity_main.__doc__)
     ap.add_argument("--record", type=Path,
                     help="add this CPU kind's digests to a record file (tests/data/identity.json)")
+    ap.add_argument("--numerics", choices=("native", "portable"), default="native",
+                    help="portable: the digests under AUV_NUMERICS=portable (runner/numerics_setting.py)")
     args = ap.parse_args(argv)
+    numerics_setting.reexec_with(args.numerics)
     digests = identity.digests()
-    print(json.dumps({identity.cpu_kind(): digests}, indent=1))
+    print(json.dumps({identity.record_key(): {"label": identity.cpu_kind(), **digests}}, indent=1))
     if args.record:
         identity.add_to_record(args.record, digests)
+        print(f"recorded for CPU kind {identity.cpu_kind()} in {args.record}", file=sys.stderr)
 
 
 # `auv-bench COMMAND`: every user-facing tool, each a module's main (its own --help)

@@ -5,8 +5,10 @@ and each learner's digest below are the same before and after it. A learner's di
 briefly through the same loop every run uses (:func:`runner.train.train_learner`: acting with
 noise, the env, the replay, the updates, the schedules, the averaged policy, the periodic
 evaluation) and hashes the deployed and best policies' weights and every number of the curve
-but its wall time. The values recorded for each CPU kind live in ``tests/data/identity.json``
-(``auv-bench identity --record`` writes them; ``tests/test_identity.py`` compares).
+but its wall time. The values recorded for each CPU kind live in ``tests/data/identity.json``,
+keyed by the kind's fingerprint (:mod:`runner.cpu_kind`: two machines share one only where their
+kernels compute the same bits) with its readable label beside (``auv-bench identity --record``
+writes them; ``tests/test_identity.py`` compares).
 """
 
 from __future__ import annotations
@@ -34,9 +36,22 @@ TIMING = ("wall_s",)
 
 
 def cpu_kind() -> str:
-    from runner.provenance import cpu_model
+    """This machine's kind, label and fingerprint (:func:`runner.cpu_kind.cpu_kind`)."""
+    from runner.cpu_kind import cpu_kind as kind
 
-    return f"{cpu_model()} ({torch.backends.cpu.get_cpu_capability()})"
+    return kind()
+
+
+def record_key() -> str:
+    """The key of this machine's entry in the record: its kind's fingerprint."""
+    from runner.cpu_kind import fingerprint
+
+    return fingerprint()
+
+
+def recorded_entry(record: dict[str, Any]) -> dict[str, Any] | None:
+    """This machine's entry of a record file's contents, or None where its kind has none."""
+    return record["kinds"].get(record_key())
 
 
 def _hash_state(h: "hashlib._Hash", state: dict[str, Any]) -> None:
@@ -104,6 +119,14 @@ def add_to_record(path: Path, entries: dict[str, Any]) -> None:
     keeping every other entry: the identity digests and the smoke run's tables are recorded apart."""
     import json
 
+    from runner.cpu_kind import label
+    from runner.numerics_setting import current
+
     record = json.loads(path.read_text()) if path.exists() else {"kinds": {}}
-    record["kinds"].setdefault(cpu_kind(), {}).update(entries)
+    entry = record["kinds"].setdefault(record_key(), {})
+    entry.setdefault("labels", [])
+    name = label() + (" under AUV_NUMERICS=portable" if current() == "portable" else "")
+    if name not in entry["labels"]:
+        entry["labels"].append(name)
+    entry.update(entries)
     path.write_text(json.dumps(record, indent=1, sort_keys=True) + "\n")

@@ -105,6 +105,10 @@ class PipelineConfig(fieldspec.Config):
                                             "carries no weight", minimum=0)
     eval_episodes: int = spec(10, "evaluation episodes per method, scenario and seed (seeds shared)", minimum=1)
     threads: int = spec(1, "torch threads per job (results are bit-identical only at a fixed count)", minimum=1)
+    numerics: str = spec("native", "float kernels of every job: native (the machine's fastest; bit-identical on "
+                                   "one CPU kind) or portable (capped at AVX2, so every x86-64 machine with AVX2 "
+                                   "computes the same bits; slower on AVX-512; runner/numerics_setting.py)",
+                         enum=("native", "portable"))
     checkpoint_every: int = spec(10, "training episodes between checkpoints", minimum=1)
     max_job_minutes: int = spec(1440, "the longest runtime a training job asks a scheduler for (a site's per-job "
                                       "limit); a longer run is resubmitted and resumes from its checkpoint",

@@ -34,7 +34,7 @@ def git_commit() -> str:
 # oneDNN's ISA cap, OpenBLAS's core type, numpy's SIMD dispatch (the env's own arithmetic:
 # its digest changes with it, tools/env_digest.py).
 NUMERICS_ENV = ("ATEN_CPU_CAPABILITY", "MKL_CBWR", "ONEDNN_MAX_CPU_ISA", "DNNL_MAX_CPU_ISA", "OPENBLAS_CORETYPE",
-                "NPY_DISABLE_CPU_FEATURES", "NPY_ENABLE_CPU_FEATURES",
+                "NPY_DISABLE_CPU_FEATURES", "NPY_ENABLE_CPU_FEATURES", "MKL_ENABLE_INSTRUCTIONS", "AUV_NUMERICS",
                 "OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS")
 
 
@@ -60,11 +60,17 @@ def cpu_model() -> str:
 
 
 def numerics() -> dict[str, Any]:
-    """What decides the float kernels a run uses: results are bit-identical only where all
-    of this (and the thread count) matches."""
+    """What decides the float kernels a run uses: results are bit-identical only where the CPU
+    kind's fingerprint (runner.cpu_kind) and the thread count match; the rest says why."""
     import os
 
+    from runner import cpu_kind, numerics_setting
+
     return {
+        "cpu_kind": cpu_kind.cpu_kind(),
+        "fingerprint": cpu_kind.fingerprint(),
+        "setting": numerics_setting.current(),
+        "openblas_core": cpu_kind.openblas_core(),
         "cpu_model": cpu_model(),
         "torch_cpu_capability": torch.backends.cpu.get_cpu_capability(),
         "numpy_simd": numpy_simd(),

@@ -140,9 +140,9 @@ def record_tables(name: str, path: Path) -> None:
 def same_tables(name: str) -> None:
     """The tiny pipeline's tables are the ones recorded for this CPU kind (tests/data/identity.json):
     a change that moves them computes something else."""
-    from runner.identity import cpu_kind, table_digest
+    from runner.identity import cpu_kind, recorded_entry, table_digest
 
-    recorded = json.loads(RECORD.read_text())["kinds"].get(cpu_kind(), {})
+    recorded = recorded_entry(json.loads(RECORD.read_text())) or {}
     tables = recorded.get("tiny_pipeline") if name == "tiny" else None
     if not tables:
         print(f"smoke pipeline: no recorded tables for CPU kind {cpu_kind()!r}; identity not checked")
