@@ -39,6 +39,10 @@ REP = f"reports/{NAME}"
 CKPT = f"checkpoints/{NAME}"
 # every job runs under the config's numerics setting, set before numpy and torch load (a SLURM job too);
 # native adds nothing to the commands, so results made before the key existed stay current
+# a study's fresh test episodes (first_test_episode); 0 adds nothing, so earlier commands stay as they were
+FIRST_EPISODE = f" --first-episode {PC.first_test_episode}" if PC.first_test_episode else ""
+# snapshots of the MADDPG family's policies part-way (snapshot_episodes); none adds nothing
+SNAPSHOTS = f" --snapshot-at {' '.join(map(str, PC.snapshot_episodes))}" if PC.snapshot_episodes else ""
 PY = shlex.quote(sys.executable) if PC.numerics == "native" else f"env AUV_NUMERICS={PC.numerics} {shlex.quote(sys.executable)}"
 SCENARIOS = PC.all_scenarios()
 JOBS = pd.DataFrame(PC.jobs())
@@ -253,7 +257,7 @@ if not PC.batch_seeds:
         shell:
             "{PY} -m runner.cli train --method {params.base} --scenario {input.scenario} {params.env} --seed {wildcards.seed}"
             " --out {params.out} --checkpoint-dir {params.ckpt} --checkpoint-every {params.every} {params.tb}"
-            " --learner {params.learner} >> {log} 2>&1"
+            " --learner {params.learner}" + SNAPSHOTS + " >> {log} 2>&1"
 
 else:  # batch_seeds: one job, one learner of every training seed (runner.train.train_learners)
 
@@ -287,7 +291,7 @@ else:  # batch_seeds: one job, one learner of every training seed (runner.train.
         shell:
             "{PY} -m runner.cli train --method {params.base} --scenario {input.scenario} {params.env} --seeds {params.seeds}"
             " --out {params.out} --checkpoint-dir {params.ckpt} --checkpoint-every {params.every} {params.tb}"
-            " --learner {params.learner} >> {log} 2>&1"
+            " --learner {params.learner}" + SNAPSHOTS + " >> {log} 2>&1"
 
 
 rule train_ps_ppo:
@@ -390,6 +394,7 @@ rule evaluate_learned:
                                  if w.evaluation == "eval_best" else input.policy),
         episodes=PC.eval_episodes,
         seeds=PC.evaluate_on,
+        first=FIRST_EPISODE,
         base=lambda w: (shlex.quote(LEARNED_PLUGINS[w.method]["policy"]) if w.method in LEARNED_PLUGINS
                         else PC.base_method(w.method)),
         env=variant_env,
@@ -397,7 +402,7 @@ rule evaluate_learned:
         "{PY} -m runner.cli evaluate --method {params.base} --method-name {wildcards.method} --policy {params.policy}"
         " {params.env}"
         " --scenario {input.scenario} --scenario-name {wildcards.scenario} --seed {wildcards.seed}"
-        " --episodes {params.episodes} --on {params.seeds} --out {params.out} > {log} 2>&1"
+        " --episodes {params.episodes} --on {params.seeds}{params.first} --out {params.out} > {log} 2>&1"
 
 
 rule evaluate_heuristic:
@@ -423,10 +428,11 @@ rule evaluate_heuristic:
         policy=lambda w: shlex.quote(PLUGINS.get(w.method, w.method)),
         episodes=PC.eval_episodes,
         seeds=PC.evaluate_on,
+        first=FIRST_EPISODE,
     shell:
         "{PY} -m runner.cli evaluate --method {params.policy} --method-name {wildcards.method}"
         " --scenario {input.scenario} --scenario-name {wildcards.scenario} --seed {wildcards.seed}"
-        " --episodes {params.episodes} --on {params.seeds} --out {params.out} > {log} 2>&1"
+        " --episodes {params.episodes} --on {params.seeds}{params.first} --out {params.out} > {log} 2>&1"
 
 
 rule aggregate:

@@ -125,6 +125,22 @@ properties:
     - test
     - validation
     default: test
+  first_test_episode:
+    description: 'index of the first evaluation episode every evaluation job scores (0: seeds 1_000_000..;
+      a study whose confirmatory endpoints must meet episodes no earlier run saw starts past them; runner.evaluate)'
+    type: integer
+    minimum: 0
+    maximum: 999000
+    default: 0
+  snapshot_episodes:
+    description: 'MADDPG family: also write the deployed and the best-so-far policy at the end of these
+      training episodes (policy_ep<K>.pt, policy_best_ep<K>.pt), to score a run part-way; learning is
+      unchanged'
+    items:
+      type: integer
+      minimum: 1
+    type: array
+    default: []
   evaluate_best:
     description: 'MADDPG-family runs also evaluate their best-on-validation policy (policy_best.pt, chosen
       on the periodic evaluation''s validation seeds) on the test seeds, beside the final policy, and

@@ -205,6 +205,9 @@ def train_main(argv: list[str] | None = None) -> None:
                         help="also log every training-curve column to TensorBoard under DIR (MADDPG family: "
                              "losses, saturation, metrics, periodic evaluations; ps_ppo: SB3's own logger, with "
                              "entropy, approx. KL, explained variance)")
+    parser.add_argument("--snapshot-at", type=int, nargs="+", default=[], metavar="K",
+                        help="MADDPG family: also write the deployed and the best-so-far policy at the end of "
+                             "training episode K (policy_ep<K>.pt, policy_best_ep<K>.pt), to score a run part-way")
     parser.add_argument("--train", metavar="SPEC",
                         help="a learned plug-in's training function, package.module:function or path/to/file.py:"
                              "function (runner/plugin_training.py); --method is then its policy class, built with "
@@ -311,14 +314,18 @@ def _train_locked(args: argparse.Namespace, env_cfg: EnvConfig, overrides: dict,
             raise ValueError("--checkpoint-every: must be >= 1")
         ckpt = keyed_checkpoint(args, args.method, env_cfg, cfg, ".pt", speed)
         remove_stale_temporaries(ckpt or outs[0] / "checkpoint.pt")
+        late = [k for k in args.snapshot_at if not 1 <= k < cfg.episodes]
+        if late:
+            raise ValueError(f"--snapshot-at: {late} not within training episodes 1..{cfg.episodes - 1} (the last "
+                             "episode's policy is policy.pt)")
         if args.seeds is None:
             train_learner(args.method, env_cfg, cfg, args.seed, args.out, ckpt, every, tensorboard=args.tensorboard,
-                          speed=speed)
+                          speed=speed, snapshots=tuple(args.snapshot_at))
         else:
             from runner.train import train_learners
 
             train_learners(args.method, env_cfg, cfg, list(args.seeds), outs, ckpt or outs[0] / "checkpoint.pt", every,
-                           tensorboard=args.tensorboard, speed=speed)
+                           tensorboard=args.tensorboard, speed=speed, snapshots=tuple(args.snapshot_at))
 
 
 def make_policy(method: str, policy_path: Path | None, threads: int = 1):
@@ -354,6 +361,9 @@ def evaluate_main(argv: list[str] | None = None) -> None:
     parser.add_argument("--on", choices=("test", "validation"), default="test",
                         help="which seeds: the test seeds every report scores (default), or the validation seeds "
                              "that training's periodic evaluation and any tuning use")
+    parser.add_argument("--first-episode", type=int, default=0, metavar="K",
+                        help="score on episodes K..K+EPISODES-1 of the chosen seeds (default 0): a study's fresh "
+                             "test episodes, which no earlier run met")
     parser.add_argument("--scenario-name", default="custom", help="label of the scenario in the tables")
     parser.add_argument("--method-name", help="label of the method in the tables (default: --method; the pipeline "
                         "labels an ablation variant's rows with its name)")
@@ -376,6 +386,9 @@ def _evaluate(args: argparse.Namespace) -> None:
 
     if not 1 <= args.episodes <= SEED_RANGE:
         raise ValueError(f"--episodes: must lie in [1, {SEED_RANGE}] (one test seed each), got {args.episodes}")
+    if not 0 <= args.first_episode <= SEED_RANGE - args.episodes:
+        raise ValueError(f"--first-episode: must lie in [0, {SEED_RANGE - args.episodes}] (the seed range less "
+                         f"--episodes), got {args.first_episode}")
     env_cfg = load_scenario(args.scenario, args.env)
     writable_folder(args.out)
     policy = make_policy(args.method, args.policy, args.threads)
@@ -394,7 +407,8 @@ def _evaluate_locked(args: argparse.Namespace, env_cfg: EnvConfig, policy, label
               f"targets {row['targets_detected']:.0f}  explore {row['exploration_rate']:.3f}  "
               f"uncertainty {row['uncertainty']:.1f}", flush=True)
 
-    seeds = (validation_seeds if args.on == "validation" else evaluation_seeds)(args.episodes)
+    seeds = (validation_seeds(args.episodes, args.first_episode) if args.on == "validation"
+             else evaluation_seeds(args.episodes, first=args.first_episode))
     episodes, series = evaluate_policy(policy, env_cfg, seeds, labels, report)
     write_table(args.out / "episodes.csv", episodes)
     write_table(args.out / "series.csv.gz", series)

@@ -22,16 +22,18 @@ VALIDATION_SEED_BASE = 2_000_000  # validation seeds: periodic evaluation, selec
 SEED_RANGE = 1_000_000  # each range holds this many seeds
 
 
-def evaluation_seeds(n_episodes: int, base: int = EVAL_SEED_BASE) -> list[int]:
-    """The seeds of test episodes ``0..n-1``: the same for every method."""
-    if n_episodes > SEED_RANGE:
-        raise ValueError(f"episodes: at most {SEED_RANGE} evaluation episodes (the seed range), got {n_episodes}")
-    return [base + k for k in range(n_episodes)]
+def evaluation_seeds(n_episodes: int, base: int = EVAL_SEED_BASE, first: int = 0) -> list[int]:
+    """The seeds of test episodes ``first..first+n-1``: the same for every method. A study whose
+    confirmatory endpoints must meet episodes no earlier study saw starts past them (``first``)."""
+    if first < 0 or n_episodes + first > SEED_RANGE:
+        raise ValueError(f"episodes: evaluation episodes {first}..{first + n_episodes - 1} must lie in the seed "
+                         f"range 0..{SEED_RANGE - 1}")
+    return [base + first + k for k in range(n_episodes)]
 
 
-def validation_seeds(n_episodes: int) -> list[int]:
-    """The seeds of validation episodes ``0..n-1`` (disjoint from the test seeds)."""
-    return evaluation_seeds(n_episodes, VALIDATION_SEED_BASE)
+def validation_seeds(n_episodes: int, first: int = 0) -> list[int]:
+    """The seeds of validation episodes ``first..first+n-1`` (disjoint from the test seeds)."""
+    return evaluation_seeds(n_episodes, VALIDATION_SEED_BASE, first)
 
 
 def evaluate_policy(

@@ -125,6 +125,14 @@ class PipelineConfig(fieldspec.Config):
     evaluate_on: str = spec("test", "the seeds every evaluation job scores on: the held-out test seeds (a report's "
                                     "numbers), or the validation seeds (a tuning study, whose choice must never "
                                     "see the test seeds; runner.evaluate)", enum=("test", "validation"))
+    first_test_episode: int = spec(0, "index of the first evaluation episode every evaluation job scores (0: seeds "
+                                      "1_000_000..; a study whose confirmatory endpoints must meet episodes no "
+                                      "earlier run saw starts past them; runner.evaluate)", minimum=0,
+                                   maximum=999_000)
+    snapshot_episodes: tuple[int, ...] = spec((), "MADDPG family: also write the deployed and the best-so-far "
+                                                  "policy at the end of these training episodes "
+                                                  "(policy_ep<K>.pt, policy_best_ep<K>.pt), to score a run "
+                                                  "part-way; learning is unchanged", minimum=1)
     evaluate_best: bool = spec(False, "MADDPG-family runs also evaluate their best-on-validation policy "
                                       "(policy_best.pt, chosen on the periodic evaluation's validation seeds) on "
                                       "the test seeds, beside the final policy, and the report adds the budget "
@@ -208,7 +216,15 @@ class PipelineConfig(fieldspec.Config):
                 raise ValueError(f"PipelineConfig.sweeps.{key}: needs a non-empty list of values")
             for v in values:
                 EnvConfig.from_mapping({**self.scenario, key: v})  # each value must make a valid scenario
-        learner_configs(self.learner)
+        learner_cfg, _ = learner_configs(self.learner)
+        late = [k for k in self.snapshot_episodes if k >= learner_cfg.episodes]
+        if late:
+            raise ValueError(f"PipelineConfig.snapshot_episodes: {late} not before the end of training (learner "
+                             f"episodes {learner_cfg.episodes}); the last episode's policy is policy.pt")
+        _unique("PipelineConfig.snapshot_episodes", list(self.snapshot_episodes))
+        if self.first_test_episode + self.eval_episodes > 1_000_000:
+            raise ValueError(f"PipelineConfig.first_test_episode: episodes {self.first_test_episode}.."
+                             f"{self.first_test_episode + self.eval_episodes - 1} leave the seed range of 1,000,000")
         PPOConfig.from_mapping(self.ppo)
         if self.sensitivity:
             unknown = set(self.sensitivity) - {"methods", "sweeps"}

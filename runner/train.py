@@ -143,6 +143,18 @@ def _tensorboard_writers(folder: str | Path | None, method: str, seeds: list[int
     return [writer(folder, f"{method}_seed{s}") for s in seeds]
 
 
+def write_snapshot(out_dir: Path, k: int, config: dict[str, Any], actor: dict, best: dict, eval_episodes: int) -> None:
+    """The deployed policy and the best-so-far one at the end of episode ``k``, as policy files
+    that ``auv-evaluate --policy`` reads (the same format as ``policy.pt``)."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    save_checkpoint(out_dir / f"policy_ep{k}.pt", {**config, "policy": {"actor": actor}, "episode": k - 1})
+    if best["actor"] is not None:
+        save_checkpoint(out_dir / f"policy_best_ep{k}.pt", {
+            **config, "policy": {"actor": best["actor"]}, "episode": best["episode"],
+            "selection": {"metric": SELECTION_METRIC, "validation_score": best["score"],
+                          "validation_episodes": eval_episodes}})
+
+
 def train_learner(
     method: str,
     env_cfg: EnvConfig,
@@ -154,10 +166,11 @@ def train_learner(
     stop_after: int | None = None,
     tensorboard: str | Path | None = None,
     speed: SpeedConfig | None = None,
+    snapshots: tuple[int, ...] = (),
 ) -> pd.DataFrame:
     """Train one learner; ``stop_after`` ends early after that many episodes (for tests)."""
     return train_learners(method, env_cfg, learner_cfg, [seed], [out_dir], checkpoint_path, checkpoint_every,
-                          stop_after, tensorboard, speed)[0]
+                          stop_after, tensorboard, speed, snapshots)[0]
 
 
 def train_learners(
@@ -171,12 +184,15 @@ def train_learners(
     stop_after: int | None = None,
     tensorboard: str | Path | None = None,
     speed: SpeedConfig | None = None,
+    snapshots: tuple[int, ...] = (),
 ) -> list[pd.DataFrame]:
     """Train ``len(seeds)`` independent seeds in one learner (one grouped computation,
     :class:`MADDPG` with several seeds), each seed's outputs in its own ``out_dirs`` entry,
     the same files a single-seed run writes; one checkpoint holds them all. With
     ``tensorboard``, every numeric curve column also goes to ``<tensorboard>/<method>_seed<k>``
-    (TensorBoard scalars, one step per episode)."""
+    (TensorBoard scalars, one step per episode). At the end of each episode ``K`` of ``snapshots``
+    the deployed policy and the best-so-far one are written too (``policy_ep<K>.pt``,
+    ``policy_best_ep<K>.pt``): files only, learning is unchanged."""
     if len(seeds) != len(out_dirs) or len(set(seeds)) != len(seeds):
         raise ValueError(f"seeds: {len(seeds)} distinct seeds need as many output folders, got {seeds}, {out_dirs}")
     session_start = time.time()  # this session's share of the run (see ``segments`` below)
@@ -262,6 +278,13 @@ def train_learners(
                 log_episode(writers[k], row, (ep + 1) * steps, len(names))
             warn_if_saturated(row, method, seed)
         progress.update(ep, curves[0][-1])
+        if ep + 1 in snapshots:
+            for k, (seed, out_dir) in enumerate(zip(seeds, out_dirs)):
+                write_snapshot(out_dir, ep + 1, {"kind": "maddpg", "method": method, "env": fieldspec.to_dict(env_cfg),
+                                                 "learner": fieldspec.to_dict(learner_cfg),
+                                                 "speed": fieldspec.to_dict(speed), "seed": seed,
+                                                 "spec": spec.__dict__},
+                               learner.policy_state_dict(k)["actor"], best[k], cfg.eval_episodes)
         if (ep + 1) % checkpoint_every == 0 or ep + 1 == cfg.episodes:
             save_checkpoint(checkpoint_path, {
                 "method": method, "seed": identity_seed, "episode": ep + 1, "curves": curves,

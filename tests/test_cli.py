@@ -125,6 +125,21 @@ def test_evaluation_on_the_validation_seeds_is_asked_for_by_name(tmp_path):
     assert list(pd.read_csv(tmp_path / "t/episodes.csv").eval_seed) == [1_000_000, 1_000_001]
 
 
+def test_a_studys_fresh_test_episodes_start_past_the_earlier_ones(tmp_path):
+    import pandas as pd
+
+    evaluate_main(["--method", "greedy", *TINY, "--episodes", "2", "--first-episode", "100",
+                   "--out", str(tmp_path / "t")])
+    assert list(pd.read_csv(tmp_path / "t/episodes.csv").eval_seed) == [1_000_100, 1_000_101]
+    _fails(evaluate_main, ["--method", "greedy", *TINY, "--episodes", "2", "--first-episode", "999999",
+                           "--out", str(tmp_path / "x")], "--first-episode", "[0, 999998]")
+
+
+def test_a_snapshot_outside_training_is_refused_before_training(tmp_path):
+    _fails(train_main, ["--method", "maddpg", *TINY, "--learner", "episodes=3", "warmup_episodes=1",
+                        "--snapshot-at", "3", "--out", str(tmp_path / "s")], "--snapshot-at", "[3]")
+
+
 def test_auv_bench_lists_its_commands_and_refuses_an_unknown_one(capsys):
     from runner.cli import COMMANDS, main
 

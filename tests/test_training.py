@@ -35,6 +35,27 @@ def test_same_seed_same_curve_and_weights(tmp_path):
     assert not a.team_return.equals(c.team_return)
 
 
+def test_snapshots_are_the_policies_of_their_episode_and_change_no_learning(tmp_path):
+    from runner.train import LearnedPolicy
+
+    cfg = _cfg("maddpg", episodes=4, eval_interval=1, eval_episodes=1)
+    plain = train_learner("maddpg", ENV, cfg, 3, tmp_path / "plain")
+    snap = train_learner("maddpg", ENV, cfg, 3, tmp_path / "snap", snapshots=(2,))
+    pd.testing.assert_frame_equal(plain.drop(columns="wall_s"), snap.drop(columns="wall_s"))
+    wp, ws = _weights(tmp_path / "plain/policy.pt"), _weights(tmp_path / "snap/policy.pt")
+    assert all(torch.equal(wp[k], ws[k]) for k in wp)
+    # a run of 2 episodes deploys at its end what the snapshot at episode 2 holds
+    two = train_learner("maddpg", ENV, _cfg("maddpg", episodes=2, eval_interval=1, eval_episodes=1), 3,
+                        tmp_path / "two")
+    assert len(two) == 2
+    w2, we = _weights(tmp_path / "two/policy.pt"), _weights(tmp_path / "snap/policy_ep2.pt")
+    best = load_checkpoint(tmp_path / "snap/policy_best_ep2.pt")
+    assert best["episode"] <= 1 and best["selection"]["metric"]
+    assert load_checkpoint(tmp_path / "snap/policy_ep2.pt")["episode"] == 1
+    LearnedPolicy(tmp_path / "snap/policy_ep2.pt")  # what auv-evaluate --policy reads
+    assert set(w2) == set(we)
+
+
 @pytest.mark.parametrize("method", ["per_cmaddpg", "maddpg"])
 def test_interrupted_and_resumed_run_is_bit_identical(tmp_path, method):
     full = train_learner(method, ENV, _cfg(method), 5, tmp_path / "full", checkpoint_every=1)
