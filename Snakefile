@@ -40,7 +40,8 @@ CKPT = f"checkpoints/{NAME}"
 # every job runs under the config's numerics setting, set before numpy and torch load (a SLURM job too);
 # native adds nothing to the commands, so results made before the key existed stay current
 # a study's fresh test episodes (first_test_episode); 0 adds nothing, so earlier commands stay as they were
-FIRST_EPISODE = f" --first-episode {PC.first_test_episode}" if PC.first_test_episode else ""
+FIRST_EPISODE = (f" --first-episode {PC.first_test_episode}" if PC.first_test_episode and PC.evaluate_on == "test"
+                 else "")
 # snapshots of the MADDPG family's policies part-way (snapshot_episodes); none adds nothing
 SNAPSHOTS = f" --snapshot-at {' '.join(map(str, PC.snapshot_episodes))}" if PC.snapshot_episodes else ""
 PY = shlex.quote(sys.executable) if PC.numerics == "native" else f"env AUV_NUMERICS={PC.numerics} {shlex.quote(sys.executable)}"

@@ -126,8 +126,9 @@ properties:
     - validation
     default: test
   first_test_episode:
-    description: 'index of the first evaluation episode every evaluation job scores (0: seeds 1_000_000..;
-      a study whose confirmatory endpoints must meet episodes no earlier run saw starts past them; runner.evaluate)'
+    description: 'index of the first test episode every evaluation job scores (0: seeds 1_000_000..; a
+      study whose confirmatory endpoints must meet episodes no earlier run saw starts past them; evaluate_on:
+      validation starts at 0 whatever this says; runner.evaluate)'
     type: integer
     minimum: 0
     maximum: 999000

@@ -125,9 +125,10 @@ class PipelineConfig(fieldspec.Config):
     evaluate_on: str = spec("test", "the seeds every evaluation job scores on: the held-out test seeds (a report's "
                                     "numbers), or the validation seeds (a tuning study, whose choice must never "
                                     "see the test seeds; runner.evaluate)", enum=("test", "validation"))
-    first_test_episode: int = spec(0, "index of the first evaluation episode every evaluation job scores (0: seeds "
+    first_test_episode: int = spec(0, "index of the first test episode every evaluation job scores (0: seeds "
                                       "1_000_000..; a study whose confirmatory endpoints must meet episodes no "
-                                      "earlier run saw starts past them; runner.evaluate)", minimum=0,
+                                      "earlier run saw starts past them; evaluate_on: validation starts at 0 "
+                                      "whatever this says; runner.evaluate)", minimum=0,
                                    maximum=999_000)
     snapshot_episodes: tuple[int, ...] = spec((), "MADDPG family: also write the deployed and the best-so-far "
                                                   "policy at the end of these training episodes "
