@@ -19,7 +19,7 @@ from studies import driver  # noqa: E402
 from studies.driver import HEURISTICS, Run  # noqa: E402
 from studies.regime import selection  # noqa: E402
 
-STUDY_COMMIT = ""  # every run's code: the commit of PROTOCOL.md's final text, set before the first run
+STUDY_COMMIT = "35c9513"  # every run's code: the commit of PROTOCOL.md's final text
 BASE = ("studies/regime/config.yaml",)
 FACTORIAL = (*BASE, "studies/regime/factorial.yaml")
 CONFIRM = (*BASE, "studies/regime/confirm.yaml")
