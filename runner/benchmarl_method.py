@@ -34,7 +34,11 @@ try:  # the optional extra
 except ImportError as err:  # pragma: no cover - exercised only without the extra
     raise ImportError("runner.benchmarl_method needs BenchMARL: pip install -e '.[benchmarl]'") from err
 
-POLICY_FILE = "benchmarl_policy.pt"  # the trained policy module (torch.save of BenchMARL's policy)
+# the trained policy as what rebuilds it: BenchMARL's configs and the policy's state dict, in the
+# project's hashed checkpoint format (runner.files: tensors and plain data, loaded weights_only);
+# loading builds the policy module anew from the configs and never unpickles an object
+POLICY_FILE = "benchmarl_policy.pt"
+SIZE, NONE = "__torch_size__", "__none__"  # a state dict's shape and empty entries (TorchRL keeps some)
 
 
 def _algorithm_config(name: str):
@@ -100,7 +104,7 @@ class BenchMARLPolicy:
 
     def __init__(self, folder: str | Path | None = None, module: torch.nn.Module | None = None):
         if module is None:
-            module = torch.load(Path(folder) / POLICY_FILE, weights_only=False)
+            module = load_policy(Path(folder) / POLICY_FILE)
         self.policy = module
 
     def reset(self, env, seed=None) -> None:
@@ -118,6 +122,83 @@ class BenchMARLPolicy:
             out = self.policy(td)
         a = out[self.group, "action"].numpy().astype(np.float32)
         return {n: a[i] for i, n in enumerate(names)}
+
+
+def _experiment(task, record: dict, save_folder: str):
+    """BenchMARL's Experiment of a saved record's configs (what builds its policy module)."""
+    from benchmarl.experiment import Experiment, ExperimentConfig
+    from benchmarl.models.mlp import MlpConfig
+
+    algorithm = _algorithm_config(record["algorithm"])
+    _set_fields(algorithm, record["algorithm_config"], "algorithm_config")
+    exp = ExperimentConfig.get_from_yaml()
+    _set_fields(exp, {**record["experiment"], "save_folder": save_folder}, "experiment")
+    models = [MlpConfig.get_from_yaml(), MlpConfig.get_from_yaml()]
+    for model, fields in zip(models, (record["model_config"], record["critic_model_config"])):
+        _set_fields(model, fields, "model_config")
+    return Experiment(task=task, algorithm_config=algorithm, model_config=models[0], critic_model_config=models[1],
+                      seed=record["seed"], config=exp)
+
+
+def _plain_fields(obj: Any) -> dict[str, Any]:
+    """A BenchMARL config's fields that are plain data (a class, such as a model's layer type, is
+    rebuilt from BenchMARL's own defaults, which training did not change)."""
+    out = {}
+    for f in dataclasses.fields(obj):
+        value = getattr(obj, f.name)
+        if value is None or isinstance(value, (bool, int, float, str)) or (
+                isinstance(value, (list, tuple)) and all(isinstance(v, (bool, int, float, str)) for v in value)):
+            out[f.name] = list(value) if isinstance(value, tuple) else value
+    return out
+
+
+def save_policy(path: Path, experiment, algorithm_name: str, env_config: dict, seed: int) -> None:
+    """The trained policy as its configs and state dict (runner.files.save_checkpoint)."""
+    from runner.files import save_checkpoint
+
+    save_checkpoint(path, {
+        "kind": "benchmarl", "algorithm": algorithm_name, "env": env_config, "seed": seed,
+        "algorithm_config": _plain_fields(experiment.algorithm_config),
+        "experiment": {k: v for k, v in _plain_fields(experiment.config).items() if k != "save_folder"},
+        "model_config": _plain_fields(experiment.model_config),
+        "critic_model_config": _plain_fields(experiment.critic_model_config),
+        "policy": {k: _plain_entry(k, v) for k, v in experiment.policy.state_dict().items()},
+    })
+
+
+def _plain_entry(key: str, value: Any) -> Any:
+    """A state dict entry as the checkpoint format holds it: tensors as they are, TorchRL's shape
+    and empty entries marked, anything else refused (it would need unpickling to load)."""
+    if isinstance(value, torch.Tensor):
+        return value.detach().cpu()
+    if isinstance(value, torch.Size):
+        return {SIZE: list(value)}
+    if value is None:
+        return {NONE: True}
+    raise TypeError(f"BenchMARL policy state {key!r}: a {type(value).__name__}, which the policy file cannot hold")
+
+
+def _live_entry(value: Any) -> Any:
+    if isinstance(value, dict):
+        return torch.Size(value[SIZE]) if SIZE in value else None
+    return value
+
+
+def load_policy(path: Path) -> torch.nn.Module:
+    """The policy module a saved record rebuilds: BenchMARL builds it from the record's configs on
+    the record's task, then takes the saved weights; a file of another kind is refused in one line."""
+    import tempfile
+
+    from runner.benchmarl_task import AUVSearchTask
+    from runner.files import load_checkpoint
+
+    record = load_checkpoint(path)  # the hash checked, weights_only: a planted object is refused
+    if not isinstance(record, dict) or record.get("kind") != "benchmarl":
+        raise ValueError(f"{path}: not a BenchMARL policy record (a trained BenchMARL method's {POLICY_FILE})")
+    with tempfile.TemporaryDirectory() as tmp:
+        experiment = _experiment(AUVSearchTask.AUV_SEARCH.get_task(record["env"]), record, tmp)
+        experiment.policy.load_state_dict({k: _live_entry(v) for k, v in record["policy"].items()})
+    return experiment.policy
 
 
 def train(job) -> None:
@@ -155,4 +236,5 @@ def train(job) -> None:
                             critic_model_config=MlpConfig.get_from_yaml(), seed=job.seed, config=exp,
                             callbacks=[Validation(job)])
     experiment.run()
-    torch.save(experiment.policy, job.out_dir / POLICY_FILE)
+    save_policy(job.out_dir / POLICY_FILE, experiment, job.options["algorithm"], dataclasses.asdict(job.env_config),
+                job.seed)

@@ -90,6 +90,11 @@ def test_benchmarls_mappo_trains_through_the_counted_env_and_is_scored_by_our_ev
     evaluate_main(["--method", "runner.benchmarl_method:BenchMARLPolicy", "--policy", str(tmp_path / "t"), *TINY,
                    "--episodes", "1", "--out", str(tmp_path / "e")])
     assert len(pd.read_csv(tmp_path / "e" / "episodes.csv")) == 1
+    # the policy rebuilt from its saved configs and state dict acts as the trained module did: its score on
+    # the last validation episode is the one the curve recorded with the module in memory
+    evaluate_main(["--method", "runner.benchmarl_method:BenchMARLPolicy", "--policy", str(tmp_path / "t"), *TINY,
+                   "--episodes", "1", "--on", "validation", "--out", str(tmp_path / "v")])
+    assert pd.read_csv(tmp_path / "v" / "episodes.csv").exploration_rate.iloc[0] == curve.eval_exploration_rate.iloc[-1]
 
 
 def test_every_benchmarl_name_the_config_accepts_is_an_algorithm_it_can_build():
