@@ -10,7 +10,7 @@ import pandas as pd
 
 from analysis.schema import CURVE_REQUIRED, EPISODE_COLUMNS, SERIES_COLUMNS
 from benchmark.metrics import METRIC_NAMES
-from runner.files import write_table
+from runner.files import TableError, read_table, write_table
 from runner.pipeline_config import PipelineConfig, load
 
 
@@ -23,8 +23,10 @@ def read_result(path: Path, columns: tuple[str, ...], expect_rows: int | None = 
     if not path.exists():
         raise ResultError(f"result file {path} is missing")
     try:
-        df = pd.read_csv(path)
-    except Exception as err:  # empty, truncated gzip, unparsable
+        df = read_table(path)
+    except TableError as err:
+        raise ResultError(f"result file {err}") from None
+    except Exception as err:  # unparsable
         raise ResultError(f"result file {path} is unreadable (truncated or corrupt): {err}") from err
     missing = [c for c in columns if c not in df.columns]
     if missing:

@@ -19,6 +19,8 @@ from pathlib import Path
 
 import pandas as pd
 
+from runner.files import read_table
+
 KINDS = ("episodes", "curves")
 
 
@@ -31,22 +33,22 @@ def load_results(path: str | Path, kind: str = "episodes") -> pd.DataFrame:
         raise FileNotFoundError(f"{path}: no such folder")
     if kind == "episodes":
         if (path / "summary.csv").is_file():
-            return pd.read_csv(path / "summary.csv")
+            return read_table(path / "summary.csv")
         if (path / "episodes.csv").is_file():
-            return pd.read_csv(path / "episodes.csv")
+            return read_table(path / "episodes.csv")
         frames = []
         for policy, folder in (("final", "eval"), ("best", "eval_best")):
             for f in sorted((path / folder).glob("method~*/scenario~*/seed~*/episodes.csv")):
-                frames.append(pd.read_csv(f).assign(policy=policy))
+                frames.append(read_table(f).assign(policy=policy))
         if frames:
             return pd.concat(frames, ignore_index=True)
     else:
         if (path / "curve.csv").is_file():
-            return pd.read_csv(path / "curve.csv")
+            return read_table(path / "curve.csv")
         frames = []
         for f in sorted((path / "train").glob("method~*/scenario~*/seed~*/curve.csv")):
             scenario = f.parent.parent.name.split("~", 1)[1]
-            frames.append(pd.read_csv(f).assign(scenario=scenario))
+            frames.append(read_table(f).assign(scenario=scenario))
         if frames:
             return pd.concat(frames, ignore_index=True)
     raise FileNotFoundError(f"{path}: holds no {kind} the suite writes (a pipeline run, a report, an auv-evaluate "

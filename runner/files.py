@@ -159,6 +159,40 @@ def write_json(path: str | Path, obj: Any) -> Path:
     return atomic_write_bytes(path, (json.dumps(obj, indent=2, sort_keys=True, default=str) + "\n").encode())
 
 
+class TableError(ValueError):
+    """A result table that is not whole: refused in one line naming the file and the line."""
+
+
+def read_table(path: str | Path) -> pd.DataFrame:
+    """A result table the suite wrote (:func:`write_table`), read only when it is whole: its last
+    line ends, and every row has the header's number of fields. A row cut mid-line (a copy cut
+    short, a disk full) would otherwise load with its missing fields as NaN, or a cut number as
+    another number; it is refused instead, naming the file and the line."""
+    import csv
+    import gzip
+
+    path = Path(path)
+    try:
+        data = path.read_bytes()
+        text = (gzip.decompress(data) if path.suffix == ".gz" else data).decode()
+    except (OSError, EOFError, gzip.BadGzipFile, UnicodeDecodeError) as err:
+        raise TableError(f"{path}: unreadable ({type(err).__name__}: {err}); a result table is never read in part") \
+            from None
+    if not text:
+        raise TableError(f"{path}: empty; a result table has at least its header")
+    lines = text.split("\n")
+    if lines[-1] != "":
+        raise TableError(f"{path}:{len(lines)}: the last line is cut (no end of line); the file is not whole")
+    width = None
+    for number, row in enumerate(csv.reader(io.StringIO(text)), start=1):
+        if width is None:
+            width = len(row)
+        elif len(row) != width:
+            raise TableError(f"{path}:{number}: {len(row)} fields where the header has {width}; the row is cut or "
+                             "not the table's")
+    return pd.read_csv(io.StringIO(text))
+
+
 def write_table(path: str | Path, df: pd.DataFrame) -> Path:
     """A tidy table as CSV (gzip when the name ends in .gz), written atomically."""
     path = Path(path)

@@ -209,3 +209,20 @@ def test_running_finds_a_live_snakemake_of_that_run_in_that_tree_only(tmp_path):
         proc.kill()
         proc.wait()
     assert running(tmp_path / "tree", run) is None
+
+
+@pytest.mark.parametrize("fault", ["unlisted", "truncated manifest"])
+def test_a_stored_run_with_a_planted_file_or_a_cut_manifest_is_refused_in_one_line(tmp_path, fault):
+    """A planted best_episodes.csv (f1 0.999) beside a heuristic's run once entered the report."""
+    tree, store = tmp_path / "tree", tmp_path / "store"
+    run = Run(ARM_A, "lawnmower", 0)
+    write_finished(tree, run)
+    folder = store_run(tree, store, run)
+    if fault == "unlisted":
+        (folder / "best_episodes.csv").write_text("exploration_rate\n0.999\n")
+    else:
+        text = (folder / "MANIFEST.json").read_text()
+        (folder / "MANIFEST.json").write_text(text[:40])
+    with pytest.raises(SystemExit) as info:
+        held(store, run)
+    assert "\n" not in str(info.value) and str(folder) in str(info.value)

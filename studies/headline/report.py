@@ -29,7 +29,7 @@ from analysis.budget_runs import cpu_kind  # noqa: E402
 from analysis.paired import REPRODUCES, Comparison, all_of, compare, holm, mirror, verdict  # noqa: E402
 from analysis.rliable_stats import stratified_bootstrap  # noqa: E402
 from analysis.stats import bootstrap_ci, iqm  # noqa: E402
-from runner.files import atomic_write_bytes, write_table  # noqa: E402
+from runner.files import atomic_write_bytes, read_table, write_table  # noqa: E402
 from studies.headline.run import HEURISTICS, LEARNERS, held  # noqa: E402
 
 METRICS = {"exploration_rate": False, "uncertainty": True, "targets_detected": False}  # lower is better?
@@ -68,12 +68,13 @@ def load(store: Path) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
             continue
         folder = store / run.name / run.method / f"seed{run.seed}"
         manifest = json.loads((folder / "MANIFEST.json").read_text())
+        listed = manifest["files"]  # only what the manifest hashed is read (held checked every hash)
         for policy, name in (("final", "final_episodes.csv"), ("best", "best_episodes.csv")):
-            if (folder / name).exists():
-                e = pd.read_csv(folder / name).assign(config=run.name, policy=policy, method=run.method)
+            if name in listed:
+                e = read_table(folder / name).assign(config=run.name, policy=policy, method=run.method)
                 episodes.append(e[[c for c in EPISODE_COLUMNS if c in e.columns]])
-        if (folder / "curve.csv").exists():
-            curves.append(pd.read_csv(folder / "curve.csv").assign(config=run.name, method=run.method))
+        if "curve.csv" in listed:
+            curves.append(read_table(folder / "curve.csv").assign(config=run.name, method=run.method))
         cpu = manifest["cpu"]
         runs.append({"config": run.name, "method": run.method, "seed": run.seed, "stored": True,
                      "env_version": manifest["env_version"], "git_commit": manifest["git_commit"][:10],

@@ -112,15 +112,15 @@ def stored(store: Path, run: Run) -> Path:
 
 
 def held(store: Path, run: Run) -> bool:
-    """Whether the store holds the run whole; a file that does not match its hash is refused."""
+    """Whether the store holds the run whole; a file that does not match its hash, a listed file
+    missing, a file the manifest does not list, or a manifest cut short is refused in one line
+    (studies/driver.py)."""
+    from studies.driver import manifest_of
+
     folder = stored(store, run)
-    manifest = folder / "MANIFEST.json"
-    if not manifest.exists():
+    if not (folder / "MANIFEST.json").exists():
         return False
-    for name, digest in json.loads(manifest.read_text())["files"].items():
-        if not (folder / name).exists() or sha256(folder / name) != digest:
-            raise SystemExit(f"{folder / name}: missing or not the file its MANIFEST.json hashed; "
-                             "a stored result is never recomputed over or read as it is")
+    manifest_of(folder)
     return True
 
 
