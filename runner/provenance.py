@@ -100,3 +100,38 @@ def provenance(config: dict[str, Any], seed: int | None, threads: int) -> dict[s
         "numerics": numerics(),
         "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
     }
+
+
+def _kind(machine: dict[str, Any]) -> Any:
+    """What names a session's CPU kind: its fingerprint, or for a session recorded before kinds
+    were fingerprints, its model, torch level and numpy dispatch."""
+    return machine.get("fingerprint") or (machine.get("cpu_model"), machine.get("torch_cpu_capability"),
+                                          tuple(machine.get("numpy_simd", [])))
+
+
+def resumed_line(label: str, episode: int, machines: list[dict[str, Any]], commits: list[str],
+                 of: int | None = None) -> str:
+    """The resume line of a training run: where it resumes, and whether an earlier session ran at
+    another commit or on another CPU kind (then the run is no longer one computation of one code
+    on one kind: its numbers are not what an uninterrupted run gives)."""
+    line = f"resuming {label} from episode {episode}" + (f" of {of}" if of is not None else "")
+    now_commit, now_kind = commits[-1], _kind(machines[-1])
+    other_commits = sorted({c for c in commits[:-1] if c != now_commit})
+    other_kinds = [m.get("cpu_kind") or m.get("cpu_model", "?") for m in machines[:-1] if _kind(m) != now_kind]
+    notes = []
+    if other_commits:
+        notes.append(f"earlier sessions ran at commit {', '.join(c[:10] for c in other_commits)}, this one at "
+                     f"{now_commit[:10]}")
+    if other_kinds:
+        notes.append(f"earlier sessions ran on CPU kind {other_kinds[0]}, this one on "
+                     f"{machines[-1].get('cpu_kind', '?')}")
+    if notes:
+        line += " (" + "; ".join(notes) + ": the run's numbers are no longer one computation's)"
+    return line
+
+
+def mark_sessions(prov: dict[str, Any], machines: list[dict[str, Any]], commits: list[str]) -> None:
+    """Each session's CPU kind and commit in a run's provenance, and whether any differs from the last."""
+    prov["machines"], prov["commits"] = machines, commits
+    prov["resumed_on_other_cpu"] = any(_kind(m) != _kind(prov["numerics"]) for m in machines)
+    prov["resumed_at_other_commit"] = any(c != prov["git_commit"] for c in commits)

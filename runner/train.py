@@ -27,7 +27,7 @@ from benchmark.env import POSE_CHANNELS, STATE_BINARY_CHANNELS, AUVSearchEnv
 from benchmark.metrics import METRIC_NAMES
 from runner.files import load_checkpoint, save_checkpoint, write_json, write_table
 from runner.loop import episode_seed, learn_step, play_episodes, stack_obs
-from runner.provenance import numerics, provenance
+from runner.provenance import git_commit, mark_sessions, numerics, provenance, resumed_line
 
 
 # Per-episode means of the update's diagnostics (MADDPG.update_on_batch): losses, the share
@@ -207,11 +207,16 @@ def train_learners(
     start_episode = 0
     earlier_segments: list[list[float]] = []  # [start, end] (epoch seconds) of the sessions before this one
     earlier_machines: list[dict[str, Any]] = []  # the numerics (CPU kind) of each session before this one
+    earlier_commits: list[str] = []  # the code's commit of each session before this one
 
     def machines() -> list[dict[str, Any]]:
         """Each session's CPU kind, this one last: a run resumed on another kind is no longer
         bit-reproducible, and its provenance says so (``resumed_on_other_cpu``)."""
         return [*earlier_machines, numerics()]
+
+    def commits() -> list[str]:
+        """Each session's commit, this one last: a run resumed at another commit says so too."""
+        return [*earlier_commits, git_commit()]
 
     def sessions() -> list[list[float]]:
         """When the run's sessions ran, this one up to now (analysis.walltime reads it): a run
@@ -233,7 +238,8 @@ def train_learners(
         curves, start_episode = ckpt["curves"], ckpt["episode"]
         earlier_segments = ckpt.get("segments", [])
         earlier_machines = ckpt.get("machines", [])
-        print(f"resuming {label} from episode {start_episode}", flush=True)
+        earlier_commits = ckpt.get("commits", ["unrecorded"] * len(earlier_machines))
+        print(resumed_line(label, start_episode, machines(), commits()), flush=True)
 
     cfg = learner_cfg
     steps = env_cfg.max_cycles
@@ -291,7 +297,7 @@ def train_learners(
                 "learner": fieldspec.to_dict(learner_cfg), "env": fieldspec.to_dict(env_cfg),
                 "speed": fieldspec.to_dict(speed),
                 "learner_state": learner.state_dict(), "best": best,
-                "segments": sessions(), "machines": machines(),
+                "segments": sessions(), "machines": machines(), "commits": commits(),
             })
     progress.close()
     for w in writers:
@@ -321,8 +327,7 @@ def train_learners(
             write_table(out_dir / "curve.csv", frames[k])
             prov = provenance(config, seed, learner_cfg.threads)
             prov["segments"] = segments
-            prov["machines"] = machines()
-            prov["resumed_on_other_cpu"] = any(m != prov["numerics"] for m in prov["machines"])
+            mark_sessions(prov, machines(), commits())
             if len(seeds) > 1:
                 prov["trained_with_seeds"] = list(seeds)  # one learner, one grouped computation
             write_json(out_dir / "provenance.json", prov)

@@ -27,7 +27,7 @@ import fieldspec
 from baselines.ppo import PPOConfig, PPOPolicy, build_ppo, make_vec_env, policy_zip
 from benchmark.config import EnvConfig
 from runner.files import atomic_write_bytes, load_checkpoint, save_checkpoint, write_json, write_table
-from runner.provenance import numerics, provenance
+from runner.provenance import git_commit, mark_sessions, numerics, provenance, resumed_line
 from runner.train import due_for_evaluation, periodic_evaluation
 
 # SB3's statistics of each update (train/*), copied into the curve row of the episode before it
@@ -76,6 +76,7 @@ def train_ppo(env_cfg: EnvConfig, cfg: PPOConfig, seed: int, out_dir: str | Path
     start = state["episodes"] if state else 0
     # each session's CPU kind, this one last (runner.train: a run resumed on another kind says so)
     machines = [*(state or {}).get("machines", []), numerics()]
+    commits = [*(state or {}).get("commits", ["unrecorded"] * (len(machines) - 1)), git_commit()]
     vec = make_vec_env(env_cfg, seed, first_episode=start)
     model = build_ppo(vec, cfg)
     curve: list[dict] = []
@@ -85,7 +86,7 @@ def train_ppo(env_cfg: EnvConfig, cfg: PPOConfig, seed: int, out_dir: str | Path
         model.num_timesteps, model._n_updates = state["num_timesteps"], state["n_updates"]
         curve = state["curve"]
         _restore_streams(state["random"])  # last: building the model drew from them
-        print(f"resuming ps_ppo seed {seed} from episode {start} of {cfg.episodes}", flush=True)
+        print(resumed_line(f"ps_ppo seed {seed}", start, machines, commits, of=cfg.episodes), flush=True)
 
     class Recorder(BaseCallback):
         """Per-episode returns into the curve; SB3's update statistics onto the episode they
@@ -117,7 +118,7 @@ def train_ppo(env_cfg: EnvConfig, cfg: PPOConfig, seed: int, out_dir: str | Path
                     "identity": identity, "episodes": done, "curve": curve,
                     "policy": self.model.policy.state_dict(), "optimizer": self.model.policy.optimizer.state_dict(),
                     "num_timesteps": int(self.model.num_timesteps), "n_updates": int(self.model._n_updates),
-                    "random": _random_streams(), "machines": machines,
+                    "random": _random_streams(), "machines": machines, "commits": commits,
                 })
 
         def _on_step(self) -> bool:
@@ -167,8 +168,7 @@ def train_ppo(env_cfg: EnvConfig, cfg: PPOConfig, seed: int, out_dir: str | Path
     atomic_write_bytes(out_dir / "policy.zip", policy_zip(model, config))
     write_table(out_dir / "curve.csv", df)
     prov = provenance(config, seed, cfg.threads)
-    prov["machines"] = machines
-    prov["resumed_on_other_cpu"] = any(m != prov["numerics"] for m in machines)
+    mark_sessions(prov, machines, commits)
     write_json(out_dir / "provenance.json", prov)
     return df
 

@@ -209,6 +209,7 @@ def store_run(tree: Path, store: Path, run: Run) -> Path:
         "git_commit": prov["git_commit"],
         "cpu": prov["numerics"],
         "resumed_on_other_cpu": bool(train_prov and train_prov.get("resumed_on_other_cpu")),
+        "resumed_at_other_commit": bool(train_prov and train_prov.get("resumed_at_other_commit")),
         "train_minutes": train_minutes(tmp) if run.trained else None,
         "stored": datetime.now(UTC).isoformat(timespec="seconds"),
         "files": {name: sha256(tmp / name) for name in sorted(run.files())},

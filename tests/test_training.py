@@ -72,6 +72,23 @@ def test_interrupted_and_resumed_run_is_bit_identical(tmp_path, method):
     assert len(json.loads((tmp_path / "full/provenance.json").read_text())["segments"]) == 1
 
 
+def test_a_run_resumed_at_another_commit_says_so_in_its_resume_line_and_provenance(tmp_path, monkeypatch, capsys):
+    import runner.provenance
+    import runner.train
+
+    monkeypatch.setattr(runner.train, "git_commit", lambda: "a" * 40)
+    train_learner("maddpg", ENV, _cfg("maddpg"), 5, tmp_path, checkpoint_every=1, stop_after=2)
+    for module in (runner.train, runner.provenance):
+        monkeypatch.setattr(module, "git_commit", lambda: "b" * 40)
+    train_learner("maddpg", ENV, _cfg("maddpg"), 5, tmp_path, checkpoint_every=1)
+    out = capsys.readouterr().out
+    assert f"resuming maddpg seed 5 from episode 2 (earlier sessions ran at commit {'a' * 10}, this one at " \
+           f"{'b' * 10}: the run's numbers are no longer one computation's)" in out
+    prov = json.loads((tmp_path / "provenance.json").read_text())
+    assert prov["commits"] == ["a" * 40, "b" * 40] and prov["resumed_at_other_commit"]
+    assert not prov["resumed_on_other_cpu"]
+
+
 def test_checkpoint_of_another_run_is_refused(tmp_path):
     train_learner("maddpg", ENV, _cfg("maddpg"), 0, tmp_path, stop_after=1, checkpoint_every=1)
     with pytest.raises(ValueError, match="different run"):
