@@ -23,8 +23,8 @@ from snakemake.utils import Paramspace, validate
 
 from baselines.heuristics import HEURISTICS
 from benchmark.config import EnvConfig
-from runner.pipeline_config import LEARNERS, PipelineConfig, learner_configs
-from runner.resources import train_mem_mb, train_runtime_min
+from runner.pipeline_config import LEARNERS, PipelineConfig, PPOConfig, learner_configs
+from runner.resources import ppo_runtime_min, train_mem_mb, train_runtime_min
 
 configfile: "config/config.yaml"
 # JSON Schema: types, bounds, unknown keys. Defaults are not written into `config`, so a
@@ -84,6 +84,13 @@ def train_runtime(w, seeds=1):
     step costs), at most ``max_job_minutes``; a run longer than that is resubmitted (``retries``
     below) and resumes from its checkpoint."""
     return min(train_runtime_min(*_train_configs(w), seeds), PC.max_job_minutes)
+
+
+def ppo_runtime(w):
+    """Minutes a PS-PPO training job asks for: its estimate, at most ``max_job_minutes`` (a longer
+    run is resubmitted and resumes from its checkpoint, as the MADDPG family's)."""
+    env = EnvConfig.from_mapping(SCENARIOS[w.scenario]["env"])
+    return min(ppo_runtime_min(env, PPOConfig.from_mapping(PC.ppo).episodes), PC.max_job_minutes)
 
 
 def train_segments() -> int:
@@ -308,7 +315,7 @@ rule train_ps_ppo:
     retries: train_segments()
     threads: PC.threads
     resources:
-        runtime=720,
+        runtime=ppo_runtime,
         mem_mb=4000,
         cpus_per_task=PC.threads,
     params:

@@ -82,3 +82,14 @@ def expected_train_minutes(env: EnvConfig, learner: LearnerConfig, seeds: int = 
 def train_runtime_min(env: EnvConfig, learner: LearnerConfig, seeds: int = 1) -> int:
     """Minutes to ask for a training job of ``seeds`` seeds (run one after another in time)."""
     return int(math.ceil(SAFETY * _work_minutes(env, learner, seeds) + STARTUP_MIN))
+
+
+# PS-PPO: 148 s for 100 episodes of the default scenario at one thread (the default run's
+# `benchmark:` files, 6 AUVs, SB3's rollouts and updates together), scaled by fleet size
+PPO_SECONDS_PER_EPISODE_AT = {"s": 1.48, "agents": 6}
+
+
+def ppo_runtime_min(env: EnvConfig, episodes: int) -> int:
+    """Minutes to ask for a PS-PPO training job of ``episodes`` episodes."""
+    per_episode = PPO_SECONDS_PER_EPISODE_AT["s"] * env.n_agents / PPO_SECONDS_PER_EPISODE_AT["agents"]
+    return int(math.ceil(SAFETY * episodes * per_episode * env.max_cycles / 500 / 60 + STARTUP_MIN))

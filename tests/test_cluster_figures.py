@@ -25,3 +25,13 @@ def test_the_cluster_pages_table_is_what_the_dry_run_asks(config):
     assert int(cells[1]) == len(train["runtime"]), (config, cells)
     assert cells[2].startswith(f"{_span(train['runtime'])} min"), (config, cells, _span(train["runtime"]))
     assert cells[3] == f"{_span(train['mem_mb'], 1000, 1)} GB", (config, cells)
+
+
+def test_every_training_rule_asks_at_most_max_job_minutes(tmp_path):
+    """PS-PPO once asked the profile's fixed 120 min under a 60-minute cap; it is capped as the learners are."""
+    config = tmp_path / "capped.yaml"
+    config.write_text("max_job_minutes: 60\nppo:\n  episodes: 5000\nlearner:\n  episodes: 2000\n")
+    found = resources(str(config))
+    for rule in ("train_maddpg_family", "train_ps_ppo"):
+        assert found[rule]["runtime"] and max(found[rule]["runtime"]) <= 60, (rule, found[rule])
+    assert max(found["train_ps_ppo"]["runtime"]) == 60  # the estimate is over the cap: it resubmits and resumes

@@ -17,7 +17,8 @@
 #     (bench/seeds.py: 0.76x), so cpus_per_task is 1.
 # The others come from the measured `benchmark:` files of the default run of 2026-12-13
 # (results/default/benchmarks/, config/config.yaml at commit c58c463, one thread per job):
-#   training, PS-PPO: 148 s and 390 MB for 100 episodes -> about 25 min for the paper's 1000.
+#   training, PS-PPO: 148 s and 390 MB for 100 episodes; its runtime is the Snakefile's estimate
+#     from that (runner/resources.py), at most max_job_minutes, as the MADDPG family's.
 #   evaluation: at most 18 s and 368 MB for 10 episodes -> 20 episodes in well under 10 min.
 executor: slurm
 jobs: 200
@@ -31,7 +32,6 @@ default-resources:
   cpus_per_task: 1
 set-resources:
   train_ps_ppo:
-    runtime: 120
     mem_mb: 2000
     cpus_per_task: 1
   evaluate_learned:
