@@ -208,8 +208,20 @@ onsuccess:
 
 rule all:
     input:
+        f"{REP}/MANIFEST.json",
+
+
+rule report_manifest:
+    """The report folder's hashes, written last: a reference or a carried report is read only
+    whole (runner/manifest.py)."""
+    input:
         [] if PC.carry else f"{REP}/report.md",
         [f"{REP}/budget.md"] if PC.evaluate_best else [],
+    output:
+        f"{REP}/MANIFEST.json",
+    localrule: True
+    shell:
+        "{PY} -m tools.manifest write {REP} > /dev/null"
 
 
 rule resolved_config:

@@ -21,6 +21,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from runner.manifest import verify
+
 KEY = ["method", "scenario", "metric"]
 METRICS = ["exploration_rate", "uncertainty", "targets_detected"]
 REFERENCE_ROOT = Path(__file__).resolve().parents[1] / "reports" / "reference"
@@ -68,6 +70,7 @@ def reference_lines(summary: pd.DataFrame, name: str, out: Path, root: Path = RE
     if not (ref_dir / "summary.csv").is_file() or ref_dir.resolve() == Path(out).resolve():
         return []
     shown = f"reports/reference/{name}" if root == REFERENCE_ROOT else str(ref_dir)
+    verify(ref_dir, "committed reference")  # an edited reference is refused, not read as a rerun that differs
     info = info or {}
     ref = run_info(ref_dir)
     ours_env, ref_env = info.get("env_version", "unrecorded"), ref.get("env_version", "auv_search_v1 (unrecorded)")
@@ -106,6 +109,7 @@ def main() -> None:
     for folder in (args.run, args.reference):
         if not (folder / "summary.csv").is_file():
             raise SystemExit(f"{folder}: no summary.csv (a report folder of the pipeline)")
+        verify(folder, "report folder")
     run, ref = run_info(args.run), run_info(args.reference)
     run_env, ref_env = run.get("env_version", "auv_search_v1 (unrecorded)"), ref.get("env_version", "auv_search_v1 (unrecorded)")
     if run_env != ref_env:

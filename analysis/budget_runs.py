@@ -26,6 +26,7 @@ import yaml
 
 from analysis.aggregate import ResultError, read_result
 from analysis.schema import CURVE_REQUIRED, EPISODE_COLUMNS
+from runner.manifest import verify
 from runner.pipeline_config import LEARNERS, PipelineConfig
 
 CURVES_FILE = "budget_curves.csv.gz"
@@ -77,6 +78,7 @@ def recorded_provenance(folder: Path, method: str, seed: int) -> dict:
     """A run's provenance record (PROVENANCE fields, blank where unrecorded), from a committed
     report's budget_provenance.csv or a results folder's provenance.json."""
     if (folder / PROVENANCE_FILE).exists():
+        verify(folder, "committed budget report")
         return CommittedReport.provenance_of(pd.read_csv(folder / PROVENANCE_FILE, dtype=str, keep_default_na=False),
                                              method, seed)
     return _run_provenance(folder, method, seed)
@@ -119,6 +121,7 @@ class CommittedReport:
 
     def __init__(self, folder: Path, cfg: PipelineConfig, raw: dict) -> None:
         self.folder = folder
+        verify(folder, "carried budget report")  # an edited copy is refused, never carried into a report
         if not (folder / CURVES_FILE).exists():
             raise ResultError(f"--carry {folder}: no {CURVES_FILE} (not a budget report, or one from before "
                               "reports kept their curves)")

@@ -108,23 +108,10 @@ def stored(store: Path, run: Run) -> Path:
 
 def manifest_of(folder: Path) -> dict:
     """A stored run's manifest, every listed file's hash checked and no file unlisted; any fault is
-    refused in one line naming the file."""
-    path = folder / "MANIFEST.json"
-    try:
-        manifest = json.loads(path.read_text())
-        files = manifest["files"]
-    except (OSError, ValueError, KeyError, TypeError) as err:
-        raise SystemExit(f"{path}: not a whole manifest ({type(err).__name__}); a stored result is never read "
-                         "without one") from None
-    for name, digest in files.items():
-        if not (folder / name).is_file() or sha256(folder / name) != digest:
-            raise SystemExit(f"{folder / name}: missing or not the file its MANIFEST.json hashed; a stored result "
-                             "is never recomputed over or read as it is")
-    unlisted = sorted(p.name for p in folder.iterdir() if p.name != "MANIFEST.json" and p.name not in files)
-    if unlisted:
-        raise SystemExit(f"{folder / unlisted[0]}: in a stored run but not in its MANIFEST.json; a stored run holds "
-                         "only the files it hashed")
-    return manifest
+    refused in one line naming the file (runner.manifest)."""
+    from runner.manifest import verify
+
+    return verify(folder, "stored run")
 
 
 _VERIFIED: set[Path] = set()  # stored runs whose hashes this process has checked

@@ -15,6 +15,7 @@ import yaml
 from analysis.aggregate import ResultError
 from analysis.budget_runs import CONFIG_FILE, CURVES_FILE, EPISODES_FILE, PROVENANCE_FILE, held_runs, load_runs
 from analysis.schema import EPISODE_COLUMNS
+from runner import manifest
 from runner.pipeline_config import PipelineConfig
 
 CONFIG = {"name": "budget_t", "methods": ["maddpg", "lawnmower"], "train_seeds": [0, 1], "eval_episodes": 3,
@@ -52,8 +53,10 @@ def _results(root: Path) -> Path:
 
 
 def _report(results: Path, reports: Path, *extra: str) -> None:
-    """``python -m analysis.budget`` in this process (a subprocess would import the plotting stack again)."""
+    """``python -m analysis.budget`` in this process (a subprocess would import the plotting stack again),
+    then the folder's manifest, as the pipeline's last job writes it (rule report_manifest)."""
     from analysis import budget
+    from runner import manifest
 
     argv = ["analysis.budget", "--config", str(results / "pipeline_config.yaml"), "--results", str(results),
             "--reports", str(reports), *extra]
@@ -62,6 +65,20 @@ def _report(results: Path, reports: Path, *extra: str) -> None:
         budget.main()
     finally:
         sys.argv = saved
+    manifest.write(reports)
+
+
+def test_an_edited_copy_of_a_committed_report_is_refused_not_carried(tmp_path):
+    """A carry whose copy had MADDPG seed 0's f1 edited to 0.999 was once used silently."""
+    results = _results(tmp_path)
+    full = tmp_path / "reports" / "full"
+    _report(results, full)
+    kept = pd.read_csv(full / EPISODES_FILE)
+    kept.loc[(kept.method == "maddpg") & (kept.seed == 0), "exploration_rate"] = 0.999
+    kept.to_csv(full / EPISODES_FILE, index=False)
+    with pytest.raises(SystemExit) as info:
+        _report(results, tmp_path / "reports" / "later", "--carry", str(full))
+    assert "\n" not in str(info.value) and EPISODES_FILE in str(info.value) and "MANIFEST.json" in str(info.value)
 
 
 def test_a_report_carries_a_runs_curve_and_test_episodes_as_if_it_were_still_here(tmp_path):
@@ -142,8 +159,10 @@ def test_a_report_of_other_settings_or_another_row_is_not_carried(tmp_path):
     with pytest.raises(ResultError, match="learner differ"):
         load_runs(cfg, other, results, [report])
     (report / CONFIG_FILE).unlink()  # a report from before reports kept their settings: the row's name decides
+    manifest.write(report)  # (hashed as it was committed)
     assert load_runs(cfg, CONFIG, results, [report]).carried == {}  # every run is here: nothing taken from it
     (report / "budget.md").write_text("# Budget study: `budget_lr`\n")
+    manifest.write(report)
     with pytest.raises(ResultError, match="not a report of the row 'budget_t'"):
         load_runs(cfg, CONFIG, results, [report])
 
@@ -154,6 +173,7 @@ def test_a_report_that_kept_no_test_episodes_carries_the_curves_and_says_so(tmp_
     _report(results, report)
     (report / EPISODES_FILE).unlink()
     (report / CONFIG_FILE).unlink()
+    manifest.write(report)  # a report from before reports kept these files, hashed as it was committed
     for path in (results / "train" / "method~maddpg" / "scenario~default" / "seed~1").iterdir():
         path.unlink()
     runs = load_runs(PipelineConfig.from_mapping(CONFIG), CONFIG, results, [report])
@@ -190,6 +210,7 @@ def test_the_pipeline_computes_only_the_runs_a_carried_report_lacks(tmp_path):
     pd.concat([pd.DataFrame({"method": m, "seed": 0, "policy": p, "episode": range(n)}) for m, p in held]).to_csv(
         report / EPISODES_FILE, index=False)
     (report / CONFIG_FILE).write_text(yaml.safe_dump(merged))
+    manifest.write(report)  # a committed report holds its hashes
     (tmp_path / "row.yaml").write_text(yaml.safe_dump({**overlay, "carry": [str(report)]}))
     res = subprocess.run([sys.executable, "-m", "snakemake", "--workflow-profile", "none", "-n", "--cores", "2",
                           "--printshellcmds", "--configfile", "studies/budget/budget.yaml", str(tmp_path / "row.yaml")],
@@ -201,6 +222,7 @@ def test_the_pipeline_computes_only_the_runs_a_carried_report_lacks(tmp_path):
     assert "seed~1" in res.stdout and "method~maddpg/scenario~default/seed~0" not in res.stdout
     assert f"--carry {report}" in res.stdout
     (report / CONFIG_FILE).write_text(yaml.safe_dump({**merged, "eval_episodes": n + 1}))
+    manifest.write(report)
     res = subprocess.run([sys.executable, "-m", "snakemake", "-n", "--cores", "2", "--configfile",
                           "studies/budget/budget.yaml", str(tmp_path / "row.yaml")], cwd=root, capture_output=True, text=True,
                          timeout=300)

@@ -17,6 +17,7 @@ from snakemake.utils import validate
 from analysis.aggregate import ResultError, aggregate
 from analysis.schema import EPISODE_COLUMNS, SERIES_COLUMNS
 from analysis.stats import bootstrap_ci
+from runner import manifest
 from runner.pipeline_config import SCHEMA_PATH, PipelineConfig, schema_text
 
 from baselines.heuristics import HEURISTICS as HEURISTIC_METHODS
@@ -578,6 +579,7 @@ def test_the_report_says_how_the_run_differs_from_its_committed_reference(tmp_pa
                                                                           index=False)
     info = {"env_version": "auv_search_v2", "cpu_kind": "AMD EPYC (AVX512)"}
     (root / "default" / "run_info.json").write_text(json.dumps(info))
+    manifest.write(root / "default")  # a committed reference holds its hashes
     run = summary({"maddpg": 0.80, "random": 0.47, "lawnmower": 0.68})  # off by 0.10, identical, within 0.05
     lines = reference_lines(run, "default", tmp_path / "reports" / "default", root=root, info=info)
     text = "\n".join(lines)
@@ -596,8 +598,14 @@ def test_the_report_says_how_the_run_differs_from_its_committed_reference(tmp_pa
     v1 = reference_lines(run, "default", tmp_path / "r", root=root, info={**info, "env_version": "auv_search_v3"})
     assert "**Not compared" in "\n".join(v1) and "auv_search_v2" in "\n".join(v1) and "identical" not in "\n".join(v1)
     (root / "default" / "run_info.json").unlink()  # a report from before reports recorded their version
+    manifest.write(root / "default")  # (hashed as it was committed)
     assert "auv_search_v1 (unrecorded)" in "\n".join(reference_lines(run, "default", tmp_path / "r", root=root,
                                                                      info=info))
+    # an edited reference is refused in one line, not read as a rerun that does not reproduce
+    summary({"maddpg": 0.99, "random": 0.47, "lawnmower": 0.665}).to_csv(root / "default" / "summary.csv", index=False)
+    with pytest.raises(SystemExit) as refused:
+        reference_lines(run, "default", tmp_path / "r", root=root, info=info)
+    assert "\n" not in str(refused.value) and "summary.csv" in str(refused.value)
 
 
 def test_the_reports_budget_table_flags_each_setting_that_differs_from_the_paper():
@@ -801,10 +809,12 @@ def test_budget_rows_retrace_against_a_report_that_kept_only_its_behaviour_table
     kinds = pd.DataFrame({"method": "per_cmaddpg", "seed": [0, 1], "git_commit": "abc", "cpu_model": "AMD EPYC",
                           "torch_cpu_capability": "AVX2", "numpy_simd": "X86_V3", "threads": 1})
     kinds.to_csv(rerun / "budget_provenance.csv", index=False)
+    manifest.write(rerun)  # a report folder of the pipeline holds its hashes
     line = next(r for r in module.retrace(own, rerun).splitlines() if r.startswith("| per_cmaddpg | 1 |"))
     assert line.endswith("(the base keeps no curves); the base's CPU kind is not recorded |")
     kinds.assign(cpu_model="Intel Xeon", torch_cpu_capability="AVX512").to_csv(own / "budget_provenance.csv",
                                                                              index=False)
+    manifest.write(own)
     line = next(r for r in module.retrace(own, rerun).splitlines() if r.startswith("| per_cmaddpg | 1 |"))
     assert line.endswith("; computed on AMD EPYC (AVX2), the base on Intel Xeon (AVX512): float kernels differ |")
 

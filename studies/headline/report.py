@@ -29,6 +29,7 @@ from analysis.budget_runs import cpu_kind  # noqa: E402
 from analysis.paired import REPRODUCES, Comparison, all_of, compare, holm, mirror, verdict  # noqa: E402
 from analysis.rliable_stats import stratified_bootstrap  # noqa: E402
 from analysis.stats import bootstrap_ci, iqm  # noqa: E402
+from runner import manifest  # noqa: E402
 from runner.files import atomic_write_bytes, read_table, write_table  # noqa: E402
 from studies.headline.run import HEURISTICS, LEARNERS, held  # noqa: E402
 
@@ -451,6 +452,7 @@ def main(argv: list[str] | None = None) -> None:
                          f"{'yes' if r.resumed_on_other_cpu else 'no'} | {fmt(r.wall_min, 1)} | "
                          f"{int(r.sessions) if trained else ''} | {fmt(r.last_core_share, 2)} |")
     atomic_write_bytes(out / "report.md", ("\n".join(lines) + "\n").encode())
+    manifest.write(out)  # last: the report is read (and quoted) only whole
     print(f"wrote {out / 'report.md'}")
 
 
