@@ -4,6 +4,8 @@ descriptive comparisons carry no verdict."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -87,7 +89,8 @@ def test_a_control_that_moves_f1_by_the_rule_makes_every_verdict_inconclusive(tm
 def test_a_control_inside_delta_lets_the_verdicts_stand_and_says_which_effects_are_within_its_reach(tmp_path):
     wiggle = np.random.default_rng(3).normal(0, 0.003, 10)
     text, _ = _report(tmp_path, _per_cmaddpg_wins, control=lambda seed: 0.9 + 0.01 * seed + wiggle[seed])
-    assert "Rounding alone moves f1 less than the rule counts: the verdicts stand." in text
+    assert ("By the second amendment's reading the control moves f1 less than the rule counts. Read as section 7 "
+            "is written (either end of its interval beyond +-delta) it does not either") in text
     assert "**C4 PER-CMADDPG best**: reproduces" in text
     reach = text.split("main comparisons whose mean difference is inside")[1].split("\n")[0]
     assert "C3 CNN effect" in reach and "C1 PER effect" not in reach
@@ -100,7 +103,7 @@ def test_the_descriptive_comparisons_carry_no_verdict(tmp_path):
     assert (beside.verdict == "10 seeds, no verdict").all()
     formation = beside[(beside["first"] == "maddpg") & (beside["second"] == "formation") & beside.primary].iloc[0]
     assert formation["mean"] == pytest.approx(np.mean(0.8 + 0.01 * np.arange(10)) - 0.89)
-    arm_b = table[table.family == "B the paper's text"]
+    arm_b = table[table.family == "B a strict reading"]
     assert len(arm_b) == 3 and (arm_b.verdict == "5 seeds, no verdict").all()
 
 
@@ -167,3 +170,24 @@ def test_the_pairing_figures_are_the_per_seed_moves_and_the_standard_errors():
     table = {line.split(" | ")[0].strip("| "): line.split(" | ")[1:] for line in lines if line.startswith("| per_")}
     assert table["per_maddpg - maddpg"] == ["1.00", "0.000", "0.163 |"]  # sqrt(2 x 0.04 / 3)
     assert len([line for line in lines if line.startswith("| per_cmaddpg - cmaddpg")]) == 1  # C1's pair is C4's too
+
+
+def test_the_reading_again_gives_t_and_bca_intervals_and_the_strict_control_rule():
+    from studies.headline import reading
+
+    d = np.array([0.01, -0.02, 0.05, 0.03, -0.01, 0.02, 0.04, 0.00, 0.01, 0.03])
+    iv = reading.other_intervals(d)
+    half = 2.2621571627409915 * d.std(ddof=1) / np.sqrt(10)  # t(0.975, 9)
+    assert iv["t_low"] == pytest.approx(d.mean() - half) and iv["t_high"] == pytest.approx(d.mean() + half)
+    assert iv["bca_low"] < d.mean() < iv["bca_high"]
+    # section 7 as written: either end beyond +-delta moves f1 as much as the rule counts
+    assert reading.control_strictly(-0.064, 0.094) and reading.control_strictly(-0.04, 0.01)
+    assert not reading.control_strictly(-0.02, 0.025)
+
+
+def test_the_committed_report_reads_c4_again_with_arm_cs_runs():
+    """The numbers the study's README quotes: arm C's PER-CMADDPG in place of arm A's leaves C4 inconclusive."""
+    robust = pd.read_csv(Path(__file__).resolve().parents[1] / "studies/headline/report/robustness.csv")
+    sub = robust[robust.reading == "arm C's PER-CMADDPG in place of arm A's"].set_index(["first", "second"])
+    assert sub.loc[("per_cmaddpg", "maddpg"), "verdict"] == "inconclusive"
+    assert sub.loc[("per_cmaddpg", "maddpg"), "mean"] == pytest.approx(-0.077, abs=5e-4)

@@ -31,6 +31,7 @@ from analysis.rliable_stats import stratified_bootstrap  # noqa: E402
 from analysis.stats import bootstrap_ci, iqm  # noqa: E402
 from runner import manifest  # noqa: E402
 from runner.files import atomic_write_bytes, read_table, write_table  # noqa: E402
+from studies.headline import reading  # noqa: E402
 from studies.headline.run import HEURISTICS, LEARNERS, held  # noqa: E402
 
 METRICS = {"exploration_rate": False, "uncertainty": True, "targets_detected": False}  # lower is better?
@@ -48,14 +49,27 @@ COMPARISONS = [  # (family, first, second)
     ("C4 PER-CMADDPG best", "per_cmaddpg", "per_maddpg"),
 ]
 ARM_B_SEEDS = 5
-ARM_B_COMPARISONS = [("B the paper's text", "per_cmaddpg", "maddpg")]
+ARM_B_COMPARISONS = [("B a strict reading", "per_cmaddpg", "maddpg")]
 CONTROL = ("C0 rounding control", "per_cmaddpg_grouped", "per_cmaddpg")  # arm C against arm A's PER-CMADDPG
 BESIDE = [*[("beside: against a heuristic", m, h) for m in (*LEARNERS, "ps_ppo") for h in ("lawnmower", "formation")],
           ("beside: PS-PPO", "ps_ppo", "per_cmaddpg")]
 NOISE_FLOOR = "inconclusive (rounding moves f1 by as much)"
+STRICT_READING = [  # each of arm B's keys and what the paper's text says of it
+    "| key | arm B | textual support |", "|---|---|---|",
+    "| `obs_pose` | false (the four maps) | the paper says so (Section 4.3) |",
+    "| `sensor_model` | exponential, Eq. 6 | contradicts itself (Eq. 6 against Section 5.1's P_D 0.7, P_F 0.3) |",
+    "| `critic_reads_obs` | false (the global state) | contradicts itself (Section 4.6: the state is every agent's "
+    "observation; Section 4.6.1: the global state) |",
+    "| `start_margin` | 0 m (on the edge) | silent |",
+    "| `w_collision`, `w_boundary` | 5, 5 | silent (the model page's choice) |",
+    "| `noise_std` | 0.1, constant | silent |",
+    "| `policy_reg`, `grad_clip` | 0, 0 | silent |",
+    "| `lr_final` | 1 (constant 1e-3) | the paper gives 1e-3 (Table 2) and no schedule |",
+    "| `policy_average` | 0 | silent |",
+]
 EPISODE_COLUMNS = ["config", "method", "seed", "policy", "episode", "eval_seed", "exploration_rate", "uncertainty",
                    "targets_detected", "detected_cells", "true_coverage", "auv_coverage_min", "collisions",
-                   "boundary_hits"]
+                   "boundary_hits", "team_return"]
 
 
 def load(store: Path) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
@@ -317,6 +331,12 @@ def pairing_lines(seeds: pd.DataFrame) -> list[str]:
     return lines + [""]
 
 
+def _strictly_moved(control: pd.DataFrame) -> bool:
+    """Whether the control, read as section 7 is written, moves f1 as much as the rule counts."""
+    primary = control[control.primary] if len(control) else control
+    return bool(len(primary)) and reading.control_strictly(primary.iloc[0]["low"], primary.iloc[0]["high"])
+
+
 def rounding_md(table: pd.DataFrame, status: str, main: pd.DataFrame, kinds: str = "") -> list[str]:
     """Arm C's section: what the control says, which CPU kinds its pairs ran on, and which of
     the main comparisons are smaller than what rounding alone moved f1."""
@@ -325,7 +345,13 @@ def rounding_md(table: pd.DataFrame, status: str, main: pd.DataFrame, kinds: str
                     "on this CPU and the control measures nothing.",
             "noise floor": "Rounding alone moves f1 as much as the rule counts (PROTOCOL.md section 7 and its "
                            f"amendment): every verdict above reads \"{NOISE_FLOOR}\".",
-            "below the rule": "Rounding alone moves f1 less than the rule counts: the verdicts stand."}
+            "below the rule": "By the second amendment's reading the control moves f1 less than the rule counts. "
+                              + ("Read as section 7 is written (either end of its interval beyond +-delta) it moves "
+                                 "f1 as much, and every verdict would read \"" + NOISE_FLOOR + "\" (\"Read again\" "
+                                 "below): the control cannot show the verdicts robust to rounding."
+                                 if _strictly_moved(table) else
+                                 "Read as section 7 is written (either end of its interval beyond +-delta) it does "
+                                 "not either: its whole interval lies inside +-delta.")}
     lines = [text.get(status, f"{status.capitalize()}: no reading yet."), "",
              "How the control is read was fixed by the protocol's second amendment (2026-12-21), made with 10 of "
              "the 76 runs stored (the four heuristics, seed 0 of arm A's five learned methods, MADDPG's seed 1) "
@@ -376,6 +402,7 @@ def main(argv: list[str] | None = None) -> None:
                                                     (arm_b, "headline_paper_text"), (beside, "headline"))
                                                    if len(t)] or [pd.DataFrame()]))
     claims = claim_verdicts(table, noise_floor=control_status == "noise floor")
+    robust = reading.readings(seeds) if set(seeds.method) >= {*LEARNERS, "per_cmaddpg_grouped"} else None
     levels = main_final[main_final.method.isin(HEURISTICS)]
     figure5(curves, levels, out / "fig5_validation_curves")
 
@@ -395,7 +422,10 @@ def main(argv: list[str] | None = None) -> None:
     lines += ["", "Rule (PROTOCOL.md section 7): reproduces when the 95% interval of the mean paired difference is "
               "above 0, the mean at least delta (f1 0.03) and the permutation p below 0.05; contradicts when the "
               "interval is below 0 or lies whole inside +-delta; inconclusive otherwise. Verdicts only with 10 seeds "
-              "of both.", ""]
+              "of both.", "",
+              "These verdicts hold at this study's regime only: 200 episodes, an update every 5 steps at batch 128 "
+              "(about 2% of the paper's sample-gradients), learners whose test return stays below every "
+              "heuristic's." + (" " + reading.reach_sentence(robust, control) if robust is not None else ""), ""]
     lines += ["## Endpoints: arm A, final policies", ""] + endpoint_md(main_final, paper=True) + [""]
     lines += ["Heuristics: one deterministic fleet (random: one seed), their runs are the 20 test episodes; "
               "learners' runs are their training seeds (each the mean of its 20 test episodes).", ""]
@@ -409,14 +439,20 @@ def main(argv: list[str] | None = None) -> None:
     lines += (comparison_md(beside[beside.primary]) if len(beside) else ["No learner run is stored yet."]) + [""]
     lines += ["Each learner's seeds against a heuristic's mean over the same 20 test episodes, and PS-PPO against "
               "PER-CMADDPG seed by seed; f1 only here (every endpoint in `comparisons.csv`).", ""]
-    lines += ["## Arm B: the paper's text (5 seeds, descriptive, no verdict)", ""] + endpoint_md(paper_final, False)
-    lines += ["", "Arm B sets every departure of PROTOCOL.md section 1 back to the paper's value except the budget "
-              "(an update every 5 steps, as arm A).", ""]
+    lines += ["## Arm B: a strict reading of the paper (5 seeds, descriptive, no verdict)", ""]
+    lines += endpoint_md(paper_final, False)
+    lines += ["", "Arm B (the config `headline_paper_text`, named \"the paper's text\" in the protocol) sets every "
+              "departure of PROTOCOL.md section 1 to one reading of the paper, the budget excepted (an update every "
+              "5 steps, as arm A). Only part of it is the paper's text:", "", *STRICT_READING, ""]
     if len(arm_b):
         lines += comparison_md(arm_b) + [""]
     lines += ["## Arm C: the rounding control", ""] + rounding_md(control, control_status, table, control_kinds(runs))
     if control_status in ("below the rule", "noise floor"):
         lines += pairing_lines(seeds)
+    if robust is not None:
+        write_table(out / "robustness.csv", robust)
+        control_row = control[control.primary].iloc[0] if len(control) else None
+        lines += reading.reading_lines(robust, control_row, reading.power_rows(seeds), reading.return_and_f1(episodes))
     missing = runs[~runs.stored]
     lines += ["## Runs", "", f"Stored: {len(stored)}; still to run: {len(missing)}"
               + (f" (next: {', '.join(f'{r.config} {r.method} {r.seed}' for r in missing.head(6).itertuples())})"
