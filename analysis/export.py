@@ -181,8 +181,17 @@ def main() -> None:
                                      "marl_eval.json alone (the sets marl-eval compares as they are).")
     parser.add_argument("report", type=Path, help="a report folder holding marl_eval.json")
     args = parser.parse_args()
-    data = json.loads((args.report / "marl_eval.json").read_text())
-    sets = split_marl_eval(data)
+    path = args.report / "marl_eval.json"
+    try:
+        data = json.loads(path.read_text())
+        sets = split_marl_eval(data)
+    except OSError as err:
+        raise SystemExit(f"auv-bench marl-eval-sets: {path}: {err.strerror.lower() if err.strerror else err}") from None
+    except ValueError as err:
+        raise SystemExit(f"auv-bench marl-eval-sets: {path}: not whole JSON ({err}); write the report again") from None
+    except (KeyError, TypeError, AttributeError) as err:
+        raise SystemExit(f"auv-bench marl-eval-sets: {path}: not a marl-eval export of this suite (no "
+                         f"{err} where one was expected)") from None
     for old in args.report.glob("marl_eval_*.json"):
         if old.stem.removeprefix("marl_eval_") not in sets:
             old.unlink()

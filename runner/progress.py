@@ -31,6 +31,9 @@ class Job:
     log: Path | None = None
 
 
+ROOT = Path(__file__).resolve().parents[1]  # the checkout this module belongs to
+
+
 def pipeline_jobs(cfg, root: Path = Path(".")) -> list[Job]:
     """The training and evaluation jobs of a pipeline config, with their expected minutes
     (runner/resources.py's expected minutes for the MADDPG family; PS-PPO and learned plug-ins at the MADDPG
@@ -118,19 +121,38 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--configfile", nargs="*", default=[],
                         help="the run's --configfile files, in the order given to snakemake (each merged over "
                              "config/config.yaml and the ones before, as Snakemake merges them)")
+    parser.add_argument("--directory", type=Path, default=ROOT, help="the pipeline's working directory, where "
+                        "config/ and results/ are (default: this checkout's root, wherever the command runs)")
     args = parser.parse_args(argv)
-    print(status_line(pipeline_jobs(_merged(args.configfile))))
+    root = args.directory.resolve()
+    print(status_line(pipeline_jobs(_merged(args.configfile, root), root)))
 
 
-def _merged(paths: list[str]):
-    """The config Snakemake runs: config/config.yaml, each file merged over it as ``--configfile`` merges."""
+def _merged(paths: list[str], root: Path = ROOT):
+    """The config Snakemake runs: config/config.yaml, each file merged over it as ``--configfile`` merges
+    (a relative path is read from the current folder, else from ``root``); a file that is missing or
+    not YAML is refused in one line."""
     import yaml
 
     from runner.pipeline_config import PipelineConfig, merge_configs
 
-    default = Path("config/config.yaml")
-    layers = [default, *map(Path, paths)] if default.exists() else list(map(Path, paths))
-    return PipelineConfig.from_mapping(merge_configs(*(yaml.safe_load(p.read_text()) or {} for p in layers)))
+    def where(p: str | Path) -> Path:
+        p = Path(p)
+        return p if p.is_absolute() or p.exists() else root / p
+
+    layers = [root / "config" / "config.yaml", *map(where, paths)]
+    mappings = []
+    for path in layers:
+        try:
+            mappings.append(yaml.safe_load(path.read_text()) or {})
+        except OSError as err:
+            raise SystemExit(f"auv-bench progress: {path}: {err.strerror.lower() if err.strerror else err}") from None
+        except yaml.YAMLError as err:
+            raise SystemExit(f"auv-bench progress: {path}: not YAML ({str(err).splitlines()[0]})") from None
+    try:
+        return PipelineConfig.from_mapping(merge_configs(*mappings))
+    except ValueError as err:
+        raise SystemExit(f"auv-bench progress: {err}") from None
 
 
 if __name__ == "__main__":

@@ -33,3 +33,37 @@ def test_a_configs_jobs_carry_their_training_estimates_and_logs():
     assert training[0].log == Path("root/logs/p/train/per_cmaddpg/default/seed0.log")
     assert training[0].done == Path("root/results/p/train/method~per_cmaddpg/scenario~default/seed~0/curve.csv")
     assert all(j.minutes > 1 for j in training) and len(jobs) == 2 * 2 + 1
+
+
+def test_progress_runs_from_any_folder_and_refuses_a_missing_config_in_one_line(tmp_path, monkeypatch, capsys):
+    import pytest
+
+    from runner.progress import main
+
+    monkeypatch.chdir(tmp_path)  # outside the checkout: config/ and results/ are the checkout's
+    main(["--configfile", "config/tiny.yaml"])
+    line = capsys.readouterr().out
+    assert "jobs" in line or "%" in line
+    with pytest.raises(SystemExit) as info:
+        main(["--configfile", str(tmp_path / "nope.yaml")])
+    assert "\n" not in str(info.value) and "nope.yaml" in str(info.value)
+    (tmp_path / "bad.yaml").write_text("methods: [maddpg\n")
+    with pytest.raises(SystemExit, match="not YAML"):
+        main(["--configfile", str(tmp_path / "bad.yaml")])
+
+
+def test_marl_eval_sets_refuse_a_missing_cut_or_foreign_export_in_one_line(tmp_path, monkeypatch):
+    import sys
+
+    import pytest
+
+    from analysis.export import main
+
+    for text, needle in ((None, "no such file"), ('{"auv_search": {"default"', "not whole JSON"),
+                         ('{"other": 1}', "not a marl-eval export")):
+        if text is not None:
+            (tmp_path / "marl_eval.json").write_text(text)
+        monkeypatch.setattr(sys, "argv", ["auv-bench marl-eval-sets", str(tmp_path)])
+        with pytest.raises(SystemExit) as info:
+            main()
+        assert "\n" not in str(info.value) and needle in str(info.value), info.value
