@@ -32,6 +32,7 @@ configfile: "config/config.yaml"
 # make Snakemake rerun finished jobs.
 validate(config, "config/schema.yaml", set_default=False)
 PC = PipelineConfig.from_mapping(config)  # the same rules in Python, plus cross-field checks
+PC.resolve_plugins()  # plug-ins' modules, classes and options: refused here, before any job runs
 
 NAME = PC.name
 RES = f"results/{NAME}"

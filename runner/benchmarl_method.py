@@ -56,6 +56,19 @@ def _set_fields(obj: Any, values: dict[str, Any], where: str) -> None:
     unknown = sorted(set(values) - known)
     if unknown:
         raise ValueError(f"options.{where}: unknown key(s) {unknown} of BenchMARL's {type(obj).__name__}")
+    for key, value in values.items():  # a value of another type than BenchMARL's default is refused here
+        default = getattr(obj, key)
+        numbers = (int, float)
+        ok = (default is None or value is None
+              or (isinstance(default, bool) and isinstance(value, bool))
+              or (not isinstance(default, bool) and isinstance(default, numbers) and isinstance(value, numbers)
+                  and not isinstance(value, bool) and (isinstance(default, float) or isinstance(value, int)))
+              or (isinstance(default, str) and isinstance(value, str))
+              or (isinstance(default, (list, tuple)) and isinstance(value, (list, tuple)))
+              or not isinstance(default, (bool, int, float, str, list, tuple)))
+        if not ok:
+            raise ValueError(f"options.{where}.{key}: {value!r} is a {type(value).__name__}, where BenchMARL's "
+                             f"{type(obj).__name__} takes a {type(default).__name__} (default {default!r})")
     for key, value in values.items():
         setattr(obj, key, value)
 
@@ -138,6 +151,21 @@ def _experiment(task, record: dict, save_folder: str):
         _set_fields(model, fields, "model_config")
     return Experiment(task=task, algorithm_config=algorithm, model_config=models[0], critic_model_config=models[1],
                       seed=record["seed"], config=exp)
+
+
+def check_options(algorithm_name: str, options: dict[str, Any], where: str = "options") -> None:
+    """A BenchMARL plug-in's options, checked as training would apply them (names and types), at once."""
+    from benchmarl.experiment import ExperimentConfig
+
+    options = dict(options)
+    options.pop("algorithm", None)
+    try:
+        _set_fields(_algorithm_config(algorithm_name), options.pop("algorithm_config", {}), "algorithm_config")
+        _set_fields(ExperimentConfig.get_from_yaml(), options.pop("experiment", {}), "experiment")
+    except ValueError as err:
+        raise ValueError(f"{where.removesuffix('.options')}.{err}") from None
+    if options:
+        raise ValueError(f"{where}: unknown key(s) {sorted(options)}; known: algorithm_config, experiment")
 
 
 def _plain_fields(obj: Any) -> dict[str, Any]:

@@ -333,6 +333,23 @@ class PipelineConfig(fieldspec.Config):
             if "options" in plugin and "train" not in plugin and "benchmarl" not in plugin:
                 raise ValueError(f"{where}.options: only a learned plug-in (train: or benchmarl:) takes options")
 
+    def resolve_plugins(self) -> None:
+        """Import every plug-in's policy class and training function, and check a BenchMARL
+        plug-in's options against BenchMARL's configs, now (the Snakefile calls it, so `snakemake
+        -n` refuses a missing module, class or option in one line before any job runs)."""
+        from runner.plugins import resolve
+
+        for i, plugin in enumerate(self.plugins):
+            where = f"PipelineConfig.plugins[{i}]"
+            if "policy" in plugin:
+                resolve(plugin["policy"], f"{where}.policy", "class")
+            if "train" in plugin:
+                resolve(plugin["train"], f"{where}.train", "function")
+            if "benchmarl" in plugin:
+                from runner.benchmarl_method import check_options
+
+                check_options(plugin["benchmarl"], plugin.get("options", {}), f"{where}.options")
+
     def plugin_specs(self) -> dict[str, dict[str, Any]]:
         """Plug-in name -> ``{"policy", "train", "options"}`` (``train`` None: evaluated untrained);
         ``benchmarl: <algorithm>`` is the learned plug-in runner/benchmarl_method.py provides."""

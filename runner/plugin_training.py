@@ -120,11 +120,27 @@ class TrainingJob:
     _recorder: _Recorder = field(init=False, repr=False)
     resumed: bool = field(default=False, init=False)  # an earlier session's steps restored (checkpoint())
 
+    def identity(self) -> dict[str, Any]:
+        """What makes two sessions one run: a recorder of another run is never resumed."""
+        return {"method": self.method, "seed": self.seed, "env_steps": self.env_steps,
+                "env": fieldspec.to_dict(self.env_config), "options": self.options}
+
     def __post_init__(self) -> None:
         self._recorder = _Recorder(self.env_steps, self.method, self.seed)
         saved = self.checkpoint_dir / RECORDER_FILE
         if saved.exists():
-            self._recorder.restore(json.loads(saved.read_text()))
+            try:
+                state = json.loads(saved.read_text())
+            except ValueError:
+                raise ValueError(f"{saved}: not whole JSON; remove it (and the plug-in's checkpoint beside it) to "
+                                 "start the run afresh") from None
+            theirs = state.get("identity")
+            if theirs != json.loads(json.dumps(self.identity())):
+                who = (f"{theirs.get('method')} seed {theirs.get('seed')}" if isinstance(theirs, dict)
+                       else "a run that recorded no identity")
+                raise ValueError(f"--checkpoint-dir {self.checkpoint_dir}: holds the recorder of another run ({who}); "
+                                 "give each run its own checkpoint folder, or remove it to start afresh")
+            self._recorder.restore(state)
             self.resumed = True
 
     def make_env(self) -> AUVSearchEnv:
@@ -154,18 +170,14 @@ class TrainingJob:
 
     def checkpoint(self) -> None:
         """Keep the step count and curve in ``checkpoint_dir`` (call it where you checkpoint)."""
-        write_json(self.checkpoint_dir / RECORDER_FILE, self._recorder.state())
+        write_json(self.checkpoint_dir / RECORDER_FILE, {**self._recorder.state(), "identity": self.identity()})
 
 
 def load_entry(spec: str) -> Callable:
     """The function ``package.module:function`` or ``path/to/file.py:function`` names."""
-    from runner.plugins import import_target
+    from runner.plugins import resolve
 
-    module, attr = import_target(spec, "train")
-    fn = getattr(module, attr, None)
-    if not callable(fn):
-        raise ValueError(f"train {spec}: {attr!r} is not a function of {spec.rpartition(':')[0]!r}")
-    return fn
+    return resolve(spec, "train", "function")
 
 
 def train_plugin(name: str, train: str, policy: str, env_cfg: EnvConfig, seed: int, env_steps: int,
@@ -176,7 +188,7 @@ def train_plugin(name: str, train: str, policy: str, env_cfg: EnvConfig, seed: i
     evaluation loads) and ``provenance.json`` to ``out_dir``; return the curve."""
     import torch
 
-    from runner.plugins import load_plugin
+    from runner.plugins import load_plugin, resolve
     from runner.provenance import provenance
 
     torch.set_num_threads(threads)
@@ -186,6 +198,7 @@ def train_plugin(name: str, train: str, policy: str, env_cfg: EnvConfig, seed: i
     job = TrainingJob(env_cfg, seed, env_steps, out_dir, checkpoint_dir, validate_every, validation_episodes,
                       threads, dict(options or {}), name, dict(learner or {}))
     fn = load_entry(train)
+    resolve(policy, "policy", "class")  # a missing policy class is refused before the budget is spent
     started = time.perf_counter()
     print(f"[train {name} seed {seed}] {train}: a budget of {env_steps} environment steps"
           + (f", resumed at step {job.steps_used}" if job.steps_used else ""), flush=True)

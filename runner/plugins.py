@@ -36,6 +36,9 @@ def import_target(spec: str, what: str = "--method") -> tuple[Any, str]:
             path = Path(target)
             if not path.is_file():
                 raise ValueError(f"{what} {spec}: {path}: no such file")
+            folder = str(path.resolve().parent)  # a plug-in's own folder is importable (its helper modules)
+            if folder not in sys.path:
+                sys.path.insert(0, folder)
             name = f"auv_plugin_{path.stem}"
             if name in sys.modules and getattr(sys.modules[name], "__file__", None) == str(path.resolve()):
                 return sys.modules[name], attr  # one module per file, shared by its train and policy
@@ -48,6 +51,21 @@ def import_target(spec: str, what: str = "--method") -> tuple[Any, str]:
     except ImportError as err:
         raise ValueError(f"{what} {spec}: cannot import {target!r} ({err})") from None
     return module, attr
+
+
+def resolve(spec: str, what: str = "--method", kind: str = "class") -> Any:
+    """The class (or, ``kind="function"``, the function) ``spec`` names, imported now: a missing
+    module, file or name is refused in one line before anything runs."""
+    module, attr = import_target(spec, what)
+    target = spec.rpartition(":")[0]
+    obj = getattr(module, attr, None)
+    if obj is None:
+        raise ValueError(f"{what} {spec}: {target!r} has no {attr!r}")
+    if kind == "class" and not isinstance(obj, type):
+        raise ValueError(f"{what} {spec}: {attr!r} is not a class (a policy is a class with reset and act)")
+    if kind == "function" and not callable(obj):
+        raise ValueError(f"{what} {spec}: {attr!r} is not a function of {target!r}")
+    return obj
 
 
 def load_plugin(spec: str, folder: str | Path | None = None) -> Any:

@@ -53,7 +53,7 @@ def test_a_learned_plugins_wrong_entry_point_is_one_line(tmp_path):
     from tests.test_cli import _fails
 
     _fails(train_main, ["--method", f"{LEARNER}:ConstantTurnPolicy", "--train", f"{LEARNER}:nope", *TINY,
-                        "--out", str(tmp_path / "t")], "'nope' is not a function")
+                        "--out", str(tmp_path / "t")], "has no 'nope'")
     _fails(train_main, ["--method", "maddpg", "--train", f"{LEARNER}:train", *TINY, "--out", str(tmp_path / "t")],
            "--method must then be its policy class")
 
@@ -103,3 +103,51 @@ def test_every_benchmarl_name_the_config_accepts_is_an_algorithm_it_can_build():
     from runner.methods import BENCHMARL_ALGORITHMS
 
     assert all(_algorithm_config(name).on_policy() in (True, False) for name in BENCHMARL_ALGORITHMS)
+
+
+def test_a_recorder_of_another_run_in_a_shared_checkpoint_folder_is_refused(tmp_path):
+    """A seed-1 run once 'resumed at step 40' of seed 0's curve from a shared --checkpoint-dir."""
+    env = EnvConfig(n_agents=2, max_cycles=10)
+    job = TrainingJob(env, 0, 100, tmp_path / "a", tmp_path / "ckpt")
+    env_ = job.make_env()
+    env_.reset(seed=0)
+    for _ in range(4):
+        env_.step({a: env_.action_space(a).sample() * 0 for a in env_.agents})
+    job.checkpoint()
+    assert TrainingJob(env, 0, 100, tmp_path / "a", tmp_path / "ckpt").steps_used == 4  # the same run resumes
+    with pytest.raises(ValueError, match=r"holds the recorder of another run \(plugin seed 0\)"):
+        TrainingJob(env, 1, 100, tmp_path / "b", tmp_path / "ckpt")
+
+
+def test_a_missing_policy_class_is_refused_before_the_budget_is_spent(tmp_path):
+    from tests.test_cli import _fails
+
+    _fails(train_main, ["--method", f"{LEARNER}:NoSuchPolicy", "--train", f"{LEARNER}:train", *TINY,
+                        "--learner", "episodes=2", "--out", str(tmp_path / "t")], "'NoSuchPolicy'")
+    assert not (tmp_path / "t" / "turns.json").exists()  # training never ran
+
+
+def test_a_plugins_own_folder_is_importable(tmp_path):
+    (tmp_path / "helper.py").write_text("TURN = 0.25\n")
+    (tmp_path / "mine.py").write_text(
+        "import numpy as np\nfrom helper import TURN\n\nclass Policy:\n    def reset(self, env, seed=None):\n"
+        "        self.env = env\n    def act(self, obs):\n"
+        "        return {a: np.array([TURN], dtype=np.float32) for a in self.env.agents}\n")
+    evaluate_main(["--method", f"{tmp_path / 'mine.py'}:Policy", *TINY, "--episodes", "1",
+                   "--out", str(tmp_path / "e")])
+    assert len(pd.read_csv(tmp_path / "e" / "episodes.csv")) == 1
+
+
+@pytest.mark.parametrize("plugin, needle", [
+    ({"name": "mine", "policy": "nosuchmodule:Policy"}, "cannot import 'nosuchmodule'"),
+    ({"name": "mine", "policy": f"{LEARNER}:Nope"}, "has no 'Nope'"),
+    ({"name": "mine", "train": f"{LEARNER}:nope", "policy": f"{LEARNER}:ConstantTurnPolicy"}, "has no 'nope'"),
+    ({"name": "mappo", "benchmarl": "mappo", "options": {"experiment": {"lr": "fast"}}}, "takes a float"),
+    ({"name": "mappo", "benchmarl": "mappo", "options": {"experiment": {"no_such_key": 1}}}, "unknown key"),
+])
+def test_plugins_are_resolved_when_the_config_is_read(plugin, needle):
+    if "benchmarl" in plugin:
+        pytest.importorskip("benchmarl")
+    cfg = PipelineConfig.from_mapping({"methods": ["lawnmower"], "plugins": [plugin]})
+    with pytest.raises(ValueError, match=needle):
+        cfg.resolve_plugins()
