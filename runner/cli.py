@@ -131,13 +131,14 @@ def writable_folder(path: Path, flag: str = "--out") -> None:
 def run_command(prog: str, body, interrupted: str | None = None) -> None:
     """Run a command's body; every expected failure ends in one line naming what to fix."""
     from baselines.ppo import PolicyFileError
+    from runner import interrupt
     from runner.files import CheckpointError
 
+    interrupt.install()
     try:
         body()
     except KeyboardInterrupt:
-        raise SystemExit(f"{prog}: interrupted; " + (interrupted or "checkpoints written so far are kept, and the "
-                                                     "same command resumes from the last one")) from None
+        raise SystemExit(f"{prog}: interrupted; " + (interrupted or interrupt.kept())) from None
     except (ValueError, CheckpointError, PolicyFileError) as err:
         raise SystemExit(f"{prog}: {err}") from None
     except FileNotFoundError as err:

@@ -17,6 +17,7 @@ from gymnasium import spaces
 
 from algorithms.config import LearnerConfig
 from algorithms.maddpg import MADDPG, AgentSpec
+from runner import interrupt
 
 
 class BoxActions:
@@ -114,6 +115,7 @@ def play_episodes(envs: list, learner: MADDPG, seeds: list[int], warm: bool, to_
     losses: list[list[dict[str, float]]] = [[] for _ in envs]
     t = 0
     while envs[0].agents:
+        interrupt.check()  # a Ctrl-C that a callback swallowed stops the run here (runner/interrupt.py)
         # (S, A, act) for the (S, A, *obs) joint observations; a one-seed learner's random
         # actions come as (A, act)
         a = (learner.random_actions() if warm else learner.act(o, explore=True)).reshape(len(envs), len(names), -1)

@@ -38,6 +38,7 @@ import pandas as pd
 import fieldspec
 from benchmark.config import EnvConfig
 from benchmark.env import AUVSearchEnv
+from runner import interrupt
 from runner.files import write_json, write_table
 
 RECORDER_FILE = "plugin_recorder.json"  # the step count and curve, beside the plug-in's own checkpoint
@@ -82,6 +83,7 @@ class RecordedEnv(AUVSearchEnv):
         self._recorder, self._return = recorder, 0.0
 
     def step(self, actions):
+        interrupt.check()  # a Ctrl-C that a callback swallowed stops the run here (runner/interrupt.py)
         rec = self._recorder
         if rec.steps >= rec.budget:
             raise BudgetSpent(f"the budget of {rec.budget} environment steps is spent (the learners' episodes x "

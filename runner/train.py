@@ -25,6 +25,7 @@ from algorithms.speed import SpeedConfig, split_learner_keys, without_retired
 from benchmark.config import EnvConfig
 from benchmark.env import POSE_CHANNELS, STATE_BINARY_CHANNELS, AUVSearchEnv
 from benchmark.metrics import METRIC_NAMES
+from runner import interrupt
 from runner.files import load_checkpoint, save_checkpoint, write_json, write_table
 from runner.loop import episode_seed, learn_step, play_episodes, stack_obs
 from runner.provenance import git_commit, mark_sessions, numerics, provenance, resumed_line
@@ -299,6 +300,7 @@ def train_learners(
                 "learner_state": learner.state_dict(), "best": best,
                 "segments": sessions(), "machines": machines(), "commits": commits(),
             })
+            interrupt.note_kept(checkpoint_path, ep + 1)
     progress.close()
     for w in writers:
         w.close()

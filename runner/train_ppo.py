@@ -26,6 +26,7 @@ import torch
 import fieldspec
 from baselines.ppo import PPOConfig, PPOPolicy, build_ppo, make_vec_env, policy_zip
 from benchmark.config import EnvConfig
+from runner import interrupt
 from runner.files import atomic_write_bytes, load_checkpoint, save_checkpoint, write_json, write_table
 from runner.provenance import git_commit, mark_sessions, numerics, provenance, resumed_line
 from runner.train import due_for_evaluation, periodic_evaluation
@@ -120,8 +121,10 @@ def train_ppo(env_cfg: EnvConfig, cfg: PPOConfig, seed: int, out_dir: str | Path
                     "num_timesteps": int(self.model.num_timesteps), "n_updates": int(self.model._n_updates),
                     "random": _random_streams(), "machines": machines, "commits": commits,
                 })
+                interrupt.note_kept(checkpoint_path, done)
 
         def _on_step(self) -> bool:
+            interrupt.check()  # a Ctrl-C that a callback swallowed stops the run here
             self.returns += self.locals["rewards"]
             if self.locals["dones"].any():
                 episode = len(curve)

@@ -59,7 +59,48 @@ def test_interrupt_is_one_line(monkeypatch, tmp_path):
         raise KeyboardInterrupt
 
     monkeypatch.setattr(runner.train, "train_learner", interrupted)
-    _fails(train_main, ["--method", "maddpg", "--out", str(tmp_path / "run"), *TINY], "interrupted", "resumes")
+    _fails(train_main, ["--method", "maddpg", "--out", str(tmp_path / "run"), *TINY], "interrupted",
+           "no checkpoint was written yet: the same command starts the run afresh")
+
+
+def test_a_swallowed_ctrl_c_still_stops_training_at_the_next_step(monkeypatch, tmp_path):
+    """A KeyboardInterrupt raised inside a callback that Python ignores left the run training on."""
+    from runner import interrupt
+
+    real = interrupt.install
+
+    def install_then_swallow():
+        real()
+        interrupt.requested = True  # the handler ran; its KeyboardInterrupt was dropped somewhere
+
+    monkeypatch.setattr(interrupt, "install", install_then_swallow)
+    _fails(train_main, ["--method", "maddpg", "--out", str(tmp_path / "run"), *TINY, "--learner", "episodes=2",
+                        "warmup_episodes=1", "batch_size=4", "buffer_capacity=50"], "interrupted")
+    assert not (tmp_path / "run" / "policy.pt").exists()
+
+
+def test_one_ctrl_c_stops_a_training_run_within_seconds_and_says_what_it_kept(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    cmd = [sys.executable, "-m", "runner.cli", "train", "--method", "maddpg", "--env", "n_agents=2", "max_cycles=50",
+           "--learner", "episodes=400", "warmup_episodes=1", "batch_size=8", "buffer_capacity=500",
+           "--checkpoint-every", "1", "--out", str(tmp_path / "run")]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    ckpt = tmp_path / "run" / "checkpoint.pt"
+    deadline = time.time() + 120
+    while not ckpt.exists() and time.time() < deadline and proc.poll() is None:
+        time.sleep(0.2)
+    time.sleep(0.5)
+    proc.send_signal(signal.SIGINT)
+    sent = time.time()
+    _, err = proc.communicate(timeout=60)
+    assert time.time() - sent < 10 and proc.returncode != 0
+    last = err.strip().splitlines()[-1]
+    assert "interrupted; the checkpoint after episode" in last and "the same command resumes from it" in last, err
+    assert "Traceback" not in err
 
 
 def test_help_lists_every_config_key_with_its_default(capsys):
