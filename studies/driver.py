@@ -177,17 +177,38 @@ def git(tree: Path, *args: str) -> str:
     return subprocess.run(["git", "-C", str(tree), *args], check=True, capture_output=True, text=True).stdout.strip()
 
 
+def staged(tree: Path, folder: Path, files: dict[str, str]) -> Path:
+    """A stored run's files copied beside its folder (``<folder>.tmp``), before its manifest."""
+    tmp = folder.with_name(folder.name + ".tmp")
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir(parents=True)
+    for name, src in files.items():
+        shutil.copy2(tree / src, tmp / name)
+    return tmp
+
+
+def sealed(tmp: Path, folder: Path, fields: dict) -> Path:
+    """The staged files hashed into their manifest, written last, and moved into place: a folder
+    without a manifest is not a result."""
+    files = {name: sha256(tmp / name) for name in sorted(p.name for p in tmp.iterdir())}
+    (tmp / "MANIFEST.json").write_text(json.dumps({**fields, "files": files}, indent=1, sort_keys=True) + "\n")
+    shutil.rmtree(folder, ignore_errors=True)
+    tmp.rename(folder)
+    return folder
+
+
+def provenances(tmp: Path, trained: bool) -> tuple[dict | None, dict]:
+    """A staged run's training provenance (None for a heuristic) and its final evaluation's."""
+    train = json.loads((tmp / "train_provenance.json").read_text()) if trained else None
+    return train, json.loads((tmp / "final_provenance.json").read_text())
+
+
 def store_run(tree: Path, store: Path, run: Run) -> Path:
     """Copy a finished run's files into the store with a manifest (written last: a folder
     without one is not a result)."""
     folder = stored(store, run)
-    tmp = folder.with_name(folder.name + ".tmp")
-    shutil.rmtree(tmp, ignore_errors=True)
-    tmp.mkdir(parents=True)
-    for name, src in run.files().items():
-        shutil.copy2(tree / src, tmp / name)
-    train_prov = json.loads((tmp / "train_provenance.json").read_text()) if run.trained else None
-    eval_prov = json.loads((tmp / "final_provenance.json").read_text())
+    tmp = staged(tree, folder, run.files())
+    train_prov, eval_prov = provenances(tmp, run.trained)
     prov = train_prov or eval_prov
     manifest = {
         "run": {"config": run.name, "configs": list(run.configs), "method": run.method, "scenario": run.scenario,
@@ -199,12 +220,8 @@ def store_run(tree: Path, store: Path, run: Run) -> Path:
         "resumed_at_other_commit": bool(train_prov and train_prov.get("resumed_at_other_commit")),
         "train_minutes": train_minutes(tmp) if run.trained else None,
         "stored": datetime.now(UTC).isoformat(timespec="seconds"),
-        "files": {name: sha256(tmp / name) for name in sorted(run.files())},
     }
-    (tmp / "MANIFEST.json").write_text(json.dumps(manifest, indent=1, sort_keys=True) + "\n")
-    shutil.rmtree(folder, ignore_errors=True)
-    tmp.rename(folder)
-    return folder
+    return sealed(tmp, folder, manifest)
 
 
 def commit(repo: Path, folder: Path, message: str) -> None:
@@ -304,6 +321,15 @@ def prepare(tree: Path, runs: list[Run]) -> None:
                            check=True, stdout=log, stderr=subprocess.STDOUT)
 
 
+def run_workers(worker: Callable[[], None], jobs: int) -> None:
+    """``jobs`` threads of ``worker``, each taking runs from the queue until none is left."""
+    threads = [threading.Thread(target=worker) for _ in range(max(1, jobs))]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+
+
 def main(study: Study, argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=f"Run the {study.name} study's runs in its protocol's order "
                                              f"(studies/{study.name}/PROTOCOL.md).")
@@ -377,11 +403,7 @@ def main(study: Study, argv: list[str] | None = None) -> None:
                 print(f"[{time.strftime('%H:%M:%S')}] stored {run.label} ({took}); {where_it_is(study, args.jobs)}",
                       flush=True)
 
-    threads = [threading.Thread(target=worker) for _ in range(max(1, args.jobs))]
-    for t in threads:
-        t.start()
-    for t in threads:
-        t.join()
+    run_workers(worker, args.jobs)
     if late:
         print(f"[{time.strftime('%H:%M:%S')}] not started: from {late[0].label} on, the first expected to end after "
               f"{until:%H:%M} UTC (--until); the same command resumes them", flush=True)

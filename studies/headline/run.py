@@ -17,12 +17,10 @@ resumes from its checkpoint in the tree (``checkpoints/``) where the tree surviv
 from __future__ import annotations
 
 import argparse
-import hashlib
 import json
 import math
 import os
 import queue
-import shutil
 import subprocess
 import sys
 import threading
@@ -33,6 +31,8 @@ from pathlib import Path
 from statistics import median
 
 from analysis.budget_runs import cpu_kind
+from studies.driver import (commit, deadline, git, provenances, run_workers, running, sealed,
+                           staged)  # the shared study driver's helpers
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
@@ -101,10 +101,6 @@ def protocol_queue() -> list[Run]:
     runs += [Run(ARM_B, m, s) for s in range(5) for m in ("per_cmaddpg", "maddpg")]
     runs += [Run(ARM_A, "per_cmaddpg_grouped", s) for s in range(10)]
     return runs
-
-
-def sha256(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
 def stored(store: Path, run: Run) -> Path:
@@ -203,16 +199,6 @@ def starts_in_time(run: Run, store: Path, until: datetime | None, now: datetime,
     return now + timedelta(minutes=minutes or 0.0) <= until
 
 
-def deadline(text: str, now: datetime) -> datetime:
-    """``--until HH:MM`` (UTC): the next such time from ``now``."""
-    try:
-        hour, minute = (int(part) for part in text.split(":"))
-        at = now.replace(hour=hour, minute=minute, second=0, microsecond=0)
-    except ValueError as err:
-        raise SystemExit(f"--until {text!r}: give the time as HH:MM (UTC), e.g. --until 16:20") from err
-    return at if at > now else at + timedelta(days=1)
-
-
 def where_it_is(store: Path, todo: list[Run], jobs: int, kind: str | None = None) -> str:
     """One line: runs stored, runs left and their expected job time on ``kind`` (``expected_minutes``), for
     the start and each stored run."""
@@ -228,21 +214,12 @@ def where_it_is(store: Path, todo: list[Run], jobs: int, kind: str | None = None
     return line
 
 
-def git(tree: Path, *args: str) -> str:
-    return subprocess.run(["git", "-C", str(tree), *args], check=True, capture_output=True, text=True).stdout.strip()
-
-
 def store_run(tree: Path, store: Path, run: Run) -> Path:
     """Copy a finished run's files into the store with a manifest (written last: a folder
     without one is not a result)."""
     folder = stored(store, run)
-    tmp = folder.with_name(folder.name + ".tmp")
-    shutil.rmtree(tmp, ignore_errors=True)
-    tmp.mkdir(parents=True)
-    for name, src in run.files().items():
-        shutil.copy2(tree / src, tmp / name)
-    train_prov = json.loads((tmp / "train_provenance.json").read_text()) if run.trained else None
-    eval_prov = json.loads((tmp / "final_provenance.json").read_text())
+    tmp = staged(tree, folder, run.files())
+    train_prov, eval_prov = provenances(tmp, run.trained)
     wall = None
     if run.trained:
         lines = (tmp / "train_benchmark.tsv").read_text().splitlines()
@@ -255,25 +232,8 @@ def store_run(tree: Path, store: Path, run: Run) -> Path:
         "resumed_on_other_cpu": bool(train_prov and train_prov.get("resumed_on_other_cpu")),
         "train_wall_s": wall,
         "stored": datetime.now(UTC).isoformat(timespec="seconds"),
-        "files": {name: sha256(tmp / name) for name in sorted(run.files())},
     }
-    (tmp / "MANIFEST.json").write_text(json.dumps(manifest, indent=1, sort_keys=True) + "\n")
-    shutil.rmtree(folder, ignore_errors=True)
-    tmp.rename(folder)
-    return folder
-
-
-def commit(repo: Path, folder: Path, message: str) -> None:
-    """Commit one stored run alone (other changes in the checkout stay as they are)."""
-    for attempt in range(30):
-        try:
-            git(repo, "add", "--", str(folder))
-            git(repo, "commit", "-q", "-m", message, "--", str(folder))
-            return
-        except subprocess.CalledProcessError as err:  # another git command holds the index
-            if "index.lock" not in (err.stderr or "") or attempt == 29:
-                raise SystemExit(f"git {' '.join(err.cmd[3:])}: {err.stderr.strip()}") from err
-            time.sleep(2)
+    return sealed(tmp, folder, manifest)
 
 
 def snakemake(tree: Path, run: Run, log: Path) -> int:
@@ -284,20 +244,6 @@ def snakemake(tree: Path, run: Run, log: Path) -> int:
         f.write(f"\n# {datetime.now(UTC).isoformat(timespec='seconds')} {' '.join(cmd)}\n")
         f.flush()
         return subprocess.run(cmd, check=False, cwd=tree, env=env, stdout=f, stderr=subprocess.STDOUT).returncode
-
-
-def running(tree: Path, run: Run) -> int | None:
-    """The pid of a live ``snakemake`` computing ``run`` in ``tree`` (started by an earlier driver,
-    which was stopped while its runs went on), or None: a second one would write the same files."""
-    target = run.targets()[0]
-    for proc in Path("/proc").glob("[0-9]*"):
-        try:
-            args = (proc / "cmdline").read_bytes().split(b"\0")
-            if b"snakemake" in args and target.encode() in args and Path(os.readlink(proc / "cwd")) == tree:
-                return int(proc.name)
-        except OSError:  # gone, or not ours to read
-            continue
-    return None
 
 
 def fixed_tree(tree: Path, commit: str, flag: str) -> Path:
@@ -397,11 +343,7 @@ def main(argv: list[str] | None = None) -> None:
                 print(f"[{time.strftime('%H:%M:%S')}] stored {run.label} ({took}); "
                       f"{where_it_is(store, left, args.jobs, kind)}", flush=True)
 
-    threads = [threading.Thread(target=worker) for _ in range(args.jobs)]
-    for t in threads:
-        t.start()
-    for t in threads:
-        t.join()
+    run_workers(worker, args.jobs)
     if unstarted:
         print(f"[{time.strftime('%H:%M:%S')}] not started: {len(unstarted)} runs, from {unstarted[0].label}, "
               f"the first expected to end after {until:%H:%M} UTC (--until); the same command resumes them",

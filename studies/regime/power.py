@@ -23,7 +23,7 @@ import pandas as pd
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parents[1]))
-from analysis.power import SIMS, paired_rule, unpaired_rule  # noqa: E402
+from analysis.power import paired_rule, unpaired_rule  # noqa: E402
 from runner.files import write_table  # noqa: E402
 from studies.headline.run import LEARNERS, Run, ARM_A, held, stored  # noqa: E402
 
