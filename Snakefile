@@ -207,6 +207,13 @@ onsuccess:
         print(f"auv-search-bench: the report is {REP}/report.md", file=sys.stderr)
 
 
+onerror:
+    # an interrupted or failed run: what is kept and how to go on, after Snakemake's own lines
+    print(f"auv-search-bench: stopped before the report. Finished jobs are kept, and each training job keeps its "
+          f"last checkpoint ({CKPT}/); the same command resumes (a failed job's reason is in its log under "
+          f"logs/{NAME}/)", file=sys.stderr)
+
+
 rule all:
     input:
         f"{REP}/MANIFEST.json",
