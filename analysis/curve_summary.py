@@ -31,10 +31,11 @@ BLOCKS = ("saturation", "preact_abs", "q_abs", "q_episode", "return_episode", "q
 
 def summary(curve: pd.DataFrame, every: int) -> tuple[pd.DataFrame, pd.DataFrame]:
     """(the periodic evaluations, the per-block means of the learning episodes)."""
-    evaluated = curve.dropna(subset=["eval_exploration_rate"])
+    evaluated = curve.dropna(subset=["eval_exploration_rate"]) if "eval_exploration_rate" in curve else curve.iloc[:0]
     evals = evaluated[["episode", *[c for c in EVALUATED if c in curve]]].rename(columns=EVALUATED)
     evals["episode"] += 1
-    learning = curve[~curve.warmup.astype(bool)]
+    # a learned plug-in's or BenchMARL's curve has no warm-up column: every episode is a learning one
+    learning = curve[~curve.warmup.astype(bool)] if "warmup" in curve else curve
     first = int(learning.episode.min()) if len(learning) else 0
     block = (learning.episode - first) // every
     means = learning.groupby(block)[[c for c in BLOCKS if c in curve]].mean()
@@ -56,7 +57,12 @@ def main() -> None:
 
             curve = pd.DataFrame(load_checkpoint(path)["curves"][0])
         else:
-            curve = pd.read_csv(path)
+            from runner.files import TableError, read_table
+
+            try:
+                curve = read_table(path)
+            except (OSError, TableError) as err:
+                raise SystemExit(f"auv-bench curve: {err}") from None
         evals, means = summary(curve, args.every)
         print(f"## {path}\n\nperiodic evaluations (validation seeds, noise-free):\n")
         print(evals.round(3).to_markdown(index=False))

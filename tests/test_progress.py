@@ -67,3 +67,20 @@ def test_marl_eval_sets_refuse_a_missing_cut_or_foreign_export_in_one_line(tmp_p
         with pytest.raises(SystemExit) as info:
             main()
         assert "\n" not in str(info.value) and needle in str(info.value), info.value
+
+
+def test_the_curve_tool_reads_a_plugins_curve_without_a_warmup_column(tmp_path, monkeypatch, capsys):
+    """`auv-bench curve` on a plug-in's or BenchMARL's curve once ended in AttributeError: 'warmup'."""
+    import sys
+
+    import pandas as pd
+
+    from analysis.curve_summary import main
+
+    pd.DataFrame({"method": "mine", "seed": 0, "episode": range(4), "env_steps": [10, 20, 30, 40],
+                  "team_return": [1.0, 2.0, 3.0, 4.0], "eval_exploration_rate": [None, 0.5, None, 0.6]}).to_csv(
+        tmp_path / "curve.csv", index=False)
+    monkeypatch.setattr(sys, "argv", ["auv-bench curve", str(tmp_path), "--every", "2"])
+    main()
+    out = capsys.readouterr().out
+    assert "periodic evaluations" in out and "0.6" in out
