@@ -309,6 +309,11 @@ def headline_lines(headline: pd.DataFrame, summary: pd.DataFrame, cfg: PipelineC
 
 def budget_section_lines(cfg: PipelineConfig, curves: pd.DataFrame, results: Path) -> list[str]:
     """Budget and model against the paper's, and what the paper's budget would cost here."""
+    if not (set(cfg.methods) & set(cfg.trained()) or cfg.variants() or cfg.learned_plugins()):
+        # heuristics (and untrained plug-ins) only: no budget, no learner settings
+        return ["## Budget and model against the paper's", "", "No method here is trained: the report compares "
+                "untrained policies on the task, so there is no training budget to set beside the paper's.", "",
+                *model_difference_lines(cfg)]
     md = ["## Budget and model against the paper's", "", *budget_lines(cfg), "", *model_difference_lines(cfg)]
     learner_eps = cfg.learner.get("episodes", LearnerConfig().episodes)
     ppo_eps = cfg.ppo.get("episodes") if "ps_ppo" in cfg.methods else None

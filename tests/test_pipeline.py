@@ -608,6 +608,15 @@ def test_the_report_says_how_the_run_differs_from_its_committed_reference(tmp_pa
     assert "\n" not in str(refused.value) and "summary.csv" in str(refused.value)
 
 
+def test_a_report_of_untrained_methods_only_states_no_training_budget(tmp_path):
+    from analysis.report import budget_section_lines
+
+    cfg = PipelineConfig.from_mapping({"methods": ["lawnmower", "random"], "sweep_learners": [],
+                                       "sensitivity": {"methods": [], "sweeps": []}})
+    text = "\n".join(budget_section_lines(cfg, pd.DataFrame(), tmp_path))
+    assert "No method here is trained" in text and "The learners here trained for" not in text
+
+
 def test_the_reports_budget_table_flags_each_setting_that_differs_from_the_paper():
     from analysis.report import budget_lines
 
