@@ -16,14 +16,16 @@ import numpy as np
 import pandas as pd
 from scipy import stats as sps
 
-from analysis.paired import compare, verdict, all_of
+from analysis.paired import all_of, compare, verdict
 from analysis.power import paired_rule
 
 F1 = "exploration_rate"
 DELTA = 0.03
-COMPARISONS = [("C1 PER effect, CNN", "per_cmaddpg", "cmaddpg"), ("C2 PER effect, MLP", "per_maddpg", "maddpg"),
-               ("C3 CNN effect", "cmaddpg", "maddpg"), ("C4 PER-CMADDPG best", "per_cmaddpg", "maddpg"),
-               ("C4 PER-CMADDPG best", "per_cmaddpg", "cmaddpg"), ("C4 PER-CMADDPG best", "per_cmaddpg", "per_maddpg")]
+COMPARISONS = [  # the pre-registered comparisons (PROTOCOL.md section 6); the report reads this list
+    ("C1 PER effect, CNN", "per_cmaddpg", "cmaddpg"), ("C2 PER effect, MLP", "per_maddpg", "maddpg"),
+    ("C3 CNN effect", "cmaddpg", "maddpg"), ("C4 PER-CMADDPG best", "per_cmaddpg", "maddpg"),
+    ("C4 PER-CMADDPG best", "per_cmaddpg", "cmaddpg"), ("C4 PER-CMADDPG best", "per_cmaddpg", "per_maddpg"),
+]
 READINGS = ("arm A, final policies (pre-registered)", "arm A, best-on-validation policies",
             "arm C's PER-CMADDPG in place of arm A's", "arm A's and arm C's PER-CMADDPG pooled by seed")
 

@@ -40,14 +40,7 @@ DELTA = {"exploration_rate": 0.03, "uncertainty": 2.0, "targets_detected": 0.3} 
 SEEDS = 10
 REPS = 10_000  # bootstrap resamples (PROTOCOL.md section 6)
 PAPER = {"method": "per_cmaddpg (paper)", "exploration_rate": 0.8932, "uncertainty": 39.0417, "targets_detected": 6.0}
-COMPARISONS = [  # (family, first, second)
-    ("C1 PER effect, CNN", "per_cmaddpg", "cmaddpg"),
-    ("C2 PER effect, MLP", "per_maddpg", "maddpg"),
-    ("C3 CNN effect", "cmaddpg", "maddpg"),
-    ("C4 PER-CMADDPG best", "per_cmaddpg", "maddpg"),
-    ("C4 PER-CMADDPG best", "per_cmaddpg", "cmaddpg"),
-    ("C4 PER-CMADDPG best", "per_cmaddpg", "per_maddpg"),
-]
+COMPARISONS = reading.COMPARISONS  # (family, first, second): PROTOCOL.md section 6, one list
 ARM_B_SEEDS = 5
 ARM_B_COMPARISONS = [("B a strict reading", "per_cmaddpg", "maddpg")]
 CONTROL = ("C0 rounding control", "per_cmaddpg_grouped", "per_cmaddpg")  # arm C against arm A's PER-CMADDPG

@@ -13,6 +13,8 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+import pandas as pd
+
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parents[1]))
 from studies import driver  # noqa: E402
@@ -42,7 +44,7 @@ def chosen_cells(store: Path) -> dict[str, str | None] | None:
     if not all(driver.held(store, r) for r in runs):
         return None
     random = Run("regime_factorial", FACTORIAL, "random", 0)
-    random_f1 = __import__("pandas").read_csv(driver.stored(store, random) / "final_episodes.csv").exploration_rate.mean()
+    random_f1 = pd.read_csv(driver.stored(store, random) / "final_episodes.csv").exploration_rate.mean()
     table = selection.cell_table(lambda cell, seed: driver.stored(store, Run("regime_factorial", FACTORIAL, cell, seed)),
                               random_f1)
     return selection.choose(table)
