@@ -22,7 +22,8 @@ import pandas as pd
 
 from algorithms.config import LearnerConfig
 from benchmark.config import EnvConfig
-from runner.pipeline_config import LEARNERS, PipelineConfig
+from runner.methods import PAPER_METHOD
+from runner.pipeline_config import PipelineConfig
 
 
 def _benchmark_seconds(benchmarks: Path, rule: str, method: str, scenario: str) -> list[float]:
@@ -41,9 +42,13 @@ def measured_costs(curves: pd.DataFrame, cfg: PipelineConfig, benchmarks: Path) 
     rows = []
     defaults = LearnerConfig()
     scenarios = cfg.all_scenarios()
+    methods = cfg.method_registry()
     for (method, scenario), g in curves.groupby(["method", "scenario"]):
         steps = EnvConfig.from_mapping(scenarios[scenario]["env"]).max_cycles
-        if method in LEARNERS:
+        entry = methods.get(method)
+        if entry is None or entry.base is not None:
+            continue  # an ablation variant: costed as its base method
+        if entry.kind == "learner":
             learner = cfg.learner_keys()
             plain = g[g["eval_team_return"].isna()] if "eval_team_return" in g else g  # no periodic evaluation
             if plain.warmup.astype(bool).all() or not plain.warmup.astype(bool).any():
@@ -55,19 +60,21 @@ def measured_costs(curves: pd.DataFrame, cfg: PipelineConfig, benchmarks: Path) 
             rows.append({"method": method, "scenario": scenario, "env_s_per_step": warm.median() / steps,
                          "update_s": max(learn.median() - warm.median(), 0.0) / max(updates, 1),
                          "batch_size": learner.get("batch_size", defaults.batch_size)})
-        elif method == "ps_ppo":
+        elif entry.trains:  # an SB3 learner or a plug-in: its jobs' wall time over the episodes they trained
             seconds = _benchmark_seconds(benchmarks, "train", method, scenario)
             if seconds:
                 rows.append({"method": method, "scenario": scenario,
-                             "ppo_s_per_episode": float(np.median(seconds)) / len(g.episode.unique())})
+                             "s_per_episode": float(np.median(seconds)) / len(g.episode.unique())})
     return pd.DataFrame(rows)
 
 
 def projected_run_hours(row: pd.Series, paper: PipelineConfig, steps: int) -> float:
     """Core-hours of one training run at ``paper``'s budget, from one measured row."""
     defaults = LearnerConfig()
-    if row["method"] == "ps_ppo":
-        return row["ppo_s_per_episode"] * paper.ppo.get("episodes", 200) / 3600
+    entry = paper.method_registry().get(row["method"])
+    if entry is not None and entry.kind != "learner":  # its episodes at the paper config's budget
+        blocks = {"learner": paper.learner, "ppo": paper.ppo}
+        return row["s_per_episode"] * entry.budget_episodes(blocks) / 3600
     learner = paper.learner
     episodes = learner.get("episodes", defaults.episodes)
     warmup = learner.get("warmup_episodes", defaults.warmup_episodes)
@@ -79,36 +86,43 @@ def projected_run_hours(row: pd.Series, paper: PipelineConfig, steps: int) -> fl
 
 
 def paper_projection(curves: pd.DataFrame, cfg: PipelineConfig, paper: PipelineConfig,
-                     benchmarks: Path) -> tuple[pd.DataFrame, float, int]:
+                     benchmarks: Path) -> tuple[pd.DataFrame, float, int, int]:
     """Per measured method x scenario, the projected core-hours of one run at the paper's
-    budget; and the whole paper grid's training core-hours and run count. A pair this run
-    did not train takes its method's default-scenario cost, scaled as PER-CMADDPG's cost
-    scales from the default scenario to that one (or unscaled where that is unmeasured)."""
+    budget; and the whole paper grid's training core-hours, the runs they cover, and the runs
+    left out. A pair this run did not train takes its method's default-scenario cost, scaled as
+    PER-CMADDPG's cost scales from the default scenario to that one (or unscaled where that is
+    unmeasured), or PER-CMADDPG's where its method is unmeasured; a run with neither (a config
+    that trained no MADDPG-family learner) is left out, not counted as a number it is not."""
     measured = measured_costs(curves, cfg, benchmarks)
     if measured.empty:
-        return measured, float("nan"), 0
+        return measured, float("nan"), 0, 0
     scenarios = paper.all_scenarios()
     own = cfg.all_scenarios()
     measured["paper_core_hours_per_run"] = [
         projected_run_hours(r, paper, EnvConfig.from_mapping(own[r["scenario"]]["env"]).max_cycles)
         for _, r in measured.iterrows()]
     cost = {(r.method, r.scenario): r.paper_core_hours_per_run for r in measured.itertuples()}
-    total, runs = 0.0, 0
+    total, runs, left_out = 0.0, 0, 0
+    trained = set(paper.trained())
     for job in paper.jobs():
         method, scenario = job["method"], job["scenario"]
-        if method not in LEARNERS + ("ps_ppo",):
+        if method not in trained:
             continue
-        runs += 1
         if (method, scenario) in cost:
+            runs += 1
             total += cost[(method, scenario)]
             continue
-        base = cost.get((method, "default"), cost.get(("per_cmaddpg", "default"), np.nan))
-        ref, ref_default = cost.get(("per_cmaddpg", scenario)), cost.get(("per_cmaddpg", "default"))
+        base = cost.get((method, "default"), cost.get((PAPER_METHOD, "default"), np.nan))
+        if np.isnan(base):
+            left_out += 1
+            continue
+        runs += 1
+        ref, ref_default = cost.get((PAPER_METHOD, scenario)), cost.get((PAPER_METHOD, "default"))
         scale = ref / ref_default if ref and ref_default else 1.0
         if scenario not in scenarios:
             continue
         total += base * scale
-    return measured, total, runs
+    return measured, total, runs, left_out
 
 
 REFERENCE = Path(__file__).resolve().parents[1] / "bench" / "records"

@@ -17,6 +17,7 @@ from analysis.walltime import run_time
 import fieldspec
 from algorithms.config import LearnerConfig
 from baselines.heuristics import HEURISTICS
+from runner.methods import PAPER_METHOD
 from benchmark.config import EnvConfig
 from benchmark.metrics import METRIC_NAMES, PER_AUV_FIGURES
 from runner.files import atomic_write_bytes, write_table
@@ -69,7 +70,7 @@ def aggregate_statistics(episodes: pd.DataFrame, cfg: PipelineConfig, out: Path)
         lines += [f"**Few seeds:** {', '.join(few)} ran fewer than {rliable_stats.FEW_SEEDS} training seeds: with"
                   " so few runs a bootstrap CI is little more than the range of the seeds and a probability of"
                   " improvement takes only a handful of values: the intervals here carry no weight.", ""]
-    reference = "per_cmaddpg" if "per_cmaddpg" in learners else (learners[0] if learners else None)
+    reference = PAPER_METHOD if PAPER_METHOD in learners else (learners[0] if learners else None)
     if reference and len(learners) > 1:
         poi = rliable_stats.improvement_table(episodes, reference, [m for m in learners if m != reference], "default",
                                            metrics)
@@ -147,8 +148,13 @@ def budget_lines(cfg: PipelineConfig) -> list[str]:
     for key, paper in PAPER_BUDGET.items():
         ours = env.max_cycles if key == "max_cycles" else ours_cfg.get(key, getattr(defaults, key))
         lines.append(f"| {key} | {paper} | {ours} | {'same' if ours == paper else '**differs**'} |")
-    if "ps_ppo" in cfg.methods:
-        lines.append(f"| ps_ppo episodes | (no PPO in the paper) | {cfg.ppo.get('episodes', 'default')} | |")
+    blocks = {"learner": cfg.learner_keys(), "ppo": cfg.ppo}
+    for name, entry in cfg.method_registry().items():
+        if entry.kind == "sb3":  # a learner of its own budget
+            lines.append(f"| {name} episodes | (not in the paper) | {entry.budget_episodes(blocks)} | |")
+        elif entry.kind == "plugin":  # the learners' environment steps
+            lines.append(f"| {name} environment steps | (not in the paper) | "
+                         f"{entry.budget_episodes(blocks) * env.max_cycles} | |")
     return lines
 
 
@@ -198,24 +204,35 @@ def paper_cost_lines(curves: pd.DataFrame, cfg: PipelineConfig, benchmarks: Path
                       + f". The paper grid's {quiet_runs} MADDPG-family runs: about **{quiet_total:,.0f}"
                       " core-hours** of training (PS-PPO and evaluations beside). The projection from this run's"
                       " own, contended jobs follows.", ""]
-    measured, total, runs = cost.paper_projection(curves, cfg, paper, benchmarks)
+    measured, total, runs, left_out = cost.paper_projection(curves, cfg, paper, benchmarks)
     if measured.empty:
         return lines
     table = measured.assign(env_ms_per_step=measured.get("env_s_per_step", pd.Series(dtype=float)) * 1e3,
                             update_ms=measured.get("update_s", pd.Series(dtype=float)) * 1e3)
     table = table[[c for c in ("method", "scenario", "env_ms_per_step", "update_ms", "batch_size",
-                               "ppo_s_per_episode", "paper_core_hours_per_run") if c in table]]
+                               "s_per_episode", "paper_core_hours_per_run") if c in table]]
     return lines + ["### Projected from this run's own jobs (contended: two jobs per 2 cores)", "",
             "Measured here at one torch thread: a warm-up episode's time per step is the env's cost, a learning"
             " episode's extra time per update the update's cost at this run's batch; the paper's run is"
             f" {paper.learner.get('episodes')} episodes with an update every"
             f" {paper.learner.get('update_every')} step(s) at batch {paper.learner.get('batch_size')}, its update"
-            " cost taken as proportional to the batch (an upper bound). PS-PPO from its jobs' benchmark files.",
+            " cost taken as proportional to the batch (an upper bound). Every other learned method (s_per_episode) from"
+            " its jobs' benchmark files, at its own budget's episodes.",
             "", table.round(3).to_markdown(index=False), "",
-            f"The whole paper grid trains {runs} runs ({len(paper.train_seeds)} seeds, every learner on every sweep"
-            f" and sensitivity scenario): about **{total:,.0f} core-hours** of training, plus its evaluations. Pairs"
-            " this run did not train take their method's default-scenario cost, scaled as PER-CMADDPG's cost"
-            " scales to that scenario.", ""]
+            *paper_total_lines(paper, runs, total, left_out)]
+
+
+def paper_total_lines(paper: PipelineConfig, runs: int, total: float, left_out: int) -> list[str]:
+    """The paper grid's projected training cost, or why this run cannot project it."""
+    if not runs:
+        return [f"This run trained no MADDPG-family learner, so the paper grid's {left_out} training runs are not"
+                " projected from it (the learner benchmark above is).", ""]
+    return [f"The whole paper grid trains {runs + left_out} runs ({len(paper.train_seeds)} seeds, every learner on"
+            f" every sweep and sensitivity scenario): about **{total:,.0f} core-hours** of training for the {runs}"
+            " projected here, plus the evaluations"
+            + (f"; {left_out} runs of methods this run did not measure are left out" if left_out else "")
+            + ". Pairs this run did not train take their method's default-scenario cost, scaled as PER-CMADDPG's"
+            " cost scales to that scenario.", ""]
 
 
 def code_line(results: Path) -> str:
@@ -270,6 +287,8 @@ def what_was_run_lines(cfg: PipelineConfig, info: dict, results: Path) -> list[s
           f"Env version **{info['env_version']}**; CPU kind of the runs: **{info['cpu_kind']}**.", ""]
     md += ["## What was run", "",
            f"- methods: {', '.join(cfg.methods)}"
+           + ("; plug-ins: " + ", ".join(f"{m.name} ({m.summary})" for m in cfg.method_registry().values()
+                                         if m.kind in ("plugin", "policy")) if cfg.plugins else "")
            + ("; ablation variants: " + ", ".join(f"{k} ({v['method']})" for k, v in cfg.variants().items())
               if cfg.ablations else ""),
            f"- scenarios: {', '.join(cfg.all_scenarios())} (one factor at a time around the default,"
@@ -316,12 +335,13 @@ def budget_section_lines(cfg: PipelineConfig, curves: pd.DataFrame, results: Pat
                 *model_difference_lines(cfg)]
     md = ["## Budget and model against the paper's", "", *budget_lines(cfg), "", *model_difference_lines(cfg)]
     learner_eps = cfg.learner.get("episodes", LearnerConfig().episodes)
-    ppo_eps = cfg.ppo.get("episodes") if "ps_ppo" in cfg.methods else None
+    blocks = {"learner": cfg.learner_keys(), "ppo": cfg.ppo}
+    others = [f"{name} {entry.budget_episodes(blocks)} episodes"
+              + (", the same environment steps" if entry.budget_episodes(blocks) == learner_eps else "")
+              for name, entry in cfg.method_registry().items() if entry.kind == "sb3"]
     if learner_eps < PAPER_BUDGET["episodes"]:
         md += [f"The learners here trained for **{learner_eps} episodes on every scenario instead of the paper's"
-               f" {PAPER_BUDGET['episodes']}**" + (f" (PS-PPO {ppo_eps} episodes" + (", the same environment steps)"
-                                                                                     if ppo_eps == learner_eps
-                                                                                     else ")") if ppo_eps else "")
+               f" {PAPER_BUDGET['episodes']}**" + (f" ({'; '.join(others)})" if others else "")
                + ": their numbers show what this budget buys, not what the paper's budget would."
                " `config/paper.yaml` runs the paper's budget.", ""]
     return md + paper_cost_lines(curves, cfg, results / "benchmarks", cost.run_machine(results))

@@ -7,6 +7,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from runner.methods import table_rank
+
 from analysis.schema import PAPER_TABLE, TABLE_METRICS
 from benchmark.metrics import PAPER_METRICS
 from runner.files import atomic_write_bytes, write_table
@@ -117,6 +119,4 @@ def headline_table(summary: pd.DataFrame) -> pd.DataFrame:
                 if m in by.index else "n/a"
         display.append(line)
     table = pd.DataFrame(display)
-    order = {m: i for i, m in enumerate(("per_cmaddpg", "cmaddpg", "per_maddpg", "maddpg", "ps_ppo",
-                                         "formation", "lawnmower", "greedy", "random"))}
-    return table.sort_values("method", key=lambda c: c.map(lambda m: order.get(m, 99))).reset_index(drop=True)
+    return table.sort_values("method", key=lambda c: c.map(table_rank)).reset_index(drop=True)

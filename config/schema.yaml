@@ -400,16 +400,11 @@ properties:
           exclusiveMinimum: 0
         uniqueItems: true
   sweep_learners:
-    description: learned methods also trained on the sweep scenarios (heuristics run on every scenario);
-      the paper tabulates PER-CMADDPG alone over the sweeps
+    description: 'learned methods also trained on the sweep and grid scenarios (heuristics and untrained
+      plug-ins run on every scenario): built-in ones, and a learned plug-in''s or BenchMARL plug-in''s
+      name; the paper tabulates PER-CMADDPG alone over the sweeps'
     items:
       type: string
-      enum:
-      - maddpg
-      - cmaddpg
-      - per_cmaddpg
-      - per_maddpg
-      - ps_ppo
     type: array
     default:
     - maddpg
@@ -418,6 +413,11 @@ properties:
     - per_maddpg
     - ps_ppo
     uniqueItems: true
+  only_default_scenario:
+    description: 'every method on the default scenario alone: no sweep, grid or sensitivity scenario,
+      whatever sweeps, grid and sensitivity say'
+    type: boolean
+    default: false
   learner:
     type: object
     additionalProperties: false

@@ -177,12 +177,15 @@ def _common(parser: argparse.ArgumentParser) -> None:
 
 def keys_help(learners: bool) -> str:
     """The valid --env (and --learner) keys with their defaults, from the typed configs."""
-    from baselines.ppo import PPOConfig
+    from runner.methods import BUILTIN, load
 
     text = "--env keys (EnvConfig; lengths in m, speeds in m/s, angles in rad):\n" + fieldspec.describe(EnvConfig)
     if learners:
-        text += ("\n\n--learner keys for the MADDPG family (LearnerConfig):\n" + fieldspec.describe(LearnerConfig)
-                 + "\n\n--learner keys for ps_ppo (PPOConfig):\n" + fieldspec.describe(PPOConfig))
+        text += "\n\n--learner keys for the MADDPG family (LearnerConfig):\n" + fieldspec.describe(LearnerConfig)
+        for entry in BUILTIN.values():
+            if entry.kind == "sb3":
+                cls = load(entry.config)
+                text += f"\n\n--learner keys for {entry.name} ({cls.__name__}):\n" + fieldspec.describe(cls)
     return text
 
 
@@ -292,16 +295,16 @@ def _train_plugin(args: argparse.Namespace, env_cfg: EnvConfig, overrides: dict)
 def _train_locked(args: argparse.Namespace, env_cfg: EnvConfig, overrides: dict, outs: list[Path]) -> None:
     from runner.files import remove_stale_temporaries
 
-    if args.method == "ps_ppo":
-        from baselines.ppo import PPOConfig
-        from runner.train_ppo import train_ppo
+    from runner.methods import BUILTIN, load
 
+    entry = BUILTIN[args.method]
+    if entry.kind == "sb3":  # its config holds its checkpoint interval
         if args.checkpoint_every is not None:
             overrides = {**overrides, "checkpoint_every": args.checkpoint_every}
-        cfg = PPOConfig.from_mapping(overrides)
-        ckpt = keyed_checkpoint(args, "ps_ppo", env_cfg, cfg, ".pt")
+        cfg = load(entry.config).from_mapping(overrides)
+        ckpt = keyed_checkpoint(args, args.method, env_cfg, cfg, ".pt")
         remove_stale_temporaries(ckpt or args.out / "checkpoint.pt")
-        train_ppo(env_cfg, cfg, args.seed, args.out, ckpt, tensorboard=args.tensorboard)
+        load(entry.train)(env_cfg, cfg, args.seed, args.out, ckpt, tensorboard=args.tensorboard)
     else:
         from runner.train import train_learner
 
@@ -340,13 +343,11 @@ def make_policy(method: str, policy_path: Path | None, threads: int = 1):
         return load_plugin(method, folder)
     if policy_path is None:
         raise ValueError(f"method {method!r} is learned: pass --policy with its trained policy file")
-    if method == "ps_ppo":
-        from baselines.ppo import PPOPolicy
+    from runner.methods import BUILTIN, load
 
-        return PPOPolicy(policy_path, threads=threads)
-    from runner.train import LearnedPolicy
-
-    policy = LearnedPolicy(policy_path, threads=threads)
+    policy = load(BUILTIN[method].policy)(policy_path, threads=threads)
+    if BUILTIN[method].kind != "learner":
+        return policy
     if policy.method != method:
         raise ValueError(f"--policy {policy_path} holds a {policy.method!r} policy, not {method!r}")
     return policy

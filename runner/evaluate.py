@@ -42,13 +42,15 @@ def evaluate_policy(
     seeds: list[int],
     labels: dict[str, Any],
     progress=None,
+    make_env=AUVSearchEnv,
 ) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """Run one episode per seed. Returns (episodes, series) tidy tables, each row labelled.
+    """Run one episode per seed (on ``make_env(env_cfg)``). Returns (episodes, series) tidy tables,
+    each row labelled.
 
     ``episodes``: one row per episode (final metrics, team return, wall time).
     ``series``: one row per episode and step (every metric after that step).
     """
-    env = AUVSearchEnv(env_cfg)
+    env = make_env(env_cfg)
     rows, series = [], []
     for k, seed in enumerate(seeds):
         obs, _ = env.reset(seed=seed)

@@ -23,15 +23,14 @@ from typing import Any, Mapping
 import yaml
 
 import fieldspec
-from algorithms.config import METHODS, LearnerConfig
+from algorithms.config import LearnerConfig
 from algorithms.speed import SpeedConfig, split_learner_keys
-from baselines.heuristics import HEURISTICS
 from baselines.ppo import PPOConfig
 from benchmark.config import EnvConfig
 from fieldspec import spec
-from runner.methods import ALL_METHODS, BENCHMARL_ALGORITHMS, LEARNED
+from runner import methods as registry
+from runner.methods import ALL_METHODS, BENCHMARL_ALGORITHMS, LEARNED, LEARNERS, Method
 
-LEARNERS = tuple(METHODS)
 SWEEP_KEYS = ("n_agents", "auv_speed", "sonar_radius")
 SENSITIVITY_KEYS = ("eta", "xi", "obs_size", "start_margin", "w_uncertainty", "w_exploration", "w_detection",
                     "w_collision", "w_boundary")
@@ -147,8 +146,11 @@ class PipelineConfig(fieldspec.Config):
     sweeps: dict = spec({"n_agents": [3, 6, 9], "auv_speed": [1.0, 2.0, 3.0], "sonar_radius": [100.0, 200.0, 300.0]},
                         "one-factor-at-a-time sweeps around the scenario (Tables 3-5)")
     sweep_learners: tuple[str, ...] = spec(
-        LEARNED, "learned methods also trained on the sweep scenarios (heuristics run on every "
-        "scenario); the paper tabulates PER-CMADDPG alone over the sweeps", enum=LEARNED)
+        LEARNED, "learned methods also trained on the sweep and grid scenarios (heuristics and untrained "
+        "plug-ins run on every scenario): built-in ones, and a learned plug-in's or BenchMARL plug-in's name; "
+        "the paper tabulates PER-CMADDPG alone over the sweeps")
+    only_default_scenario: bool = spec(False, "every method on the default scenario alone: no sweep, grid or "
+                                              "sensitivity scenario, whatever sweeps, grid and sensitivity say")
     learner: dict = spec({}, "LearnerConfig keys for every MADDPG-family method (the training budget)")
     ppo: dict = spec({}, "PPOConfig keys for ps_ppo (its training budget)")
     sensitivity: dict = spec({}, "optional: {methods: [...], sweeps: [{key, values}]} over keys the paper leaves open (docs/model.md)")
@@ -210,6 +212,12 @@ class PipelineConfig(fieldspec.Config):
         self._check_grid()
         self._check_ablations()
         self._check_plugins()
+        trained = [n for n, m in self.method_registry().items() if m.trains and m.base is None]
+        unknown = [m for m in self.sweep_learners if m not in (*LEARNED, *trained)]
+        if unknown:
+            raise ValueError(f"PipelineConfig.sweep_learners: {unknown} not a learned method; built-in: {list(LEARNED)}"
+                             + (f", this config's learned plug-ins: {[n for n in trained if n not in LEARNED]}"
+                                if set(trained) - set(LEARNED) else ""))
         for key, values in self.sweeps.items():
             if key not in SWEEP_KEYS:
                 raise ValueError(f"PipelineConfig.sweeps.{key}: not a sweep axis; use one of {list(SWEEP_KEYS)}")
@@ -350,18 +358,16 @@ class PipelineConfig(fieldspec.Config):
 
                 check_options(plugin["benchmarl"], plugin.get("options", {}), f"{where}.options")
 
+    def method_registry(self) -> dict[str, Method]:
+        """Every method this config runs, by name (runner/methods.py): the built-in ones of
+        ``methods``, the plug-ins, the ablation variants."""
+        return registry.registry(self.methods, self.plugins, {a["name"]: a["method"] for a in self.ablations})
+
     def plugin_specs(self) -> dict[str, dict[str, Any]]:
         """Plug-in name -> ``{"policy", "train", "options"}`` (``train`` None: evaluated untrained);
         ``benchmarl: <algorithm>`` is the learned plug-in runner/benchmarl_method.py provides."""
-        out = {}
-        for p in self.plugins:
-            if "benchmarl" in p:
-                out[p["name"]] = {"policy": "runner.benchmarl_method:BenchMARLPolicy",
-                                  "train": "runner.benchmarl_method:train",
-                                  "options": {**p.get("options", {}), "algorithm": p["benchmarl"]}}
-            else:
-                out[p["name"]] = {"policy": p["policy"], "train": p.get("train"), "options": dict(p.get("options", {}))}
-        return out
+        return {m.name: {"policy": m.policy, "train": m.train, "options": dict(m.options)}
+                for m in map(registry.plugin_method, self.plugins)}
 
     def plugin_policies(self) -> dict[str, str]:
         """Untrained plug-in name -> its import path (evaluated as a heuristic is)."""
@@ -390,7 +396,7 @@ class PipelineConfig(fieldspec.Config):
     def trained(self) -> tuple[str, ...]:
         """Every label with a training run (and a curve): the MADDPG family, PS-PPO and the
         ablation variants and the learned plug-ins; heuristics and other plug-ins are evaluated untrained."""
-        return LEARNERS + ("ps_ppo",) + tuple(self.variants()) + tuple(self.learned_plugins())
+        return tuple(n for n, m in self.method_registry().items() if m.trains)
 
     def variant_env(self, label: str) -> dict:
         """EnvConfig keys a variant sets over the scenario's (none for a method)."""
@@ -406,6 +412,8 @@ class PipelineConfig(fieldspec.Config):
 
     def _base_scenarios(self) -> dict[str, dict[str, Any]]:
         out = {"default": {"sweep": "default", "value": None, "env": dict(self.scenario)}}
+        if self.only_default_scenario:
+            return out
         for key, values in self.sweeps.items():
             out.update(self._one_factor(key, values, "", key))
         return out
@@ -414,6 +422,8 @@ class PipelineConfig(fieldspec.Config):
         """Scenario id -> ``{"sweep", "value", "env"}``; ``default`` is the centre point; the
         grid's own cells (those that are no sweep point) have sweep ``grid``."""
         out = self._base_scenarios()
+        if self.only_default_scenario:
+            return out
         for cell, sid in zip(self.grid_cells(), self.grid_scenario_ids()):
             if sid not in out:
                 out[sid] = {"sweep": "grid", "value": None, "env": {**self.scenario, **cell}}
@@ -421,7 +431,7 @@ class PipelineConfig(fieldspec.Config):
 
     def sensitivity_scenarios(self) -> dict[str, dict[str, Any]]:
         out: dict[str, dict[str, Any]] = {}
-        for entry in self.sensitivity.get("sweeps", []):
+        for entry in ([] if self.only_default_scenario else self.sensitivity.get("sweeps", [])):
             out.update(self._one_factor(entry["key"], entry["values"], "sens-", f"sensitivity:{entry['key']}"))
         return out
 
@@ -447,14 +457,17 @@ class PipelineConfig(fieldspec.Config):
             for method in self.methods:
                 if sensitivity and method not in sens_methods:
                     continue
-                if swept and method not in HEURISTICS and method not in self.sweep_learners:
+                trains = registry.BUILTIN[method].trains
+                if swept and trains and method not in self.sweep_learners:
                     continue
-                seeds = self.seeds_for(scen_id) if method not in HEURISTICS else (0,)
+                seeds = self.seeds_for(scen_id) if trains else (0,)
                 rows += [{"method": method, "scenario": scen_id, "seed": s} for s in seeds]
         for name in self.plugin_policies():  # plug-ins: every non-sensitivity scenario, as a heuristic
             rows += [{"method": name, "scenario": s, "seed": 0} for s in self.scenarios()]
-        for name in self.learned_plugins():  # learned plug-ins: the default scenario, every training seed
-            rows += [{"method": name, "scenario": "default", "seed": s} for s in self.train_seeds]
+        for name in self.learned_plugins():  # learned plug-ins: the default scenario, and the sweeps if listed
+            swept = name in self.sweep_learners
+            rows += [{"method": name, "scenario": sid, "seed": s} for sid in self.scenarios()
+                     if sid == "default" or swept for s in self.seeds_for(sid)]
         for name in self.variants():  # ablation variants: the default scenario, every training seed
             rows += [{"method": name, "scenario": "default", "seed": s} for s in self.train_seeds]
         return rows

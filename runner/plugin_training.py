@@ -18,8 +18,15 @@ function calls ``job.validate(policy)`` (every ``job.validate_every`` steps is t
 schedule), the noise-free evaluation on the validation seeds, as the learners' periodic
 evaluation; the pipeline adds one at the end, of the saved policy.
 
-The budget is a bound: a step beyond ``job.env_steps`` raises :class:`BudgetSpent`, and the
-steps used are in the provenance. A killed job starts again from the top unless the
+The budget is a bound on every environment step the job's process takes, not only those of
+``job.make_env()``: while ``train(job)`` runs, every env of the task, however it is built
+(``auv_search_v2.parallel_env()``, ``AUVSearchEnv(...)``, a wrapper or vector env around one, in
+this process), counts against it (:func:`counted_steps`). A step beyond ``job.env_steps``
+raises :class:`BudgetSpent`; a function that catches it and returns is refused all the same, in
+one line naming the steps it used, and nothing of its run is recorded. The steps used, and how
+many of them were taken outside ``job.make_env()``'s envs, are in the provenance. An env built
+in another process (a subprocess vector env) is not counted: give such a learner
+``job.make_env`` as its env factory. A killed job starts again from the top unless the
 function resumes from ``job.checkpoint_dir`` itself; if it does, calling ``job.checkpoint()``
 when it writes its own checkpoint keeps the step count and curve with it.
 """
@@ -28,6 +35,7 @@ from __future__ import annotations
 
 import json
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
@@ -55,14 +63,31 @@ class _Recorder:
     def __init__(self, budget: int, method: str, seed: int):
         self.budget, self.method, self.seed = budget, method, seed
         self.steps = 0
+        self.outside = 0  # steps of envs not built by job.make_env()
+        self.overspent = 0  # steps refused past the budget
+        self.validation_envs: set[int] = set()  # ids of job.validate's envs while it runs: not counted
         self.rows: list[dict[str, Any]] = []
         self.evals: list[tuple[int, dict[str, float]]] = []
 
+    def take(self, env: AUVSearchEnv) -> None:
+        """Count one step of ``env`` against the budget, or refuse it past the budget."""
+        interrupt.check()  # a Ctrl-C that a callback swallowed stops the run here (runner/interrupt.py)
+        if id(env) in self.validation_envs:  # the suite's own validation episodes: not training
+            return
+        if self.steps >= self.budget:
+            self.overspent += 1
+            raise BudgetSpent(f"the budget of {self.budget} environment steps is spent (the learners' episodes x "
+                              "max_cycles); stop training at job.env_steps")
+        self.steps += 1
+        if not isinstance(env, RecordedEnv):
+            self.outside += 1
+
     def state(self) -> dict[str, Any]:
-        return {"steps": self.steps, "rows": self.rows, "evals": self.evals}
+        return {"steps": self.steps, "outside": self.outside, "rows": self.rows, "evals": self.evals}
 
     def restore(self, state: dict[str, Any]) -> None:
         self.steps, self.rows = int(state["steps"]), list(state["rows"])
+        self.outside = int(state.get("outside", 0))
         self.evals = [(int(s), dict(e)) for s, e in state["evals"]]
 
     def curve(self) -> pd.DataFrame:
@@ -75,20 +100,34 @@ class _Recorder:
         return pd.DataFrame(rows)
 
 
+@contextmanager
+def counted_steps(recorder: _Recorder):
+    """Count every step of every env of the task in this process against ``recorder``'s budget
+    while the block runs: the task's own ``step`` is wrapped, so no construction escapes it."""
+    plain = AUVSearchEnv.step
+
+    def step(env, actions):
+        if not (isinstance(env, RecordedEnv) and env._recorder is recorder):  # those count themselves
+            recorder.take(env)
+        return plain(env, actions)
+
+    AUVSearchEnv.step = step
+    try:
+        yield recorder
+    finally:
+        AUVSearchEnv.step = plain
+
+
 class RecordedEnv(AUVSearchEnv):
-    """The task's env, each step counted against the job's budget and each episode recorded."""
+    """The task's env, each episode recorded (its steps are counted by :func:`counted_steps`)."""
 
     def __init__(self, cfg: EnvConfig, recorder: _Recorder):
         super().__init__(cfg)
         self._recorder, self._return = recorder, 0.0
 
     def step(self, actions):
-        interrupt.check()  # a Ctrl-C that a callback swallowed stops the run here (runner/interrupt.py)
         rec = self._recorder
-        if rec.steps >= rec.budget:
-            raise BudgetSpent(f"the budget of {rec.budget} environment steps is spent (the learners' episodes x "
-                              "max_cycles); stop training at job.env_steps")
-        rec.steps += 1
+        rec.take(self)
         out = super().step(actions)
         self._return += float(sum(out[1].values()))
         if not self.agents:  # the episode ended
@@ -162,7 +201,15 @@ class TrainingJob:
         recorded in the curve at the steps used so far; returns its figures (``eval_*``)."""
         from runner.train import periodic_evaluation
 
-        figures = periodic_evaluation(policy, self.env_config, self.validation_episodes)
+        def validation_env(cfg: EnvConfig) -> AUVSearchEnv:
+            env = AUVSearchEnv(cfg)
+            self._recorder.validation_envs.add(id(env))
+            return env
+
+        try:
+            figures = periodic_evaluation(policy, self.env_config, self.validation_episodes, validation_env)
+        finally:
+            self._recorder.validation_envs.clear()
         self._recorder.evals.append((self._recorder.steps, figures))
         return figures
 
@@ -204,7 +251,12 @@ def train_plugin(name: str, train: str, policy: str, env_cfg: EnvConfig, seed: i
     started = time.perf_counter()
     print(f"[train {name} seed {seed}] {train}: a budget of {env_steps} environment steps"
           + (f", resumed at step {job.steps_used}" if job.steps_used else ""), flush=True)
-    fn(job)
+    with counted_steps(job._recorder):
+        fn(job)
+    if job._recorder.overspent:
+        raise BudgetSpent(f"{name} seed {seed}: refused, it tried to step beyond its budget of {env_steps} environment "
+                          f"steps (used {job.steps_used}, {job._recorder.outside} of them outside job.make_env()'s envs, "
+                          f"and {job._recorder.overspent} more refused); nothing of this run is recorded")
     trained = load_plugin(policy, out_dir)  # what evaluation will load, loaded once here
     if validate_every > 0:
         job.validate(trained)  # the last point of the curve: the policy that is scored
@@ -215,6 +267,7 @@ def train_plugin(name: str, train: str, policy: str, env_cfg: EnvConfig, seed: i
     write_json(out_dir / "plugin.json", {"name": name, "policy": policy, "train": train, "options": job.options})
     config = {"method": name, "train": train, "policy": policy, "options": job.options,
               "env": fieldspec.to_dict(env_cfg), "env_steps": env_steps, "steps_used": job.steps_used,
+              "steps_outside_job_envs": job._recorder.outside,
               "learner": job.learner, "validate_every": validate_every, "validation_episodes": validation_episodes,
               "train_s": time.perf_counter() - started}
     write_json(out_dir / "provenance.json", provenance(config, seed, threads))

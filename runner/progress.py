@@ -1,10 +1,12 @@
 """Where a pipeline run is, weighted by each job's expected time: Snakemake's "N of M steps"
 counts a 2-second scenario file as much as a 30-minute training job.
 
-The Snakefile starts :func:`report_periodically` at the start of a run: every
-``progress_minutes`` it prints one line, the share of the expected job time done (finished
-jobs by their outputs, training jobs in flight by the last episode their log reports) and
-the training jobs in flight with their episode. ``auv-bench progress --configfile FILE`` prints
+The Snakefile prints :func:`start_line` and starts :func:`report_periodically` at the start of
+a run: every ``progress_minutes`` it prints one line, the share of the expected job time done
+(finished jobs by their outputs, training jobs in flight by the last episode their log
+reports), the time left, and the training jobs in flight with their episode. One estimate
+serves both: runner/resources.py's, scaled by :func:`calibration` to this machine's kind where
+its finished runs measure it. ``auv-bench progress --configfile FILE`` prints
 the same on demand, from another terminal.
 """
 
@@ -34,26 +36,83 @@ class Job:
 ROOT = Path(__file__).resolve().parents[1]  # the checkout this module belongs to
 
 
-def pipeline_jobs(cfg, root: Path = Path(".")) -> list[Job]:
-    """The training and evaluation jobs of a pipeline config, with their expected minutes
-    (runner/resources.py's expected minutes for the MADDPG family; PS-PPO and learned plug-ins at the MADDPG
-    estimate of the same scenario, which their budgets share)."""
-    from algorithms.config import METHODS
+def expected_minutes(cfg, method: str, scenario: str) -> float:
+    """A training run's expected minutes on the machine runner/resources.py measured, one job per
+    core: the MADDPG family's and a plug-in's (which trains on the same environment steps) from
+    their step and update costs, an SB3 learner's from its episodes."""
     from benchmark.config import EnvConfig
-    from runner.pipeline_config import learner_configs
+    from runner.resources import expected_ppo_minutes, expected_train_minutes
+
+    entry = cfg.method_registry()[method]
+    env = EnvConfig.from_mapping({**cfg.all_scenarios()[scenario]["env"], **cfg.variant_env(method)})
+    blocks = {"learner": cfg.learner_keys(method), "ppo": dict(cfg.ppo)}
+    if entry.kind == "sb3":
+        return expected_ppo_minutes(env, entry.budget_episodes(blocks))
+    return expected_train_minutes(env, entry.learner_config(blocks, None if entry.kind == "learner" else "maddpg"))
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """Measured over expected time of this machine kind's finished MADDPG-family runs: the factor
+    every estimate is scaled by (1 where none is measured)."""
+
+    factor: float = 1.0
+    runs: int = 0
+    kind: str = ""
+
+    def describe(self) -> str:
+        if not self.runs:
+            return (f"not calibrated: no finished run of this machine's kind ({self.kind}) under results/ yet, so "
+                    "the estimates are runner/resources.py's measured machine's")
+        return (f"calibrated on {self.runs} finished run{'s' if self.runs != 1 else ''} of this machine's kind "
+                f"({self.kind}): x{self.factor:.2f} the estimates of runner/resources.py")
+
+
+def calibration(root: Path = Path("."), kind: str | None = None) -> Calibration:
+    """:class:`Calibration` from every finished single-seed MADDPG-family run under ``root/results``
+    whose provenance names this machine's kind (its label: model, torch level, numpy SIMD, OpenBLAS
+    core, which set the speed) and whose job's ``benchmark:`` file says how long it took."""
+    import json
+    import statistics
+
+    from algorithms.config import METHODS, LearnerConfig
+    from benchmark.config import EnvConfig
     from runner.resources import expected_train_minutes
 
+    if kind is None:
+        from runner.cpu_kind import label
+
+        kind = label()
+    ratios = []
+    for prov in sorted((root / "results").glob("*/train/method~*/scenario~*/seed~*/provenance.json")):
+        try:
+            data = json.loads(prov.read_text())
+            if data["numerics"]["cpu_kind"].split(" #")[0] != kind or data["config"]["method"] not in METHODS:
+                continue
+            res = prov.parents[4]
+            method, scenario, seed = (p.name.split("~", 1)[1] for p in (prov.parents[2], prov.parents[1], prov.parent))
+            tsv = res / "benchmarks" / "train" / method / scenario / f"seed{seed}.tsv"
+            measured = float(tsv.read_text().splitlines()[1].split("\t")[0]) / 60
+            expected = expected_train_minutes(EnvConfig.from_mapping(data["config"]["env"]),
+                                              LearnerConfig.from_mapping(data["config"]["learner"]))
+        except (OSError, ValueError, KeyError, IndexError, TypeError):
+            continue  # a run of another layout, a failed job's file: not a measurement
+        ratios.append(measured / expected)
+    return Calibration(statistics.median(ratios), len(ratios), kind) if ratios else Calibration(kind=kind)
+
+
+def pipeline_jobs(cfg, root: Path = Path("."), scale: float = 1.0) -> list[Job]:
+    """The training and evaluation jobs of a pipeline config, with their expected minutes
+    (:func:`expected_minutes`, times ``scale``: a :class:`Calibration`'s factor)."""
+    from runner.methods import LEARNERS
+
     res, logs = root / "results" / cfg.name, root / "logs" / cfg.name
-    scenarios = cfg.all_scenarios()
     estimate: dict[tuple[str, str], float] = {}
 
     def minutes(method: str, scenario: str) -> float:
-        base = cfg.base_method(method) if cfg.base_method(method) in METHODS else "maddpg"
-        key = (method, scenario)
-        if key not in estimate:
-            env = EnvConfig.from_mapping({**scenarios[scenario]["env"], **cfg.variant_env(method)})
-            estimate[key] = expected_train_minutes(env, learner_configs(cfg.learner_keys(method), base)[0])
-        return estimate[key]
+        if (method, scenario) not in estimate:
+            estimate[(method, scenario)] = expected_minutes(cfg, method, scenario) * scale
+        return estimate[(method, scenario)]
 
     jobs: list[Job] = []
     trained = set(cfg.trained())
@@ -61,11 +120,29 @@ def pipeline_jobs(cfg, root: Path = Path(".")) -> list[Job]:
         m, sc, seed = row["method"], row["scenario"], row["seed"]
         where = f"method~{m}/scenario~{sc}/seed~{seed}"
         if m in trained:
-            log = logs / "train" / m / sc / ("seeds.log" if cfg.batch_seeds and cfg.base_method(m) in METHODS
+            log = logs / "train" / m / sc / ("seeds.log" if cfg.batch_seeds and cfg.base_method(m) in LEARNERS
                                              else f"seed{seed}.log")
             jobs.append(Job(f"{m} {sc} seed {seed}", minutes(m, sc), res / "train" / where / "curve.csv", log))
-        jobs.append(Job(f"evaluate {m} {sc} seed {seed}", EVAL_MINUTES, res / "eval" / where / "episodes.csv"))
+        jobs.append(Job(f"evaluate {m} {sc} seed {seed}", EVAL_MINUTES * scale, res / "eval" / where / "episodes.csv"))
     return jobs
+
+
+def _left(minutes: float, cores: int) -> str:
+    from runner.workflow import length
+
+    return f"{length(minutes)} of job time left" + (f", {length(minutes / cores)} on {cores} cores" if cores > 1 else "")
+
+
+def start_line(jobs: list[Job], cores: int, calibrated: Calibration) -> str:
+    """What a run has to do, once: its jobs, their expected time and what it is calibrated on."""
+    from runner.workflow import length
+
+    total = sum(j.minutes for j in jobs)
+    training = sum(j.log is not None for j in jobs)
+    return (f"auv-search-bench: {len(jobs)} job{'s' if len(jobs) != 1 else ''} to run ({training} training), "
+            f"expected {length(total)} of job time"
+            + (f", {length(total / cores)} on {cores} cores" if cores > 1 else "")
+            + f" ({calibrated.describe()}); finished jobs are skipped")
 
 
 def _episode(log: Path) -> tuple[int, int] | None:
@@ -80,8 +157,8 @@ def _episode(log: Path) -> tuple[int, int] | None:
     return (int(found[-1][0]), int(found[-1][1])) if found else None
 
 
-def status_line(jobs: list[Job]) -> str:
-    """One line: the share of expected job time done, and each training job in flight."""
+def status_line(jobs: list[Job], cores: int = 1) -> str:
+    """One line: the share of expected job time done, the time left, and each training job in flight."""
     total = sum(j.minutes for j in jobs) or 1.0
     done, running = 0.0, []
     for job in jobs:
@@ -94,18 +171,18 @@ def status_line(jobs: list[Job]) -> str:
             running.append(f"{job.label} {seen[0]}/{seen[1]}")
     finished = sum(j.done.exists() for j in jobs)
     line = (f"auv-search-bench progress: {100 * done / total:.0f}% of the expected {total / 60:.1f} h of job time "
-            f"({finished} of {len(jobs)} training and evaluation jobs finished)")
+            f"({finished} of {len(jobs)} training and evaluation jobs finished; {_left(total - done, cores)})")
     if running:
         line += "; training: " + ", ".join(sorted(set(running))[:6]) + (" ..." if len(set(running)) > 6 else "")
     return line
 
 
-def report_periodically(jobs: list[Job], minutes: float, stream=sys.stderr) -> threading.Thread:
+def report_periodically(jobs: list[Job], minutes: float, stream=sys.stderr, cores: int = 1) -> threading.Thread:
     """Print :func:`status_line` now and every ``minutes`` from a daemon thread (it ends with the run)."""
 
     def loop() -> None:  # at once (a resumed run starts part-way), then every `minutes`
         while True:
-            print(status_line(jobs), file=stream, flush=True)
+            print(status_line(jobs, cores), file=stream, flush=True)
             time.sleep(minutes * 60)
 
     thread = threading.Thread(target=loop, name="auv-progress", daemon=True)
@@ -123,9 +200,12 @@ def main(argv: list[str] | None = None) -> None:
                              "config/config.yaml and the ones before, as Snakemake merges them)")
     parser.add_argument("--directory", type=Path, default=ROOT, help="the pipeline's working directory, where "
                         "config/ and results/ are (default: this checkout's root, wherever the command runs)")
+    parser.add_argument("--cores", type=int, default=1, help="the run's --cores, for the time left on them")
     args = parser.parse_args(argv)
     root = args.directory.resolve()
-    print(status_line(pipeline_jobs(_merged(args.configfile, root), root)))
+    calibrated = calibration(root)
+    print(status_line(pipeline_jobs(_merged(args.configfile, root), root, calibrated.factor), max(1, args.cores)))
+    print(f"  estimates {calibrated.describe()}")
 
 
 def _merged(paths: list[str], root: Path = ROOT):

@@ -89,6 +89,17 @@ def train_runtime_min(env: EnvConfig, learner: LearnerConfig, seeds: int = 1) ->
 PPO_SECONDS_PER_EPISODE_AT = {"s": 1.48, "agents": 6}
 
 
+def _ppo_work_minutes(env: EnvConfig, episodes: int) -> float:
+    per_episode = PPO_SECONDS_PER_EPISODE_AT["s"] * env.n_agents / PPO_SECONDS_PER_EPISODE_AT["agents"]
+    return episodes * per_episode * env.max_cycles / 500 / 60
+
+
+def expected_ppo_minutes(env: EnvConfig, episodes: int) -> float:
+    """Minutes a PS-PPO training job is expected to take on the measured machine (as
+    :func:`expected_train_minutes`, without the scheduler's safety factor)."""
+    return _ppo_work_minutes(env, episodes) + STARTUP_EXPECTED_MIN
+
+
 def ppo_runtime_min(env: EnvConfig, episodes: int) -> int:
     """Minutes to ask for a PS-PPO training job of ``episodes`` episodes."""
     per_episode = PPO_SECONDS_PER_EPISODE_AT["s"] * env.n_agents / PPO_SECONDS_PER_EPISODE_AT["agents"]

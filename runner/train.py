@@ -54,12 +54,13 @@ def due_for_evaluation(episode: int, interval: int, episodes: int, warmup: int =
     return done == episodes or (done >= warmup and (done - warmup) % interval == 0)
 
 
-def periodic_evaluation(policy: "LearnedPolicy", env_cfg: EnvConfig, episodes: int) -> dict[str, float]:
+def periodic_evaluation(policy: "LearnedPolicy", env_cfg: EnvConfig, episodes: int, make_env=None) -> dict[str, float]:
     """The noise-free policy on the first ``episodes`` validation seeds (never the test seeds
     of ``auv-evaluate``: the periodic curve also selects the best policy)."""
     from runner.evaluate import evaluate_policy, validation_seeds
 
-    rows, _ = evaluate_policy(policy, env_cfg, validation_seeds(episodes), {})
+    rows, _ = evaluate_policy(policy, env_cfg, validation_seeds(episodes), {},
+                              **({"make_env": make_env} if make_env is not None else {}))
     return {f"eval_{c}": float(rows[c].mean()) for c in EVAL_COLUMNS}
 
 

@@ -32,6 +32,6 @@ def test_every_training_rule_asks_at_most_max_job_minutes(tmp_path):
     config = tmp_path / "capped.yaml"
     config.write_text("max_job_minutes: 60\nppo:\n  episodes: 5000\nlearner:\n  episodes: 2000\n")
     found = resources(str(config))
-    for rule in ("train_maddpg_family", "train_ps_ppo"):
+    for rule in ("train_maddpg_family", "train_sb3"):
         assert found[rule]["runtime"] and max(found[rule]["runtime"]) <= 60, (rule, found[rule])
-    assert max(found["train_ps_ppo"]["runtime"]) == 60  # the estimate is over the cap: it resubmits and resumes
+    assert max(found["train_sb3"]["runtime"]) == 60  # the estimate is over the cap: it resubmits and resumes

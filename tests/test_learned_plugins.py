@@ -151,3 +151,66 @@ def test_plugins_are_resolved_when_the_config_is_read(plugin, needle):
     cfg = PipelineConfig.from_mapping({"methods": ["lawnmower"], "plugins": [plugin]})
     with pytest.raises(ValueError, match=needle):
         cfg.resolve_plugins()
+
+
+def _own_env_trainer(steps: int, swallow: bool):
+    """A train function that builds the task itself, as the package's public constructor does, and
+    steps it ``steps`` times (swallowing the refusal if ``swallow``)."""
+    from benchmark import auv_search_v2
+
+    def train(job):
+        env = auv_search_v2.parallel_env(n_agents=2, max_cycles=10)
+        env.reset(seed=0)
+        for _ in range(steps):
+            if not env.agents:
+                env.reset(seed=0)
+            try:
+                env.step({a: env.action_space(a).sample() * 0 for a in env.agents})
+            except BudgetSpent:
+                if not swallow:
+                    raise
+        (job.out_dir / "turns.json").write_text('{"turn": [0.0, 0.0]}')
+
+    return train
+
+
+def test_an_env_the_plugin_builds_itself_counts_against_its_budget(tmp_path, monkeypatch):
+    import json
+    import sys
+    import types
+
+    module = types.ModuleType("own_env_plugin")
+    module.within, module.beyond = _own_env_trainer(15, swallow=False), _own_env_trainer(40, swallow=True)
+    monkeypatch.setitem(sys.modules, "own_env_plugin", module)
+    env = EnvConfig(n_agents=2, max_cycles=10)
+    train_plugin("own", "own_env_plugin:within", f"{LEARNER}:ConstantTurnPolicy", env, 0, 20, tmp_path / "a",
+                 tmp_path / "ca", 0, 1)
+    prov = json.loads((tmp_path / "a" / "provenance.json").read_text())["config"]
+    assert prov["steps_used"] == 15 and prov["steps_outside_job_envs"] == 15
+    with pytest.raises(BudgetSpent) as info:  # 1,600 steps against 500 once exited 0 "used 0 of its 500"
+        train_plugin("own", "own_env_plugin:beyond", f"{LEARNER}:ConstantTurnPolicy", env, 0, 20, tmp_path / "b",
+                     tmp_path / "cb", 0, 1)
+    message = str(info.value)
+    assert "\n" not in message and "budget of 20" in message and "used 20" in message and "20 more refused" in message
+    assert not (tmp_path / "b" / "curve.csv").exists() and not (tmp_path / "b" / "plugin.json").exists()
+    from benchmark.env import AUVSearchEnv
+    from runner import plugin_training
+
+    assert AUVSearchEnv.step is plugin_training.AUVSearchEnv.step and "counted" not in AUVSearchEnv.step.__qualname__
+
+
+def test_a_learned_plugin_named_in_sweep_learners_trains_on_every_sweep_point():
+    plugins = [{"name": "mine", "train": "a:train", "policy": "a:P"}]
+    base = {"methods": ["maddpg", "random"], "train_seeds": [0, 1], "sweep_seeds": [0], "plugins": plugins,
+            "sweeps": {"n_agents": [3, 6], "auv_speed": [2.0, 3.0]}, "sensitivity": {}}
+    jobs = pd.DataFrame(PipelineConfig.from_mapping({**base, "sweep_learners": ["maddpg", "mine"]}).jobs())
+    mine = jobs[jobs.method == "mine"]
+    assert set(mine.scenario) == {"default", "n_agents-3", "auv_speed-3"}
+    assert set(mine[mine.scenario == "default"].seed) == {0, 1} and set(mine[mine.scenario != "default"].seed) == {0}
+    assert set(mine.scenario) == set(jobs[jobs.method == "maddpg"].scenario)  # on the sweeps as our learner is
+    only = pd.DataFrame(PipelineConfig.from_mapping({**base, "sweep_learners": ["maddpg", "mine"],
+                                                     "only_default_scenario": True,
+                                                     "grid": {"n_agents": [3, 6], "auv_speed": [1.0, 2.0]}}).jobs())
+    assert set(only.scenario) == {"default"}  # one key, whatever the sweeps and grid say
+    with pytest.raises(ValueError, match=r"PipelineConfig.sweep_learners: \['yours'\] not a learned method"):
+        PipelineConfig.from_mapping({**base, "sweep_learners": ["yours"]})

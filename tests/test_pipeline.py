@@ -629,7 +629,7 @@ def test_the_reports_budget_table_flags_each_setting_that_differs_from_the_paper
     assert not any("ps_ppo" in line for line in lines)  # PS-PPO did not run
     with_ppo = budget_lines(PipelineConfig.from_mapping({"methods": ["ps_ppo"], "ppo": {"episodes": 40},
                                                          "learner": {"episodes": 40, "warmup_episodes": 5}}))
-    assert with_ppo[-1] == "| ps_ppo episodes | (no PPO in the paper) | 40 | |"
+    assert with_ppo[-1] == "| ps_ppo episodes | (not in the paper) | 40 | |"
 
 
 def test_the_report_names_the_commits_its_jobs_ran_at(tmp_path, monkeypatch):
@@ -880,9 +880,9 @@ def test_a_run_of_one_target_reports_on_that_target_alone():
                          "--", target)
         assert res.returncode == 0, res.stderr[-3000:]
         out = res.stdout + res.stderr
-        assert "(0 of 1 training and evaluation jobs finished)" in out  # the whole config has 40-odd
-        assert "of the MADDPG family to run" not in out  # the config's training jobs are not this run's
-        assert "of learned plug-ins" not in out and "the report is" not in out
+        assert "(0 of 1 training and evaluation jobs finished;" in out  # the whole config has 40-odd
+        assert "1 job to run (0 training)" in out  # the config's training jobs are not this run's
+        assert "of job time left" in out and "the report is" not in out
     finally:
         for folder in ("results", "logs", "checkpoints", "reports"):
             subprocess.run(["rm", "-rf", str(ROOT / folder / name)])

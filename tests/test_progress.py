@@ -84,3 +84,46 @@ def test_the_curve_tool_reads_a_plugins_curve_without_a_warmup_column(tmp_path, 
     main()
     out = capsys.readouterr().out
     assert "periodic evaluations" in out and "0.6" in out
+
+
+def test_one_estimate_serves_the_start_line_and_the_progress_lines_with_the_time_left(tmp_path):
+    from runner.progress import Calibration, start_line
+
+    jobs = [Job("per_cmaddpg default seed 0", 120.0, tmp_path / "a", tmp_path / "a.log"),
+            Job("evaluate x", 60.0, tmp_path / "b")]
+    start = start_line(jobs, 2, Calibration(kind="K"))
+    assert "2 jobs to run (1 training), expected about 3.0 h of job time, about 1.5 h on 2 cores" in start
+    assert "not calibrated: no finished run of this machine's kind (K)" in start
+    assert "about 3.0 h of job time left, about 1.5 h on 2 cores" in status_line(jobs, 2)
+    (tmp_path / "b").write_text("done")
+    assert "about 2.0 h of job time left, about 60 min on 2 cores" in status_line(jobs, 2)
+
+
+def test_the_estimate_is_calibrated_on_this_machine_kinds_finished_runs(tmp_path):
+    import json
+
+    from runner.progress import calibration, expected_minutes
+
+    cfg = PipelineConfig.from_mapping({"name": "p", "methods": ["maddpg"], "train_seeds": [0],
+                                       "learner": {"episodes": 4, "warmup_episodes": 1}})
+    from benchmark.config import EnvConfig
+    from runner.pipeline_config import learner_configs
+
+    env = EnvConfig.from_mapping(cfg.scenario)
+    learner = learner_configs(cfg.learner_keys("maddpg"), "maddpg")[0]
+    import fieldspec
+
+    run = tmp_path / "results" / "p" / "train" / "method~maddpg" / "scenario~default" / "seed~0"
+    run.mkdir(parents=True)
+    for kind in ("K", "other"):
+        (run / "provenance.json").write_text(json.dumps({"numerics": {"cpu_kind": f"{kind} #abc"}, "config": {
+            "method": "maddpg", "env": fieldspec.to_dict(env), "learner": fieldspec.to_dict(learner)}}))
+        bench = tmp_path / "results" / "p" / "benchmarks" / "train" / "maddpg" / "default"
+        bench.mkdir(parents=True, exist_ok=True)
+        measured_s = 3 * 60 * expected_minutes(cfg, "maddpg", "default")
+        (bench / "seed0.tsv").write_text(f"s\th:m:s\n{measured_s}\t0:00:00\n")
+        found = calibration(tmp_path, "K")
+        if kind == "K":
+            assert found.runs == 1 and abs(found.factor - 3.0) < 1e-9 and "x3.00" in found.describe()
+        else:  # a run of another kind of machine says nothing of this one's speed
+            assert found.runs == 0 and found.factor == 1.0 and "not calibrated" in found.describe()

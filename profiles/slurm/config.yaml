@@ -31,7 +31,7 @@ default-resources:
   mem_mb: 2000
   cpus_per_task: 1
 set-resources:
-  train_ps_ppo:
+  train_sb3:
     mem_mb: 2000
     cpus_per_task: 1
   evaluate_learned:
@@ -43,4 +43,4 @@ set-resources:
 set-threads:
   train_maddpg_family: 1
   train_maddpg_family_seeds: 1
-  train_ps_ppo: 1
+  train_sb3: 1
