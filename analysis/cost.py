@@ -22,7 +22,7 @@ import pandas as pd
 
 from algorithms.config import LearnerConfig
 from benchmark.config import EnvConfig
-from runner.methods import PAPER_METHOD
+from runner.methods import LEARNERS, PAPER_METHOD
 from runner.pipeline_config import PipelineConfig
 
 

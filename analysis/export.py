@@ -26,6 +26,7 @@ import numpy as np
 import pandas as pd
 
 from runner.files import atomic_write_bytes
+from runner.methods import LEARNERS, PAPER_METHOD
 
 ENV_NAME = "auv_search"
 METRICS = {"return": "team_return", "exploration_rate": "exploration_rate", "uncertainty": "uncertainty",
@@ -67,12 +68,15 @@ def comparable_sets(episodes: pd.DataFrame,
     task whose algorithms have unequal run counts; the default config trains 5 seeds on the
     default scenario and 1 on each other sweep point, so its sweep set holds seed 0).
 
-    ``learners``: the methods with periodic evaluations over the scenarios all of them ran (those
-    validated on another schedule, such as a learned plug-in, in ``learners_<method>`` sets);
-    ``learners_grid``: those of them that ran every scenario any of them ran (the sweeps), where
-    that is more; ``trained_final``: methods trained without periodic evaluations (PS-PPO: one
-    step per seed, its final evaluation at its training steps); ``untrained``: the heuristics
-    and plug-ins (one run each, its evaluation as a single step at 0 training steps)."""
+    ``learners``: the methods with periodic evaluations on the schedule the suite's learners
+    share (the paper's method's), over the scenarios all of them ran: a learned plug-in that
+    calls ``job.validate`` every ``job.validate_every`` steps joins them; methods validated on
+    another schedule form ``learners_<method>`` sets; ``learners_grid``: those of ``learners`` that
+    ran every scenario any of them ran (the sweeps), where that is more; ``learned_final``: every
+    trained method, whatever its schedule, one step per run holding its final test evaluation
+    (a user's method beside ours however it validates); ``trained_final``: methods trained
+    without periodic evaluations (PS-PPO); ``untrained``: the heuristics and plug-in policies
+    (one run each, its evaluation as a single step at 0 training steps)."""
     evaluated, trained = _kinds(curves)
     ran = {m: set(g.scenario) for m, g in episodes.groupby("method")}
     sets: dict[str, tuple[list[str], list[str]]] = {}
@@ -87,7 +91,8 @@ def comparable_sets(episodes: pd.DataFrame,
     groups: dict[tuple, list[str]] = {}
     for m in sorted(m for m in ran if m in evaluated):
         groups.setdefault(schedule[m], []).append(m)
-    ordered = sorted(groups.values(), key=lambda ms: (-len(ms), ms))
+    ours = set(LEARNERS)  # the schedule of the suite's learners names the main set, whatever its size
+    ordered = sorted(groups.values(), key=lambda ms: (PAPER_METHOD not in ms, -len(set(ms) & ours), -len(ms), ms))
     for k, learners in enumerate(ordered):
         name = "learners" if k == 0 else f"learners_{learners[0]}"
         sets[name] = (learners, common(learners))
@@ -95,6 +100,9 @@ def comparable_sets(episodes: pd.DataFrame,
         full = [m for m in learners if ran[m] >= every]
         if k == 0 and len(every) > len(sets[name][1]) and full:
             sets["learners_grid"] = (full, sorted(every))
+    if len([m for m in ran if m in evaluated | trained]) > 1:
+        members = sorted(m for m in ran if m in evaluated | trained)
+        sets["learned_final"] = (members, common(members))
     for name, members in (("trained_final", [m for m in ran if m in trained]),
                           ("untrained", [m for m in ran if m not in evaluated | trained])):
         if members:
@@ -106,7 +114,7 @@ def comparable_sets(episodes: pd.DataFrame,
 
 def marl_eval_json(episodes: pd.DataFrame, curves: pd.DataFrame, max_cycles: dict[str, int],
                    methods: list[str] | None = None, scenarios: list[str] | None = None,
-                   seeds: list[int] | None = None) -> dict:
+                   seeds: list[int] | None = None, final_only: bool = False) -> dict:
     """marl-eval's raw data of ``methods`` x ``scenarios`` (all by default); ``max_cycles``
     per scenario turns training episodes into env steps (``step_count``). A method without
     periodic evaluations has one step per run holding its final evaluation episodes, at its
@@ -125,7 +133,8 @@ def marl_eval_json(episodes: pd.DataFrame, curves: pd.DataFrame, max_cycles: dic
         runs = {}
         for seed, g in ep.groupby("seed", sort=True):
             if method in evaluated:
-                runs[f"run_{int(seed)}"] = _run(g, c[c.seed == seed], max_cycles[scenario])
+                run = _run(g, c[c.seed == seed], max_cycles[scenario])
+                runs[f"run_{int(seed)}"] = _final(run) if final_only else run
                 continue
             values = {name: _floats(g.sort_values("episode")[column]) for name, column in METRICS.items()}
             trained_steps = int(c[c.seed == seed].episode.nunique() * max_cycles[scenario]) if not c.empty else 0
@@ -134,16 +143,43 @@ def marl_eval_json(episodes: pd.DataFrame, curves: pd.DataFrame, max_cycles: dic
     return out
 
 
-def write_marl_eval_json(path: Path, episodes: pd.DataFrame, curves: pd.DataFrame, max_cycles: dict[str, int]) -> Path:
-    """Every evaluation in one file (``path``), and one file per comparable set beside it
-    (``marl_eval_<set>.json``, :func:`comparable_sets`), which marl-eval's own pipeline loads
-    and plots as they are."""
+def diagnose(raw: dict) -> dict[str, bool]:
+    """marl-eval's ``DiagnoseData.check_data`` checks of raw data, for the one environment of this
+    suite (marl-eval 0.0.4 cannot be installed beside this project's pandas; analysis/marl_eval_check.py
+    runs the library itself): the same algorithms in every task, names without commas, the same number
+    of runs for every algorithm and task, of steps in every run, and the same metrics in every step."""
+    tasks = raw[ENV_NAME]
+    algorithms = [sorted(t) for t in tasks.values()]
+    runs = [len(r) for t in tasks.values() for r in t.values()]
+    steps = [len(run) for t in tasks.values() for r in t.values() for run in r.values()]
+    metrics = [sorted(set(step) - {"step_count", "elapsed_time"}) for t in tasks.values() for r in t.values()
+               for run in r.values() for step in run.values()]
+    return {"valid_algorithms": all(a == algorithms[0] for a in algorithms),
+            "valid_algorithm_names": not any("," in a for a in algorithms[0]) if algorithms else True,
+            "valid_runs": len(set(runs)) <= 1, "valid_steps": len(set(steps)) <= 1,
+            "valid_metrics": all(m == metrics[0] for m in metrics)}
+
+
+def write_marl_eval_json(path: Path, episodes: pd.DataFrame, curves: pd.DataFrame,
+                         max_cycles: dict[str, int]) -> dict[str, str]:
+    """Every evaluation in one file (``path``: the raw export, whose units marl-eval does not
+    compare as they are), and one file per comparable set beside it (``marl_eval_<set>.json``,
+    :func:`comparable_sets`), which marl-eval's own pipeline loads and plots as they are. A set
+    that fails :func:`diagnose` is not written; returns those set names with the checks they fail."""
+    refused = {}
+    for old in path.parent.glob("marl_eval_*.json"):
+        old.unlink()  # a set of an earlier run that this one does not write
     for name, (methods, scenarios, seeds) in comparable_sets(episodes, curves).items():
-        data = marl_eval_json(episodes, curves, max_cycles, methods, scenarios, seeds)
+        data = marl_eval_json(episodes, curves, max_cycles, methods, scenarios, seeds, final_only=name == "learned_final")
+        failed = [k for k, ok in diagnose(data).items() if not ok] if data[ENV_NAME] else ["no runs in common"]
+        if failed:
+            refused[name] = ", ".join(failed)
+            continue
         atomic_write_bytes(path.with_name(f"marl_eval_{name}.json"),
                            (json.dumps(data, indent=1, sort_keys=True) + "\n").encode())
     data = marl_eval_json(episodes, curves, max_cycles)
-    return atomic_write_bytes(path, (json.dumps(data, indent=1, sort_keys=True) + "\n").encode())
+    atomic_write_bytes(path, (json.dumps(data, indent=1, sort_keys=True) + "\n").encode())
+    return refused
 
 
 def split_marl_eval(data: dict) -> dict[str, dict]:
@@ -169,9 +205,19 @@ def split_marl_eval(data: dict) -> dict[str, dict]:
     out = {}
     for name, (methods, scenarios, seeds) in comparable_sets(episodes, curves).items():
         keep = {f"run_{s}" for s in seeds}
-        out[name] = {ENV_NAME: {sc: {m: {r: v for r, v in data[ENV_NAME][sc][m].items() if r in keep}
-                                     for m in methods} for sc in scenarios}}
+        part = {ENV_NAME: {sc: {m: {r: (_final(v) if name == "learned_final" else v)
+                                    for r, v in data[ENV_NAME][sc][m].items() if r in keep}
+                                for m in methods} for sc in scenarios}}
+        if part[ENV_NAME] and all(diagnose(part).values()):
+            out[name] = part
     return out
+
+
+def _final(run: dict) -> dict:
+    """A run as one step: its final evaluation at its last step's training steps."""
+    steps = [v for k, v in run.items() if k.startswith("step_")]
+    count = max((st["step_count"] for st in steps), default=0)
+    return {"step_0": {"step_count": count, **run["absolute_metrics"]}, "absolute_metrics": run["absolute_metrics"]}
 
 
 def main() -> None:

@@ -389,8 +389,10 @@ def sweep_figure_lines(out: Path, has_sensitivity: bool) -> list[str]:
     return md
 
 
-def closing_lines(cfg: PipelineConfig, series: pd.DataFrame, out: Path) -> list[str]:
-    """One seeded episode per method (the GIFs), and the report's files."""
+def closing_lines(cfg: PipelineConfig, series: pd.DataFrame, out: Path,
+                  refused: dict[str, str] | None = None) -> list[str]:
+    """One seeded episode per method (the GIFs), and the report's files (the marl-eval sets as
+    written, and any set left out with the checks it failed)."""
     md = []
     gifs = sorted((out / "gifs").glob("*.gif"))
     if gifs:
@@ -400,7 +402,13 @@ def closing_lines(cfg: PipelineConfig, series: pd.DataFrame, out: Path) -> list[
     return md + ["## Files", "", "- `summary.csv`: every metric, mean, CI, IQM, n", "- `table*.{md,csv,tex}`",
                  "- `convergence.csv`, `aggregate_iqm.csv`, `probability_of_improvement.csv` (learners)",
                  "- `marl_eval.json`: every evaluation in marl-eval's raw-data format (as BenchMARL writes it): a"
-                 " learner's runs are its seeds, with its periodic evaluations as steps",
+                 " learner's runs are its seeds, with its periodic evaluations as steps; it mixes units (a"
+                 " heuristic's one run beside a learner's seeds), so marl-eval compares the sets beside it:",
+                 *[f"  - `{f.name}`: {', '.join(sorted(json.loads(f.read_text())[export.ENV_NAME]['default']))}"
+                   if "default" in json.loads(f.read_text())[export.ENV_NAME] else f"  - `{f.name}`"
+                   for f in sorted(out.glob("marl_eval_*.json"))],
+                 *[f"  - not written: `marl_eval_{name}.json`, which fails marl-eval's check of {why}"
+                   for name, why in (refused or {}).items()],
                  f"- per-step metric series (mean over runs) in `results/{cfg.name}/aggregate/series_mean.csv`"
                  f" ({len(final_steps)} method x scenario pairs)", ""]
 
@@ -432,7 +440,7 @@ def main() -> None:
     if cfg.ablations:
         write_table(out / "ablations.csv", ablations)
     steps = {k: EnvConfig.from_mapping(v["env"]).max_cycles for k, v in cfg.all_scenarios().items()}
-    export.write_marl_eval_json(out / "marl_eval.json", episodes, curves, steps)
+    refused = export.write_marl_eval_json(out / "marl_eval.json", episodes, curves, steps)
     atomic_write_bytes(out / against_reference.RUN_INFO, (json.dumps(info, indent=1, sort_keys=True) + "\n").encode())
     headline = tables.headline_table(summary)
     if not headline.empty:
@@ -440,10 +448,10 @@ def main() -> None:
 
     md = [*what_was_run_lines(cfg, info, args.results), *headline_lines(headline, summary, cfg),
           *budget_section_lines(cfg, curves, args.results), *sweep_table_lines(written, episodes, cfg),
-          *trend_lines(summary, tuple(m for m in cfg.methods if m in cfg.sweep_learners), centres),
+          *trend_lines(summary, tuple(m for m in cfg.method_registry() if m in cfg.sweep_learners), centres),
           *figure5_lines(conv, out), *sweep_figure_lines(out, has_sensitivity), *stat_lines,
           *grid.grid_lines(summary, cfg, out), *ablation.ablation_lines(ablations, cfg.evaluate_on),
-          *against_reference.reference_lines(summary, cfg.name, out, info=info), *closing_lines(cfg, series, out)]
+          *against_reference.reference_lines(summary, cfg.name, out, info=info), *closing_lines(cfg, series, out, refused)]
     atomic_write_bytes(out / "report.md", "\n".join(md).encode())
     print(f"wrote {out / 'report.md'}")
 

@@ -450,8 +450,10 @@ def test_each_marl_eval_export_is_a_set_marl_eval_can_compare(tmp_path, sweep_se
     episodes, curves = _export_inputs(sweep_seeds)
     write_marl_eval_json(tmp_path / "marl_eval.json", episodes, curves, {"default": 500, "n_agents-3": 500})
     files = sorted(tmp_path.glob("marl_eval_*.json"))
-    assert [f.stem for f in files] == ["marl_eval_learners", "marl_eval_learners_grid", "marl_eval_learners_hill",
-                                       "marl_eval_trained_final", "marl_eval_untrained"]
+    assert [f.stem for f in files] == ["marl_eval_learned_final", "marl_eval_learners", "marl_eval_learners_grid",
+                                       "marl_eval_learners_hill", "marl_eval_trained_final", "marl_eval_untrained"]
+    final = json.loads((tmp_path / "marl_eval_learned_final.json").read_text())["auv_search"]["default"]
+    assert {"hill", "maddpg", "per_cmaddpg", "ps_ppo"} <= set(final)  # a plug-in beside ours, whatever its schedule
     for f in files:
         data = json.loads(f.read_text())["auv_search"]
         algorithms = {task: sorted(algos) for task, algos in data.items()}
@@ -489,7 +491,7 @@ def test_marl_evals_own_pipeline_loads_and_plots_the_exports(tmp_path):
     done = subprocess.run([os.environ["AUV_MARL_EVAL_PYTHON"], "-m", "analysis.marl_eval_check", str(tmp_path)],
                           capture_output=True, text=True, cwd=ROOT)
     assert done.returncode == 0, done.stderr[-2000:]
-    assert done.stdout.count(": ok,") == 5, done.stdout
+    assert done.stdout.count(": ok,") == 6, done.stdout
 
 
 def test_a_tuning_config_evaluates_every_job_on_the_validation_seeds(tmp_path):
@@ -886,3 +888,27 @@ def test_a_run_of_one_target_reports_on_that_target_alone():
     finally:
         for folder in ("results", "logs", "checkpoints", "reports"):
             subprocess.run(["rm", "-rf", str(ROOT / folder / name)])
+
+
+def test_a_plugin_on_the_learners_schedule_shares_their_set_and_no_set_fails_diagnosis(tmp_path):
+    """A user's method validated as ours are shares the main set with them (once it took the set's
+    name and MADDPG went to a set of its own); a set marl-eval's checks refuse is not written."""
+    import json
+
+    from analysis.export import diagnose, write_marl_eval_json
+
+    episodes, curves = _export_inputs()
+    on_schedule = curves.method == "hill"
+    curves.loc[on_schedule, [c for c in curves if c.startswith("eval_")]] = np.nan
+    curves.loc[on_schedule & curves.episode.isin([1, 3]), [c for c in curves if c.startswith("eval_")]] = 0.5
+    episodes = episodes.assign(method=episodes.method.replace({"hill": "cem"}))
+    curves = curves.assign(method=curves.method.replace({"hill": "cem"}))
+    refused = write_marl_eval_json(tmp_path / "marl_eval.json", episodes, curves, {"default": 500, "n_agents-3": 500})
+    learners = json.loads((tmp_path / "marl_eval_learners.json").read_text())
+    assert {"cem", "maddpg", "per_cmaddpg"} == set(learners["auv_search"]["default"])
+    assert not list(tmp_path.glob("marl_eval_learners_*.json")) or (tmp_path / "marl_eval_learners_grid.json").exists()
+    for f in tmp_path.glob("marl_eval_*.json"):
+        assert all(diagnose(json.loads(f.read_text())).values()), f.name
+    assert refused == {}
+    everything = json.loads((tmp_path / "marl_eval.json").read_text())
+    assert not diagnose(everything)["valid_runs"]  # the raw export mixes units: it is no set
