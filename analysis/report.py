@@ -17,7 +17,7 @@ from analysis.walltime import run_time
 import fieldspec
 from algorithms.config import LearnerConfig
 from baselines.heuristics import HEURISTICS
-from runner.methods import PAPER_METHOD
+from runner.methods import BUILTIN, PAPER_METHOD
 from benchmark.config import EnvConfig
 from benchmark.metrics import METRIC_NAMES, PER_AUV_FIGURES
 from runner.files import atomic_write_bytes, write_table
@@ -107,11 +107,11 @@ def what_f1_f2_reward(summary: pd.DataFrame) -> list[str]:
     if found is not None and found.max() > 0:
         text += f"; the most targets found, {found.idxmax()}'s ({found.max():.1f})"
     text += "."
-    if "formation" in f1.index and len(f1) > 1:
-        r1 = int((f1 > f1["formation"]).sum()) + 1
-        r2 = int((f2 < f2["formation"]).sum()) + 1
-        text += (f" The spread-and-loiter formation, which does not search, ranks {r1} of {len(f1)} in f1 and"
-                 f" {r2} of {len(f2)} in f2.")
+    for name in (n for n, m in BUILTIN.items() if not m.searches and n in f1.index and len(f1) > 1):
+        r1 = int((f1 > f1[name]).sum()) + 1
+        r2 = int((f2 < f2[name]).sum()) + 1
+        text += (f" The {BUILTIN[name].summary} ({name}), which does not search, ranks {r1} of {len(f1)}"
+                 f" in f1 and {r2} of {len(f2)} in f2.")
     return [text]
 
 

@@ -20,6 +20,7 @@ import numpy as np
 import pandas as pd
 
 from analysis.schema import PAPER_TABLE
+from runner.methods import PAPER_METHOD
 from benchmark.config import EnvConfig
 
 SWEEPS = ("n_agents", "auv_speed", "sonar_radius")
@@ -99,7 +100,7 @@ def trend_lines(summary: pd.DataFrame, methods: tuple[str, ...], centres: dict[s
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--report", type=Path, default=Path("reports/default"))
-    parser.add_argument("--method", default="per_cmaddpg")
+    parser.add_argument("--method", default=PAPER_METHOD)
     parser.add_argument("--out", type=Path)
     args = parser.parse_args()
     summary = pd.read_csv(args.report / "summary.csv")

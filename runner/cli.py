@@ -275,20 +275,21 @@ def _train_plugin(args: argparse.Namespace, env_cfg: EnvConfig, overrides: dict)
     """A learned plug-in on the learners' budget and validation schedule (runner/plugin_training.py)."""
     from algorithms.speed import split_learner_keys
     from runner.files import OutputLock
+    from runner.methods import PLUGIN_BUDGET_OF
     from runner.plugin_training import train_plugin
 
     if args.threads < 1:
         raise ValueError(f"--threads: must be >= 1, got {args.threads}")
     keys = {k: v for k, v in split_learner_keys(overrides)[0].items()
             if k in ("episodes", "eval_interval", "eval_episodes")}  # a plug-in's budget and schedule
-    learner = LearnerConfig.for_method("maddpg", **keys, warmup_episodes=0)
+    learner = LearnerConfig.for_method(PLUGIN_BUDGET_OF, **keys, warmup_episodes=0)
     name = args.method_name or "plugin"
     ckpt = args.checkpoint_dir or args.out / "checkpoint"
     with OutputLock(args.out, {"command": "auv-train", "method": name, "seed": args.seed}):
         train_plugin(name, args.train, args.method, env_cfg, args.seed, learner.episodes * env_cfg.max_cycles,
                      args.out, ckpt, learner.eval_interval * env_cfg.max_cycles, learner.eval_episodes,
                      args.threads, parse_pairs(args.option, "option"),
-                     fieldspec.to_dict(LearnerConfig.for_method("maddpg", **{**split_learner_keys(overrides)[0],
+                     fieldspec.to_dict(LearnerConfig.for_method(PLUGIN_BUDGET_OF, **{**split_learner_keys(overrides)[0],
                                                                              **keys, "warmup_episodes": 0})))
 
 
@@ -366,7 +367,8 @@ def evaluate_main(argv: list[str] | None = None) -> None:
     parser.add_argument("--first-episode", type=int, default=0, metavar="K",
                         help="score on episodes K..K+EPISODES-1 of the chosen seeds (default 0): a study's fresh "
                              "test episodes, which no earlier run met")
-    parser.add_argument("--scenario-name", default="custom", help="label of the scenario in the tables")
+    parser.add_argument("--scenario-name", help="label of the scenario in the tables (default: the --scenario "
+                        "file's name, as the pipeline's scenario files are named; custom where only --env is given)")
     parser.add_argument("--method-name", help="label of the method in the tables (default: --method; the pipeline "
                         "labels an ablation variant's rows with its name)")
     parser.add_argument("--threads", type=int, default=1,
@@ -394,6 +396,8 @@ def _evaluate(args: argparse.Namespace) -> None:
     env_cfg = load_scenario(args.scenario, args.env)
     writable_folder(args.out)
     policy = make_policy(args.method, args.policy, args.threads)
+    if args.scenario_name is None:
+        args.scenario_name = Path(args.scenario).stem if args.scenario and not args.env else "custom"
     labels = {"method": args.method_name or args.method, "scenario": args.scenario_name, "seed": args.seed}
     with OutputLock(args.out, {"command": "auv-evaluate", **labels}):
         _evaluate_locked(args, env_cfg, policy, labels)

@@ -51,6 +51,7 @@ class Method:
     options: Mapping[str, Any] = field(default_factory=dict)  # a plug-in's options (job.options)
     base: str | None = None  # an ablation variant: the method it varies
     memory_mb: int = 4000  # a job's memory where the kind has no estimate of its own (runner/resources.py)
+    searches: bool = True  # False: a baseline that holds a formation and does not search (reports rank it apart)
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -93,7 +94,7 @@ class Method:
         if self.kind == "sb3":
             return resources.ppo_runtime_min(env, self.budget_episodes(blocks))
         # a plug-in trains on the learners' steps: asked for as MADDPG's run of the same scenario
-        return resources.train_runtime_min(env, self.learner_config(blocks, "maddpg"))
+        return resources.train_runtime_min(env, self.learner_config(blocks, PLUGIN_BUDGET_OF))
 
     def memory(self, env: "EnvConfig", blocks: Mapping[str, Mapping[str, Any]], seeds: int = 1) -> int:
         """Megabytes a training job asks for: the learners' replay estimate, else ``memory_mb``."""
@@ -123,6 +124,11 @@ def load(spec: str):
     return getattr(importlib.import_module(module), name)
 
 
+HEURISTIC_SUMMARIES = {"lawnmower": "lawnmower: boustrophedon lanes, one strip per AUV",
+                       "formation": "spread-and-loiter formation", "greedy": "greedy uncertainty-seeking",
+                       "random": "uniformly random turns"}
+
+
 def _builtin() -> dict[str, Method]:
     out: dict[str, Method] = {}
     for name, parts in MADDPG_FAMILY.items():
@@ -133,7 +139,8 @@ def _builtin() -> dict[str, Method]:
                            train="runner.train_ppo:train_ppo", policy="baselines.ppo:PPOPolicy",
                            config="baselines.ppo:PPOConfig")
     for name in HEURISTICS:
-        out[name] = Method(name, "heuristic", f"heuristic: {name} (baselines/heuristics.py)", policy=name)
+        out[name] = Method(name, "heuristic", HEURISTIC_SUMMARIES.get(name, f"heuristic {name}"), policy=name,
+                           searches=name != "formation")  # spread-and-loiter: the fleet holds its stations
     return out
 
 
@@ -146,7 +153,10 @@ LEARNERS = tuple(n for n, m in BUILTIN.items() if m.kind == "learner")  # the MA
 BENCHMARL_ALGORITHMS = ("mappo", "ippo", "masac", "isac", "maddpg", "iddpg")
 BENCHMARL_POLICY = "runner.benchmarl_method:BenchMARLPolicy"
 BENCHMARL_TRAIN = "runner.benchmarl_method:train"
-PAPER_METHOD = "per_cmaddpg"  # the paper's proposed method: a comparison's reference, the sweeps' cost scale
+PAPER_METHOD = "per_cmaddpg"
+# a learned plug-in's budget and validation schedule are this learner's (its episodes x max_cycles in
+# environment steps, no warm-up), so every learned method trains on as many fleet steps
+PLUGIN_BUDGET_OF = "maddpg"  # the paper's proposed method: a comparison's reference, the sweeps' cost scale
 # the order tables list methods in: the paper's method first, its ablation, PS-PPO, the heuristics;
 # a config's plug-ins and variants after them
 TABLE_ORDER = ("per_cmaddpg", "cmaddpg", "per_maddpg", "maddpg", "ps_ppo", "formation", "lawnmower", "greedy", "random")

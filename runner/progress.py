@@ -41,6 +41,7 @@ def expected_minutes(cfg, method: str, scenario: str) -> float:
     core: the MADDPG family's and a plug-in's (which trains on the same environment steps) from
     their step and update costs, an SB3 learner's from its episodes."""
     from benchmark.config import EnvConfig
+    from runner.methods import PLUGIN_BUDGET_OF
     from runner.resources import expected_ppo_minutes, expected_train_minutes
 
     entry = cfg.method_registry()[method]
@@ -48,7 +49,7 @@ def expected_minutes(cfg, method: str, scenario: str) -> float:
     blocks = {"learner": cfg.learner_keys(method), "ppo": dict(cfg.ppo)}
     if entry.kind == "sb3":
         return expected_ppo_minutes(env, entry.budget_episodes(blocks))
-    return expected_train_minutes(env, entry.learner_config(blocks, None if entry.kind == "learner" else "maddpg"))
+    return expected_train_minutes(env, entry.learner_config(blocks, None if entry.kind == "learner" else PLUGIN_BUDGET_OF))
 
 
 @dataclass(frozen=True)
