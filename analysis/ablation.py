@@ -14,7 +14,7 @@ import pandas as pd
 from rliable import metrics as rly
 
 from analysis.rliable_stats import score_matrix, stratified_bootstrap
-from analysis.schema import PAPER_LITERAL
+from analysis.paper_numbers import PAPER_LITERAL
 from analysis.stats import bootstrap_ci
 
 METRICS = {"exploration_rate": False, "uncertainty": True, "targets_detected": False}  # lower is better?

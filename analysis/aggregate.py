@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from analysis.schema import CURVE_REQUIRED, EPISODE_COLUMNS, SERIES_COLUMNS
+from analysis.result_columns import CURVE_REQUIRED, EPISODE_COLUMNS, SERIES_COLUMNS
 from benchmark.metrics import METRIC_NAMES
 from runner.files import TableError, read_table, write_table
 from runner.pipeline_config import PipelineConfig, load

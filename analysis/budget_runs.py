@@ -25,7 +25,7 @@ import pandas as pd
 import yaml
 
 from analysis.aggregate import ResultError, read_result
-from analysis.schema import CURVE_REQUIRED, EPISODE_COLUMNS
+from analysis.result_columns import CURVE_REQUIRED, EPISODE_COLUMNS
 from runner.manifest import verify
 from runner.pipeline_config import LEARNERS, PipelineConfig
 

@@ -13,7 +13,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 import seaborn as sns  # noqa: E402
 
-from analysis.schema import PAPER_TABLE  # noqa: E402
+from analysis.paper_numbers import PAPER_TABLE  # noqa: E402
 from analysis.tables import COLUMN_TITLES, sweep_rows  # noqa: E402
 from benchmark.metrics import PAPER_METRICS  # noqa: E402
 from runner.methods import ALL_METHODS  # noqa: E402

@@ -11,7 +11,7 @@ import numpy as np
 import pandas as pd
 
 from analysis import ablation, against_reference, cost, export, figures, grid, rliable_stats, stats, tables
-from analysis.schema import PAPER_CONVERGENCE, PAPER_LITERAL
+from analysis.paper_numbers import PAPER_CONVERGENCE, PAPER_LITERAL
 from analysis.trend_signs import trend_lines
 from analysis.walltime import run_time
 import fieldspec

@@ -9,7 +9,7 @@ import pandas as pd
 
 from runner.methods import table_rank
 
-from analysis.schema import PAPER_TABLE, TABLE_METRICS
+from analysis.paper_numbers import PAPER_TABLE, TABLE_METRICS
 from benchmark.metrics import PAPER_METRICS
 from runner.files import atomic_write_bytes, write_table
 

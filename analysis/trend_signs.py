@@ -3,7 +3,7 @@
 The paper (Tables 3-5) has PER-CMADDPG's f1 rise and f2 fall with fleet size, AUV speed and
 sonar radius, and its targets found rise. For each sweep and metric this prints the sign of
 the change from the smallest to the largest swept value, and of each step between neighbouring
-values, for a method of ``summary.csv`` beside the paper's (``analysis.schema.PAPER_TABLE``).
+values, for a method of ``summary.csv`` beside the paper's (``analysis.paper_numbers.PAPER_TABLE``).
 A sign counts only where the two endpoints' 95% intervals are apart; where they overlap it is
 ``0`` and agrees with nothing. The same count for random and the lawnmower is printed beside,
 so that a trend any fleet meets is not read as the method's. Usage::
@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from analysis.schema import PAPER_TABLE
+from analysis.paper_numbers import PAPER_TABLE
 from runner.methods import PAPER_METHOD
 from benchmark.config import EnvConfig
 

@@ -4,7 +4,8 @@ digest is the same before and after it, on one CPU kind (numpy's kernels differ 
 It steps two episodes of each of several scenarios (3, 6, 9 AUVs; random targets; no pose
 planes; the ``most_informed`` fleet map; the exponential sonar; random starts; one AUV) with
 seeded random actions and hashes every observation, reward, info and global state, and the
-per-AUV figures at the end of each episode. ``auv-bench digest`` prints it.
+per-AUV figures at the end of each episode. ``python -m tools.env_digest`` prints it, and
+``auv-bench identity`` prints it beside the learners' digests.
 """
 
 from __future__ import annotations

@@ -14,7 +14,7 @@ import yaml
 
 from analysis.aggregate import ResultError
 from analysis.budget_runs import CONFIG_FILE, CURVES_FILE, EPISODES_FILE, PROVENANCE_FILE, held_runs, load_runs
-from analysis.schema import EPISODE_COLUMNS
+from analysis.result_columns import EPISODE_COLUMNS
 from runner import manifest
 from runner.pipeline_config import PipelineConfig
 

@@ -10,20 +10,11 @@ A number with no marker is not a quote of a report.
 
 from __future__ import annotations
 
-import re
-from pathlib import Path
 
 import pandas as pd
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
-DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md")), *sorted((ROOT / "studies").glob("*/README.md"))]
-MARKER = re.compile(r"([\d,]*\d(?:\.\d+)?)<!--ref:([\w./-]+):([\w.+=-]+)/([\w.+=-]+)/(\w+)/(\w+)-->")
-
-
-def summary_path(report: str) -> Path:
-    """The summary.csv a marker's REPORT names (a folder from the repository's root)."""
-    return ROOT / report / "summary.csv"
+from tools.quotes import DOCS, MARKER, summary_path  # the one definition of a quote
 
 
 def _quotes():

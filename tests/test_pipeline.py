@@ -15,7 +15,7 @@ import yaml
 from snakemake.utils import validate
 
 from analysis.aggregate import ResultError, aggregate
-from analysis.schema import EPISODE_COLUMNS, SERIES_COLUMNS
+from analysis.result_columns import EPISODE_COLUMNS, SERIES_COLUMNS
 from analysis.stats import bootstrap_ci
 from runner import manifest
 from runner.pipeline_config import SCHEMA_PATH, PipelineConfig, schema_text

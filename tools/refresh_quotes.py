@@ -18,7 +18,7 @@ import pandas as pd
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-from tests.test_docs import DOCS, MARKER, summary_path  # noqa: E402  (the one definition of a marker)
+from tools.quotes import DOCS, MARKER, summary_path  # noqa: E402  (the one definition of a marker)
 
 
 def formatted(value: float, like: str) -> str:

@@ -23,7 +23,7 @@ sweeps:
   n_agents: [6]
   auv_speed: [2.0]
   sonar_radius: [200.0]
-learner:               # the budget study's fifth row (config/budget.yaml + config/budget_lr_slowavg.yaml)
+learner:               # the budget study's fifth row (studies/budget/budget.yaml + studies/budget/budget_lr_slowavg.yaml)
   episodes: 200
   warmup_episodes: 5
   batch_size: 128

@@ -1,13 +1,9 @@
-"""The columns every per-job result file must have, and the paper's reported numbers."""
+"""The paper's reported numbers (its Tables 3-5, Figure 5's convergence, its literal model where
+ours differs) and how the tables set ours beside them."""
 
 from __future__ import annotations
 
-from benchmark.metrics import METRIC_NAMES, PAPER_METRICS, PER_AUV_FIGURES
-
-LABELS = ("method", "scenario", "seed", "episode")
-EPISODE_COLUMNS = LABELS + ("eval_seed", "team_return", "steps") + METRIC_NAMES + PER_AUV_FIGURES + ("wall_s",)
-SERIES_COLUMNS = ("method", "scenario", "seed", "episode", "step") + METRIC_NAMES
-CURVE_REQUIRED = ("method", "seed", "episode", "team_return")
+from benchmark.metrics import PAPER_METRICS
 
 # Metrics where smaller is better; all others are better when larger.
 LOWER_IS_BETTER = frozenset({"uncertainty", "false_positive_cells", "first_detection_step",
