@@ -3,7 +3,7 @@
 glibc serves large blocks with ``mmap`` and hands them back to the kernel on ``free``; its
 threshold adapts to a steady loop, but when work of mixed sizes runs between updates (an
 environment step, a per-agent reference, evaluation) every update's multi-megabyte
-activations are faulted in page by page again (compare ``python -m bench.learner
+activations are faulted in page by page again (compare ``python -m perf.learner
 --agents 6 --learner keep_freed_memory=false`` with the same without the override: the
 benchmark runs a per-agent loop between the batched steps; docs/performance.md gives figures).
 In a training loop alone it changes nothing measurable. Raising the mmap and trim

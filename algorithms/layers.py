@@ -122,7 +122,7 @@ def _wide_contiguous(x: torch.Tensor) -> torch.Tensor:
 
     Interleaving agents' frames into ``(N, H, W, G*C)`` moves runs of ``C`` channels, 16
     bytes for the paper's 4 maps; with each run reinterpreted as one 16-byte element the copy
-    is several times faster (``bench/kernels.py``). A copy moves bits, so the values
+    is several times faster (``perf/kernels.py``). A copy moves bits, so the values
     are exactly those of ``x``. Tensors that need a gradient take the ordinary copy.
     """
     if x.is_contiguous() or x.requires_grad or x.stride(-1) != 1:
@@ -206,13 +206,13 @@ class BatchedPaperCNN(nn.Module):
 
     With ``compiled`` set, passes that need no gradient run pooling, ReLU and the flatten
     compiled (:class:`_CompiledOnUse`): eager ``max_pool2d`` on CPU always also computes
-    the argmax indices only its backward reads (``bench/kernels.py`` times both).
+    the argmax indices only its backward reads (``perf/kernels.py`` times both).
     Passes that need a gradient stay eager.
 
     With ``apart`` set, each group's convolutions run as their own ungrouped calls on that
     group's slice of the stacked weights (``LearnerConfig.conv_apart``): the same parameters
     and function. oneDNN's grouped kernel for a few channels per group is slow on CPU; the
-    ungrouped one computes the same sums faster (``python -m bench.variants``).
+    ungrouped one computes the same sums faster (``python -m perf.variants``).
     Passes of fewer than :data:`APART_MIN_SAMPLES` samples a group (acting) stay grouped.
     """
 

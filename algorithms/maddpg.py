@@ -393,7 +393,7 @@ class MADDPG:
         Target actor ``j`` runs on agent ``j``'s next observations of all ``G`` minibatches at
         once, ``G * B`` samples, in chunks of ``forward_chunk`` samples over all actors: one
         pass over all of them allocates hundreds of MB of activations that fault in afresh
-        (``bench/learner.py --agents 9 --learner forward_chunk=100000000`` times the
+        (``perf/learner.py --agents 9 --learner forward_chunk=100000000`` times the
         whole step without chunks). With the replay's channels-last frames,
         ``(G, B, H, W, A, C)`` in memory, every chunk is a view: no copy.
         """

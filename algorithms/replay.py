@@ -337,7 +337,7 @@ def _gather(raw: np.ndarray, slots: np.ndarray) -> np.ndarray:
     """Frames at ``slots``, in logical order (a strided view of one contiguous gather).
 
     torch's ``index_select`` on the shared memory is faster than numpy's fancy indexing for
-    these row gathers (``bench/kernels.py``); the result is handed back as a numpy array, no copy.
+    these row gathers (``perf/kernels.py``); the result is handed back as a numpy array, no copy.
     """
     rows = torch.from_numpy(raw).index_select(0, torch.from_numpy(slots.reshape(-1)))
     out = rows.numpy().reshape(*slots.shape, *raw.shape[1:])

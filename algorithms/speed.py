@@ -1,7 +1,7 @@
 """How the learner runs, apart from what it learns: the speed knobs.
 
 Each key here changes how fast an update runs, not the method: the same parameters and the
-same function (bench/README.md measures each). They ride in the same ``learner:`` block of a
+same function (perf/README.md measures each). They ride in the same ``learner:`` block of a
 config and the same ``--learner key=value`` flags as :class:`~algorithms.config.LearnerConfig`'s
 keys; :func:`split_learner_keys` parts the two at the edge. One caveat is measured: on some
 CPU kinds ``conv_apart`` rounds differently from one grouped call (docs/performance.md), so a
@@ -20,7 +20,7 @@ from fieldspec import spec
 
 @dataclass(frozen=True)
 class SpeedConfig(fieldspec.Config):
-    """The learner's speed knobs (each the same function; bench/README.md)."""
+    """The learner's speed knobs (each the same function; perf/README.md)."""
 
     device: str = spec("cpu", "torch device: cpu, or cuda when asked and available", enum=("cpu", "cuda"))
     channels_last: bool = spec(True, "channels-last memory for the batched convolutions", source="ours")

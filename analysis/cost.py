@@ -5,7 +5,7 @@ env's cost per step; a learning episode's extra time over it, divided by its upd
 one update's cost at this run's batch. The paper's run is then ``episodes`` episodes of
 env steps plus an update every ``update_every`` steps after the warm-up, at the paper's
 batch, its update cost taken as growing in proportion to the batch (an upper bound: the
-measured cost per sample falls with the batch, ``bench/learner.py``). PS-PPO's
+measured cost per sample falls with the batch, ``perf/learner.py``). PS-PPO's
 cost per episode comes from its jobs' ``benchmark:`` files. Figures are core-hours at one
 torch thread, the thread count they were measured at.
 """
@@ -125,7 +125,7 @@ def paper_projection(curves: pd.DataFrame, cfg: PipelineConfig, paper: PipelineC
     return measured, total, runs, left_out
 
 
-REFERENCE = Path(__file__).resolve().parents[1] / "bench" / "records"
+REFERENCE = Path(__file__).resolve().parents[1] / "perf" / "records"
 FIRST_RECORD = "bench_learner.json"  # the project's first machine's (Intel Xeon, AVX512)
 
 
@@ -174,7 +174,7 @@ def same_kind(record: dict, machine: MachineKind | None) -> bool:
 
 
 def benchmark_record(machine: MachineKind | None, folder: Path = REFERENCE) -> tuple[Path, dict] | None:
-    """The committed quiet learner benchmark (``bench/learner.py --record``) of the
+    """The committed quiet learner benchmark (``perf/learner.py --record``) of the
     kind of CPU given, else the first machine's: a run's cost is projected from its own kind
     of machine where one was measured, since the measured kinds differ by half."""
     records = []
@@ -191,7 +191,7 @@ def benchmark_record(machine: MachineKind | None, folder: Path = REFERENCE) -> t
 
 def quiet_projection(record: dict, paper: PipelineConfig) -> tuple[pd.DataFrame, float, int]:
     """The paper grid's MADDPG-family training cost from a quiet benchmark record
-    (``bench/learner.py --record``: ms per full training step of PER-CMADDPG at the
+    (``perf/learner.py --record``: ms per full training step of PER-CMADDPG at the
     paper's batch, one update per step, per fleet size, on a named machine). One run costs
     ``episodes x steps x ms(n_agents)``; sweep values other than the fleet size are taken at
     their fleet size's cost (speed and sonar radius change the env's work little). PS-PPO is

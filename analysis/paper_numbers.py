@@ -5,9 +5,6 @@ from __future__ import annotations
 
 from benchmark.metrics import PAPER_METRICS
 
-# Metrics where smaller is better; all others are better when larger.
-LOWER_IS_BETTER = frozenset({"uncertainty", "false_positive_cells", "first_detection_step",
-                             "mean_detection_step", "collisions", "boundary_hits"})
 TABLE_METRICS = PAPER_METRICS + ("targets_detected", "detection_recall", "false_positive_cells")
 
 # PER-CMADDPG in the paper's Tables 3-5 (mean of five evaluation scenarios).

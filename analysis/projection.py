@@ -5,7 +5,7 @@ run costs its warm-up and learning episodes at the measured seconds per env step
 update (``analysis.cost.measured_costs``: median episodes of the measured runs, the same
 method on the default scenario, the update scaled by the batch), plus its periodic
 evaluation episodes at the env's cost per step. Another fleet size scales the run by the
-benchmark record's ratio (``bench/records/bench_learner*.json``, the one of the measured
+benchmark record's ratio (``perf/records/bench_learner*.json``, the one of the measured
 run's CPU where one is committed, else the first machine's: ms per training step at that fleet
 size over 6 AUVs); speed and sonar radius are taken at the default's
 cost. Evaluation jobs, heuristics and PS-PPO are not projected: the run's report times them.
@@ -56,9 +56,9 @@ def main() -> None:
     costs = costs[costs.scenario == "default"].set_index("method")
     found = benchmark_record(run_machine(args.measured))
     if found is None:
-        raise SystemExit("auv-bench cost: no learner benchmark record in bench/records/")
+        raise SystemExit("auv-bench cost: no learner benchmark record in perf/records/")
     measured = record_machine(found[1])
-    print(f"fleet sizes scaled by bench/records/{found[0].name} ({measured.describe() if measured else '?'})")
+    print(f"fleet sizes scaled by perf/records/{found[0].name} ({measured.describe() if measured else '?'})")
     record = found[1]["agents"]
     overrides = {k: yaml.safe_load(v) for k, v in (item.split("=", 1) for item in args.learner)}
     scenarios = target.all_scenarios()

@@ -191,7 +191,7 @@ def paper_cost_lines(curves: pd.DataFrame, cfg: PipelineConfig, benchmarks: Path
                       ("From the learner benchmark of the kind of machine this run's jobs ran on"
                        if cost.same_kind(record, machine) else "From the learner benchmark of the project's first"
                        " machine (none of this run's kind of CPU is committed)")
-                      + f", `bench/records/{record_path.name}` (`{record.get('script')} --record`,"
+                      + f", `perf/records/{record_path.name}` (`{record.get('script')} --record`,"
                       f" {record.get('date', '?')}, on"
                       f" {measured.describe() if measured else '?'},"
                       f" {record.get('threads')} thread; {record.get('conditions', 'conditions not recorded')}):"

@@ -7,7 +7,7 @@ methods: [maddpg, cmaddpg, per_cmaddpg, per_maddpg, ps_ppo, lawnmower, formation
 train_seeds: [0, 1, 2, 3, 4]
 sweep_seeds: []     # every scenario trains train_seeds (config.yaml's sweep_seeds would merge in)
 eval_episodes: 20
-threads: 1            # two threads per process measured slower per core (bench/seeds.py)
+threads: 1            # two threads per process measured slower per core (perf/seeds.py)
 checkpoint_every: 10   # a job over its runtime cap loses at most 10 episodes (about 70 min at 9 AUVs)
 gif: true
 scenario: {}

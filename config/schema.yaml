@@ -98,7 +98,7 @@ properties:
     default: 1440
   batch_seeds:
     description: 'train all train_seeds of a MADDPG-family method x scenario in one job, one learner of
-      S seeds (bench/seeds.py: 1.05x per core at S = 3 on a 2-core machine, so off by default; it cuts
+      S seeds (perf/seeds.py: 1.05x per core at S = 3 on a 2-core machine, so off by default; it cuts
       the job count)'
     type: boolean
     default: false

@@ -1,4 +1,4 @@
-"""The flop counts behind the speed targets' GFLOP/s (bench/learner.py --flops)."""
+"""The flop counts behind the speed targets' GFLOP/s (perf/learner.py --flops)."""
 
 import torch
 from torch import nn

@@ -252,7 +252,7 @@ def test_target_actor_chunking_does_not_change_the_update():
 def test_convolutions_apart_compute_the_grouped_function_and_gradients(channels_last, monkeypatch):
     """conv_apart runs each group's convolutions as their own calls on that group's slice of
     the same parameters: outputs and every gradient match the one grouped call (equal to
-    rounding; on the AMD EPYC bit for bit, which python -m bench.variants reports).
+    rounding; on the AMD EPYC bit for bit, which python -m perf.variants reports).
     Passes of fewer than APART_MIN_SAMPLES samples a group (acting) take the grouped call."""
     from algorithms.layers import APART_MIN_SAMPLES, BatchedPaperCNN
 

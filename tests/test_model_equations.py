@@ -339,7 +339,7 @@ def test_the_step_recomputes_what_the_cells_and_the_graph_decide_when_they_chang
 
 
 def test_the_drift_and_step_profile_scripts_measure_what_they_say():
-    from bench.profile_env import instrumented_step
+    from perf.profile_env import instrumented_step
     from tools.target_drift import drift
 
     edges, rounding = drift("edges", 200, 50), drift("rounding", 200, 50)

@@ -238,11 +238,11 @@ def test_tensorboard_logs_every_curve_column_of_both_learner_kinds(tmp_path):
 
 
 def test_the_device_benchmark_steps_every_batched_seed(tmp_path):
-    """bench/device.py (issue 22's device mode) on the CPU: each timed step of a learner
+    """perf/device.py (issue 22's device mode) on the CPU: each timed step of a learner
     of S seeds stores one transition in every seed's replay and updates them all."""
     import numpy as np
 
-    from bench.device import filled_learner, full_stepper, timed_ms
+    from perf.device import filled_learner, full_stepper, timed_ms
 
     cfg = _cfg(batch_size=8)
     learner, envs, obs = filled_learner(cfg, n_agents=3, n_seeds=2)
@@ -255,11 +255,11 @@ def test_the_device_benchmark_steps_every_batched_seed(tmp_path):
 
 
 def test_the_update_profile_lists_the_operators_of_most_self_time_first():
-    """bench/profile_update.py --ops: which kernels an update spends its time in, the
+    """perf/profile_update.py --ops: which kernels an update spends its time in, the
     heaviest first, each as a share of everything profiled."""
     from torch.profiler import ProfilerActivity, profile, record_function
 
-    from bench.profile_update import top_operators
+    from perf.profile_update import top_operators
 
     a, b = torch.randn(256, 256), torch.randn(8, 8)
     with profile(activities=[ProfilerActivity.CPU]) as prof:
@@ -277,10 +277,10 @@ def test_the_update_profile_lists_the_operators_of_most_self_time_first():
 
 
 def test_the_variants_benchmark_times_configurations_and_says_which_keep_the_numbers():
-    """bench/variants.py: the same configuration twice (the default, and the default's
+    """perf/variants.py: the same configuration twice (the default, and the default's
     conv_apart spelled out) gives the same parameters, with batched seeds too; a change of the
     numbers (a different learning rate, here) is reported as one."""
-    from bench.variants import compare, parse_variant
+    from perf.variants import compare, parse_variant
 
     torch.set_num_threads(1)
     assert parse_variant("default") == {} and parse_variant("conv_apart=false,batch_size=64") == {
@@ -299,7 +299,7 @@ def test_the_variants_benchmark_counts_each_configurations_arithmetic_after_comp
     """--flops: every variant's GFLOP per update, counted after the parameters were compared
     (so counting moves neither the comparison nor the timing); the folded pose does less
     arithmetic than the planes it computes."""
-    from bench.variants import compare
+    from perf.variants import compare
 
     torch.set_num_threads(1)
     r = compare(agents=2, batch=32, rounds=1, method="per_cmaddpg",

@@ -6,7 +6,7 @@ forward, the actor loss's critic pass, actor backward, actor optimiser, soft upd
 priorities); this script fills a replay, profiles ``--updates`` updates and prints each
 phase's milliseconds per update and share. Usage::
 
-    python -m bench.profile_update [--agents 6] [--batch 256] [--updates 20] [--threads 1]
+    python -m perf.profile_update [--agents 6] [--batch 256] [--updates 20] [--threads 1]
                                      [--method per_cmaddpg] [--learner KEY=VALUE ...] [--env KEY=VALUE ...]
                                      [--bf16-rounds 3] [--ops 15]
 
@@ -50,7 +50,7 @@ def main() -> None:
     parser.add_argument("--bf16-rounds", type=int, default=0, help="also time bf16 autocast against float32")
     parser.add_argument("--ops", type=int, default=0, help="also print the N operators of most self CPU time")
     args = parser.parse_args()
-    from bench.learner import _fill  # the benchmark's own replay filler
+    from perf.learner import _fill  # the benchmark's own replay filler
 
     torch.set_num_threads(args.threads)
     env = AUVSearchEnv(EnvConfig.from_mapping({"n_agents": args.agents, "max_cycles": 10_000,

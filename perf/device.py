@@ -2,7 +2,7 @@
 
 Usage::
 
-    python -m bench.device --device cuda [--seeds 1 5 10] [--agents 6] [--method per_cmaddpg]
+    python -m perf.device --device cuda [--seeds 1 5 10] [--agents 6] [--method per_cmaddpg]
                                    [--updates 20] [--threads 1] [--learner KEY=VALUE ...] [--record JSON]
 
 For each ``S``: one learner of seeds ``0 .. S-1`` (:class:`algorithms.maddpg.MADDPG`, batch 256
@@ -142,7 +142,7 @@ def main() -> None:
         from runner.files import write_json
         from runner.provenance import git_commit, numerics
 
-        write_json(args.record, {"script": "bench/device.py", "method": args.method, "agents": args.agents,
+        write_json(args.record, {"script": "perf/device.py", "method": args.method, "agents": args.agents,
                                  "device": args.device, "device_name": name, "threads": args.threads,
                                  "batch_size": cfg.batch_size, "overrides": overrides, "rows": rows,
                                  "machine": numerics(), "git_commit": git_commit(),

@@ -2,7 +2,7 @@
 
 Usage::
 
-    python -m bench.seeds [--method per_cmaddpg] [--seeds 1 3 5] [--threads 1 2]
+    python -m perf.seeds [--method per_cmaddpg] [--seeds 1 3 5] [--threads 1 2]
                                   [--episodes 1] [--config config/config.yaml]
 
 Runs, side by side on the same machine, (a) one process training ``S`` seeds in one

@@ -1,7 +1,7 @@
-"""The committed quiet learner records (``bench/records/*.json``, one per CPU kind) as the
-tables docs/performance.md shows: ``python -m bench.records``.
+"""The committed quiet learner records (``perf/records/*.json``, one per CPU kind) as the
+tables docs/performance.md shows: ``python -m perf.records``.
 
-Each record is what ``python -m bench.learner --agents 3 6 9 --rounds 3 --steps 5 --threads 1
+Each record is what ``python -m perf.learner --agents 3 6 9 --rounds 3 --steps 5 --threads 1
 --flops --record FILE`` wrote with nothing else running (its ``conditions``): milliseconds per
 full training step of PER-CMADDPG (env step, acting, storing, one update of every agent) at
 batch 256, one thread.
@@ -33,7 +33,7 @@ def table(record: dict) -> str:
 
 def main() -> None:
     for path in sorted(RECORDS.glob("*.json")):
-        print(table(json.loads(path.read_text())) + f"\n\n(`bench/records/{path.name}`)\n")
+        print(table(json.loads(path.read_text())) + f"\n\n(`perf/records/{path.name}`)\n")
 
 
 if __name__ == "__main__":

@@ -16,7 +16,7 @@ each pair side by side, median of interleaved blocks:
 
 Usage::
 
-    python -m bench.kernels [--threads 2] [--agents 6] [--rounds 7]
+    python -m perf.kernels [--threads 2] [--agents 6] [--rounds 7]
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ import torch
 from algorithms import layers
 from algorithms.allocator import keep_freed_memory
 from algorithms.replay import ReplayBuffer
-from bench.learner import interleaved_ms
+from perf.learner import interleaved_ms
 
 
 def _line(what: str, ms: dict[str, float]) -> str:

@@ -1,8 +1,8 @@
 """Microseconds per statement of the env step, timed inside the running step.
 
-Usage: ``python -m bench.profile_env [--agents 6] [--steps 10000] [--top 20]``. Each
+Usage: ``python -m perf.profile_env [--agents 6] [--steps 10000] [--top 20]``. Each
 top-level statement of ``AUVSearchEnv.step`` gets a clock read after it (the function's own
-source, rewritten with ``ast``), and random-action steps run as in ``bench/env.py``.
+source, rewritten with ``ast``), and random-action steps run as in ``perf/env.py``.
 Timed in the running step, each numpy call costs about twice what it costs alone in a loop
 (colder caches and branch predictors), which is why this times it in place. The clock reads
 add about 0.1 us a statement; the total beside the sum says how much.

@@ -3,7 +3,7 @@
 A full step is: env step, action selection, storing the transition, and one update of
 every agent (critic, actor, soft targets, priorities). Usage::
 
-    python -m bench.learner [--steps 10] [--rounds 5] [--threads 2] [--agents 3 6 9]
+    python -m perf.learner [--steps 10] [--rounds 5] [--threads 2] [--agents 3 6 9]
                                     [--learner KEY=VALUE ...]
 
 Prints, per fleet size: the batched learner with per-agent minibatches (the paper's
@@ -147,13 +147,13 @@ def main() -> None:
     parser.add_argument("--learner", nargs="*", metavar="KEY=VALUE",
                         help="LearnerConfig overrides, e.g. forward_chunk=100000000 or keep_freed_memory=false")
     parser.add_argument("--record", metavar="JSON", help="also write the figures, with the machine and date, to this "
-                        "file (the reports project the paper's cost from bench/records/bench_learner*.json, "
+                        "file (the reports project the paper's cost from perf/records/bench_learner*.json, "
                         "the one of their machine's CPU)")
     parser.add_argument("--conditions", default=None, help="what else ran on the machine, kept in the record "
                         "and quoted by the reports (e.g. 'beside one single-thread training job')")
     parser.add_argument("--flops", action="store_true", help="also the update's GFLOP/s against the sgemm peak")
     args = parser.parse_args()
-    record = {"script": "bench/learner.py", "method": args.method, "threads": args.threads,
+    record = {"script": "perf/learner.py", "method": args.method, "threads": args.threads,
               "steps": args.steps, "rounds": args.rounds, "overrides": None, "agents": {}}
     overrides = parse_pairs(args.learner, "learner")
     peak = sgemm_peak_gflops(args.threads) if args.flops else None  # sets the thread count too

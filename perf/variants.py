@@ -8,7 +8,7 @@ filled from the same env episode, so each draws the same minibatches; after the 
 updates every parameter is compared with the first variant's, which says whether a change
 that should keep the function also keeps the rounding on this CPU. Usage::
 
-    python -m bench.variants [--agents 3 6 9] [--batch 256] [--rounds 5] [--method per_cmaddpg]
+    python -m perf.variants [--agents 3 6 9] [--batch 256] [--rounds 5] [--method per_cmaddpg]
         [--seeds 1] [--variant KEY=VALUE[,KEY=VALUE ...] ...] [--flops]
 
 Each ``--variant`` is one configuration (comma-separated LearnerConfig overrides; ``default``
@@ -57,7 +57,7 @@ def compare(agents: int, batch: int, rounds: int, method: str, variants: list[st
     """Median ms per update of each variant, whether its parameters equal the first's after
     the same updates, and with ``flops`` the GFLOP of one more update (counted after the
     comparison, so it moves neither)."""
-    from bench.learner import _fill  # the benchmark's own replay filler
+    from perf.learner import _fill  # the benchmark's own replay filler
 
     learners = {}
     for text in variants:

@@ -1,6 +1,6 @@
 """Env steps per second with random actions, beside PettingZoo's MPE2 simple_spread_v3.
 
-Usage: ``python -m bench.env [--steps 20000] [--rounds 3]``. Runs on one thread (set
+Usage: ``python -m perf.env [--steps 20000] [--rounds 3]``. Runs on one thread (set
 before numpy loads). Each round times every configuration once, the reference last, so that
 the slow drifts of a shared machine fall on all of them alike; each figure is the best of its
 rounds. Prints one line per configuration, then the ratio to the reference.

@@ -2,7 +2,7 @@
 against autograd's backward of the same layer, interleaved in one process.
 
 Both paths compute the same gradients bit for bit (tests/test_learner.py); this times what
-skipping saves. Usage: ``python -m bench.critic_backward [--agents 6] [--batch 256]
+skipping saves. Usage: ``python -m perf.critic_backward [--agents 6] [--batch 256]
 [--rounds 6]`` (one thread; median ms per update over rounds of 3 updates each).
 """
 
