@@ -122,6 +122,7 @@ class AUVSearchEnv(ParallelEnv):
         self._turn_tolerance = cfg.max_turn * (1 + _ACTION_TOLERANCE)
         self._at_limit = AT_LIMIT * cfg.max_turn
         self._live: frozenset[str] = frozenset()
+        self._moved_cell = False  # whether an AUV changed cell this step (_sense; _update_beliefs reads it)
         self._pose_scale = np.array([cfg.area_width, cfg.area_height])
         # One float32 table per AUV, so an observation is one gather from it: the four maps,
         # each with a padding slot, then one slot per pose channel.
@@ -185,14 +186,25 @@ class AUVSearchEnv(ParallelEnv):
         return {a: obs[i] for i, a in enumerate(self.agents)}, {a: info for a in self.agents}
 
     def step(self, actions: dict[str, Any]):
+        """One step of the paper's model, in its order: each part a method named by its equations."""
         if not self.agents:
             raise RuntimeError("step() called on a finished episode; call reset() first")
         dpsi = self._parse_actions(actions)
-        cfg, grid = self.cfg, self.grid
         self.t += 1
-        t = self.t
+        out_of_bounds = self._move_auvs(dpsi)  # Eq. 7
+        self._move_targets()
+        footprint, target_cells, returns = self._sense()  # Eqs. 3-6
+        u_prev, dist = self._update_beliefs(footprint, returns)  # Eqs. 10-21
+        reward, too_close = self._rewards(u_prev, dist, out_of_bounds)  # Eqs. 32-37
+        self._metrics.record(  # Eqs. 22-24 and the ground truth
+            self.t, self._e, self._q, target_cells, footprint,
+            int(np.count_nonzero(too_close)) // 2, int(np.count_nonzero(out_of_bounds)), self._hit,
+        )
+        return self._step_outputs(reward)
 
-        # Eq. 7: turn, then move at constant speed; the area is a hard boundary (r5).
+    def _move_auvs(self, dpsi: np.ndarray) -> np.ndarray:
+        """Eq. 7: turn, then move at constant speed; the area is a hard boundary (r5). Returns
+        which AUVs the boundary stopped."""
         self._heading = wrap_angle(self._heading + dpsi)
         moved = self._pos + self._step_len * np.exp(1j * self._heading).view(np.float64).reshape(-1, 2)
         prev, self._pos = self._pos, np.minimum(np.maximum(moved, 0.0), self._bounds)
@@ -201,30 +213,44 @@ class AUVSearchEnv(ParallelEnv):
             np.hypot(*(self._pos - prev).T) if np.logical_or.reduce(out_of_bounds) else self._full_step,
             np.abs(dpsi) >= self._at_limit,
         )
+        return out_of_bounds
 
+    def _move_targets(self) -> None:
+        """The targets' motion (section 4.1): their policy's heading, reflected at the edges."""
+        cfg = self.cfg
         new_heading = self._target_policy(self._rng, self._target_pos, self._target_heading, self._pos)
         self._target_pos, self._target_heading = move_targets(
             self._target_pos, new_heading, cfg.target_speed, cfg.dt, self._bounds, cfg.target_reflection
         )
 
-        # Sensing (Eqs. 3-6) and the belief update (Eqs. 10-15). An AUV crosses a 100 m cell
-        # every 50 steps or so: what its cell decides is looked up again only when one moved.
+    def _sense(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Eqs. 3-6: each AUV's detection area and its sonar returns there. An AUV crosses a
+        100 m cell every 50 steps or so: what its cell decides is looked up again only when one
+        moved. Returns the footprints, the targets' cells and the returns."""
+        cfg, grid = self.cfg, self.grid
         cells = grid.cell_of(self._pos)
-        moved_cell = cells.tobytes() != self._cells_key
-        if moved_cell:
+        self._moved_cell = cells.tobytes() != self._cells_key
+        if self._moved_cell:
             self._set_cells(cells)
         target_cells = grid.cell_of(self._target_pos)
         footprint = self._cell_footprint
-        auv = as_complex(self._pos)
         p_target = self._constant_p_detect
         if p_target is None:  # Eq. 6's exponential sonar: P_D falls with each AUV's distance to each target
-            p_target = sensing.target_probability(np.abs(auv[:, None] - as_complex(self._target_pos)[None, :]),
-                                                  cfg.sonar_radius, cfg.p_detect, cfg.sensor_model)
+            p_target = sensing.target_probability(
+                np.abs(as_complex(self._pos)[:, None] - as_complex(self._target_pos)[None, :]),
+                cfg.sonar_radius, cfg.p_detect, cfg.sensor_model)
         p_one = sensing.cell_probability(p_target, target_cells, grid.n_cells, cfg.p_false)
-        returns = sensing.sonar_returns(self._rng, p_one, footprint)
+        return footprint, target_cells, sensing.sonar_returns(self._rng, p_one, footprint)
+
+    def _update_beliefs(self, footprint: np.ndarray, returns: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Eqs. 10-21: the log-odds update (10-12), neighbour fusion (13), uncertainty (14), the
+        search map (15-17) and the position map (18-21). Returns the uncertainty before the
+        step and the AUVs' distances, which the rewards read."""
+        cfg = self.cfg
         h = belief.local_update(
             self._q, footprint, self._footprint, returns, cfg.eta, self._delta_hit, self._delta_miss
         )
+        auv = as_complex(self._pos)
         dist = np.abs(auv[:, None] - auv[None, :])
         adjacency = belief.neighbours(dist, cfg.comm_radius)
         graph = self._graph
@@ -233,15 +259,20 @@ class AUVSearchEnv(ParallelEnv):
             self._graph = graph = belief.CommGraph(adjacency, cfg.neighbour_weight)
         self._q = belief.fuse(h, graph, cfg.q_clip)
         u_prev, self._u = self._u, belief.uncertainty(self._q)
-        self._e = belief.update_search_map(self._e, footprint, t, graph.adjacency, graph.reach)
-        if new_graph or moved_cell:
+        self._e = belief.update_search_map(self._e, footprint, self.t, graph.adjacency, graph.reach)
+        if new_graph or self._moved_cell:
             self._set_position_map()
         self._footprint = footprint
+        return u_prev, dist
 
-        # Rewards (Eqs. 32-37), one column per term.
+    def _rewards(self, u_prev: np.ndarray, dist: np.ndarray, out_of_bounds: np.ndarray) -> tuple[list, np.ndarray]:
+        """Eqs. 32-37, one column per term of ``last_reward_terms``: uncertainty reduced (r1),
+        search-map growth (r2), cells newly at xi (r3), too close to another AUV (r4), stopped
+        by the boundary (r5); the weighted sum per AUV. Returns it and who was too close."""
+        cfg, t = self.cfg, self.t
         terms = self.last_reward_terms
         np.add.reduce(u_prev - self._u, axis=1, out=terms[:, 0])
-        beta = np.add.reduce(self._e, axis=1) * (1.0 / (t * grid.n_cells))
+        beta = np.add.reduce(self._e, axis=1) * (1.0 / (t * self.grid.n_cells))
         np.subtract(beta, self._beta, out=terms[:, 1])
         self._beta = beta
         was_hit, self._hit = self._hit, self._q <= cfg.q_threshold
@@ -250,14 +281,12 @@ class AUVSearchEnv(ParallelEnv):
         too_close = belief.neighbours(dist, cfg.safe_distance)
         np.subtract(0.0, np.logical_or.reduce(too_close, axis=1), out=terms[:, 3])  # -1 where too close, else 0
         np.subtract(0.0, out_of_bounds, out=terms[:, 4])
-        reward = (terms @ self._weights).tolist()
+        return (terms @ self._weights).tolist(), too_close
 
-        self._metrics.record(
-            t, self._e, self._q, target_cells, footprint,
-            int(np.count_nonzero(too_close)) // 2, int(np.count_nonzero(out_of_bounds)), self._hit,
-        )
+    def _step_outputs(self, reward: list):
+        """The PettingZoo step's five dicts (section 4.3's observations); the episode truncates at max_cycles."""
         obs = self._observe()
-        done = t >= self.max_cycles
+        done = self.t >= self.max_cycles
         agents = self.agents
         info = {"metrics": self._metrics.current()}
         observations = dict(zip(agents, obs))
