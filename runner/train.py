@@ -197,62 +197,97 @@ def train_learners(
     ``policy_best_ep<K>.pt``): files only, learning is unchanged."""
     if len(seeds) != len(out_dirs) or len(set(seeds)) != len(seeds):
         raise ValueError(f"seeds: {len(seeds)} distinct seeds need as many output folders, got {seeds}, {out_dirs}")
-    session_start = time.time()  # this session's share of the run (see ``segments`` below)
-    out_dirs = [Path(d) for d in out_dirs]
-    checkpoint_path = Path(checkpoint_path) if checkpoint_path else out_dirs[0] / "checkpoint.pt"
-    torch.set_num_threads(learner_cfg.threads)
-    envs = [AUVSearchEnv(env_cfg) for _ in seeds]
-    spec = agent_spec(envs[0])
-    speed = speed or SpeedConfig()
-    learner = MADDPG(learner_cfg, spec, seeds, speed)
-    curves: list[list[dict[str, Any]]] = [[] for _ in seeds]
-    start_episode = 0
-    earlier_segments: list[list[float]] = []  # [start, end] (epoch seconds) of the sessions before this one
-    earlier_machines: list[dict[str, Any]] = []  # the numerics (CPU kind) of each session before this one
-    earlier_commits: list[str] = []  # the code's commit of each session before this one
+    run = _Training(method, env_cfg, learner_cfg, seeds, [Path(d) for d in out_dirs], checkpoint_path,
+                    speed or SpeedConfig())
+    run.resume()
+    cfg = learner_cfg
+    end = cfg.episodes if stop_after is None else min(cfg.episodes, run.start_episode + stop_after)
+    progress = Progress(cfg.episodes, run.start_episode, run.label)
+    writers = _tensorboard_writers(tensorboard, method, seeds)
+    for ep in range(run.start_episode, end):
+        run.episode(ep, writers)
+        progress.update(ep, run.curves[0][-1])
+        if ep + 1 in snapshots:
+            run.snapshot(ep + 1)
+        if (ep + 1) % checkpoint_every == 0 or ep + 1 == cfg.episodes:
+            run.checkpoint(ep + 1)
+    progress.close()
+    for w in writers:
+        w.close()
+    frames = [pd.DataFrame(c) for c in run.curves]
+    if len(run.curves[0]) == cfg.episodes:
+        run.write_outputs(frames)
+    return frames
 
-    def machines() -> list[dict[str, Any]]:
+
+class _Training:
+    """One run of :func:`train_learners`: its learner, envs, curves, best policies and the history
+    of its sessions, and the named steps of Algorithm 1's loop around them."""
+
+    def __init__(self, method: str, env_cfg: EnvConfig, learner_cfg: LearnerConfig, seeds: list[int],
+                 out_dirs: list[Path], checkpoint_path: str | Path | None, speed: SpeedConfig):
+        self.session_start = time.time()  # this session's share of the run (see ``sessions``)
+        self.method, self.env_cfg, self.cfg, self.seeds, self.out_dirs, self.speed = (
+            method, env_cfg, learner_cfg, seeds, out_dirs, speed)
+        self.checkpoint_path = Path(checkpoint_path) if checkpoint_path else out_dirs[0] / "checkpoint.pt"
+        torch.set_num_threads(learner_cfg.threads)
+        self.envs = [AUVSearchEnv(env_cfg) for _ in seeds]
+        self.spec = agent_spec(self.envs[0])
+        self.learner = MADDPG(learner_cfg, self.spec, seeds, speed)
+        self.curves: list[list[dict[str, Any]]] = [[] for _ in seeds]
+        self.start_episode = 0
+        self.earlier_segments: list[list[float]] = []  # [start, end] (epoch seconds) of the sessions before this one
+        self.earlier_machines: list[dict[str, Any]] = []  # the numerics (CPU kind) of each session before this one
+        self.earlier_commits: list[str] = []  # the code's commit of each session before this one
+        self.identity_seed = seeds[0] if len(seeds) == 1 else list(seeds)
+        self.label = f"{method} seed {seeds[0]}" if len(seeds) == 1 else f"{method} seeds {','.join(map(str, seeds))}"
+        self.names = self.envs[0].possible_agents
+        self.policies = [LearnedPolicy.from_learner(self.learner, method, k) for k in range(len(seeds))]
+        self.best = [{"episode": -1, "score": None, "actor": None} for _ in seeds]
+
+    def config(self) -> dict[str, Any]:
+        return {"method": self.method, "env": fieldspec.to_dict(self.env_cfg),
+                "learner": fieldspec.to_dict(self.cfg), "speed": fieldspec.to_dict(self.speed)}
+
+    def machines(self) -> list[dict[str, Any]]:
         """Each session's CPU kind, this one last: a run resumed on another kind is no longer
         bit-reproducible, and its provenance says so (``resumed_on_other_cpu``)."""
-        return [*earlier_machines, numerics()]
+        return [*self.earlier_machines, numerics()]
 
-    def commits() -> list[str]:
+    def commits(self) -> list[str]:
         """Each session's commit, this one last: a run resumed at another commit says so too."""
-        return [*earlier_commits, git_commit()]
+        return [*self.earlier_commits, git_commit()]
 
-    def sessions() -> list[list[float]]:
+    def sessions(self) -> list[list[float]]:
         """When the run's sessions ran, this one up to now (analysis.walltime reads it): a run
         resumed from its checkpoint took several."""
-        return [*earlier_segments, [session_start, time.time()]]
+        return [*self.earlier_segments, [self.session_start, time.time()]]
 
-    identity_seed = seeds[0] if len(seeds) == 1 else list(seeds)
-    label = f"{method} seed {seeds[0]}" if len(seeds) == 1 else f"{method} seeds {','.join(map(str, seeds))}"
-    if checkpoint_path.exists():
-        ckpt = load_checkpoint(checkpoint_path)
+    def resume(self) -> None:
+        """Continue from the checkpoint where one of this run is; refuse another run's."""
+        if not self.checkpoint_path.exists():
+            return
+        ckpt = load_checkpoint(self.checkpoint_path)
         if "learner_state" not in ckpt:
-            raise ValueError(f"checkpoint {checkpoint_path} is a policy file (what evaluation reads), not a training "
-                             "checkpoint; give a checkpoint.pt, or none to start afresh")
-        if ckpt["method"] != method or ckpt["seed"] != identity_seed \
-                or ckpt["learner"] != fieldspec.to_dict(learner_cfg) or ckpt["env"] != fieldspec.to_dict(env_cfg) \
-                or ckpt["speed"] != fieldspec.to_dict(speed):
-            raise ValueError(f"checkpoint {checkpoint_path} belongs to a different run; remove it to start afresh")
-        learner.load_state_dict(ckpt["learner_state"])
-        curves, start_episode = ckpt["curves"], ckpt["episode"]
-        earlier_segments = ckpt.get("segments", [])
-        earlier_machines = ckpt.get("machines", [])
-        earlier_commits = ckpt.get("commits", ["unrecorded"] * len(earlier_machines))
-        print(resumed_line(label, start_episode, machines(), commits()), flush=True)
+            raise ValueError(f"checkpoint {self.checkpoint_path} is a policy file (what evaluation reads), not a "
+                             "training checkpoint; give a checkpoint.pt, or none to start afresh")
+        mine = self.config()
+        if ckpt["method"] != self.method or ckpt["seed"] != self.identity_seed or ckpt["learner"] != mine["learner"] \
+                or ckpt["env"] != mine["env"] or ckpt["speed"] != mine["speed"]:
+            raise ValueError(f"checkpoint {self.checkpoint_path} belongs to a different run; remove it to start afresh")
+        self.learner.load_state_dict(ckpt["learner_state"])
+        self.curves, self.start_episode = ckpt["curves"], ckpt["episode"]
+        self.earlier_segments = ckpt.get("segments", [])
+        self.earlier_machines = ckpt.get("machines", [])
+        self.earlier_commits = ckpt.get("commits", ["unrecorded"] * len(self.earlier_machines))
+        if "best" in ckpt:
+            self.best = ckpt["best"]
+        print(resumed_line(self.label, self.start_episode, self.machines(), self.commits()), flush=True)
 
-    cfg = learner_cfg
-    steps = env_cfg.max_cycles
-    progress = Progress(cfg.episodes, start_episode, label)
-    names = envs[0].possible_agents
-    end = cfg.episodes if stop_after is None else min(cfg.episodes, start_episode + stop_after)
-    policies = [LearnedPolicy.from_learner(learner, method, k) for k in range(len(seeds))]
-    best = ckpt["best"] if checkpoint_path.exists() and "best" in ckpt else [
-        {"episode": -1, "score": None, "actor": None} for _ in seeds]
-    writers = _tensorboard_writers(tensorboard, method, seeds)
-    for ep in range(start_episode, end):
+    def episode(self, ep: int, writers: list) -> None:
+        """Algorithm 1's episode for every seed at once: act, store, learn; then one curve row per
+        seed, with the periodic evaluation where it is due."""
+        cfg, learner, steps = self.cfg, self.learner, self.env_cfg.max_cycles
 
         def learn(t: int) -> list[dict[str, float]] | None:
             return learn_step(learner, cfg, ep, t, steps)
@@ -260,81 +295,88 @@ def train_learners(
         warm = ep < cfg.warmup_episodes
         started = time.perf_counter()
         starts = [buf.cursor for buf in learner.buffers]  # where this episode's first frame goes
-        returns, losses = play_episodes(envs, learner, [episode_seed(s, ep) for s in seeds], warm, lambda a: a, learn)
+        returns, losses = play_episodes(self.envs, learner, [episode_seed(s, ep) for s in self.seeds], warm,
+                                        lambda a: a, learn)
         evaluate = due_for_evaluation(ep, cfg.eval_interval, cfg.episodes, cfg.warmup_episodes)
-        for k, (seed, env) in enumerate(zip(seeds, envs)):
-            final = env.metrics()
-            row = {"method": method, "seed": seed, "episode": ep, "warmup": warm,
-                   "team_return": float(returns[k].sum()),
-                   **{f"return_{n}": float(returns[k, i]) for i, n in enumerate(names)},
-                   **{d: (float(np.mean([l[d] for l in losses[k]])) if losses[k] else np.nan) for d in DIAGNOSTICS},
-                   **{m: (np.nan if final[m] is None else final[m]) for m in METRIC_NAMES}}
-            row["noise_std"] = learner.noise_std()
-            row.update(dict.fromkeys(VALUE_COLUMNS, np.nan) if warm else
-                       value_diagnostics(learner, k, starts[k], envs[k].t))
+        for k, seed in enumerate(self.seeds):
+            row = self._row(k, ep, warm, returns[k], losses[k], starts[k])
             if evaluate:
-                row.update(periodic_evaluation(policies[k].refreshed(), env_cfg, cfg.eval_episodes))
-                score = row[f"eval_{SELECTION_METRIC}"]
-                if best[k]["score"] is None or score > best[k]["score"]:  # the earliest evaluation wins a tie
-                    actor = {n: t.detach().cpu().clone() for n, t in learner.policy_state_dict(k)["actor"].items()}
-                    best[k] = {"episode": ep, "score": score, "actor": actor}
-            row["wall_s"] = (time.perf_counter() - started) / len(seeds)  # each seed's share of the step
-            curves[k].append(row)
+                self._evaluate(k, ep, row)
+            row["wall_s"] = (time.perf_counter() - started) / len(self.seeds)  # each seed's share of the step
+            self.curves[k].append(row)
             if writers:  # the suite's one dialect (runner.tensorboard), against environment steps
                 from runner.tensorboard import log_episode
 
-                log_episode(writers[k], row, (ep + 1) * steps, len(names))
-            warn_if_saturated(row, method, seed)
-        progress.update(ep, curves[0][-1])
-        if ep + 1 in snapshots:
-            for k, (seed, out_dir) in enumerate(zip(seeds, out_dirs)):
-                write_snapshot(out_dir, ep + 1, {"kind": "maddpg", "method": method, "env": fieldspec.to_dict(env_cfg),
-                                                 "learner": fieldspec.to_dict(learner_cfg),
-                                                 "speed": fieldspec.to_dict(speed), "seed": seed,
-                                                 "spec": spec.__dict__},
-                               learner.policy_state_dict(k)["actor"], best[k], cfg.eval_episodes)
-        if (ep + 1) % checkpoint_every == 0 or ep + 1 == cfg.episodes:
-            save_checkpoint(checkpoint_path, {
-                "method": method, "seed": identity_seed, "episode": ep + 1, "curves": curves,
-                "learner": fieldspec.to_dict(learner_cfg), "env": fieldspec.to_dict(env_cfg),
-                "speed": fieldspec.to_dict(speed),
-                "learner_state": learner.state_dict(), "best": best,
-                "segments": sessions(), "machines": machines(), "commits": commits(),
-            })
-            interrupt.note_kept(checkpoint_path, ep + 1)
-    progress.close()
-    for w in writers:
-        w.close()
-    frames = [pd.DataFrame(c) for c in curves]
-    if len(curves[0]) == cfg.episodes:
-        if learner.updates == 0:
+                log_episode(writers[k], row, (ep + 1) * steps, len(self.names))
+            warn_if_saturated(row, self.method, seed)
+
+    def _row(self, k: int, ep: int, warm: bool, returns: np.ndarray, losses: list, start: int) -> dict[str, Any]:
+        """Seed ``k``'s curve row of episode ``ep``: returns, the update's diagnostics, final metrics, Q's bias."""
+        final = self.envs[k].metrics()
+        row = {"method": self.method, "seed": self.seeds[k], "episode": ep, "warmup": warm,
+               "team_return": float(returns.sum()),
+               **{f"return_{n}": float(returns[i]) for i, n in enumerate(self.names)},
+               **{d: (float(np.mean([l[d] for l in losses])) if losses else np.nan) for d in DIAGNOSTICS},
+               **{m: (np.nan if final[m] is None else final[m]) for m in METRIC_NAMES}}
+        row["noise_std"] = self.learner.noise_std()
+        row.update(dict.fromkeys(VALUE_COLUMNS, np.nan) if warm else
+                   value_diagnostics(self.learner, k, start, self.envs[k].t))
+        return row
+
+    def _evaluate(self, k: int, ep: int, row: dict[str, Any]) -> None:
+        """The periodic evaluation on the validation seeds; keeps the best actor so far (the earliest wins a tie)."""
+        row.update(periodic_evaluation(self.policies[k].refreshed(), self.env_cfg, self.cfg.eval_episodes))
+        score = row[f"eval_{SELECTION_METRIC}"]
+        if self.best[k]["score"] is None or score > self.best[k]["score"]:
+            actor = {n: t.detach().cpu().clone() for n, t in self.learner.policy_state_dict(k)["actor"].items()}
+            self.best[k] = {"episode": ep, "score": score, "actor": actor}
+
+    def snapshot(self, episodes_done: int) -> None:
+        """The deployed and the best-so-far policy of every seed after ``episodes_done`` episodes."""
+        for k, (seed, out_dir) in enumerate(zip(self.seeds, self.out_dirs)):
+            write_snapshot(out_dir, episodes_done, {"kind": "maddpg", **self.config(), "seed": seed,
+                                                    "spec": self.spec.__dict__},
+                           self.learner.policy_state_dict(k)["actor"], self.best[k], self.cfg.eval_episodes)
+
+    def checkpoint(self, episodes_done: int) -> None:
+        config = self.config()
+        save_checkpoint(self.checkpoint_path, {
+            "method": self.method, "seed": self.identity_seed, "episode": episodes_done, "curves": self.curves,
+            "learner": config["learner"], "env": config["env"], "speed": config["speed"],
+            "learner_state": self.learner.state_dict(), "best": self.best,
+            "segments": self.sessions(), "machines": self.machines(), "commits": self.commits(),
+        })
+        interrupt.note_kept(self.checkpoint_path, episodes_done)
+
+    def write_outputs(self, frames: list[pd.DataFrame]) -> None:
+        """Every seed's policy (and best policy), curve and provenance, once training is complete."""
+        cfg = self.cfg
+        if self.learner.updates == 0:
             raise ValueError(
-                f"{label}: the run made no update (episodes {cfg.episodes}, warmup_episodes "
+                f"{self.label}: the run made no update (episodes {cfg.episodes}, warmup_episodes "
                 f"{cfg.warmup_episodes}, batch_size {cfg.batch_size}, update_every {cfg.update_every}); "
                 "no policy is written for an untrained actor"
             )
-        config = {"method": method, "env": fieldspec.to_dict(env_cfg), "learner": fieldspec.to_dict(learner_cfg),
-                  "speed": fieldspec.to_dict(speed)}
+        config = self.config()
 
         def policy_file(path: Path, seed: int, actor: dict, episode: int, **extra) -> None:
-            save_checkpoint(path, {"kind": "maddpg", **config, "seed": seed, "spec": spec.__dict__,
+            save_checkpoint(path, {"kind": "maddpg", **config, "seed": seed, "spec": self.spec.__dict__,
                                    "policy": {"actor": actor}, "episode": episode, **extra})
 
-        segments = sessions()  # one record for every seed of the run
-        for k, (seed, out_dir) in enumerate(zip(seeds, out_dirs)):
-            policy_file(out_dir / "policy.pt", seed, learner.policy_state_dict(k)["actor"], cfg.episodes - 1)
-            if best[k]["actor"] is not None:  # the best policy on the validation seeds' periodic evaluation
-                policy_file(out_dir / "policy_best.pt", seed, best[k]["actor"], best[k]["episode"],
-                            selection={"metric": SELECTION_METRIC, "validation_score": best[k]["score"],
+        segments = self.sessions()  # one record for every seed of the run
+        for k, (seed, out_dir) in enumerate(zip(self.seeds, self.out_dirs)):
+            policy_file(out_dir / "policy.pt", seed, self.learner.policy_state_dict(k)["actor"], cfg.episodes - 1)
+            if self.best[k]["actor"] is not None:  # the best policy on the validation seeds' periodic evaluation
+                policy_file(out_dir / "policy_best.pt", seed, self.best[k]["actor"], self.best[k]["episode"],
+                            selection={"metric": SELECTION_METRIC, "validation_score": self.best[k]["score"],
                                        "validation_episodes": cfg.eval_episodes})
             write_table(out_dir / "curve.csv", frames[k])
-            prov = provenance(config, seed, learner_cfg.threads)
+            prov = provenance(config, seed, cfg.threads)
             prov["segments"] = segments
-            mark_sessions(prov, machines(), commits())
-            if len(seeds) > 1:
-                prov["trained_with_seeds"] = list(seeds)  # one learner, one grouped computation
+            mark_sessions(prov, self.machines(), self.commits())
+            if len(self.seeds) > 1:
+                prov["trained_with_seeds"] = list(self.seeds)  # one learner, one grouped computation
             write_json(out_dir / "provenance.json", prov)
-    return frames
 
 
 class LearnedPolicy:
