@@ -48,6 +48,10 @@ def _torch_probes(h: "hashlib._Hash") -> None:
     products, tanh, their gradients and Adam, as the learners run them (one thread)."""
     threads = torch.get_num_threads()
     torch.set_num_threads(1)
+    # the layers' constructors draw their default init from torch's global generator: forked, so that
+    # fingerprinting (first done inside a run, by its provenance) leaves the run's random stream as it was
+    rng = torch.random.fork_rng(devices=[])
+    rng.__enter__()
     try:
         gen = torch.Generator().manual_seed(20261225)
         cnn = torch.nn.Sequential(torch.nn.Conv2d(4, 8, 3, padding=1), torch.nn.ReLU(), torch.nn.MaxPool2d(2),
@@ -68,6 +72,7 @@ def _torch_probes(h: "hashlib._Hash") -> None:
         for p in [*cnn.parameters(), *mlp.parameters()]:
             h.update(p.detach().contiguous().numpy().tobytes())
     finally:
+        rng.__exit__(None, None, None)
         torch.set_num_threads(threads)
 
 

@@ -80,3 +80,20 @@ def test_the_portable_setting_reaches_a_child_before_numpy_loads():
             "print(json.dumps([os.environ['ATEN_CPU_CAPABILITY'], numerics()['setting']]))")
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
     assert json.loads(out.stdout) == ["avx2", "portable"]
+
+
+def test_fingerprinting_leaves_the_runs_random_stream_as_it_was():
+    """A run's provenance fingerprints the CPU kind the first time it is asked, inside the run: the
+    probes' layers once drew their init from torch's global generator, so the first PS-PPO run
+    of a process trained on another stream than every later one."""
+    import hashlib
+
+    import torch
+
+    from runner import cpu_kind
+
+    torch.manual_seed(123)
+    expected = torch.rand(4)
+    torch.manual_seed(123)
+    cpu_kind._torch_probes(hashlib.sha256())
+    assert torch.equal(torch.rand(4), expected)
