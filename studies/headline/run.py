@@ -1,13 +1,13 @@
 """Run the headline study (studies/headline/PROTOCOL.md): every run in the protocol's order, a
 few at a time, each stored with its files' SHA-256 hashes and committed as it finishes.
 
-    python studies/headline/run.py --tree .study-headline --commit     # from the repository root
+    python studies/headline/run.py     # from the repository root, a fresh clone too
 
-``--tree`` is a checkout fixed at the study's commit (``git worktree add .study-headline
-<commit>``): every run is computed there by the pipeline (one ``snakemake`` per run, so the
+``--tree`` is a checkout fixed at the study's commit (``.study-headline``, a git worktree the
+script makes where missing): every run is computed there by the pipeline (one ``snakemake`` per run, so the
 protocol's order holds and a finished run is stored at once), while the store
 (``studies/headline/runs/``) and its commits are this checkout's. PS-PPO's runs are computed in
-``--ppo-tree``, a checkout fixed at PS-PPO's commit (the protocol's third amendment: at the
+``--ppo-tree`` (``.study-headline-ppo``, made so too), a checkout fixed at PS-PPO's commit (the protocol's third amendment: at the
 study's commit a copied env handed PS-PPO blank observations). A run already in the store
 (hashes checked) is skipped, so the same command resumes in a later session, on a fresh clone
 too; a stored file whose hash does not match its manifest is refused. A run killed midway
@@ -30,9 +30,10 @@ from datetime import UTC, datetime, timedelta
 from pathlib import Path
 from statistics import median
 
-from analysis.budget_runs import cpu_kind
-from studies.driver import (commit, deadline, git, provenances, run_workers, running, sealed,
-                           staged)  # the shared study driver's helpers
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # `python studies/headline/run.py` from the root
+from analysis.budget_runs import cpu_kind  # noqa: E402
+from studies.driver import (commit, deadline, git, provenances, run_workers, running, sealed,  # noqa: E402
+                            staged)  # the shared study driver's helpers
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
@@ -247,20 +248,27 @@ def snakemake(tree: Path, run: Run, log: Path) -> int:
 
 
 def fixed_tree(tree: Path, commit: str, flag: str) -> Path:
-    """``tree``, refused unless it is a checkout of ``commit``: a run computed elsewhere is not the protocol's."""
+    """``tree``, a checkout of ``commit`` (made where missing), refused at any other commit: a run
+    computed elsewhere is not the protocol's."""
+    root = HERE.parents[1]
+    if not tree.exists():
+        git(root, "worktree", "add", "--detach", str(tree), commit)
+        print(f"headline study: made the worktree {tree} at {commit}", flush=True)
     head = git(tree, "rev-parse", "HEAD")
     if not head.startswith(commit):
         raise SystemExit(f"{flag} {tree} is at {head[:10]}, not at {commit} (PROTOCOL.md): "
-                         f"git worktree add {tree} {commit}")
+                         f"remove it (git worktree remove {tree}) and run again")
     return tree
 
 
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--tree", type=Path, required=True,
-                    help=f"the checkout fixed at the study's commit ({STUDY_COMMIT})")
-    ap.add_argument("--ppo-tree", type=Path, help=f"the checkout fixed at PS-PPO's commit ({PPO_COMMIT}), "
-                                                  "needed while a PS-PPO run is left")
+    root = HERE.parents[1]
+    ap.add_argument("--tree", type=Path, default=root / ".study-headline",
+                    help=f"the checkout fixed at the study's commit ({STUDY_COMMIT}); made where missing")
+    ap.add_argument("--ppo-tree", type=Path, default=root / ".study-headline-ppo",
+                    help=f"the checkout fixed at PS-PPO's commit ({PPO_COMMIT}), made where missing while a PS-PPO "
+                         "run is left")
     ap.add_argument("--store", type=Path, default=HERE / "runs", help="where finished runs are stored")
     ap.add_argument("--jobs", type=int, default=2, help="runs at a time (one core each)")
     ap.add_argument("--commit", action="store_true", help="commit each stored run in the store's repository")
@@ -274,10 +282,7 @@ def main(argv: list[str] | None = None) -> None:
     store.mkdir(parents=True, exist_ok=True)
     todo = [r for r in protocol_queue() if not held(store, r)]
     trees = {STUDY_COMMIT: fixed_tree(args.tree.resolve(), STUDY_COMMIT, "--tree")}
-    if any(r.commit == PPO_COMMIT for r in todo):
-        if args.ppo_tree is None:
-            raise SystemExit(f"PS-PPO runs are left: give --ppo-tree, a checkout of {PPO_COMMIT} "
-                             f"(git worktree add .study-headline-ppo {PPO_COMMIT}; PROTOCOL.md, amendment 3)")
+    if any(r.commit == PPO_COMMIT for r in todo):  # PROTOCOL.md, amendment 3
         trees[PPO_COMMIT] = fixed_tree(args.ppo_tree.resolve(), PPO_COMMIT, "--ppo-tree")
     kind = this_cpu_kind()
     print(f"headline study: {where_it_is(store, todo, args.jobs, kind)} ("
