@@ -36,7 +36,7 @@ class Job:
 ROOT = Path(__file__).resolve().parents[1]  # the checkout this module belongs to
 
 
-def expected_minutes(cfg, method: str, scenario: str) -> float:
+def expected_minutes(cfg, method: str, scenario: str, methods=None, scenarios=None) -> float:
     """A training run's expected minutes on the machine runner/resources.py measured, one job per
     core: the MADDPG family's and a plug-in's (which trains on the same environment steps) from
     their step and update costs, an SB3 learner's from its episodes."""
@@ -44,8 +44,8 @@ def expected_minutes(cfg, method: str, scenario: str) -> float:
     from runner.methods import PLUGIN_BUDGET_OF
     from runner.resources import expected_ppo_minutes, expected_train_minutes
 
-    entry = cfg.method_registry()[method]
-    env = EnvConfig.from_mapping({**cfg.all_scenarios()[scenario]["env"], **cfg.variant_env(method)})
+    entry = (methods or cfg.method_registry())[method]
+    env = EnvConfig.from_mapping({**(scenarios or cfg.all_scenarios())[scenario]["env"], **cfg.variant_env(method)})
     blocks = {"learner": cfg.learner_keys(method), "ppo": dict(cfg.ppo)}
     if entry.kind == "sb3":
         return expected_ppo_minutes(env, entry.budget_episodes(blocks))
@@ -109,10 +109,11 @@ def pipeline_jobs(cfg, root: Path = Path("."), scale: float = 1.0) -> list[Job]:
 
     res, logs = root / "results" / cfg.name, root / "logs" / cfg.name
     estimate: dict[tuple[str, str], float] = {}
+    methods, scenarios = cfg.method_registry(), cfg.all_scenarios()
 
     def minutes(method: str, scenario: str) -> float:
         if (method, scenario) not in estimate:
-            estimate[(method, scenario)] = expected_minutes(cfg, method, scenario) * scale
+            estimate[(method, scenario)] = expected_minutes(cfg, method, scenario, methods, scenarios) * scale
         return estimate[(method, scenario)]
 
     jobs: list[Job] = []
