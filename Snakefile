@@ -34,3 +34,4 @@ rule all:  # the default target: the first rule of this file (included files nev
     default_target: True
     input:
         f"{REP}/MANIFEST.json",
+        W.best_evaluations(),  # evaluate_best: the best-on-validation policies on the test seeds

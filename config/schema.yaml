@@ -143,21 +143,11 @@ properties:
     type: array
     default: []
   evaluate_best:
-    description: 'MADDPG-family runs also evaluate their best-on-validation policy (policy_best.pt, chosen
-      on the periodic evaluation''s validation seeds) on the test seeds, beside the final policy, and
-      the report adds the budget study: final against best per learner and seed (studies/budget/budget.yaml)'
+    description: MADDPG-family runs also evaluate their best-on-validation policy (policy_best.pt, chosen
+      on the periodic evaluation's validation seeds) on the test seeds, beside the final policy (results/<name>/eval_best/;
+      a study's report reads them, e.g. studies/budget/report.py)
     type: boolean
     default: false
-  carry:
-    description: 'committed budget reports of this row (studies/budget/historical_v1/<name>): a run such
-      a report holds in full (its curve and test episodes) is not trained again, and the budget report
-      takes it from there (analysis.budget --carry); the main report, which reads every job''s files,
-      is then not written. ''{name}'' stands for the config''s name (studies/budget/carry.yaml). Needs
-      evaluate_best'
-    items:
-      type: string
-    type: array
-    default: []
   scenario:
     type: object
     additionalProperties: false

@@ -64,7 +64,7 @@ onstart:
 
 onsuccess:
     _outputs = _dag_outputs()
-    if not PC.carry and (_outputs is None or str(Path(f"{REP}/report.md")) in _outputs):
+    if _outputs is None or str(Path(f"{REP}/report.md")) in _outputs:
         print(f"auv-search-bench: the report is {REP}/report.md", file=sys.stderr)
 
 

@@ -120,3 +120,12 @@ def fingerprint_of(kind: str) -> str:
     """The fingerprint of a kind as :func:`cpu_kind` spells it ('' for an older, label-only kind)."""
     head, sep, tail = kind.rpartition(" #")
     return tail if sep and head else ""
+
+
+def recorded(record: dict) -> str:
+    """A run's CPU kind as reports name it, from its provenance's numerics record (``cpu_kind``:
+    label and fingerprint); a run recorded before kinds were fingerprints has the older label,
+    CPU model and torch's level; '' where not recorded."""
+    if record.get("cpu_kind"):
+        return record["cpu_kind"]
+    return f"{record['cpu_model']} ({record['torch_cpu_capability']})" if record.get("cpu_model") else ""

@@ -135,13 +135,8 @@ class PipelineConfig(fieldspec.Config):
                                                   "part-way; learning is unchanged", minimum=1)
     evaluate_best: bool = spec(False, "MADDPG-family runs also evaluate their best-on-validation policy "
                                       "(policy_best.pt, chosen on the periodic evaluation's validation seeds) on "
-                                      "the test seeds, beside the final policy, and the report adds the budget "
-                                      "study: final against best per learner and seed (studies/budget/budget.yaml)")
-    carry: tuple[str, ...] = spec((), "committed budget reports of this row (studies/budget/historical_v1/<name>): a run such a "
-                                      "report holds in full (its curve and test episodes) is not trained again, and "
-                                      "the budget report takes it from there (analysis.budget --carry); the main "
-                                      "report, which reads every job's files, is then not written. '{name}' "
-                                      "stands for the config's name (studies/budget/carry.yaml). Needs evaluate_best")
+                                      "the test seeds, beside the final policy (results/<name>/eval_best/; a "
+                                      "study's report reads them, e.g. studies/budget/report.py)")
     scenario: dict = spec({}, "EnvConfig keys common to every scenario")
     sweeps: dict = spec({"n_agents": [3, 6, 9], "auv_speed": [1.0, 2.0, 3.0], "sonar_radius": [100.0, 200.0, 300.0]},
                         "one-factor-at-a-time sweeps around the scenario (Tables 3-5)")
@@ -175,23 +170,11 @@ class PipelineConfig(fieldspec.Config):
         if self.evaluate_best and self.evaluate_on == "validation":
             raise ValueError("PipelineConfig.evaluate_best: the best policy is chosen on the validation seeds, so it "
                              "must be scored on the test seeds; set evaluate_on: test, or evaluate_best: false")
-        if self.carry and not self.evaluate_best:
-            raise ValueError("PipelineConfig.carry: runs are carried from a budget report, which only a config with "
-                             "evaluate_best: true writes")
         if self.overlay_of and self.overlay_of != self.study:
             raise ValueError(f"PipelineConfig.overlay_of: this config is an overlay on the base config of "
                              f"studies/{self.overlay_of}/ (study: {self.overlay_of}); give that base first: "
                              f"--configfile studies/{self.overlay_of}/<base>.yaml THIS.yaml")
-        for folder in self.carry:
-            try:
-                folder.format(name=self.name)
-            except (KeyError, IndexError, ValueError) as err:
-                raise ValueError(f"PipelineConfig.carry: {folder!r} may name only {{name}}, the config's name") from err
-            if Path(folder.format(name=self.name)) == Path("reports") / self.name:
-                raise ValueError(f"PipelineConfig.carry: {folder!r} is the folder this run writes its report to, whose "
-                                 "files Snakemake removes before the report job runs; carry from the committed "
-                                 "studies/<study>/... folder it was committed to")
-        for field in ("methods", "train_seeds", "sweep_seeds", "sweep_learners", "carry"):
+        for field in ("methods", "train_seeds", "sweep_seeds", "sweep_learners"):
             _unique(f"PipelineConfig.{field}", list(getattr(self, field)))
         outside = [s for s in self.sweep_seeds if s not in self.train_seeds]
         if outside:
@@ -388,10 +371,6 @@ class PipelineConfig(fieldspec.Config):
     def base_method(self, label: str) -> str:
         """The method a label trains: itself, or an ablation variant's base method."""
         return self.variants().get(label, {}).get("method", label)
-
-    def carry_reports(self) -> tuple[str, ...]:
-        """The committed reports ``carry`` names, ``{name}`` filled in."""
-        return tuple(folder.format(name=self.name) for folder in self.carry)
 
     def trained(self) -> tuple[str, ...]:
         """Every label with a training run (and a curve): the MADDPG family, PS-PPO and the

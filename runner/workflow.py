@@ -71,6 +71,15 @@ class Workflow:
         """method, scenario, seed of every training run."""
         return self.jobs[self.jobs.method.isin(self.names("learner", "sb3", "plugin"))][["method", "scenario", "seed"]]
 
+    def best_evaluations(self) -> list[str]:
+        """With evaluate_best, the test-seed evaluation of every MADDPG-family run's best-on-validation
+        policy (``eval_best/``), which a study's report reads beside the final policy's."""
+        if not self.pc.evaluate_best:
+            return []
+        learners = set(self.names("learner"))
+        return [f"{self.run_folder('eval_best', m, sc, s)}/episodes.csv"
+                for m, sc, s in self.jobs[["method", "scenario", "seed"]].itertuples(index=False) if m in learners]
+
     def gif_methods(self) -> list[str]:
         """Methods with a rendered episode: every one but the untrained plug-ins."""
         return [n for n, m in self.methods.items() if m.kind != "policy" and m.base is None] if self.pc.gif else []

@@ -62,7 +62,7 @@ def _regularised_experiment(tmp_path, task, policy_reg):
     from benchmarl.experiment import Experiment
     from benchmarl.models.mlp import MlpConfig
 
-    from runner.benchmarl_maddpg import RegularisedMaddpgConfig
+    from studies.benchmarl.regularised_maddpg import RegularisedMaddpgConfig
 
     torch.set_num_threads(1)
     algorithm = RegularisedMaddpgConfig(**dataclasses.asdict(MaddpgConfig.get_from_yaml()), policy_reg=policy_reg)
@@ -74,7 +74,7 @@ def test_the_regularised_maddpg_adds_exactly_its_term_to_benchmarls_actor_loss(t
     import torch
     from torchrl.objectives import DDPGLoss
 
-    from runner.benchmarl_maddpg import RegularisedDDPGLoss
+    from studies.benchmarl.regularised_maddpg import RegularisedDDPGLoss
     from runner.benchmarl_task import AUVSearchTask
 
     task = AUVSearchTask.AUV_SEARCH.get_task({"n_agents": 2, "max_cycles": 20})
@@ -117,7 +117,7 @@ def test_own_q_ascends_each_agents_own_critic_with_the_others_replayed_actions(t
     from benchmarl.experiment import Experiment
     from benchmarl.models.mlp import MlpConfig
 
-    from runner.benchmarl_maddpg import RegularisedMaddpgConfig
+    from studies.benchmarl.regularised_maddpg import RegularisedMaddpgConfig
     from runner.benchmarl_task import AUVSearchTask
 
     torch.set_num_threads(1)
@@ -154,7 +154,7 @@ def test_a_negative_policy_reg_is_refused():
 
     from benchmarl.algorithms import MaddpgConfig
 
-    from runner.benchmarl_maddpg import RegularisedMaddpgConfig
+    from studies.benchmarl.regularised_maddpg import RegularisedMaddpgConfig
 
     with pytest.raises(ValueError, match="policy_reg"):
         RegularisedMaddpgConfig(**dataclasses.asdict(MaddpgConfig.get_from_yaml()), policy_reg=-1.0)

@@ -1,4 +1,4 @@
-"""analysis.budget over runs from the results folder and runs carried from a committed report."""
+"""studies/budget/report.py over runs from the results folder and runs carried from a committed report."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ import pytest
 import yaml
 
 from analysis.aggregate import ResultError
-from analysis.budget_runs import CONFIG_FILE, CURVES_FILE, EPISODES_FILE, PROVENANCE_FILE, held_runs, load_runs
+from studies.budget.budget_runs import CONFIG_FILE, CURVES_FILE, EPISODES_FILE, PROVENANCE_FILE, held_runs, load_runs
 from analysis.result_columns import EPISODE_COLUMNS
 from runner import manifest
 from runner.pipeline_config import PipelineConfig
@@ -53,12 +53,12 @@ def _results(root: Path) -> Path:
 
 
 def _report(results: Path, reports: Path, *extra: str) -> None:
-    """``python -m analysis.budget`` in this process (a subprocess would import the plotting stack again),
+    """``python studies/budget/report.py`` in this process (a subprocess would import the plotting stack again),
     then the folder's manifest, as the pipeline's last job writes it (rule report_manifest)."""
-    from analysis import budget
+    from studies.budget import report as budget
     from runner import manifest
 
-    argv = ["analysis.budget", "--config", str(results / "pipeline_config.yaml"), "--results", str(results),
+    argv = ["studies/budget/report.py", "--config", str(results / "pipeline_config.yaml"), "--results", str(results),
             "--reports", str(reports), *extra]
     saved, sys.argv = sys.argv, argv
     try:
@@ -185,17 +185,31 @@ def test_a_report_that_kept_no_test_episodes_carries_the_curves_and_says_so(tmp_
     _report(results, later, "--carry", str(report))
     again = load_runs(PipelineConfig.from_mapping(CONFIG), CONFIG, results, [later])
     assert again.untested == [("maddpg", 1)] and again.curves.equals(runs.curves)
-    assert held_runs(PipelineConfig.from_mapping({**CONFIG, "carry": [str(later)]}), CONFIG) == {("maddpg", 0),
-                                                                                            ("lawnmower", 0)}
+    assert held_runs(PipelineConfig.from_mapping(CONFIG), CONFIG, [later]) == {("maddpg", 0), ("lawnmower", 0)}
 
 
 from runner.pipeline_config import merge_configs as _merged  # noqa: E402  (Snakemake's --configfile merge)
 
 
-def test_the_pipeline_computes_only_the_runs_a_carried_report_lacks(tmp_path):
-    """With `carry`, a run the committed report holds in full is neither trained nor evaluated
-    again, the budget report is told where it lies, and a report of other settings stops the
-    pipeline before any job runs."""
+def test_the_pipeline_scores_the_best_policies_and_writes_no_retired_rule(tmp_path):
+    """evaluate_best scores every learner's best-on-validation policy on the test seeds; the
+    budget study's report, with its retired stability bar, is the study's own script now
+    (studies/budget/report.py), so the pipeline writes no budget.md."""
+    root = Path(__file__).resolve().parents[1]
+    overlay = {"name": "budget_best_check", "methods": ["maddpg", "lawnmower"], "train_seeds": [0, 1]}
+    (tmp_path / "row.yaml").write_text(yaml.safe_dump(overlay))
+    res = subprocess.run([sys.executable, "-m", "snakemake", "--workflow-profile", "none", "-n", "--cores", "2",
+                          "--configfile", "studies/budget/budget.yaml", str(tmp_path / "row.yaml")],
+                         cwd=root, capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr[-2000:]
+    stats = dict(line.split() for line in res.stdout.split("Job stats:")[1].split("\n\n")[0].splitlines()[3:])
+    assert stats["evaluate_learned"] == "4" and "budget_report" not in stats  # 2 seeds: final and best
+    assert "eval_best/method~maddpg/scenario~default/seed~1" in res.stdout and "budget.md" not in res.stdout
+
+
+def test_a_committed_report_of_other_settings_is_refused_and_the_fourth_row_is_held_in_full(tmp_path):
+    """A session of a row takes the runs its committed report holds (held_runs); a report of other
+    settings is refused before anything runs; the fourth row's committed report holds its runs."""
     root = Path(__file__).resolve().parents[1]
     overlay = {"name": "budget_carry_check", "methods": ["maddpg", "lawnmower"], "train_seeds": [0, 1]}
     merged = _merged(*(yaml.safe_load((root / p).read_text()) for p in ("config/config.yaml", "studies/budget/budget.yaml")),
@@ -211,42 +225,14 @@ def test_the_pipeline_computes_only_the_runs_a_carried_report_lacks(tmp_path):
         report / EPISODES_FILE, index=False)
     (report / CONFIG_FILE).write_text(yaml.safe_dump(merged))
     manifest.write(report)  # a committed report holds its hashes
-    (tmp_path / "row.yaml").write_text(yaml.safe_dump({**overlay, "carry": [str(report)]}))
-    res = subprocess.run([sys.executable, "-m", "snakemake", "--workflow-profile", "none", "-n", "--cores", "2",
-                          "--printshellcmds", "--configfile", "studies/budget/budget.yaml", str(tmp_path / "row.yaml")],
-                         cwd=root, capture_output=True, text=True, timeout=300)  # every job's command printed
-    assert res.returncode == 0, res.stderr[-2000:]
-    stats = dict(line.split() for line in res.stdout.split("Job stats:")[1].split("\n\n")[0].splitlines()[3:])
-    assert stats["train_maddpg_family"] == "1" and "evaluate_heuristic" not in stats and "report" not in stats
-    assert stats["evaluate_learned"] == "2" and stats["budget_report"] == "1"  # seed 1's final and best policies
-    assert "seed~1" in res.stdout and "method~maddpg/scenario~default/seed~0" not in res.stdout
-    assert f"--carry {report}" in res.stdout
+    cfg = PipelineConfig.from_mapping(merged)
+    assert held_runs(cfg, merged, [report]) == {("maddpg", 0), ("lawnmower", 0)}
     (report / CONFIG_FILE).write_text(yaml.safe_dump({**merged, "eval_episodes": n + 1}))
     manifest.write(report)
-    res = subprocess.run([sys.executable, "-m", "snakemake", "-n", "--cores", "2", "--configfile",
-                          "studies/budget/budget.yaml", str(tmp_path / "row.yaml")], cwd=root, capture_output=True, text=True,
-                         timeout=300)
-    assert res.returncode != 0 and "eval_episodes differ" in res.stdout + res.stderr
+    from analysis.aggregate import ResultError
 
-
-def test_the_carry_overlay_finds_the_committed_fourth_row_of_the_same_settings():
-    """studies/budget/carry.yaml on the fourth row: its committed report is read, and its settings are
-    the config's (a drift between the two would stop the next session's run at once)."""
-    root = Path(__file__).resolve().parents[1]
-    res = subprocess.run([sys.executable, "-m", "snakemake", "-n", "--cores", "2", "--configfile", "studies/budget/budget.yaml",
-                          "studies/budget/budget_lr_avg.yaml", "studies/budget/carry.yaml"], cwd=root, capture_output=True, text=True,
-                         timeout=300)
-    assert res.returncode == 0, res.stderr[-2000:]
-    assert "carried from studies/budget/historical_v1/budget_lr_avg: " in res.stderr and "budget_report" in res.stdout
-
-
-def test_a_row_may_not_carry_from_the_folder_its_report_is_written_to():
-    """Snakemake removes a job's outputs before it runs: carrying from reports/<name> would
-    delete the carried runs before the report read them."""
-    with pytest.raises(ValueError, match="the folder this run writes its report to"):
-        PipelineConfig.from_mapping({"name": "budget_x", "evaluate_best": True, "carry": ["reports/{name}"]})
-    with pytest.raises(ValueError, match="may name only"):
-        PipelineConfig.from_mapping({"evaluate_best": True, "carry": ["reports/reference/{row}"]})
-    assert PipelineConfig.from_mapping({"name": "budget_x", "evaluate_best": True,
-                                        "carry": ["reports/reference/{name}"]}).carry_reports() == (
-        "reports/reference/budget_x",)
+    with pytest.raises(ResultError, match="eval_episodes differ"):
+        held_runs(cfg, merged, [report])
+    fourth = _merged(*(yaml.safe_load((root / p).read_text()) for p in (
+        "config/config.yaml", "studies/budget/budget.yaml", "studies/budget/budget_lr_avg.yaml")))
+    assert held_runs(PipelineConfig.from_mapping(fourth), fourth, [root / "studies/budget/historical_v1/budget_lr_avg"])

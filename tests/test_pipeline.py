@@ -512,9 +512,9 @@ def test_a_tuning_config_evaluates_every_job_on_the_validation_seeds(tmp_path):
 
 
 def test_the_budget_studys_tables_on_known_curves():
-    """analysis.budget: best and last evaluation per seed, the bar on the means over seeds, and
+    """studies/budget/report.py: best and last evaluation per seed, the bar on the means over seeds, and
     the critic against the collected returns over the run's last episodes."""
-    from analysis.budget import behaviour_table, drift_summary, stability_summary, stability_table
+    from studies.budget.report import behaviour_table, drift_summary, stability_summary, stability_table
 
     rows = []
     for seed, evals in ((0, [0.5, 0.8, 0.76]), (1, [0.6, 0.7, 0.7])):
@@ -757,7 +757,7 @@ def test_budget_rows_retrace_names_identical_runs_and_the_first_episode_that_dif
 def test_budget_rows_retrace_a_rerun_against_a_committed_report(tmp_path):
     """A committed report's budget_curves.csv.gz holds every run's curve at full precision: a
     rerun's curve.csv retraces it exactly, evaluations included, and a changed evaluation shows."""
-    from analysis.budget import CURVES_FILE, committed_curves
+    from studies.budget.report import CURVES_FILE, committed_curves
     from runner.files import write_table
 
     module = _compare_budget_rows()

@@ -30,10 +30,13 @@ from typing import NamedTuple
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):  # BLAS pools: one thread (torch: --threads)
     os.environ.setdefault(_var, "1")
 
+import sys  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # `python studies/benchmarl/compare.py` from the root
 import torch  # noqa: E402
 from benchmarl.algorithms import MaddpgConfig  # noqa: E402
 
-from runner.benchmarl_maddpg import RegularisedMaddpgConfig  # noqa: E402
+from studies.benchmarl.regularised_maddpg import RegularisedMaddpgConfig  # noqa: E402
 from runner.benchmarl_method import BenchMARLPolicy  # noqa: E402
 
 FIGURES = ["exploration_rate", "uncertainty", "targets_detected", "team_return", "auv_coverage_min",

@@ -7,7 +7,7 @@
 # fourth and fifth rows"): in the fourth row PER-MADDPG's late evaluations scatter twice as much as its
 # test episodes explain, a policy that still moves between evaluations.
 #
-#   snakemake --cores 2 --configfile studies/budget/budget.yaml studies/budget/budget_lr_slowavg.yaml [studies/budget/carry.yaml]
+#   snakemake --cores 2 --configfile studies/budget/budget.yaml studies/budget/budget_lr_slowavg.yaml
 #
 # Only what differs from studies/budget/budget.yaml is here (Snakemake merges nested keys one by one).
 name: budget_lr_slowavg

@@ -37,8 +37,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from analysis.budget import LATE_EPISODES, behaviour_table
-from analysis.budget_runs import CURVES_FILE, cpu_kind, recorded_provenance
+from studies.budget.report import LATE_EPISODES, behaviour_table
+from runner.cpu_kind import recorded as cpu_kind
+from studies.budget.budget_runs import CURVES_FILE, recorded_provenance
 
 BAR = 0.95  # issue 20: the last evaluation at least 0.95 of the best, mean over seeds
 

@@ -25,7 +25,7 @@ import pandas as pd  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parents[1]))
-from analysis.budget_runs import cpu_kind  # noqa: E402
+from runner.cpu_kind import recorded as cpu_kind  # noqa: E402
 from analysis.paired import REPRODUCES, Comparison, all_of, compare, holm, mirror, verdict  # noqa: E402
 from analysis.rliable_stats import stratified_bootstrap  # noqa: E402
 from analysis.stats import bootstrap_ci, iqm  # noqa: E402

@@ -31,7 +31,7 @@ from pathlib import Path
 from statistics import median
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # `python studies/headline/run.py` from the root
-from analysis.budget_runs import cpu_kind  # noqa: E402
+from runner.cpu_kind import recorded as cpu_kind  # noqa: E402
 from studies.driver import (commit, deadline, git, provenances, run_workers, running, sealed,  # noqa: E402
                             staged)  # the shared study driver's helpers
 
@@ -136,7 +136,7 @@ def train_cost(folder: Path) -> dict[str, float | int]:
 
 
 def this_cpu_kind() -> str:
-    """This machine's CPU kind (``analysis.budget_runs.cpu_kind``), as a run started here would record it."""
+    """This machine's CPU kind (``runner.cpu_kind.recorded``), as a run started here would record it."""
     from runner.provenance import numerics  # torch, only once the driver asks
     return cpu_kind(numerics())
 

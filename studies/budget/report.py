@@ -10,7 +10,7 @@ runs' ``curve.csv`` at full precision), every test episode (``budget_episodes.cs
 the row's settings (``budget_config.yaml``): a committed row can then be compared, episode for
 episode, with a rerun or with another row after the runs' own files are gone
 (``studies/budget/compare_rows.py --retrace``), and a later session carries its runs into the
-row's report and trains only the rest (``--carry``, ``--partial``: analysis.budget_runs).
+row's report and trains only the rest (``--carry``, ``--partial``: studies/budget/budget_runs.py).
 
 The stability bar (issue 20): for every learner, the mean over seeds of the evaluated f1 at
 the last evaluation is at least ``STABILITY_BAR`` of the mean over seeds of each seed's best
@@ -19,7 +19,10 @@ evaluation over the run.
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # `python studies/budget/report.py` from the root
 
 import matplotlib
 
@@ -29,9 +32,10 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 import yaml  # noqa: E402
 
-from analysis.budget_runs import (CONFIG_FILE, CURVES_FILE, EPISODES_FILE, PROVENANCE, PROVENANCE_FILE,  # noqa: E402
-                                  StudyRuns, cpu_kind, load_runs)
+from studies.budget.budget_runs import (CONFIG_FILE, CURVES_FILE, EPISODES_FILE, PROVENANCE, PROVENANCE_FILE,  # noqa: E402
+                                  StudyRuns, load_runs)
 from analysis.figures import _save  # noqa: E402
+from runner.cpu_kind import recorded as cpu_kind  # noqa: E402
 from analysis.report import report_arguments  # noqa: E402
 from analysis.walltime import RunTime, run_time  # noqa: E402
 from analysis.stats import bootstrap_ci, run_values  # noqa: E402

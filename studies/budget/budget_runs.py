@@ -7,7 +7,7 @@ keeps, beside its tables, everything its tables are computed from: every run's c
 and of the heuristics (``budget_episodes.csv.gz``), the settings the runs were trained with
 (``budget_config.yaml``) and each run's commit and CPU kind (``budget_provenance.csv``). A
 later session then trains only the runs the committed report lacks, and writes the report
-again from its own runs and the carried ones (``python -m analysis.budget ... --carry
+again from its own runs and the carried ones (``python studies/budget/report.py ... --carry
 reports/reference/<row>``, or the pipeline's ``carry`` key). On the CPU kind that computed it
 a carried run is bit for bit what a rerun gives (``studies/budget/compare_rows.py --retrace``
 checks it, episode for episode); on another kind it is the same method, settings and seed,
@@ -63,15 +63,6 @@ class StudyRuns:
 
 def _folder(results: Path, kind: str, method: str, seed: int) -> Path:
     return results / kind / f"method~{method}" / "scenario~default" / f"seed~{seed}"
-
-
-def cpu_kind(record: dict) -> str:
-    """A run's CPU kind as reports name it (its numerics record's ``cpu_kind``: label and
-    fingerprint, runner.cpu_kind); a run recorded before kinds were fingerprints has the older
-    label, CPU model and torch's level; '' where not recorded."""
-    if record.get("cpu_kind"):
-        return record["cpu_kind"]
-    return f"{record['cpu_model']} ({record['torch_cpu_capability']})" if record.get("cpu_model") else ""
 
 
 def recorded_provenance(folder: Path, method: str, seed: int) -> dict:
@@ -180,12 +171,11 @@ class CommittedReport:
         return out, True
 
 
-def held_runs(cfg: PipelineConfig, raw: dict) -> set[Run]:
-    """The config's runs that its ``carry`` reports hold in full (curve and test episodes):
-    the pipeline need not compute them again. A carried report of other settings fails here,
-    before any job runs."""
+def held_runs(cfg: PipelineConfig, raw: dict, carry: list[Path]) -> set[Run]:
+    """The config's runs that the ``carry`` reports hold in full (curve and test episodes): a
+    session need not compute them again. A carried report of other settings fails here."""
     held: set[Run] = set()
-    for folder in cfg.carry_reports():
+    for folder in carry:
         report = CommittedReport(Path(folder), cfg, raw)
         for job in cfg.jobs():
             if job["scenario"] == "default":

@@ -26,7 +26,7 @@ try:  # the optional extra
     from benchmarl.algorithms.maddpg import Maddpg
     from torchrl.objectives import DDPGLoss, ValueEstimators
 except ImportError as err:  # pragma: no cover - exercised only without the extra
-    raise ImportError("runner.benchmarl_maddpg needs BenchMARL: pip install -e '.[benchmarl]'") from err
+    raise ImportError("studies/benchmarl/regularised_maddpg.py needs BenchMARL: pip install -e '.[benchmarl]'") from err
 
 
 class RegularisedDDPGLoss(DDPGLoss):
