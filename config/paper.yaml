@@ -28,7 +28,7 @@ learner:
   policy_average: 0.00006  # ours: the deployed policy a moving average of the actor over about 33 episodes
                            # (16,700 updates at an update every step; the budget study's fifth row used 0.0003
                            # at an update every 5 steps, the same 33 episodes, and held every learner's bar:
-                           # studies/budget/log-2.md, "The fourth and fifth rows")
+                           # studies/budget/log-rows-4-5.md, "The fourth and fifth rows")
 ppo:
   episodes: 1000
 sensitivity:

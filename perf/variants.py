@@ -21,7 +21,7 @@ With ``--flops``, also each variant's arithmetic: the GFLOP of one update
 (:func:`algorithms.flops.count_flops`), the milliseconds it would take at 100% of this
 machine's measured fp32 ``sgemm`` peak (a floor no kernel tuning goes below), and the share
 of that peak its timed update reached. A step target below a configuration's floor can only
-be met by fewer FLOPs (issue 22; studies/speed/log-1.md, "The floor of each configuration").
+be met by fewer FLOPs (studies/speed/log-compact-inputs.md, "The floor of each configuration").
 """
 
 from __future__ import annotations

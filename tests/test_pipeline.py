@@ -712,7 +712,7 @@ def test_budget_rows_compute_the_decision_rules_figures_over_the_learners(tmp_pa
     per = stab.groupby("method").agg(best=("best_f1", "mean"), last=("last_f1", "mean"))
     assert (f"| budget_lr | cmaddpg, maddpg, per_cmaddpg, per_maddpg | 12 | {(per['last'] / per.best).mean():.3f} | "
             f"{per['last'].mean():.3f} |") in lines
-    assert "| budget_lr | cmaddpg, maddpg, per_cmaddpg, per_maddpg | 12 | 0.919 | 0.760 |" in lines  # studies/budget/log-2.md
+    assert "| budget_lr | cmaddpg, maddpg, per_cmaddpg, per_maddpg | 12 | 0.919 | 0.760 |" in lines  # studies/budget/log-rows-4-5.md
     assert next(r for r in lines if r.startswith("| budget_carried |")).split(" | ")[2] == "8"
 
 

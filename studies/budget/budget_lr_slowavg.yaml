@@ -3,7 +3,7 @@
 # average three times as long: about 3,300 updates, 33 episodes at an update every 5 steps,
 # where the fourth row's 0.001 spans one evaluation interval. Learning is the fourth row's (the
 # average is read by nothing that learns), so on the same CPU kind its online actors retrace
-# that row's runs exactly; what it changes is the policy evaluated. Why (log-2.md, "The
+# that row's runs exactly; what it changes is the policy evaluated. Why (log-rows-4-5.md, "The
 # fourth and fifth rows"): in the fourth row PER-MADDPG's late evaluations scatter twice as much as its
 # test episodes explain, a policy that still moves between evaluations.
 #
