@@ -9,7 +9,7 @@ crossed. v1 reflected it also wherever the reflection formula's rounding moved a
 inside the area, about a third of the components each step, so targets' headings were
 mirrored at random most steps and they drifted about 120 m in an episode where v2's wander
 about 300 m (docs/model.md, "Env versions"). ``parallel_env(target_reflection="rounding")`` is
-v1's task, and every result of the suite before 2026-12-18 was computed on it.
+v1's task, and every result under a ``historical_v1/`` folder was computed on it.
 
 ``v1`` against ``v0``, the paper's model as first implemented:
 

@@ -11,7 +11,7 @@ train_seeds: [0, 1, 2, 3, 4]   # five seeds: rliable's IQM and probability of im
 sweep_seeds: [0]               # the sweeps' other points: one seed (as the paper's Tables 3-5 give one
                                # value), so the run fits 2 h 30 min on 2 cores of the slower CPU kind
                                # at the budget below (three seeds would take about 3 h on AMD EPYC AVX2:
-                               # CHANGELOG, 2026-12-23); those points' intervals, over one seed's
+                               # studies/reference/); those points' intervals, over one seed's
                                # test episodes, carry no claim
 eval_episodes: 10
 threads: 1

@@ -31,14 +31,14 @@ from benchmark.config import EnvConfig
 BASE_MB = 1500  # max RSS of a training job with a tiny replay (torch, compiled kernels, envs)
 HEADROOM = 1.25
 # One update of PER-CMADDPG, 6 AUVs, batch 128, one thread, on the slower of the two machines
-# measured (AMD EPYC, AVX2; the Intel Xeon's is faster), 2026-12-18, nothing else running:
+# measured (AMD EPYC, AVX2; the Intel Xeon's is faster), nothing else running:
 # `python -m perf.variants --agents 6 --batch 128 --rounds 5 --variant default
 # --variant pose_input=folded` gave 119.8 ms (108.4 folded). Before it, 130 ms from the
 # default run's benchmark files (40 episodes x 100 updates in about 9 min a seed, contended).
 UPDATE_MS_AT = {"ms": 119.8, "agents": 6, "batch": 128}
 # Env step, acting and storing one transition, 6 AUVs: a warm-up episode (no updates) of the
-# default-budget runs took 0.6-0.9 s a seed for 500 steps on the AMD EPYC (runs of 2026-12-18,
-# three seeds in one learner, beside one other job); the env step alone is 0.28 ms of it
+# default-budget runs took 0.6-0.9 s a seed for 500 steps on the AMD EPYC
+# (three seeds in one learner, beside one other job); the env step alone is 0.28 ms of it
 # (`python -m perf.env --steps 10000 --rounds 5`: 3,605-3,657 steps/s).
 STEP_MS = 1.5
 SAFETY = 1.5

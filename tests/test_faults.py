@@ -1,5 +1,5 @@
 """Faults a clumsy or hostile user meets: nothing silently wrong, nothing lost, and every
-refusal one line that names the flag or file (issue 24's battery)."""
+refusal one line that names the flag or file."""
 
 from __future__ import annotations
 

@@ -665,7 +665,7 @@ def test_the_critic_update_skips_the_observations_gradient_bit_for_bit():
         assert torch.equal(fast, plain)
 
 
-# -- the update never waits for the device (issue 22's GPU path) -----------------------------
+# -- the update never waits for the device (the GPU path) ---------------------------------------
 
 # What reads a tensor's values on the host, and so waits for a CUDA device to finish.
 HOST_READS = ("cpu", "numpy", "item", "tolist", "__float__", "__int__", "__bool__")

@@ -238,7 +238,7 @@ def test_tensorboard_logs_every_curve_column_of_both_learner_kinds(tmp_path):
 
 
 def test_the_device_benchmark_steps_every_batched_seed(tmp_path):
-    """perf/device.py (issue 22's device mode) on the CPU: each timed step of a learner
+    """perf/device.py (the device mode) on the CPU: each timed step of a learner
     of S seeds stores one transition in every seed's replay and updates them all."""
     import numpy as np
 

@@ -15,7 +15,7 @@
 #     run over `runtime` is ended by SLURM (TIMEOUT) and resubmitted (`retries`), resuming
 #     from its checkpoint. One thread: two threads per process measured slower per core
 #     (perf/seeds.py: 0.76x), so cpus_per_task is 1.
-# The others come from the measured `benchmark:` files of the default run of 2026-12-13
+# The others come from the measured `benchmark:` files of a default run
 # (results/default/benchmarks/, config/config.yaml at commit c58c463, one thread per job):
 #   training, PS-PPO: 148 s and 390 MB for 100 episodes; its runtime is the Snakefile's estimate
 #     from that (runner/resources.py), at most max_job_minutes, as the MADDPG family's.
