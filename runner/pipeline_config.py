@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import argparse
 import copy
-import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
@@ -24,39 +23,26 @@ import yaml
 
 import fieldspec
 from algorithms.config import LearnerConfig
-from algorithms.speed import SpeedConfig, split_learner_keys
+from algorithms.speed import SpeedConfig
 from baselines.ppo import PPOConfig
 from benchmark.config import EnvConfig
 from fieldspec import spec
 from runner import methods as registry
+from runner.config_checks import NAME_RE, SENSITIVITY_KEYS, SWEEP_KEYS, check, learner_configs
 from runner.methods import ALL_METHODS, BENCHMARL_ALGORITHMS, LEARNED, LEARNERS, Method
+from runner.scenario_grid import ScenarioGrid
 
-SWEEP_KEYS = ("n_agents", "auv_speed", "sonar_radius")
-SENSITIVITY_KEYS = ("eta", "xi", "obs_size", "start_margin", "w_uncertainty", "w_exploration", "w_detection",
-                    "w_collision", "w_boundary")
+__all__ = ["LEARNERS", "SENSITIVITY_KEYS", "SWEEP_KEYS", "PipelineConfig", "learner_configs", "load",
+           "merge_configs", "json_schema", "schema_text"]  # what other modules import from here
+
 SCHEMA_PATH = Path(__file__).resolve().parents[1] / "config" / "schema.yaml"
 
 
-NAME_RE = re.compile(r"[A-Za-z0-9_.-]+")
-ABLATION_KEYS = ("name", "method", "learner", "env")
-PLUGIN_KEYS = ("name", "policy", "train", "options", "benchmarl")
 # Keys that change what the paper's method is (its networks' inputs, its loss, its sampling)
 # rather than a setting the paper leaves open; an ablation setting one is labelled so.
 METHOD_KEYS = frozenset({"critic_reads_obs", "target_noise", "critic_loss"})
 # Env keys that change what the agents observe, rather than the scenario.
 OBSERVATION_KEYS = frozenset({"obs_pose", "obs_size"})
-
-
-def learner_configs(mapping: Mapping[str, Any], method: str | None = None) -> tuple[LearnerConfig, SpeedConfig]:
-    """A ``learner:`` block as its learner and speed configs (a named method's, or the block's alone)."""
-    learner, speed = split_learner_keys(mapping)
-    cfg = LearnerConfig.for_method(method, **learner) if method else LearnerConfig.from_mapping(learner)
-    return cfg, SpeedConfig.from_mapping(speed)
-
-
-def is_path_component(name: Any) -> bool:
-    """A name usable as one folder of results/ and reports/ (no separator, not . or ..)."""
-    return isinstance(name, str) and bool(NAME_RE.fullmatch(name)) and name not in (".", "..")
 
 
 def change_kind(learner: Mapping[str, Any], env: Mapping[str, Any]) -> str:
@@ -72,25 +58,8 @@ def change_kind(learner: Mapping[str, Any], env: Mapping[str, Any]) -> str:
     return "setting"
 
 
-def json_key(env: Mapping[str, Any]) -> str:
-    """A scenario's identity: its resolved EnvConfig as sorted JSON."""
-    import json
-
-    return json.dumps(fieldspec.to_dict(EnvConfig.from_mapping(dict(env))), sort_keys=True)
-
-
-def _unique(where: str, values: list) -> None:
-    seen, repeated = set(), []
-    for v in values:
-        if v in seen and v not in repeated:
-            repeated.append(v)
-        seen.add(v)
-    if repeated:
-        raise ValueError(f"{where}: each entry must appear once; repeated: {repeated}")
-
-
 @dataclass(frozen=True)
-class PipelineConfig(fieldspec.Config):
+class PipelineConfig(ScenarioGrid, fieldspec.Config):
     name: str = spec("default", "run name: results/<name>/ and reports/<name>/")
     study: str = spec("", "the study a base config belongs to (studies/<study>/); its overlays name it in overlay_of")
     overlay_of: str = spec("", "set in an overlay: the study whose base config must come before it (--configfile "
@@ -164,165 +133,7 @@ class PipelineConfig(fieldspec.Config):
                                            "(same seeds, budget, tables), and set against their base method")
 
     def check(self) -> None:
-        if not is_path_component(self.name):
-            raise ValueError(f"PipelineConfig.name: must be one path component of letters, digits, '.', '_' or "
-                             f"'-' (it names results/<name>/ and reports/<name>/), got {self.name!r}")
-        if self.evaluate_best and self.evaluate_on == "validation":
-            raise ValueError("PipelineConfig.evaluate_best: the best policy is chosen on the validation seeds, so it "
-                             "must be scored on the test seeds; set evaluate_on: test, or evaluate_best: false")
-        if self.overlay_of and self.overlay_of != self.study:
-            raise ValueError(f"PipelineConfig.overlay_of: this config is an overlay on the base config of "
-                             f"studies/{self.overlay_of}/ (study: {self.overlay_of}); give that base first: "
-                             f"--configfile studies/{self.overlay_of}/<base>.yaml THIS.yaml")
-        for field in ("methods", "train_seeds", "sweep_seeds", "sweep_learners"):
-            _unique(f"PipelineConfig.{field}", list(getattr(self, field)))
-        outside = [s for s in self.sweep_seeds if s not in self.train_seeds]
-        if outside:
-            raise ValueError(f"PipelineConfig.sweep_seeds: {outside} not among train_seeds {list(self.train_seeds)}; a "
-                             "sweep's centre (the default scenario) must hold every seed its other points have")
-        if self.batch_seeds and self.sweep_seeds and set(self.sweep_seeds) != set(self.train_seeds):
-            raise ValueError("PipelineConfig.sweep_seeds: batch_seeds trains every train_seed in one job per scenario; "
-                             "set sweep_seeds to [] (or to train_seeds), or batch_seeds: false")
-        for key, values in self.sweeps.items():
-            if isinstance(values, list):
-                _unique(f"PipelineConfig.sweeps.{key}", values)
-        if self.sensitivity:
-            _unique("PipelineConfig.sensitivity.methods", list(self.sensitivity.get("methods", [])))
-            for i, entry in enumerate(self.sensitivity.get("sweeps", [])):
-                if isinstance(entry, dict) and isinstance(entry.get("values"), list):
-                    _unique(f"PipelineConfig.sensitivity.sweeps[{i}].values", entry["values"])
-        EnvConfig.from_mapping(self.scenario)
-        self._check_grid()
-        self._check_ablations()
-        self._check_plugins()
-        trained = [n for n, m in self.method_registry().items() if m.trains and m.base is None]
-        unknown = [m for m in self.sweep_learners if m not in (*LEARNED, *trained)]
-        if unknown:
-            raise ValueError(f"PipelineConfig.sweep_learners: {unknown} not a learned method; built-in: {list(LEARNED)}"
-                             + (f", this config's learned plug-ins: {[n for n in trained if n not in LEARNED]}"
-                                if set(trained) - set(LEARNED) else ""))
-        for key, values in self.sweeps.items():
-            if key not in SWEEP_KEYS:
-                raise ValueError(f"PipelineConfig.sweeps.{key}: not a sweep axis; use one of {list(SWEEP_KEYS)}")
-            if not isinstance(values, list) or not values:
-                raise ValueError(f"PipelineConfig.sweeps.{key}: needs a non-empty list of values")
-            for v in values:
-                EnvConfig.from_mapping({**self.scenario, key: v})  # each value must make a valid scenario
-        learner_cfg, _ = learner_configs(self.learner)
-        late = [k for k in self.snapshot_episodes if k >= learner_cfg.episodes]
-        if late:
-            raise ValueError(f"PipelineConfig.snapshot_episodes: {late} not before the end of training (learner "
-                             f"episodes {learner_cfg.episodes}); the last episode's policy is policy.pt")
-        _unique("PipelineConfig.snapshot_episodes", list(self.snapshot_episodes))
-        if self.first_test_episode + self.eval_episodes > 1_000_000:
-            raise ValueError(f"PipelineConfig.first_test_episode: episodes {self.first_test_episode}.."
-                             f"{self.first_test_episode + self.eval_episodes - 1} leave the seed range of 1,000,000")
-        PPOConfig.from_mapping(self.ppo)
-        if self.sensitivity:
-            unknown = set(self.sensitivity) - {"methods", "sweeps"}
-            if unknown:
-                raise ValueError(f"PipelineConfig.sensitivity: unknown key(s) {sorted(unknown)}")
-            for m in self.sensitivity.get("methods", []):
-                if m not in self.methods:
-                    raise ValueError(f"PipelineConfig.sensitivity.methods: {m!r} is not among methods")
-            for i, entry in enumerate(self.sensitivity.get("sweeps", [])):
-                where = f"PipelineConfig.sensitivity.sweeps[{i}]"
-                if not isinstance(entry, dict) or set(entry) != {"key", "values"}:
-                    raise ValueError(f"{where}: expected {{key: ..., values: [...]}}, got {entry!r}")
-                if entry["key"] not in SENSITIVITY_KEYS:
-                    raise ValueError(f"{where}.key: not one of {list(SENSITIVITY_KEYS)}, got {entry['key']!r}")
-                if not isinstance(entry["values"], list) or not entry["values"]:
-                    raise ValueError(f"{where}.values: needs a non-empty list")
-                for v in entry["values"]:
-                    EnvConfig.from_mapping({**self.scenario, entry["key"]: v})
-
-
-    def _check_ablations(self) -> None:
-        names = [a.get("name") if isinstance(a, dict) else None for a in self.ablations]
-        _unique("PipelineConfig.ablations[].name", [n for n in names if n is not None])
-        for i, variant in enumerate(self.ablations):
-            where = f"PipelineConfig.ablations[{i}]"
-            unknown = set(variant) - set(ABLATION_KEYS)
-            if unknown:
-                raise ValueError(f"{where}: unknown key(s) {sorted(unknown)}; known: {list(ABLATION_KEYS)}")
-            name, method = variant.get("name"), variant.get("method")
-            if not is_path_component(name):
-                raise ValueError(f"{where}.name: one path component of letters, digits, '.', '_' or '-', got {name!r}")
-            if name in ALL_METHODS:
-                raise ValueError(f"{where}.name: {name!r} is a method's name; give the variant its own")
-            if method not in LEARNERS:
-                raise ValueError(f"{where}.method: one of the MADDPG family {list(LEARNERS)}, got {method!r}")
-            if method not in self.methods:
-                raise ValueError(f"{where}.method: {method!r} is not among methods, so there is no base to compare with")
-            for part in ("learner", "env"):
-                if not isinstance(variant.get(part, {}), dict):
-                    raise ValueError(f"{where}.{part}: expected a mapping of keys")
-            clash = set(variant.get("learner", {})) & {"encoder", "replay"}
-            if clash:
-                raise ValueError(f"{where}.learner: {sorted(clash)} are fixed by the method; choose another method")
-            try:
-                learner_configs({**self.learner, **variant.get("learner", {})}, method)
-                EnvConfig.from_mapping({**self.scenario, **variant.get("env", {})})
-            except ValueError as err:
-                raise ValueError(f"{where}: {err}") from None
-            if not variant.get("learner") and not variant.get("env"):
-                raise ValueError(f"{where}: changes nothing (no learner or env keys)")
-
-    def _check_grid(self) -> None:
-        for key, values in self.grid.items():
-            where = f"PipelineConfig.grid.{key}"
-            if key not in EnvConfig.__dataclass_fields__:
-                raise ValueError(f"{where}: not an EnvConfig key")
-            if not isinstance(values, list) or len(values) < 2:
-                raise ValueError(f"{where}: needs a list of at least two values")
-            _unique(where, values)
-        if self.grid and len(self.grid) < 2:
-            raise ValueError("PipelineConfig.grid: a factorial grid crosses at least two keys (one key is a sweep)")
-        for cell in self.grid_cells():
-            EnvConfig.from_mapping({**self.scenario, **cell})  # every cell must be a valid scenario
-
-    def grid_cells(self) -> list[dict[str, Any]]:
-        """Every combination of the grid's values, ``{key: value}``, in row-major order."""
-        import itertools
-
-        keys = list(self.grid)
-        return [dict(zip(keys, combo)) for combo in itertools.product(*(self.grid[k] for k in keys))]
-
-    def grid_scenario_ids(self) -> list[str]:
-        """The scenario id of each grid cell (:meth:`grid_cells` order): an existing scenario's
-        (the default, a sweep point) where the cell is the same scenario, else its own."""
-        known = {json_key({**self.scenario, **s["env"]}): sid for sid, s in self._base_scenarios().items()}
-        ids = []
-        for cell in self.grid_cells():
-            env = {**self.scenario, **cell}
-            ids.append(known.get(json_key(env), "grid-" + "+".join(f"{k}-{v:g}" for k, v in cell.items())))
-        return ids
-
-    def _check_plugins(self) -> None:
-        taken = set(ALL_METHODS) | {a.get("name") for a in self.ablations if isinstance(a, dict)}
-        names = [p.get("name") if isinstance(p, dict) else None for p in self.plugins]
-        _unique("PipelineConfig.plugins[].name", [n for n in names if n is not None])
-        for i, plugin in enumerate(self.plugins):
-            where = f"PipelineConfig.plugins[{i}]"
-            if not isinstance(plugin, dict) or "name" not in plugin or set(plugin) - set(PLUGIN_KEYS) or not (
-                    ("policy" in plugin) ^ ("benchmarl" in plugin)):
-                raise ValueError(f"{where}: expected {{name, policy: 'package.module:Class'}}, a learned plug-in "
-                                 f"{{name, train: 'package.module:function', policy, options: {{...}}}} or "
-                                 f"{{name, benchmarl: <algorithm>, options: {{...}}}}, got {plugin!r}")
-            name = plugin["name"]
-            if not is_path_component(name) or name in taken:
-                raise ValueError(f"{where}.name: one path component, not a method's or variant's name, got {name!r}")
-            for key in ("policy", "train"):
-                value = plugin.get(key)
-                if key in plugin and (not isinstance(value, str) or ":" not in value):
-                    raise ValueError(f"{where}.{key}: package.module:Name or path/to/file.py:Name, got {value!r}")
-            if "benchmarl" in plugin and plugin["benchmarl"] not in BENCHMARL_ALGORITHMS:
-                raise ValueError(f"{where}.benchmarl: one of {list(BENCHMARL_ALGORITHMS)} (BenchMARL's algorithms for "
-                                 f"continuous actions), got {plugin['benchmarl']!r}")
-            if not isinstance(plugin.get("options", {}), dict):
-                raise ValueError(f"{where}.options: a mapping of the training function's options")
-            if "options" in plugin and "train" not in plugin and "benchmarl" not in plugin:
-                raise ValueError(f"{where}.options: only a learned plug-in (train: or benchmarl:) takes options")
+        check(self)  # runner/config_checks.py
 
     def resolve_plugins(self) -> None:
         """Import every plug-in's policy class and training function, and check a BenchMARL
@@ -383,73 +194,10 @@ class PipelineConfig(fieldspec.Config):
 
     # -- the grid ----------------------------------------------------------------------
 
-    def _one_factor(self, key: str, values: list, prefix: str, sweep: str) -> dict[str, dict[str, Any]]:
-        """Scenarios that change ``key`` alone; the centre value is the default scenario."""
-        centre = getattr(EnvConfig.from_mapping(self.scenario), key)
-        return {f"{prefix}{key}-{v:g}": {"sweep": sweep, "value": v, "env": {**self.scenario, key: v}}
-                for v in values if v != centre}
-
-    def _base_scenarios(self) -> dict[str, dict[str, Any]]:
-        out = {"default": {"sweep": "default", "value": None, "env": dict(self.scenario)}}
-        if self.only_default_scenario:
-            return out
-        for key, values in self.sweeps.items():
-            out.update(self._one_factor(key, values, "", key))
-        return out
-
-    def scenarios(self) -> dict[str, dict[str, Any]]:
-        """Scenario id -> ``{"sweep", "value", "env"}``; ``default`` is the centre point; the
-        grid's own cells (those that are no sweep point) have sweep ``grid``."""
-        out = self._base_scenarios()
-        if self.only_default_scenario:
-            return out
-        for cell, sid in zip(self.grid_cells(), self.grid_scenario_ids()):
-            if sid not in out:
-                out[sid] = {"sweep": "grid", "value": None, "env": {**self.scenario, **cell}}
-        return out
-
-    def sensitivity_scenarios(self) -> dict[str, dict[str, Any]]:
-        out: dict[str, dict[str, Any]] = {}
-        for entry in ([] if self.only_default_scenario else self.sensitivity.get("sweeps", [])):
-            out.update(self._one_factor(entry["key"], entry["values"], "sens-", f"sensitivity:{entry['key']}"))
-        return out
-
-    def all_scenarios(self) -> dict[str, dict[str, Any]]:
-        return {**self.scenarios(), **self.sensitivity_scenarios()}
-
     def learner_keys(self, label: str | None = None) -> dict:
         """The ``learner`` keys of a method's runs (an ablation variant's over them), the same on
         every scenario: every point of a sweep, its centre included, trains at one budget."""
         return {**self.learner, **self.variants().get(label, {}).get("learner", {})}
-
-    def seeds_for(self, scenario_id: str) -> tuple[int, ...]:
-        """Training seeds of a learned method on a scenario: sweep_seeds off the default one."""
-        return self.train_seeds if scenario_id == "default" or not self.sweep_seeds else self.sweep_seeds
-
-    def jobs(self) -> list[dict[str, Any]]:
-        """One row per evaluation job: method, scenario, seed (heuristics: seed 0 only)."""
-        rows = []
-        sens_methods = set(self.sensitivity.get("methods", []))
-        for scen_id, scen in self.all_scenarios().items():
-            sensitivity = scen["sweep"].startswith("sensitivity:")
-            swept = scen["sweep"] != "default" and not sensitivity
-            for method in self.methods:
-                if sensitivity and method not in sens_methods:
-                    continue
-                trains = registry.BUILTIN[method].trains
-                if swept and trains and method not in self.sweep_learners:
-                    continue
-                seeds = self.seeds_for(scen_id) if trains else (0,)
-                rows += [{"method": method, "scenario": scen_id, "seed": s} for s in seeds]
-        for name in self.plugin_policies():  # plug-ins: every non-sensitivity scenario, as a heuristic
-            rows += [{"method": name, "scenario": s, "seed": 0} for s in self.scenarios()]
-        for name in self.learned_plugins():  # learned plug-ins: the default scenario, and the sweeps if listed
-            swept = name in self.sweep_learners
-            rows += [{"method": name, "scenario": sid, "seed": s} for sid in self.scenarios()
-                     if sid == "default" or swept for s in self.seeds_for(sid)]
-        for name in self.variants():  # ablation variants: the default scenario, every training seed
-            rows += [{"method": name, "scenario": "default", "seed": s} for s in self.train_seeds]
-        return rows
 
 
 def json_schema() -> dict[str, Any]:
