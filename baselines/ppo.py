@@ -104,6 +104,23 @@ class UnitTurnActions(BaseParallelWrapper):
                               for a, v in actions.items()})
 
 
+class TimeLimitInfo(BaseParallelWrapper):
+    """Each agent's info says whether its episode ended at the time limit (``TimeLimit.truncated``,
+    the key SB3 reads): SuperSuit's SB3 wrapper folds truncation into ``done``, and without the key
+    SB3's PPO reads the last step of every episode as terminal and never bootstraps its value there,
+    where the MADDPG family does (the episode is cut at ``max_cycles``, not over)."""
+
+    def step(self, actions):
+        obs, rewards, terms, truncs, infos = self.env.step(actions)
+        if any(truncs.values()) or any(terms.values()):
+            # SuperSuit keeps these as each agent's ``terminal_observation`` and resets the env before
+            # SB3 bootstraps from them: copies, whatever the env does with its buffers on reset
+            obs = {a: np.array(o, copy=True) for a, o in obs.items()}
+        infos = {a: {**infos.get(a, {}), "TimeLimit.truncated": bool(truncs.get(a)) and not bool(terms.get(a))}
+                 for a in obs}
+        return obs, rewards, terms, truncs, infos
+
+
 class SeededEpisodes(BaseParallelWrapper):
     """Reset ``k`` (counted from ``first_episode``) seeds the env with episode ``k``'s own
     seed, whatever seed the caller passes: SB3 and SuperSuit reset without one, and a run
@@ -123,7 +140,7 @@ class SeededEpisodes(BaseParallelWrapper):
 def make_vec_env(env_cfg: EnvConfig, seed: int, first_episode: int = 0):
     import supersuit as ss
 
-    par = SeededEpisodes(UnitTurnActions(AUVSearchEnv(env_cfg)), seed, first_episode)
+    par = SeededEpisodes(TimeLimitInfo(UnitTurnActions(AUVSearchEnv(env_cfg))), seed, first_episode)
     vec = ss.pettingzoo_env_to_vec_env_v1(par)
     return ss.concat_vec_envs_v1(vec, 1, num_cpus=0, base_class="stable_baselines3")
 

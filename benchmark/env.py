@@ -293,7 +293,8 @@ class AUVSearchEnv(ParallelEnv):
         rewards = dict(zip(agents, reward))
         terminations = dict.fromkeys(agents, False)
         truncations = dict.fromkeys(agents, done)
-        infos = dict.fromkeys(agents, info)
+        infos = {a: dict(info) for a in agents}  # one dict per agent: a wrapper that writes into one (SuperSuit
+        # puts each agent's terminal observation there) must not write into every agent's
         if done:
             self.agents = []
         if self.render_mode == "human":

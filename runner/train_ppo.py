@@ -61,6 +61,7 @@ class _Run:
         ppo = {k: v for k, v in fieldspec.to_dict(cfg).items() if k != "checkpoint_every"}
         self.identity = {"method": METHOD, "seed": seed, "env": fieldspec.to_dict(env_cfg), "ppo": ppo}
         self.curve: list[dict] = []
+        self.pending: list[int] = []  # episodes due for a periodic evaluation whose rollout's update has not run
         self.state = None
         if checkpoint_path.exists():
             self.state = load_checkpoint(checkpoint_path)
@@ -101,6 +102,19 @@ class _Run:
                     if f"train/{k}" in stats:
                         tb.add_scalar(f"train/{k}", float(stats[f"train/{k}"]), len(self.curve) * self.steps)
 
+    def evaluate_pending(self, model, tb=None) -> None:
+        """The deterministic policy on the validation seeds, as the MADDPG family's periodic evaluation,
+        once the update that followed the episode's rollout has run: the policy that rollout made
+        (predict draws no random numbers, so training is unchanged); on the episode's row."""
+        while self.pending:
+            episode = self.pending.pop(0)
+            figures = periodic_evaluation(PPOPolicy.from_model(model, self.env_cfg), self.env_cfg,
+                                          self.cfg.eval_episodes)
+            self.curve[episode].update(figures)
+            if tb is not None:  # the suite's dialect (runner.tensorboard), at the episode's environment steps
+                for key, value in figures.items():
+                    tb.add_scalar("eval/" + key.removeprefix("eval_"), float(value), (episode + 1) * self.steps)
+
     def write_outputs(self, model, out_dir: Path) -> pd.DataFrame:
         df = pd.DataFrame(self.curve)
         config = {"method": METHOD, "env": fieldspec.to_dict(self.env_cfg), "ppo": fieldspec.to_dict(self.cfg)}
@@ -135,6 +149,7 @@ def _recorder(run: _Run, stop_after: int | None, tensorboard: str | Path | None)
                 return  # mid-episode, or nothing done yet
             done = len(run.curve)
             run.add_update_statistics(self.model.logger.name_to_value, self.tb)
+            run.evaluate_pending(self.model, self.tb)  # after the update that followed the episode
             if done > run.start and done % run.cfg.checkpoint_every == 0:
                 run.checkpoint(self.model, done)
 
@@ -146,16 +161,13 @@ def _recorder(run: _Run, stop_after: int | None, tensorboard: str | Path | None)
             return True
 
         def _episode_ended(self) -> bool:
-            cfg, curve, env_cfg = run.cfg, run.curve, run.env_cfg
+            cfg, curve = run.cfg, run.curve
             episode = len(curve)
             curve.append({"method": METHOD, "seed": run.seed, "episode": episode,
                           "team_return": float(self.returns.sum()),
                           **{f"return_auv_{i}": float(r) for i, r in enumerate(self.returns)}})
             if due_for_evaluation(episode, cfg.eval_interval, cfg.episodes):
-                # the deterministic policy on the validation seeds, as the MADDPG family's periodic
-                # evaluation (predict draws no random numbers, so training is unchanged)
-                curve[-1].update(periodic_evaluation(PPOPolicy.from_model(self.model, env_cfg), env_cfg,
-                                                     cfg.eval_episodes))
+                run.pending.append(episode)  # evaluated once its rollout's update has run (_on_rollout_start)
             if self.tb is not None:
                 from runner.tensorboard import log_episode
 
@@ -197,12 +209,13 @@ def train_ppo(env_cfg: EnvConfig, cfg: PPOConfig, seed: int, out_dir: str | Path
     # (TensorBoard: the Recorder writes SB3's statistics in the suite's dialect, at environment steps)
     model.set_logger(Logger(folder=None, output_formats=[]))
     remaining = total - model.num_timesteps
+    recorder = _recorder(run, stop_after, tensorboard)
     if remaining > 0:
-        model.learn(total_timesteps=remaining, callback=_recorder(run, stop_after, tensorboard),
-                    reset_num_timesteps=False)
+        model.learn(total_timesteps=remaining, callback=recorder, reset_num_timesteps=False)
     vec.close()
     if run.curve and len(run.curve) == cfg.episodes:  # the last update's, which no rollout start followed
         run.add_update_statistics(model.logger.name_to_value)
+        run.evaluate_pending(model, recorder.tb)  # the last episode's: its update ran at the end of learn()
     if len(run.curve) < cfg.episodes:
         if stop_after is None:
             raise RuntimeError(f"{METHOD} seed {seed}: SB3 ended after {len(run.curve)} of {cfg.episodes} episodes")

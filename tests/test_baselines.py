@@ -222,3 +222,32 @@ def test_ppo_evaluates_on_the_validation_seeds_without_changing_its_training(tmp
     wa = torch.load(io.BytesIO(zipfile.ZipFile(tmp_path / "a/policy.zip").read("policy.pth")), weights_only=True)
     wb = torch.load(io.BytesIO(zipfile.ZipFile(tmp_path / "b/policy.zip").read("policy.pth")), weights_only=True)
     assert all(torch.equal(wa[k], wb[k]) for k in wa)
+
+
+def test_ps_ppo_bootstraps_at_the_time_limit_from_each_agents_own_last_observation():
+    """SuperSuit's SB3 wrapper folded the time limit into `done` with no `TimeLimit.truncated`, so SB3
+    read step max_cycles as terminal; and the env's one info dict shared by every agent gave every
+    agent the last agent's terminal observation."""
+    from baselines.ppo import make_vec_env
+
+    vec = make_vec_env(TINY, 3)
+    vec.reset()
+    for _ in range(TINY.max_cycles - 1):
+        _, _, dones, infos = vec.step(np.zeros((vec.num_envs, 1), dtype=np.float32))
+        assert not dones.any() and not any(i.get("TimeLimit.truncated") for i in infos)
+    _, _, dones, infos = vec.step(np.zeros((vec.num_envs, 1), dtype=np.float32))
+    assert dones.all() and all(i["TimeLimit.truncated"] for i in infos)
+    terminal = [i["terminal_observation"] for i in infos]
+    assert not all(np.array_equal(terminal[0], t) for t in terminal[1:])  # each agent's own (poses differ)
+    vec.close()
+
+
+def test_ps_ppos_periodic_evaluation_scores_the_policy_its_saved_after_the_update(tmp_path):
+    """The evaluation ran before the rollout's update: the curve's last point was not the saved policy."""
+    from runner.train import periodic_evaluation
+
+    cfg = PPOConfig(**{**TINY_PPO.__dict__, "eval_interval": 1, "eval_episodes": 1})
+    curve = train_ppo(TINY, cfg, 5, tmp_path / "run")
+    saved = periodic_evaluation(PPOPolicy(tmp_path / "run/policy.zip"), TINY, 1)
+    assert curve.eval_exploration_rate.iloc[-1] == saved["eval_exploration_rate"]
+    assert curve.eval_team_return.iloc[-1] == saved["eval_team_return"]
