@@ -1,8 +1,8 @@
 """Microseconds per statement of the env step, timed inside the running step.
 
 Usage: ``python -m perf.profile_env [--agents 6] [--steps 10000] [--top 20]``. Each
-top-level statement of ``AUVSearchEnv.step`` gets a clock read after it (the function's own
-source, rewritten with ``ast``), and random-action steps run as in ``perf/env.py``.
+statement of ``AUVSearchEnv.step`` and of its named parts (``PARTS``) gets a clock read after it
+(the functions' own source, rewritten with ``ast``), and random-action steps run as in ``perf/env.py``.
 Timed in the running step, each numpy call costs about twice what it costs alone in a loop
 (colder caches and branch predictors), which is why this times it in place. The clock reads
 add about 0.1 us a statement; the total beside the sum says how much.
@@ -25,16 +25,22 @@ import numpy as np  # noqa: E402
 from benchmark import env as env_module  # noqa: E402
 
 
-def instrumented_step(acc: np.ndarray, labels: list[str]):
-    """``AUVSearchEnv.step`` with ``acc[i] +=`` the seconds of its ``i``-th statement."""
-    src = textwrap.dedent(inspect.getsource(env_module.AUVSearchEnv.step))
+# the env step's named parts (benchmark/env.py: each named by the paper's equations), timed statement by statement
+PARTS = ("step", "_move_auvs", "_move_targets", "_sense", "_update_beliefs", "_rewards", "_step_outputs")
+
+
+def instrumented(name: str, acc: np.ndarray, labels: list[str], last: list[float]):
+    """``AUVSearchEnv.<name>`` with ``acc[i] +=`` the seconds of its ``i``-th statement (a statement
+    that calls another timed part counts only its own time)."""
+    src = textwrap.dedent(inspect.getsource(getattr(env_module.AUVSearchEnv, name)))
     fn = ast.parse(src).body[0]
     body = [ast.parse("_tick(-1)").body[0]]
     for st in fn.body:
-        labels.append(ast.get_source_segment(src, st).splitlines()[0].strip()[:72])
+        if isinstance(st, ast.Expr) and isinstance(st.value, ast.Constant):
+            continue  # the docstring
+        labels.append(f"{name}: " + ast.get_source_segment(src, st).splitlines()[0].strip()[:64])
         body += [st, ast.parse(f"_tick({len(labels) - 1})").body[0]]
     fn.body = body
-    last = [0.0]
 
     def _tick(i: int) -> None:
         now = time.perf_counter()
@@ -44,7 +50,16 @@ def instrumented_step(acc: np.ndarray, labels: list[str]):
 
     namespace = {**vars(env_module), "_tick": _tick}
     exec(compile(ast.fix_missing_locations(ast.Module([fn], [])), env_module.__file__, "exec"), namespace)
-    return namespace["step"]
+    return namespace[name]
+
+
+def instrument(env, acc: np.ndarray, labels: list[str]) -> None:
+    """Time every statement of ``env``'s step and of its parts, in place (this env only). One clock
+    serves them all, so the step's statement that calls a part counts only what follows the part's
+    last statement, and the statements' times add up to the step's."""
+    last = [0.0]
+    for name in PARTS:
+        setattr(env, name, instrumented(name, acc, labels, last).__get__(env))
 
 
 def main() -> None:
@@ -56,7 +71,7 @@ def main() -> None:
     labels: list[str] = []
     acc = np.zeros(200)
     env = env_module.AUVSearchEnv(n_agents=args.agents)
-    env.step = instrumented_step(acc, labels).__get__(env)
+    instrument(env, acc, labels)
     rng = np.random.default_rng(0)
     space = env.action_space(env.possible_agents[0])
     pool = [{a: rng.uniform(space.low, space.high).astype(space.dtype) for a in env.possible_agents}

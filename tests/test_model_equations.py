@@ -339,14 +339,14 @@ def test_the_step_recomputes_what_the_cells_and_the_graph_decide_when_they_chang
 
 
 def test_the_drift_and_step_profile_scripts_measure_what_they_say():
-    from perf.profile_env import instrumented_step
+    from perf.profile_env import instrument
     from tools.target_drift import drift
 
     edges, rounding = drift("edges", 200, 50), drift("rounding", 200, 50)
     assert edges[0] == 0.0 and rounding[0] > 0.2  # v1's fault flips headings inside the area
     labels, acc = [], np.zeros(200)
     timed = auv_search_v2.parallel_env(n_agents=3, max_cycles=30)
-    timed.step = instrumented_step(acc, labels).__get__(timed)
+    instrument(timed, acc, labels)
     plain = auv_search_v2.parallel_env(n_agents=3, max_cycles=30)
     for env in (timed, plain):
         env.reset(seed=1)
