@@ -158,10 +158,8 @@ PAPER_METHOD = "per_cmaddpg"
 # environment steps, no warm-up), so every learned method trains on as many fleet steps
 PLUGIN_BUDGET_OF = "maddpg"  # the paper's proposed method: a comparison's reference, the sweeps' cost scale
 # the order tables list methods in: the paper's method first, its ablation, PS-PPO, the heuristics;
-# a config's plug-ins and variants after them
+# a built-in method not named here after them, a config's plug-ins and variants last
 TABLE_ORDER = ("per_cmaddpg", "cmaddpg", "per_maddpg", "maddpg", "ps_ppo", "formation", "lawnmower", "greedy", "random")
-if set(TABLE_ORDER) != set(ALL_METHODS):
-    raise ImportError(f"runner.methods.TABLE_ORDER: every built-in method needs its place, {sorted(ALL_METHODS)}")
 
 
 def plugin_method(entry: Mapping[str, Any]) -> Method:
@@ -199,5 +197,8 @@ def of_kind(methods: Mapping[str, Method], *kinds: str) -> tuple[str, ...]:
 
 
 def table_rank(name: str) -> int:
-    """A method's place in the tables (TABLE_ORDER; a plug-in or variant after the built-in ones)."""
-    return TABLE_ORDER.index(name) if name in TABLE_ORDER else 99
+    """A method's place in the tables: TABLE_ORDER's, then any other built-in method, then a
+    config's plug-ins and variants."""
+    if name in TABLE_ORDER:
+        return TABLE_ORDER.index(name)
+    return len(TABLE_ORDER) if name in BUILTIN else 99

@@ -214,3 +214,29 @@ def test_a_learned_plugin_named_in_sweep_learners_trains_on_every_sweep_point():
     assert set(only.scenario) == {"default"}  # one key, whatever the sweeps and grid say
     with pytest.raises(ValueError, match=r"PipelineConfig.sweep_learners: \['yours'\] not a learned method"):
         PipelineConfig.from_mapping({**base, "sweep_learners": ["yours"]})
+
+
+def test_one_registry_names_every_method_and_the_rules_name_only_kinds():
+    """Every method reaches the pipeline, the CLI, the config check, the cost section and the tables
+    through runner/methods.py: the Snakefile's rules name kinds of method, never a method."""
+    import re
+
+    from runner import methods
+
+    root = Path(__file__).resolve().parents[1]
+    rules = "\n".join(p.read_text() for p in [root / "Snakefile", *sorted((root / "rules").glob("*.smk"))])
+    for name in methods.ALL_METHODS:
+        assert not re.search(rf"\b{name}\b", rules), f"{name} is named in the pipeline's rules"
+    for module in ("runner/cli.py", "runner/pipeline_config.py", "analysis/cost.py", "analysis/tables.py",
+                   "analysis/report.py", "runner/workflow.py", "runner/progress.py"):
+        text = (root / module).read_text()
+        assert not re.search(r"[\"']ps_ppo[\"']", text), f"{module} special-cases ps_ppo"
+    reg = methods.registry(plugins=({"name": "mine", "train": "a:train", "policy": "a:P"},
+                                    {"name": "spiral", "policy": "b:S"}, {"name": "mappo", "benchmarl": "mappo"}),
+                           variants={"no_pose": "per_cmaddpg"})
+    assert {n: m.kind for n, m in reg.items() if n in ("ps_ppo", "maddpg", "random", "mine", "spiral", "mappo",
+                                                        "no_pose")} == {
+        "ps_ppo": "sb3", "maddpg": "learner", "random": "heuristic", "mine": "plugin", "spiral": "policy",
+        "mappo": "plugin", "no_pose": "learner"}
+    assert reg["ps_ppo"].policy_file == "policy.zip" and reg["mine"].policy_file == "plugin.json"
+    assert reg["no_pose"].trained_method == "per_cmaddpg" and not reg["spiral"].trains
