@@ -44,6 +44,20 @@ def _unique(where: str, values: list) -> None:
 
 def check(cfg) -> None:
     """Every rule of a PipelineConfig beyond its fields' own: cross-field checks, each naming its field."""
+    _check_run(cfg)
+    _check_lists(cfg)
+    EnvConfig.from_mapping(cfg.scenario)
+    check_grid(cfg)
+    check_ablations(cfg)
+    check_plugins(cfg)
+    _check_sweep_learners(cfg)
+    _check_sweeps(cfg)
+    _check_schedule(cfg)
+    _check_sensitivity(cfg)
+
+
+def _check_run(cfg) -> None:
+    """The run's name, its evaluation seeds and a study overlay's base."""
     if not is_path_component(cfg.name):
         raise ValueError(f"PipelineConfig.name: must be one path component of letters, digits, '.', '_' or "
                          f"'-' (it names results/<name>/ and reports/<name>/), got {cfg.name!r}")
@@ -54,6 +68,10 @@ def check(cfg) -> None:
         raise ValueError(f"PipelineConfig.overlay_of: this config is an overlay on the base config of "
                          f"studies/{cfg.overlay_of}/ (study: {cfg.overlay_of}); give that base first: "
                          f"--configfile studies/{cfg.overlay_of}/<base>.yaml THIS.yaml")
+
+
+def _check_lists(cfg) -> None:
+    """Lists whose entries must appear once, and the sweep seeds within the training seeds."""
     for field in ("methods", "train_seeds", "sweep_seeds", "sweep_learners"):
         _unique(f"PipelineConfig.{field}", list(getattr(cfg, field)))
     outside = [s for s in cfg.sweep_seeds if s not in cfg.train_seeds]
@@ -71,16 +89,20 @@ def check(cfg) -> None:
         for i, entry in enumerate(cfg.sensitivity.get("sweeps", [])):
             if isinstance(entry, dict) and isinstance(entry.get("values"), list):
                 _unique(f"PipelineConfig.sensitivity.sweeps[{i}].values", entry["values"])
-    EnvConfig.from_mapping(cfg.scenario)
-    check_grid(cfg)
-    check_ablations(cfg)
-    check_plugins(cfg)
+
+
+def _check_sweep_learners(cfg) -> None:
+    """sweep_learners names learned methods: built-in ones or this config's plug-ins."""
     trained = [n for n, m in cfg.method_registry().items() if m.trains and m.base is None]
     unknown = [m for m in cfg.sweep_learners if m not in (*LEARNED, *trained)]
     if unknown:
         raise ValueError(f"PipelineConfig.sweep_learners: {unknown} not a learned method; built-in: {list(LEARNED)}"
                          + (f", this config's learned plug-ins: {[n for n in trained if n not in LEARNED]}"
                             if set(trained) - set(LEARNED) else ""))
+
+
+def _check_sweeps(cfg) -> None:
+    """Each sweep is an axis of the paper's Tables 3-5 with values that make valid scenarios."""
     for key, values in cfg.sweeps.items():
         if key not in SWEEP_KEYS:
             raise ValueError(f"PipelineConfig.sweeps.{key}: not a sweep axis; use one of {list(SWEEP_KEYS)}")
@@ -88,6 +110,10 @@ def check(cfg) -> None:
             raise ValueError(f"PipelineConfig.sweeps.{key}: needs a non-empty list of values")
         for v in values:
             EnvConfig.from_mapping({**cfg.scenario, key: v})  # each value must make a valid scenario
+
+
+def _check_schedule(cfg) -> None:
+    """Snapshots before the end of training, test episodes inside the seed range, PPO's keys."""
     learner_cfg, _ = learner_configs(cfg.learner)
     late = [k for k in cfg.snapshot_episodes if k >= learner_cfg.episodes]
     if late:
@@ -98,6 +124,10 @@ def check(cfg) -> None:
         raise ValueError(f"PipelineConfig.first_test_episode: episodes {cfg.first_test_episode}.."
                          f"{cfg.first_test_episode + cfg.eval_episodes - 1} leave the seed range of 1,000,000")
     PPOConfig.from_mapping(cfg.ppo)
+
+
+def _check_sensitivity(cfg) -> None:
+    """The sensitivity sweeps: keys the paper leaves open, values that make valid scenarios."""
     if cfg.sensitivity:
         unknown = set(cfg.sensitivity) - {"methods", "sweeps"}
         if unknown:
