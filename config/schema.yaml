@@ -98,8 +98,8 @@ properties:
     default: 1440
   batch_seeds:
     description: 'train all train_seeds of a MADDPG-family method x scenario in one job, one learner of
-      S seeds (perf/seeds.py: 1.05x per core at S = 3 on a 2-core machine, so off by default; it cuts
-      the job count)'
+      S seeds: it cuts the job count, and buys little time per core (perf/seeds.py measures it), so it
+      is off by default'
     type: boolean
     default: false
   progress_minutes:

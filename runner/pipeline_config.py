@@ -82,8 +82,8 @@ class PipelineConfig(ScenarioGrid, fieldspec.Config):
                                       "limit); a longer run is resubmitted and resumes from its checkpoint",
                                 minimum=10)
     batch_seeds: bool = spec(False, "train all train_seeds of a MADDPG-family method x scenario in one job, one "
-                                    "learner of S seeds (perf/seeds.py: 1.05x per core at S = 3 on a "
-                                    "2-core machine, so off by default; it cuts the job count)")
+                                    "learner of S seeds: it cuts the job count, and buys little time per core (perf/seeds.py "
+                                    "measures it), so it is off by default")
     progress_minutes: float = spec(5.0, "minutes between the run's progress lines (the share of the expected job "
                                         "time done, the training jobs in flight; runner/progress.py); 0: none",
                                    minimum=0)

@@ -1,4 +1,4 @@
-# The ablation study (issue 25): PER-CMADDPG on the default scenario against three variants,
+# The ablation study: PER-CMADDPG on the default scenario against three variants,
 # each one question a researcher asks of the paper's learner, same seeds, budget and test
 # seeds; the report's "Ablations" section sets each against PER-CMADDPG, paired by seed.
 #

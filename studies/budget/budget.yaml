@@ -1,4 +1,4 @@
-# The budget study (issue 20): every MADDPG-family learner on the default scenario only, a
+# The budget study: every MADDPG-family learner on the default scenario only, a
 # long budget, periodic noise-free evaluation on validation seeds, and both the final and the
 # best-on-validation policy scored on the test seeds (studies/budget/report.py writes budget.md), beside the
 # lawnmower and random on the same test seeds.

@@ -1,4 +1,4 @@
-# A budget-study row (issue 20): studies/budget/budget.yaml with the deployed policy a moving average
+# A budget-study row: studies/budget/budget.yaml with the deployed policy a moving average
 # of the actor's weights (learner.policy_average): learning is unchanged, the periodic
 # evaluations and the saved policies read the average. Run it as an overlay on the study, into
 # its own results/budget_avg/ and reports/budget_avg/:

@@ -1,4 +1,4 @@
-# The budget study's second row (issue 20): studies/budget/budget.yaml with the learning rates falling
+# The budget study's second row: studies/budget/budget.yaml with the learning rates falling
 # linearly to a tenth of their start over training, beside the noise schedule. Run it as an
 # overlay on the study, into its own results/budget_lr/ and reports/budget_lr/:
 #

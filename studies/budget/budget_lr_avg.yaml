@@ -1,4 +1,4 @@
-# A budget-study row (issue 20): both stabilisers within the paper's method at once, the
+# A budget-study row: both stabilisers within the paper's method at once, the
 # learning rates falling to a tenth (studies/budget/budget_lr.yaml) and the deployed policy a moving
 # average of the actor's weights (studies/budget/budget_avg.yaml). The average leaves learning as it
 # is, so the online actors retrace studies/budget/budget_lr.yaml's runs exactly; what the row adds is

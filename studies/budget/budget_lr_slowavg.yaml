@@ -1,4 +1,4 @@
-# A budget-study row (issue 20): the fourth row (studies/budget/budget_lr_avg.yaml: learning rates
+# A budget-study row: the fourth row (studies/budget/budget_lr_avg.yaml: learning rates
 # falling to a tenth, the deployed policy a moving average of the actor's weights) with an
 # average three times as long: about 3,300 updates, 33 episodes at an update every 5 steps,
 # where the fourth row's 0.001 spans one evaluation interval. Learning is the fourth row's (the

@@ -22,7 +22,7 @@ from before reports kept their curves (the first two rows') is compared on what 
 behaviour table's learning columns over the last 50 episodes (Q, the returns collected,
 their difference, saturation), recomputed from the row's curves and compared exactly.
 
-Prints, per learner and row: the bar of issue 20 on the validation curves (the mean over seeds
+Prints, per learner and row: the stability bar on the validation curves (the mean over seeds
 of the last evaluation's f1 over the mean of each seed's best), each seed's last / best, the
 final policies' f1 and f2 on the test seeds, and the change of each seed's last f1 against the
 first row (the same seeds, so the pairs are the seeds' own).
@@ -41,7 +41,7 @@ from studies.budget.report import LATE_EPISODES, behaviour_table
 from runner.cpu_kind import recorded as cpu_kind
 from studies.budget.budget_runs import CURVES_FILE, recorded_provenance
 
-BAR = 0.95  # issue 20: the last evaluation at least 0.95 of the best, mean over seeds
+BAR = 0.95  # the stability bar: the last evaluation at least 0.95 of the best, mean over seeds
 
 
 def rows(folders: list[Path]) -> str:

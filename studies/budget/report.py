@@ -12,7 +12,7 @@ episode, with a rerun or with another row after the runs' own files are gone
 (``studies/budget/compare_rows.py --retrace``), and a later session carries its runs into the
 row's report and trains only the rest (``--carry``, ``--partial``: studies/budget/budget_runs.py).
 
-The stability bar (issue 20): for every learner, the mean over seeds of the evaluated f1 at
+The stability bar: for every learner, the mean over seeds of the evaluated f1 at
 the last evaluation is at least ``STABILITY_BAR`` of the mean over seeds of each seed's best
 evaluation over the run.
 """

@@ -1,4 +1,4 @@
-# Which learner budget the default report can afford (issue 21): the default config's 40
+# Which learner budget the default report can afford: the default config's 40
 # episodes at 5 seeds over every sweep point do not fit 2 h 30 min on 2 cores at
 # update_every 5 / batch 128 (`auv-bench cost --measured results/budget
 # --config config/config.yaml`; README.md, "The default report's budget"). Two cheaper
