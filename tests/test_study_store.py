@@ -120,12 +120,15 @@ def test_a_run_is_computed_only_in_a_checkout_of_its_protocol_commit(tmp_path):
         fixed_tree(tmp_path / "tree", STUDY_COMMIT, "--tree")
 
 
-def test_ps_ppo_runs_left_need_their_own_checkout(tmp_path, monkeypatch):
-    # amendment 3: PS-PPO is computed at PPO_COMMIT, never in the study's tree
-    monkeypatch.setattr("studies.headline.run.fixed_tree", lambda tree, commit, flag: tree)
+def test_ps_ppo_runs_left_need_their_own_checkout(tmp_path, monkeypatch, capsys):
+    # amendment 3: PS-PPO is computed at PPO_COMMIT, never in the study's tree: the driver makes (or
+    # checks) that checkout itself, so the study's reproduce command is one line
+    made = []
+    monkeypatch.setattr("studies.headline.run.fixed_tree", lambda tree, commit, flag: made.append((commit, flag)) or tree)
     _checkout(tmp_path / "tree")
-    with pytest.raises(SystemExit, match=f"PS-PPO runs are left: give --ppo-tree, a checkout of {PPO_COMMIT}"):
-        main(["--tree", str(tmp_path / "tree"), "--store", str(tmp_path / "store"), "--dry-run"])
+    main(["--tree", str(tmp_path / "tree"), "--store", str(tmp_path / "store"), "--dry-run"])
+    assert (PPO_COMMIT, "--ppo-tree") in made and len({c for c, _ in made}) == 2
+    assert f"at {PPO_COMMIT}" in capsys.readouterr().out
 
 
 def test_until_is_the_next_such_time_and_a_malformed_one_is_refused():
