@@ -4,20 +4,23 @@ what it must (every table with a row per method and sweep value, every figure, t
 Usage: ``python -m tools.smoke_pipeline [--record tests/data/identity.json]`` (from the
 repository root; a few minutes, README). Its tables must equal the ones recorded for this CPU
 kind; ``--record`` stores them instead, for a change that is meant to move them (say why in
-its commit).
+its commit). ``AUV_NUMERICS=portable python -m tools.smoke_pipeline`` runs every job under the
+portable numerics (the config's ``numerics`` key) and checks or records the AVX2 kind's tables.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import shutil
 import subprocess
 import sys
 from pathlib import Path
 
-import pandas as pd
-import yaml
+import runner  # noqa: F401  (first: it applies AUV_NUMERICS before numpy loads; runner/numerics_setting.py)
+import pandas as pd  # noqa: E402
+import yaml  # noqa: E402
 
 from baselines.heuristics import HEURISTICS
 from benchmark.env import AUVSearchEnv
@@ -40,8 +43,12 @@ def main(argv: list[str] | None = None) -> None:
     for path in (ROOT / "results" / name, ROOT / "reports" / name, ROOT / "checkpoints" / name):
         shutil.rmtree(path, ignore_errors=True)
     cmd = [sys.executable, "-m", "snakemake", "--cores", "2", "--configfile", "config/tiny.yaml"]
+    setting = os.environ.get("AUV_NUMERICS", "native")
+    env = {k: v for k, v in os.environ.items() if k != "AUV_NUMERICS"}  # Snakemake loads numpy first:
+    if setting != "native":  # the jobs get the setting from the config, before their numpy loads
+        cmd += ["--config", f"numerics={setting}"]
     print("+", " ".join(cmd), flush=True)
-    subprocess.run(cmd, cwd=ROOT, check=True)
+    subprocess.run(cmd, cwd=ROOT, check=True, env=env)
 
     reports = ROOT / "reports" / name
     for f in ["report.md", "summary.csv", "fig5_training_curves.png", "fig5_training_curves.pdf",
