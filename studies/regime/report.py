@@ -18,6 +18,7 @@ import pandas as pd
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parents[1]))
+from runner import manifest  # noqa: E402
 from runner.files import atomic_write_bytes, write_table  # noqa: E402
 from studies import driver  # noqa: E402
 from studies.regime import run as plan  # noqa: E402
@@ -107,6 +108,7 @@ def main(argv: list[str] | None = None) -> None:
           "An arm's verdicts are computed once all its runs are stored (PROTOCOL.md, section 7).", "",
           *factorial_lines(cells, random_f1, complete, store)]
     atomic_write_bytes(args.out / "report.md", "\n".join(md).encode())
+    manifest.write(args.out)  # the folder is read only whole (runner/manifest.py)
     print(f"wrote {args.out / 'report.md'}")
 
 
