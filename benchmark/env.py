@@ -122,7 +122,6 @@ class AUVSearchEnv(ParallelEnv):
         self._turn_tolerance = cfg.max_turn * (1 + _ACTION_TOLERANCE)
         self._at_limit = AT_LIMIT * cfg.max_turn
         self._live: frozenset[str] = frozenset()
-        self._moved_cell = False  # whether an AUV changed cell this step (_sense; _update_beliefs reads it)
         self._pose_scale = np.array([cfg.area_width, cfg.area_height])
         # One float32 table per AUV, so an observation is one gather from it: the four maps,
         # each with a padding slot, then one slot per pose channel.
@@ -182,8 +181,7 @@ class AUVSearchEnv(ParallelEnv):
         self._metrics.record(0, self._e, self._q, self.grid.cell_of(self._target_pos), None, 0, 0, self._hit)
         self.last_reward_terms[:] = 0.0
         obs = self._observe()
-        info = {"metrics": self._metrics.current()}
-        return {a: obs[i] for i, a in enumerate(self.agents)}, {a: info for a in self.agents}
+        return {a: obs[i] for i, a in enumerate(self.agents)}, self._infos()
 
     def step(self, actions: dict[str, Any]):
         """One step of the paper's model, in its order: each part a method named by its equations."""
@@ -193,8 +191,8 @@ class AUVSearchEnv(ParallelEnv):
         self.t += 1
         out_of_bounds = self._move_auvs(dpsi)  # Eq. 7
         self._move_targets()
-        footprint, target_cells, returns = self._sense()  # Eqs. 3-6
-        u_prev, dist = self._update_beliefs(footprint, returns)  # Eqs. 10-21
+        footprint, target_cells, returns, moved_cell = self._sense()  # Eqs. 3-6
+        u_prev, dist = self._update_beliefs(footprint, returns, moved_cell)  # Eqs. 10-21
         reward, too_close = self._rewards(u_prev, dist, out_of_bounds)  # Eqs. 32-37
         self._metrics.record(  # Eqs. 22-24 and the ground truth
             self.t, self._e, self._q, target_cells, footprint,
@@ -223,14 +221,14 @@ class AUVSearchEnv(ParallelEnv):
             self._target_pos, new_heading, cfg.target_speed, cfg.dt, self._bounds, cfg.target_reflection
         )
 
-    def _sense(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _sense(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
         """Eqs. 3-6: each AUV's detection area and its sonar returns there. An AUV crosses a
         100 m cell every 50 steps or so: what its cell decides is looked up again only when one
-        moved. Returns the footprints, the targets' cells and the returns."""
+        moved. Returns the footprints, the targets' cells, the returns and whether an AUV changed cell."""
         cfg, grid = self.cfg, self.grid
         cells = grid.cell_of(self._pos)
-        self._moved_cell = cells.tobytes() != self._cells_key
-        if self._moved_cell:
+        moved_cell = cells.tobytes() != self._cells_key
+        if moved_cell:
             self._set_cells(cells)
         target_cells = grid.cell_of(self._target_pos)
         footprint = self._cell_footprint
@@ -240,9 +238,10 @@ class AUVSearchEnv(ParallelEnv):
                 np.abs(as_complex(self._pos)[:, None] - as_complex(self._target_pos)[None, :]),
                 cfg.sonar_radius, cfg.p_detect, cfg.sensor_model)
         p_one = sensing.cell_probability(p_target, target_cells, grid.n_cells, cfg.p_false)
-        return footprint, target_cells, sensing.sonar_returns(self._rng, p_one, footprint)
+        return footprint, target_cells, sensing.sonar_returns(self._rng, p_one, footprint), moved_cell
 
-    def _update_beliefs(self, footprint: np.ndarray, returns: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _update_beliefs(self, footprint: np.ndarray, returns: np.ndarray,
+                        moved_cell: bool) -> tuple[np.ndarray, np.ndarray]:
         """Eqs. 10-21: the log-odds update (10-12), neighbour fusion (13), uncertainty (14), the
         search map (15-17) and the position map (18-21). Returns the uncertainty before the
         step and the AUVs' distances, which the rewards read."""
@@ -260,7 +259,7 @@ class AUVSearchEnv(ParallelEnv):
         self._q = belief.fuse(h, graph, cfg.q_clip)
         u_prev, self._u = self._u, belief.uncertainty(self._q)
         self._e = belief.update_search_map(self._e, footprint, self.t, graph.adjacency, graph.reach)
-        if new_graph or self._moved_cell:
+        if new_graph or moved_cell:
             self._set_position_map()
         self._footprint = footprint
         return u_prev, dist
@@ -288,18 +287,22 @@ class AUVSearchEnv(ParallelEnv):
         obs = self._observe()
         done = self.t >= self.max_cycles
         agents = self.agents
-        info = {"metrics": self._metrics.current()}
         observations = dict(zip(agents, obs))
         rewards = dict(zip(agents, reward))
         terminations = dict.fromkeys(agents, False)
         truncations = dict.fromkeys(agents, done)
-        infos = {a: dict(info) for a in agents}  # one dict per agent: a wrapper that writes into one (SuperSuit
-        # puts each agent's terminal observation there) must not write into every agent's
+        infos = self._infos()
         if done:
             self.agents = []
         if self.render_mode == "human":
             self.render()
         return observations, rewards, terminations, truncations, infos
+
+    def _infos(self) -> dict[str, dict]:
+        """Each live agent's info, one dict per agent (a wrapper that writes into one, as SuperSuit writes
+        each agent's terminal observation, must not write into every agent's): the metrics so far."""
+        metrics = self._metrics.current()
+        return {a: {"metrics": metrics} for a in self.agents}
 
     def state(self) -> np.ndarray:
         """Section 4.2: fleet TPM, fleet U, fleet E/t and the true AUV position map."""
