@@ -89,12 +89,23 @@ class Method:
         """Minutes a training job asks a scheduler for (runner/resources.py)."""
         from runner import resources
 
-        if self.kind == "learner":
-            return resources.train_runtime_min(env, self.learner_config(blocks), seeds)
         if self.kind == "sb3":
             return resources.ppo_runtime_min(env, self.budget_episodes(blocks))
-        # a plug-in trains on the learners' steps: asked for as MADDPG's run of the same scenario
-        return resources.train_runtime_min(env, self.learner_config(blocks, PLUGIN_BUDGET_OF))
+        return resources.train_runtime_min(env, self._steps_config(blocks), seeds)
+
+    def expected_minutes(self, env: "EnvConfig", blocks: Mapping[str, Mapping[str, Any]]) -> float:
+        """Minutes a training run is expected to take on the measured machine, one job per core (the
+        estimate without the scheduler's margins; runner/progress.py scales it to this machine)."""
+        from runner import resources
+
+        if self.kind == "sb3":
+            return resources.expected_ppo_minutes(env, self.budget_episodes(blocks))
+        return resources.expected_train_minutes(env, self._steps_config(blocks))
+
+    def _steps_config(self, blocks: Mapping[str, Mapping[str, Any]]):
+        """The LearnerConfig a run's cost is estimated from: its own, or, for a plug-in, which trains on
+        the learners' steps, MADDPG's of the same scenario."""
+        return self.learner_config(blocks, None if self.kind == "learner" else PLUGIN_BUDGET_OF)
 
     def memory(self, env: "EnvConfig", blocks: Mapping[str, Mapping[str, Any]], seeds: int = 1) -> int:
         """Megabytes a training job asks for: the learners' replay estimate, else ``memory_mb``."""

@@ -41,15 +41,10 @@ def expected_minutes(cfg, method: str, scenario: str, methods=None, scenarios=No
     core: the MADDPG family's and a plug-in's (which trains on the same environment steps) from
     their step and update costs, an SB3 learner's from its episodes."""
     from benchmark.config import EnvConfig
-    from runner.methods import PLUGIN_BUDGET_OF
-    from runner.resources import expected_ppo_minutes, expected_train_minutes
 
     entry = (methods or cfg.method_registry())[method]
     env = EnvConfig.from_mapping({**(scenarios or cfg.all_scenarios())[scenario]["env"], **cfg.variant_env(method)})
-    blocks = {"learner": cfg.learner_keys(method), "ppo": dict(cfg.ppo)}
-    if entry.kind == "sb3":
-        return expected_ppo_minutes(env, entry.budget_episodes(blocks))
-    return expected_train_minutes(env, entry.learner_config(blocks, None if entry.kind == "learner" else PLUGIN_BUDGET_OF))
+    return entry.expected_minutes(env, {"learner": cfg.learner_keys(method), "ppo": dict(cfg.ppo)})
 
 
 @dataclass(frozen=True)
